@@ -1,0 +1,63 @@
+# Default scenario: the unprotected left turn with randomized initial conditions.
+# Every key is listed with its default; other scenario files only change a few.
+# Waypoint boxes are in each vehicle's canonical frame (it approaches from the south),
+# x [m], y measured from the stop line [m] (canonical y - R).
+name: default
+description: >
+  Ego (autonomous) turns left from the south arm; the oncoming opponent (human) drives
+  straight from the north arm. Initial distances and speeds are sampled per episode.
+road:
+  lane_width: 3.5      # l [m] (Table I)
+  R: 80.0              # distance to the stop line / turn point p1 [m] (Table I)
+safety:
+  ttc: 2.0             # [s] (Table I)
+  d_safe: 0.2          # [m] (Table I)
+  v_max: 13.0          # [m/s] (Table I)
+  g_crit: 1.0          # [m] (eq. 9)
+payoff:
+  w_safe: 0.5          # w1 (eq. 13)
+  w_eff: 0.5           # w2 (eq. 13)
+  penalty_lambda: 1000.0   # lambda (eq. 16, Table I)
+  infeasible_violation: 10.0
+  off_road_scale: 1.0  # [m]
+time:
+  dt: 0.05             # [s]
+  horizon: 12.0        # [s]
+  decision_interval: 0.5   # [s] (receding mode)
+ego:
+  approach: south
+  route: left
+  distance: [40.0, 90.0]   # centre before p1 [m], sampled
+  speed: [6.0, 13.0]       # [m/s], sampled
+  vehicle: {length: 3.9, width: 1.9, kappa_max: 0.3, a_max: 2.0, b_max: 4.0, a_lat_max: 3.0}
+opponent:
+  approach: north
+  route: straight
+  distance: [60.0, 130.0]
+  speed: [8.0, 13.0]
+  vehicle: {length: 3.9, width: 1.9, kappa_max: 0.3, a_max: 2.0, b_max: 4.0, a_lat_max: 3.0}
+strategy_boxes:
+  left:
+    x2: [-1.0, 1.75]
+    y2: [2.5, 5.0]
+    x3: [-7.0, -3.5]
+    y3: [4.6, 5.9]
+    v_c: [0.0, 13.0]
+    tau: [0.0, 6.0]
+    nominal: [0.4, 3.8, -5.0, 5.25]
+  straight:
+    x2: [1.0, 2.5]
+    y2: [2.0, 5.0]
+    x3: [1.0, 2.5]
+    y3: [5.5, 8.5]
+    v_c: [0.0, 13.0]
+    tau: [0.0, 6.0]
+    nominal: [1.75, 3.5, 1.75, 7.0]
+  right:
+    x2: [2.0, 3.0]
+    y2: [0.5, 1.0]
+    x3: [3.5, 6.5]
+    y3: [1.2, 2.3]
+    v_c: [0.0, 13.0]
+    tau: [0.0, 6.0]
+    nominal: [2.5, 0.75, 5.0, 1.75]

@@ -1,0 +1,506 @@
+"""Typed, validated scenario configuration.
+
+One frozen dataclass tree holds everything the model needs: the road, the
+vehicles, Table I of the paper, the payoff weights, the strategy boxes per
+route, the time grid and the initial conditions. YAML files in
+``configs/scenarios/`` only store it; :func:`load_scenario` reads one, applies
+overrides and validates every value. A bad or unknown key is refused with its
+dotted path and what was expected::
+
+    >>> load_scenario("default", time={"dt": -1})
+    Traceback (most recent call last):
+    ...
+    gtp_env.config.ConfigError: scenario.time.dt must be a positive number [s], got -1
+
+Waypoint coordinates are in the vehicle's *canonical frame* (the frame in which
+it approaches from the south, driving north on the lane ``x in [0, l]``), with
+``y`` measured from the stop line (``y - R``), so a box stays valid when ``R``
+changes.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field, fields
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+ROUTES = ("left", "straight", "right")
+APPROACHES = ("south", "north", "east", "west")
+AGENTS = ("ego", "opponent")
+MAX_DISTANCE = 200.0
+"""Largest initial distance before p1 (the modelled approach is 250 m long) [m]."""
+
+#: Folder of the shipped scenario files (a source checkout or editable install).
+SCENARIO_DIR = Path(__file__).resolve().parent.parent / "configs" / "scenarios"
+
+
+class ConfigError(ValueError):
+    """A scenario value is missing, unknown or out of range."""
+
+
+# --------------------------------------------------------------------------- #
+# Sections
+# --------------------------------------------------------------------------- #
+
+
+@dataclass(frozen=True)
+class RoadConfig:
+    """Two crossing two-way roads, one lane per direction (DESIGN.md section 2)."""
+
+    lane_width: float = 3.5
+    """Lane width l [m] (Table I)."""
+    R: float = 80.0
+    """Distance from the origin to the stop line, where the turn starts (p1 = (l/2, R)) [m] (Table I)."""
+
+
+@dataclass(frozen=True)
+class VehicleConfig:
+    """Vehicle body and limits (Table I and DESIGN.md section 5)."""
+
+    length: float = 3.9
+    """Vehicle length L_v [m] (Table I)."""
+    width: float = 1.9
+    """Vehicle width [m] (the paper's l_v, called wheelbase there, used as the width in eq. 12)."""
+    kappa_max: float = 0.3
+    """Largest admissible path curvature [1/m]."""
+    a_max: float = 2.0
+    """Largest acceleration [m/s^2]."""
+    b_max: float = 4.0
+    """Largest braking deceleration [m/s^2]."""
+    a_lat_max: float = 3.0
+    """Lateral acceleration cap, v <= sqrt(a_lat_max / |kappa|) [m/s^2]."""
+
+
+@dataclass(frozen=True)
+class SafetyConfig:
+    """Safety parameters of eqs. 9-12 and Table I."""
+
+    ttc: float = 2.0
+    """Time to collision stretching the safety ellipse, D = L_v/2 + TTC * v (eq. 12) [s]."""
+    d_safe: float = 0.2
+    """Lateral safety distance, d = width/2 + d_safe (eq. 12) [m]."""
+    v_max: float = 13.0
+    """Speed limit V_max of eq. 6 and upper bound of the cruise speed [m/s]."""
+    g_crit: float = 1.0
+    """Critical gap G_crit of eq. 9 [m]."""
+
+
+@dataclass(frozen=True)
+class PayoffConfig:
+    """Weights of eq. 13 and the penalty of eq. 16."""
+
+    w_safe: float = 0.5
+    """Weight w1 of the safety indicator (eq. 13) [-]."""
+    w_eff: float = 0.5
+    """Weight w2 of the efficiency indicator (eq. 13) [-]."""
+    penalty_lambda: float = 1e3
+    """Penalty coefficient lambda of eq. 16 [-] (Table I)."""
+    infeasible_violation: float = 10.0
+    """Constraint value C given to a strategy whose path cannot be built [-]."""
+    off_road_scale: float = 1.0
+    """Off-road distance that counts as a violation of 1 [m]."""
+
+
+@dataclass(frozen=True)
+class TimeConfig:
+    """The rollout's time grid (DESIGN.md section 5)."""
+
+    dt: float = 0.05
+    """Rollout step [s]."""
+    horizon: float = 12.0
+    """Horizon T_h of a rollout and of an episode [s]."""
+    decision_interval: float = 0.5
+    """Time between two decisions in the receding-horizon environment [s]."""
+
+    @property
+    def n_steps(self) -> int:
+        """Number of steps of the grid (points minus one)."""
+        return int(round(self.horizon / self.dt))
+
+    @property
+    def grid(self) -> np.ndarray:
+        """Time grid t_0 = 0, ..., t_n = horizon [s], shape (n_steps + 1,)."""
+        return np.arange(self.n_steps + 1) * self.dt
+
+
+@dataclass(frozen=True)
+class Interval:
+    """A fixed value (low == high) or a range sampled uniformly with the episode seed."""
+
+    low: float
+    high: float
+
+    @property
+    def fixed(self) -> bool:
+        return self.low == self.high
+
+    def sample(self, rng: np.random.Generator) -> float:
+        return self.low if self.fixed else float(rng.uniform(self.low, self.high))
+
+
+@dataclass(frozen=True)
+class StrategyBox:
+    """Bounds of one route's strategy (DESIGN.md section 3), canonical frame.
+
+    ``x2, x3`` are canonical x [m]; ``y2, y3`` are metres past the stop line
+    (canonical y - R); ``v_c`` the cruise speed [m/s]; ``tau`` the wait at the
+    stop line [s]. ``nominal`` is the lane-centre path (x2, y2, x3, y3) of the
+    nominal strategy, which cruises at the initial speed and never waits.
+    """
+
+    x2: Interval
+    y2: Interval
+    x3: Interval
+    y3: Interval
+    v_c: Interval
+    tau: Interval
+    nominal: tuple[float, float, float, float]
+
+    @property
+    def low(self) -> np.ndarray:
+        """Lower corner (x2, y2, x3, y3, v_c, tau), shape (6,)."""
+        return np.array([getattr(self, k).low for k in STRATEGY_KEYS])
+
+    @property
+    def high(self) -> np.ndarray:
+        """Upper corner (x2, y2, x3, y3, v_c, tau), shape (6,)."""
+        return np.array([getattr(self, k).high for k in STRATEGY_KEYS])
+
+
+STRATEGY_KEYS = ("x2", "y2", "x3", "y3", "v_c", "tau")
+
+
+@dataclass(frozen=True)
+class PlayerConfig:
+    """One player: where it comes from, where it goes, how it starts."""
+
+    approach: str = "south"
+    """Arm the vehicle arrives on: south (drives north), north, east or west."""
+    route: str = "left"
+    """Manoeuvre: left, straight or right."""
+    distance: Interval = field(default_factory=lambda: Interval(40.0, 90.0))
+    """Initial distance of the vehicle's centre before its turn point p1 (the stop line) [m]."""
+    speed: Interval = field(default_factory=lambda: Interval(6.0, 13.0))
+    """Initial speed [m/s]."""
+    vehicle: VehicleConfig = field(default_factory=VehicleConfig)
+    """Body and limits of this vehicle."""
+
+
+def _default_boxes() -> dict[str, StrategyBox]:
+    iv = Interval
+    return {
+        "left": StrategyBox(
+            x2=iv(-1.0, 1.75), y2=iv(2.5, 5.0), x3=iv(-7.0, -3.5), y3=iv(4.6, 5.9),
+            v_c=iv(0.0, 13.0), tau=iv(0.0, 6.0), nominal=(0.4, 3.8, -5.0, 5.25),
+        ),
+        "straight": StrategyBox(
+            x2=iv(1.0, 2.5), y2=iv(2.0, 5.0), x3=iv(1.0, 2.5), y3=iv(5.5, 8.5),
+            v_c=iv(0.0, 13.0), tau=iv(0.0, 6.0), nominal=(1.75, 3.5, 1.75, 7.0),
+        ),
+        "right": StrategyBox(
+            x2=iv(2.0, 3.0), y2=iv(0.5, 1.0), x3=iv(3.5, 6.5), y3=iv(1.2, 2.3),
+            v_c=iv(0.0, 13.0), tau=iv(0.0, 6.0), nominal=(2.5, 0.75, 5.0, 1.75),
+        ),
+    }  # fmt: skip
+
+
+@dataclass(frozen=True)
+class ScenarioConfig:
+    """A whole scenario: road, players, Table I, payoff, strategy boxes, time grid."""
+
+    name: str = "default"
+    """Scenario name."""
+    description: str = ""
+    """Free text."""
+    road: RoadConfig = field(default_factory=RoadConfig)
+    safety: SafetyConfig = field(default_factory=SafetyConfig)
+    payoff: PayoffConfig = field(default_factory=PayoffConfig)
+    time: TimeConfig = field(default_factory=TimeConfig)
+    ego: PlayerConfig = field(default_factory=PlayerConfig)
+    opponent: PlayerConfig = field(
+        default_factory=lambda: PlayerConfig(
+            approach="north", route="straight", distance=Interval(60.0, 130.0),
+            speed=Interval(8.0, 13.0),
+        )
+    )
+    strategy_boxes: dict[str, StrategyBox] = field(default_factory=_default_boxes)
+    """Strategy box of each route (keys: left, straight, right)."""
+
+    def player(self, agent: str) -> PlayerConfig:
+        """The :class:`PlayerConfig` of ``"ego"`` or ``"opponent"``."""
+        if agent not in AGENTS:
+            raise ConfigError(f"unknown agent {agent!r}; expected one of {AGENTS}")
+        return getattr(self, agent)
+
+    def box(self, agent: str) -> StrategyBox:
+        """The strategy box of the route that ``agent`` drives."""
+        return self.strategy_boxes[self.player(agent).route]
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain nested dict, the inverse of :func:`scenario_from_dict`."""
+        return _to_plain(self)
+
+    def replace(self, **overrides: Any) -> ScenarioConfig:
+        """A copy with nested overrides applied and validated (as :func:`load_scenario`)."""
+        return scenario_from_dict(_deep_merge(self.to_dict(), overrides))
+
+
+# --------------------------------------------------------------------------- #
+# Validation
+# --------------------------------------------------------------------------- #
+
+_UNITS = {
+    "lane_width": "m", "R": "m", "length": "m", "width": "m", "kappa_max": "1/m",
+    "a_max": "m/s^2", "b_max": "m/s^2", "a_lat_max": "m/s^2", "ttc": "s", "d_safe": "m",
+    "v_max": "m/s", "g_crit": "m", "dt": "s", "horizon": "s", "decision_interval": "s",
+    "distance": "m", "speed": "m/s", "v_c": "m/s", "tau": "s", "off_road_scale": "m",
+}  # fmt: skip
+_NONNEGATIVE = {"w_safe", "w_eff", "d_safe", "distance", "speed", "v_c", "tau"}
+
+
+def _number(value: Any, path: str, key: str) -> float:
+    unit = f" [{_UNITS[key]}]" if key in _UNITS else ""
+    kind = "a non-negative" if key in _NONNEGATIVE else "a positive"
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ConfigError(f"{path} must be {kind} number{unit}, got {value!r}")
+    v = float(value)
+    if not math.isfinite(v) or v < 0 or (v == 0 and key not in _NONNEGATIVE):
+        raise ConfigError(f"{path} must be {kind} number{unit}, got {value!r}")
+    return v
+
+
+def _interval(value: Any, path: str, key: str, *, signed: bool = False) -> Interval:
+    """A number or a two-element list [low, high]."""
+    if isinstance(value, Mapping) and set(value) == {"low", "high"}:
+        value = [value["low"], value["high"]]
+    if isinstance(value, (list, tuple)):
+        if len(value) != 2:
+            raise ConfigError(f"{path} must be a number or a list [low, high], got {value!r}")
+        lo, hi = (_coord(v, f"{path}[{i}]") if signed else _number(v, f"{path}[{i}]", key)
+                  for i, v in enumerate(value))  # fmt: skip
+        if lo > hi:
+            raise ConfigError(f"{path} must have low <= high, got [{lo}, {hi}]")
+        return Interval(lo, hi)
+    v = _coord(value, path) if signed else _number(value, path, key)
+    return Interval(v, v)
+
+
+def _coord(value: Any, path: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise ConfigError(f"{path} must be a finite number [m], got {value!r}")
+    return float(value)
+
+
+def _check_keys(data: Any, cls: type, path: str) -> Mapping[str, Any]:
+    if not isinstance(data, Mapping):
+        raise ConfigError(f"{path} must be a mapping, got {type(data).__name__}")
+    allowed = [f.name for f in fields(cls)]
+    for k in data:
+        if k not in allowed:
+            raise ConfigError(f"{path}.{k} is not a known key; expected one of {allowed}")
+    return data
+
+
+def _section(cls: type, data: Any, path: str) -> Any:
+    """Build a section of plain numbers (RoadConfig, VehicleConfig, ...)."""
+    data = _check_keys(data, cls, path)
+    return cls(**{k: _number(v, f"{path}.{k}", k) for k, v in data.items()})
+
+
+def _player(data: Any, path: str) -> PlayerConfig:
+    data = dict(_check_keys(data, PlayerConfig, path))
+    out: dict[str, Any] = {}
+    for key, choices in (("approach", APPROACHES), ("route", ROUTES)):
+        if key in data:
+            if data[key] not in choices:
+                raise ConfigError(f"{path}.{key} must be one of {choices}, got {data[key]!r}")
+            out[key] = data[key]
+    for key in ("distance", "speed"):
+        if key in data:
+            out[key] = _interval(data[key], f"{path}.{key}", key)
+    if "vehicle" in data:
+        out["vehicle"] = _section(VehicleConfig, data["vehicle"], f"{path}.vehicle")
+    return PlayerConfig(**out)
+
+
+def _box(data: Any, path: str) -> StrategyBox:
+    data = _check_keys(data, StrategyBox, path)
+    missing = [k for k in (*STRATEGY_KEYS, "nominal") if k not in data]
+    if missing:
+        raise ConfigError(f"{path} is missing {missing}")
+    vals = {k: _interval(data[k], f"{path}.{k}", k, signed=k in ("x2", "y2", "x3", "y3"))
+            for k in STRATEGY_KEYS}  # fmt: skip
+    nominal = data["nominal"]
+    if not isinstance(nominal, (list, tuple)) or len(nominal) != 4:
+        raise ConfigError(f"{path}.nominal must be a list [x2, y2, x3, y3], got {nominal!r}")
+    nominal = tuple(_coord(v, f"{path}.nominal[{i}]") for i, v in enumerate(nominal))
+    for i, k in enumerate(("x2", "y2", "x3", "y3")):
+        if not vals[k].low <= nominal[i] <= vals[k].high:
+            raise ConfigError(
+                f"{path}.nominal[{i}] = {nominal[i]} lies outside {path}.{k} = "
+                f"[{vals[k].low}, {vals[k].high}]"
+            )
+    return StrategyBox(**vals, nominal=nominal)
+
+
+def scenario_from_dict(data: Mapping[str, Any], path: str = "scenario") -> ScenarioConfig:
+    """Validate a nested mapping (as read from YAML) into a :class:`ScenarioConfig`.
+
+    Keys left out keep the defaults of :class:`ScenarioConfig` (which equal
+    ``configs/scenarios/default.yaml``); every value is validated.
+    """
+    _check_keys(data, ScenarioConfig, path)
+    data = _deep_merge(_to_plain(ScenarioConfig()), data)
+    out: dict[str, Any] = {}
+    for key in ("name", "description"):
+        if key in data:
+            if not isinstance(data[key], str):
+                raise ConfigError(f"{path}.{key} must be a string, got {data[key]!r}")
+            out[key] = data[key]
+    sections = {"road": RoadConfig, "safety": SafetyConfig, "payoff": PayoffConfig,
+                "time": TimeConfig}  # fmt: skip
+    for key, cls in sections.items():
+        if key in data:
+            out[key] = _section(cls, data[key], f"{path}.{key}")
+    for key in AGENTS:
+        if key in data:
+            out[key] = _player(data[key], f"{path}.{key}")
+    if "strategy_boxes" in data:
+        boxes = data["strategy_boxes"]
+        if not isinstance(boxes, Mapping):
+            raise ConfigError(f"{path}.strategy_boxes must be a mapping, got {boxes!r}")
+        merged = {}
+        for route, box in boxes.items():
+            if route not in ROUTES:
+                raise ConfigError(
+                    f"{path}.strategy_boxes.{route} is not a known route; expected one of {ROUTES}"
+                )
+            merged[route] = _box(box, f"{path}.strategy_boxes.{route}")
+        out["strategy_boxes"] = merged
+    cfg = ScenarioConfig(**out)
+    _check_consistency(cfg, path)
+    return cfg
+
+
+def _check_consistency(cfg: ScenarioConfig, path: str) -> None:
+    t = cfg.time
+    if abs(t.n_steps * t.dt - t.horizon) > 1e-9 * t.horizon:
+        raise ConfigError(f"{path}.time.horizon = {t.horizon} must be a multiple of dt = {t.dt}")
+    k = t.decision_interval / t.dt
+    if abs(k - round(k)) > 1e-9 or round(k) < 1:
+        raise ConfigError(
+            f"{path}.time.decision_interval = {t.decision_interval} must be a multiple of dt = {t.dt}"
+        )
+    w = cfg.payoff
+    if w.w_safe > 1 or w.w_eff > 1:
+        raise ConfigError(f"{path}.payoff weights must lie in [0, 1] (eq. 13), got {w}")
+    for agent in AGENTS:
+        p = cfg.player(agent)
+        if p.speed.high > cfg.safety.v_max:
+            raise ConfigError(
+                f"{path}.{agent}.speed = [{p.speed.low}, {p.speed.high}] exceeds "
+                f"safety.v_max = {cfg.safety.v_max} [m/s]"
+            )
+        if p.distance.high > MAX_DISTANCE:
+            raise ConfigError(
+                f"{path}.{agent}.distance = {p.distance.high} must be at most {MAX_DISTANCE} [m]"
+            )
+        box = cfg.strategy_boxes[p.route]
+        if box.v_c.high > cfg.safety.v_max:
+            raise ConfigError(
+                f"{path}.strategy_boxes.{p.route}.v_c upper bound {box.v_c.high} exceeds "
+                f"safety.v_max = {cfg.safety.v_max} [m/s]"
+            )
+    if cfg.ego.approach == cfg.opponent.approach:
+        raise ConfigError(f"{path}: ego and opponent cannot share the approach {cfg.ego.approach!r}")
+
+
+# --------------------------------------------------------------------------- #
+# Loading
+# --------------------------------------------------------------------------- #
+
+
+def _deep_merge(base: dict[str, Any], overrides: Mapping[str, Any]) -> dict[str, Any]:
+    """Merge ``overrides`` into a copy of ``base``; dotted keys ("time.dt") are allowed."""
+    out = dict(base)
+    for key, value in overrides.items():
+        if "." in key:
+            head, rest = key.split(".", 1)
+            value, key = {rest: value}, head
+        if isinstance(value, Mapping) and isinstance(out.get(key), Mapping):
+            out[key] = _deep_merge(dict(out[key]), value)
+        else:
+            out[key] = value
+    return out
+
+
+def available_scenarios() -> list[str]:
+    """Names of the scenario files shipped in ``configs/scenarios/``."""
+    return sorted(p.stem for p in SCENARIO_DIR.glob("*.yaml"))
+
+
+def _read_yaml(path: Path) -> dict[str, Any]:
+    with path.open() as fh:
+        data = yaml.safe_load(fh) or {}
+    if not isinstance(data, Mapping):
+        raise ConfigError(f"{path} must hold a mapping at the top level, got {type(data).__name__}")
+    return dict(data)
+
+
+def load_scenario(
+    scenario: str | Path | ScenarioConfig | Mapping[str, Any] = "default", **overrides: Any
+) -> ScenarioConfig:
+    """Load a scenario by name, YAML path, mapping or config, apply overrides and validate.
+
+    Args:
+        scenario: a name from ``configs/scenarios/`` (``"default"``, ``"nominal"``,
+            ``"case1"``, ``"case2"``), a path to a YAML file, a nested mapping or a
+            :class:`ScenarioConfig`.
+        **overrides: nested values merged over the scenario, validated as the YAML
+            is, e.g. ``time={"dt": 0.1}`` or ``ego={"speed": [6, 8]}``; keys may be
+            dotted when passed as a mapping: ``**{"time.dt": 0.1}``.
+
+    Returns:
+        The validated, frozen :class:`ScenarioConfig`.
+
+    Raises:
+        ConfigError: a ValueError naming the dotted path of the bad key and what was expected.
+    """
+    if isinstance(scenario, ScenarioConfig):
+        data = scenario.to_dict()
+    elif isinstance(scenario, Mapping):
+        data = dict(scenario)
+    else:
+        text = str(scenario)
+        path = Path(text)
+        if path.suffix in (".yaml", ".yml") or path.exists():
+            if not path.is_file():
+                raise ConfigError(f"scenario file {text!r} does not exist")
+        else:
+            path = SCENARIO_DIR / f"{text}.yaml"
+            if not path.is_file():
+                raise ConfigError(
+                    f"unknown scenario {text!r}; expected a path to a YAML file or one of "
+                    f"{available_scenarios()}"
+                )
+        data = _read_yaml(path)
+        data.setdefault("name", path.stem)
+    return scenario_from_dict(_deep_merge(data, overrides))
+
+
+def _to_plain(obj: Any) -> Any:
+    if isinstance(obj, Interval):
+        return obj.low if obj.fixed else [obj.low, obj.high]
+    if dataclasses.is_dataclass(obj):
+        return {f.name: _to_plain(getattr(obj, f.name)) for f in fields(obj)}
+    if isinstance(obj, dict):
+        return {k: _to_plain(v) for k, v in obj.items()}
+    if isinstance(obj, tuple):
+        return [_to_plain(v) for v in obj]
+    return obj

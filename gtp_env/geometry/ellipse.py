@@ -1,0 +1,160 @@
+"""Adaptive elliptic safety zone (paper eqs. 10-12).
+
+Each vehicle carries an ellipse centred on it and aligned with its heading;
+the constraint of eq. 11 holds for a point when the point lies outside:
+
+    [cos(th)(xp - x) + sin(th)(yp - y)]^2 / D^2
+        + [sin(th)(xp - x) - cos(th)(yp - y)]^2 / d^2 > 1        (eq. 11)
+
+with semi-axes (eq. 12) ``D = L/2 + TTC * v`` (along the heading) and
+``d = W/2 + d_safe`` (across it).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from gtp_env.geometry.boxes import (
+    _as_float_array,
+    _broadcast_shape,
+    _check_finite,
+    _check_points,
+    _check_positive,
+)
+
+__all__ = ["ellipse_value", "safety_zone_axes"]
+
+
+def _check_nonnegative(name: str, arr: NDArray[np.float64]) -> None:
+    """Raises ValueError unless every element of ``arr`` is finite and >= 0."""
+    _check_finite(name, arr)
+    if not (arr >= 0.0).all():
+        bad = arr[~(arr >= 0.0)].ravel()[:3]
+        raise ValueError(f"{name} must be >= 0, got {bad.tolist()} (shape {arr.shape})")
+
+
+def safety_zone_axes(
+    length: ArrayLike,
+    width: ArrayLike,
+    speed: ArrayLike,
+    ttc: ArrayLike,
+    d_safe: ArrayLike,
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Semi-axes of the elliptic safety zone (eq. 12).
+
+    ``D = length/2 + ttc * speed`` and ``d = width/2 + d_safe``. The paper
+    names the 1.9 m of ``l_v`` the wheelbase but uses it as the vehicle's
+    width; the width is used here (DESIGN.md [choice]).
+
+    Args:
+        length: Vehicle length ``L_v`` [m], > 0.
+        width: Vehicle width [m], > 0.
+        speed: Speed ``v(s)`` [m/s], >= 0.
+        ttc: Time To Collision horizon [s], >= 0.
+        d_safe: Lateral safety distance [m], >= 0.
+
+    Returns:
+        ``(D, d)`` [m]: ``D`` of the broadcast shape of ``length, speed, ttc``
+        and ``d`` of the broadcast shape of ``width, d_safe``.
+
+    Raises:
+        ValueError: On NaN/inf, non-positive length/width, negative speed,
+            ttc or d_safe, or shapes that do not broadcast.
+    """
+    length = _as_float_array("length", length)
+    width = _as_float_array("width", width)
+    speed = _as_float_array("speed", speed)
+    ttc = _as_float_array("ttc", ttc)
+    d_safe = _as_float_array("d_safe", d_safe)
+    _check_positive("length", length)
+    _check_positive("width", width)
+    _check_nonnegative("speed", speed)
+    _check_nonnegative("ttc", ttc)
+    _check_nonnegative("d_safe", d_safe)
+    _broadcast_shape(length=length, speed=speed, ttc=ttc)
+    _broadcast_shape(width=width, d_safe=d_safe)
+    major = ttc * speed
+    major += 0.5 * length  # eq. 12: D = L_v/2 + TTC * v
+    minor = 0.5 * width + d_safe  # eq. 12: d = W/2 + d_safe
+    return major, minor
+
+
+def ellipse_value(
+    points: ArrayLike,
+    x: ArrayLike,
+    y: ArrayLike,
+    theta: ArrayLike,
+    semi_major: ArrayLike,
+    semi_minor: ArrayLike,
+    *,
+    check: bool = True,
+) -> NDArray[np.float64]:
+    """Safety-zone constraint value ``1 - lhs(eq. 11)`` of points against ellipses.
+
+    Positive means the point is strictly inside the ellipse, i.e. the
+    constraint of eqs. 10-11 is violated; 0 on the ellipse; 1 at its centre;
+    negative outside.
+
+    Args:
+        points: Points [m], shape ``(..., K, 2)`` (e.g. the 4 opponent OBB
+            vertices, or closest points on lane edges).
+        x: Ellipse centre x [m], shape broadcasting with ``...``.
+        y: Ellipse centre y [m], same.
+        theta: Ellipse orientation (vehicle heading) [rad], same.
+        semi_major: Semi-axis ``D`` along the heading [m], > 0, same.
+        semi_minor: Semi-axis ``d`` across the heading [m], > 0, same.
+        check: Validate inputs (finite, positive axes, shapes). ``False``
+            skips it on hot paths.
+
+    Returns:
+        ``1 - lhs``, shape ``broadcast(points.shape[:-2], x.shape, ...) + (K,)``.
+
+    Raises:
+        ValueError: If ``check`` and an input is NaN/inf, an axis is not > 0,
+            ``points`` is not ``(..., K, 2)`` or the shapes do not broadcast.
+    """
+    if check:
+        points = _check_points("points", points, min_ndim=2)
+        x, y, theta = (_as_float_array(n, v) for n, v in (("x", x), ("y", y), ("theta", theta)))
+        semi_major = _as_float_array("semi_major", semi_major)
+        semi_minor = _as_float_array("semi_minor", semi_minor)
+        for name, arr in (("x", x), ("y", y), ("theta", theta)):
+            _check_finite(name, arr)
+        _check_positive("semi_major", semi_major)
+        _check_positive("semi_minor", semi_minor)
+        try:
+            np.broadcast_shapes(
+                points.shape[:-2], x.shape, y.shape, theta.shape, semi_major.shape, semi_minor.shape
+            )
+        except ValueError as exc:
+            raise ValueError(
+                f"leading dims of points {points.shape} (without (K, 2)) do not broadcast with "
+                f"x{x.shape}, y{y.shape}, theta{theta.shape}, semi_major{semi_major.shape}, "
+                f"semi_minor{semi_minor.shape}"
+            ) from exc
+    else:
+        points = np.asarray(points, dtype=np.float64)
+        x, y, theta, semi_major, semi_minor = (
+            np.asarray(v, dtype=np.float64) for v in (x, y, theta, semi_major, semi_minor)
+        )
+    # Per-ellipse coefficients (small arrays), with a trailing axis for K; one
+    # common shape so that every later in-place operation has the output shape.
+    x, y, theta, semi_major, semi_minor = np.broadcast_arrays(x, y, theta, semi_major, semi_minor)
+    c = np.cos(theta)[..., None]
+    s = np.sin(theta)[..., None]
+    inv_major = 1.0 / semi_major[..., None]
+    inv_minor = 1.0 / semi_minor[..., None]
+    c_major, s_major = c * inv_major, s * inv_major
+    c_minor, s_minor = c * inv_minor, s * inv_minor
+    dx = points[..., 0] - x[..., None]
+    dy = points[..., 1] - y[..., None]
+    # eq. 11: u = [cos(th) dx + sin(th) dy] / D, w = [sin(th) dx - cos(th) dy] / d.
+    u = c_major * dx
+    u += s_major * dy
+    w = s_minor * dx
+    w -= c_minor * dy
+    np.square(u, out=u)
+    np.square(w, out=w)
+    u += w  # lhs of eq. 11
+    return np.subtract(1.0, u, out=u)

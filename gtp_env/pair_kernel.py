@@ -1,0 +1,133 @@
+"""Compiled kernel of the pair terms: min GTC (eqs. 7-8) and both safety zones (eqs. 10-12).
+
+The numpy path in :mod:`gtp_env.payoff` measured 2.1 s for 256 x 256 pairs on
+the 241-instant grid (one core), over the 1 s target; this numba kernel loops
+over (ego, opponent, instant) with two cheap exits per instant:
+
+- GTC, branch and bound: one of each box's two face normals lies within 45
+  degrees of the centre line, so ``GTC >= d / sqrt(2) - lb_r``; an instant
+  whose bound is not below the best gap so far cannot hold the minimum;
+- ellipses: a vertex can only be inside the ellipse when the centres are closer
+  than the semi-major axis plus the other box's circumradius.
+
+It computes the same closed forms as :func:`gtp_env.geometry.gap_to_collision_poses`
+and :func:`gtp_env.geometry.ellipse_value`; a test holds both paths equal.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+try:
+    import numba
+except ImportError:  # pragma: no cover - numba is a declared dependency
+    numba = None
+
+AVAILABLE = numba is not None
+
+
+def _pair_kernel(
+    xe, ye, ce, se, De, xo, yo, co, so, Do,
+    le, we, lo, wo, de, do, r_e, r_o, lb_r,
+    min_gtc, arg_gtc, zone_e, zone_o,
+):  # fmt: skip
+    n, T = xe.shape
+    m = xo.shape[0]
+    hle, hwe, hlo, hwo = 0.5 * le, 0.5 * we, 0.5 * lo, 0.5 * wo
+    for i in range(n):
+        for j in range(m):
+            best = math.inf
+            best_k = 0
+            thr2 = math.inf
+            ze = 0.0
+            zo = 0.0
+            for k in range(T):
+                dx = xo[j, k] - xe[i, k]
+                dy = yo[j, k] - ye[i, k]
+                d2 = dx * dx + dy * dy
+                cei, sei, coj, soj = ce[i, k], se[i, k], co[j, k], so[j, k]
+                C = cei * coj + sei * soj  # cos(theta_o - theta_e)
+                S = soj * cei - coj * sei  # sin(theta_o - theta_e)
+                ac, as_ = abs(C), abs(S)
+                # centre offset in the ego frame (a along, b across) and the opponent frame
+                a = cei * dx + sei * dy
+                b = -sei * dx + cei * dy
+                if d2 < thr2:
+                    # SAT gaps on the four face normals (eqs. 7-8)
+                    g1 = abs(a) - hle - (hlo * ac + hwo * as_)
+                    g2 = abs(b) - hwe - (hlo * as_ + hwo * ac)
+                    g3 = abs(coj * dx + soj * dy) - hlo - (hle * ac + hwe * as_)
+                    g4 = abs(-soj * dx + coj * dy) - hwo - (hle * as_ + hwe * ac)
+                    g = max(max(g1, g2), max(max(g3, g4), 0.0))
+                    if g < best:
+                        best = g
+                        best_k = k
+                        t = best + lb_r
+                        thr2 = 2.0 * t * t
+                # ego's ellipse against the opponent's vertices (eqs. 11-12)
+                D = De[i, k]
+                reach = D + r_o
+                if d2 < reach * reach:
+                    iD2 = 1.0 / (D * D)
+                    id2 = 1.0 / (de * de)
+                    for sl in (-1.0, 1.0):
+                        for sw in (-1.0, 1.0):
+                            u = a + sl * hlo * C - sw * hwo * S
+                            w = b + sl * hlo * S + sw * hwo * C
+                            val = 1.0 - u * u * iD2 - w * w * id2
+                            if val > ze:
+                                ze = val
+                # opponent's ellipse against the ego's vertices
+                D = Do[j, k]
+                reach = D + r_e
+                if d2 < reach * reach:
+                    iD2 = 1.0 / (D * D)
+                    id2 = 1.0 / (do * do)
+                    # ego centre seen from the opponent: -(dx, dy) in the opponent frame
+                    a2 = -(coj * dx + soj * dy)
+                    b2 = -(-soj * dx + coj * dy)
+                    for sl in (-1.0, 1.0):
+                        for sw in (-1.0, 1.0):
+                            # ego vertex offsets in the opponent frame: angle -(theta_o - theta_e)
+                            u = a2 + sl * hle * C + sw * hwe * S
+                            w = b2 - sl * hle * S + sw * hwe * C
+                            val = 1.0 - u * u * iD2 - w * w * id2
+                            if val > zo:
+                                zo = val
+            min_gtc[i, j] = best
+            arg_gtc[i, j] = best_k
+            zone_e[i, j] = ze
+            zone_o[i, j] = zo
+
+
+if AVAILABLE:
+    _compiled = numba.njit(cache=True, fastmath=False, nogil=True)(_pair_kernel)
+else:  # pragma: no cover
+    _compiled = None
+
+
+def pair_terms_compiled(
+    xe: np.ndarray, ye: np.ndarray, the: np.ndarray, De: np.ndarray,
+    xo: np.ndarray, yo: np.ndarray, tho: np.ndarray, Do: np.ndarray,
+    le: float, we: float, lo: float, wo: float, de: float, do: float,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:  # fmt: skip
+    """min GTC [m], its first instant index, ego and opponent safety-zone violations, each (N, M).
+
+    Inputs: world poses (N, T) / (M, T) [m, rad], semi-major axes ``De``, ``Do``
+    per instant [m], body sizes [m], semi-minor axes ``de``, ``do`` [m].
+    """
+    n, m = xe.shape[0], xo.shape[0]
+    r_e, r_o = 0.5 * math.hypot(le, we), 0.5 * math.hypot(lo, wo)
+    lb_r = min(0.5 * max(le, we) + r_o, 0.5 * max(lo, wo) + r_e)
+    out = (np.empty((n, m)), np.empty((n, m), dtype=np.int64), np.empty((n, m)),
+           np.empty((n, m)))  # fmt: skip
+    f = np.ascontiguousarray
+    _compiled(
+        f(xe), f(ye), f(np.cos(the)), f(np.sin(the)), f(De),
+        f(xo), f(yo), f(np.cos(tho)), f(np.sin(tho)), f(Do),
+        float(le), float(we), float(lo), float(wo), float(de), float(do),
+        float(r_e), float(r_o), float(lb_r), *out,
+    )  # fmt: skip
+    return out

@@ -1,0 +1,543 @@
+"""Clothoid paths through a strategy's waypoints (paper eqs. 1-2, "Clothoid Fitting").
+
+A path is ``T = L1 (+) S2 (+) L3``: a straight approach ``L1`` ending at the
+turn start ``p1``, a curve ``S2`` of clothoid arcs through ``p2`` to ``p3``,
+and a straight exit ``L3`` leaving ``p3`` along ``theta3``.
+
+Frame
+-----
+Everything here is in the vehicle's **canonical frame** (DESIGN.md section 2):
+the vehicle approaches from the south driving north on the lane centre
+``x = l/2`` (``l`` the lane width); the stop line is ``y = R``; the
+intersection box is ``x in [-l, l]``, ``y in [R, R + 2l]``. Other approaches are
+rotations of this frame, handled by the caller. The turn starts at
+``p1 = (l/2, R, pi/2)``. Angles are radians counter-clockwise from ``+x``;
+curvature is positive for a left (counter-clockwise) bend.
+
+Arc length ``s`` runs along the path with ``s = 0`` at ``p1`` (``s < 0`` on the
+approach). ``L1`` starts at ``s = -approach_length``; ``L3`` has length
+``exit_length``.
+
+Routes (DESIGN.md sections 3-4)
+-------------------------------
+- ``"left"``: headings ``(pi/2, 3pi/4, pi)``. ``S2 = G2(p1 -> p2) (+) G2(p2 -> p3)``
+  with Bertolazzi's three-arc G2 solver (pyclothoids), curvature 0 at ``p1``
+  and ``p3`` and a shared curvature ``kappa2`` at ``p2`` **[choice: the signed
+  Menger curvature of p1, p2, p3]**: position, heading and curvature are
+  continuous at every junction (eq. 1). Six clothoid arcs.
+- ``"straight"``: all headings ``pi/2`` (``p2``/``p3`` allow lateral shifts);
+  same two-G2 construction (``kappa2 = 0`` when the waypoints are collinear).
+- ``"right"``: headings ``theta1 = pi/2``, ``theta3 = 0``; **one** G2 curve
+  ``p1 -> p3`` (three arcs). ``p2`` is unused (its columns are ignored);
+  ``route_headings`` reports ``theta2 = pi/4`` for reference only.
+
+A strategy's waypoint part is a float array ``(N, 4) = [x2, y2, x3, y3]``
+(canonical frame, metres).
+
+Feasibility **[choice]**
+------------------------
+A strategy is infeasible (``feasible = False``) when the G2 solver returns a
+negative status, any arc parameter is non-finite, a junction pose (position,
+heading, curvature) misses its target or its neighbour by more than ``1e-6``
+(heading compared without wrapping, so a curve that comes back with an extra
+``2 pi`` counts as a miss), or the curve loops: total absolute turning of
+``S2`` above ``|theta3 - theta1| + pi``, or ``S2`` longer than three times the
+waypoint polyline (``p1-p2-p3``; ``p1-p3`` for ``"right"``). Infeasible
+strategies never raise. Their geometry is replaced by a finite fallback: the
+straight continuation of the approach (all segments heading north on
+``x = l/2`` with zero curvature, still ``K`` segments; the curve part is the
+polyline length split evenly over the arcs), so rollouts stay NaN-free. Their
+``max_abs_kappa`` is the measured value when finite, capped at
+``KAPPA_SENTINEL`` (1e3 1/m), else ``KAPPA_SENTINEL``. The curvature limit
+``kappa_max`` is *not* part of ``feasible``: it is a constraint of the payoff,
+read from ``max_abs_kappa``.
+
+Evaluation
+----------
+Sampling is vectorized numpy on the closed-form parameters of each segment
+(``x0, y0, theta0, kappa0, dk, length``): heading and curvature are exact
+(``theta = theta0 + kappa0 sigma + dk sigma^2 / 2``, ``kappa = kappa0 + dk sigma``),
+positions integrate ``cos``/``sin`` of the heading by Gauss-Legendre
+quadrature (``N_QUAD`` nodes; about 1e-13 m on the arcs met here, exact on
+straight segments, which take the closed form directly). No per-point
+library calls.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+import threading
+from dataclasses import dataclass
+
+import numpy as np
+from pyclothoids._clothoids_cpp import G2solve3arc
+
+__all__ = [
+    "KAPPA_SENTINEL",
+    "N_QUAD",
+    "ROUTES",
+    "PathBatch",
+    "build_paths",
+    "fit_cache_clear",
+    "menger_curvature",
+    "route_headings",
+]
+
+ROUTES = ("left", "straight", "right")
+"""Route names, in the canonical frame of the vehicle."""
+
+KAPPA_SENTINEL = 1e3
+"""``max_abs_kappa`` reported for infeasible fits without a finite measure [1/m]."""
+
+N_QUAD = 10
+"""Gauss-Legendre nodes per position integral."""
+
+JUNCTION_TOL = 1e-6
+"""Largest accepted pose mismatch at a junction [m, rad, 1/m]."""
+
+MAX_LENGTH_RATIO = 3.0
+"""An ``S2`` longer than this many times the waypoint polyline counts as a loop."""
+
+_ROUND_DIGITS = 9
+"""Waypoints are rounded to 1e-9 m before fitting (cache key and fit input)."""
+
+_CACHE_SIZE = 4096
+"""Bound of the per-process LRU cache of fitted curves (keyed on rounded waypoints)."""
+
+_GL_T, _GL_W = np.polynomial.legendre.leggauss(N_QUAD)
+_GL_U = (_GL_T + 1.0) / 2.0  # nodes on [0, 1]
+_GL_W2 = _GL_W / 2.0  # weights for [0, 1]
+
+_HALF_PI = math.pi / 2.0
+_HEADINGS = {
+    "left": (_HALF_PI, 3.0 * math.pi / 4.0, math.pi),
+    "straight": (_HALF_PI, _HALF_PI, _HALF_PI),
+    "right": (_HALF_PI, math.pi / 4.0, 0.0),
+}
+_N_ARCS = {"left": 6, "straight": 6, "right": 3}
+
+_local = threading.local()
+
+
+def _check_route(route: str) -> None:
+    if route not in ROUTES:
+        raise ValueError(f"unknown route {route!r}: expected one of {ROUTES}")
+
+
+def route_headings(route: str) -> tuple[float, float, float]:
+    """Fixed headings ``(theta1, theta2, theta3)`` of a route [rad], canonical frame.
+
+    Args:
+        route: one of ``ROUTES``.
+
+    Returns:
+        ``(theta1, theta2, theta3)``. For ``"right"`` the curve has no middle
+        waypoint; ``theta2 = pi/4`` is reported for reference only.
+
+    Raises:
+        ValueError: unknown route.
+    """
+    _check_route(route)
+    return _HEADINGS[route]
+
+
+def menger_curvature(p1, p2, p3) -> np.ndarray:
+    """Signed Menger curvature of three points, vectorized.
+
+    ``kappa = 2 cross(p2 - p1, p3 - p2) / (|p2 - p1| |p3 - p2| |p3 - p1|)``:
+    the inverse radius of the circle through the points, positive when
+    ``p1 -> p2 -> p3`` turns counter-clockwise (left).
+
+    Args:
+        p1, p2, p3: points, array-likes of shape ``(..., 2)`` (broadcast).
+
+    Returns:
+        Curvature [1/m], shape ``(...)``. 0 for collinear points and where two
+        points coincide (the circle is undefined there) **[choice]**.
+    """
+    p1 = np.asarray(p1, dtype=float)
+    p2 = np.asarray(p2, dtype=float)
+    p3 = np.asarray(p3, dtype=float)
+    a = p2 - p1
+    b = p3 - p2
+    c = p3 - p1
+    cross = a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
+    den = np.hypot(a[..., 0], a[..., 1]) * np.hypot(b[..., 0], b[..., 1])
+    den = den * np.hypot(c[..., 0], c[..., 1])
+    ok = den > 0.0
+    safe = np.where(ok, den, 1.0)
+    return np.where(ok, 2.0 * cross / safe, 0.0)
+
+
+def _menger_scalar(x1, y1, x2, y2, x3, y3) -> float:
+    ax, ay = x2 - x1, y2 - y1
+    bx, by = x3 - x2, y3 - y2
+    den = math.hypot(ax, ay) * math.hypot(bx, by) * math.hypot(x3 - x1, y3 - y1)
+    if not den > 0.0:
+        return 0.0
+    return 2.0 * (ax * by - ay * bx) / den
+
+
+# ----------------------------------------------------------------------------- fitting
+
+
+def _solver() -> G2solve3arc:
+    s = getattr(_local, "solver", None)
+    if s is None:
+        s = _local.solver = G2solve3arc()
+    return s
+
+
+def _g2(solver, x0, y0, th0, k0, x1, y1, th1, k1) -> tuple[int, list[float]]:
+    """One three-arc G2 fit; returns (status, 18 floats: 3 x (x0, y0, th0, k0, dk, L))."""
+    try:
+        status = int(solver.build(x0, y0, th0, k0, x1, y1, th1, k1))
+        out: list[float] = []
+        for arc in (solver.getS0(), solver.getSM(), solver.getS1()):
+            out += (
+                arc.XStart(),
+                arc.YStart(),
+                arc.ThetaStart(),
+                arc.KappaStart(),
+                arc.dk(),
+                arc.length(),
+            )
+    except Exception:  # the C++ solver may throw on degenerate input: infeasible
+        return -1000, [math.nan] * 18
+    return status, out
+
+
+@functools.lru_cache(maxsize=_CACHE_SIZE)
+def _fit_curve(route: str, lane_width: float, R: float, wp: tuple[float, ...]) -> tuple:
+    """Raw library fit of ``S2`` for one rounded waypoint tuple (bounded LRU cache).
+
+    Returns:
+        ``(status, params)``: the smallest solver status and a flat tuple of
+        ``n_arcs * 6`` floats ``(x0, y0, theta0, kappa0, dk, length)`` per arc.
+    """
+    th1, th2, th3 = _HEADINGS[route]
+    x1, y1 = lane_width / 2.0, R
+    solver = _solver()
+    if route == "right":
+        x3, y3 = wp
+        status, params = _g2(solver, x1, y1, th1, 0.0, x3, y3, th3, 0.0)
+        return status, tuple(params)
+    x2, y2, x3, y3 = wp
+    k2 = _menger_scalar(x1, y1, x2, y2, x3, y3)
+    st_a, pa = _g2(solver, x1, y1, th1, 0.0, x2, y2, th2, k2)
+    st_b, pb = _g2(solver, x2, y2, th2, k2, x3, y3, th3, 0.0)
+    return min(st_a, st_b), tuple(pa + pb)
+
+
+def fit_cache_clear() -> None:
+    """Empty the LRU cache of fitted curves."""
+    _fit_curve.cache_clear()
+
+
+# ------------------------------------------------------------------------- closed form
+
+
+def _arc_end(x0, y0, th0, k0, dk, length):
+    """Closed-form end pose of arcs (any shape, broadcast): (x, y, theta, kappa)."""
+    u = length[..., None] * _GL_U
+    th = th0[..., None] + k0[..., None] * u + 0.5 * dk[..., None] * u * u
+    x = x0 + length * (np.cos(th) @ _GL_W2)
+    y = y0 + length * (np.sin(th) @ _GL_W2)
+    return x, y, th0 + k0 * length + 0.5 * dk * length * length, k0 + dk * length
+
+
+def _abs_turning(k0, dk, length):
+    """Exact integral of |kappa| over arcs whose curvature is linear in s."""
+    k1 = k0 + dk * length
+    a0, a1 = np.abs(k0), np.abs(k1)
+    same = k0 * k1 >= 0.0
+    tot = a0 + a1
+    cross = np.where(tot > 0.0, (k0 * k0 + k1 * k1) / np.where(tot > 0.0, tot, 1.0), 0.0)
+    return 0.5 * length * np.where(same, tot, cross)
+
+
+# -------------------------------------------------------------------------- the batch
+
+
+@dataclass(frozen=True)
+class PathBatch:
+    """N paths of one route, each K segments (L1, clothoid arcs..., L3) of closed-form parameters.
+
+    All arrays are in the canonical frame. ``K = 8`` for ``"left"`` and
+    ``"straight"`` (1 + 6 + 1), ``K = 5`` for ``"right"`` (1 + 3 + 1).
+    Segments may have zero length (the solver returns such arcs for straight
+    lines); sampling skips them.
+    """
+
+    seg_start: np.ndarray
+    """(N, K) arc length where each segment starts [m]; s = 0 at p1; ``seg_start[:, 0] = -approach_length``."""
+    x0: np.ndarray
+    """(N, K) segment start x [m]."""
+    y0: np.ndarray
+    """(N, K) segment start y [m]."""
+    theta0: np.ndarray
+    """(N, K) segment start heading [rad] (continuous along the path, not wrapped)."""
+    kappa0: np.ndarray
+    """(N, K) segment start curvature [1/m]."""
+    dk: np.ndarray
+    """(N, K) curvature rate (sharpness) [1/m^2]."""
+    length: np.ndarray
+    """(N, K) segment length [m]."""
+    feasible: np.ndarray
+    """(N,) bool: the fit succeeded and did not loop."""
+    max_abs_kappa: np.ndarray
+    """(N,) max |kappa| over S2 [1/m], exact (finite; see the module docstring for infeasible rows)."""
+    curve_end: np.ndarray
+    """(N,) s where S2 ends and L3 starts [m] (= length of S2)."""
+    s_end: np.ndarray
+    """(N,) last s of the path [m] (= curve_end + exit_length)."""
+
+    def __len__(self) -> int:
+        return int(self.seg_start.shape[0])
+
+    @property
+    def n_segments(self) -> int:
+        """K, the number of segments per path."""
+        return int(self.seg_start.shape[1])
+
+    def take(self, indices) -> PathBatch:
+        """Sub-batch of the given rows (integer indices or a boolean mask)."""
+        idx = np.asarray(indices)
+        if idx.ndim == 0:
+            idx = idx[None]
+        return PathBatch(**{name: getattr(self, name)[idx] for name in self.__dataclass_fields__})
+
+    # -- evaluation ------------------------------------------------------------------
+
+    def _locate(self, s) -> tuple[np.ndarray, np.ndarray]:
+        """Flat segment index and local arc length ``sigma`` for each query."""
+        n, k = self.seg_start.shape
+        s = np.asarray(s, dtype=float)
+        if s.ndim == 0:
+            s = s[None]
+        if s.ndim == 1:
+            s = np.broadcast_to(s, (n, s.shape[0]))
+        elif s.ndim != 2 or s.shape[0] != n:
+            raise ValueError(f"s must have shape (T,) or (N, T) with N = {n}, got {s.shape}")
+        if not np.isfinite(s).all():
+            raise ValueError("s must be finite")
+        # [choice] s outside the path is clamped onto it (L1 and L3 are long enough).
+        s = np.clip(s, self.seg_start[:, :1], self.s_end[:, None])
+        idx = np.zeros(s.shape, dtype=np.intp)
+        for j in range(1, k):
+            idx += s >= self.seg_start[:, j : j + 1]
+        flat = idx + (np.arange(n, dtype=np.intp) * k)[:, None]
+        sigma = s - self.seg_start.ravel()[flat]
+        return flat, sigma
+
+    def heading_curvature(self, s) -> tuple[np.ndarray, np.ndarray]:
+        """Heading [rad] and curvature [1/m] at arc lengths ``s``.
+
+        Args:
+            s: ``(N, T)`` or ``(T,)`` (shared by all rows) arc lengths [m];
+                clamped into ``[seg_start[:, 0], s_end]``.
+
+        Returns:
+            ``theta, kappa``, each ``(N, T)``; heading is continuous (unwrapped).
+        """
+        flat, sigma = self._locate(s)
+        k0 = self.kappa0.ravel()[flat]
+        dk = self.dk.ravel()[flat]
+        theta = self.theta0.ravel()[flat] + sigma * (k0 + 0.5 * dk * sigma)
+        return theta, k0 + dk * sigma
+
+    def sample(self, s) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Pose and curvature at arc lengths ``s``.
+
+        Args:
+            s: ``(N, T)`` or ``(T,)`` (shared by all rows) arc lengths [m];
+                clamped into ``[seg_start[:, 0], s_end]``.
+
+        Returns:
+            ``x, y, theta, kappa``, each ``(N, T)`` [m, m, rad, 1/m].
+        """
+        flat, sigma = self._locate(s)
+        th0 = self.theta0.ravel()[flat]
+        k0 = self.kappa0.ravel()[flat]
+        dk = self.dk.ravel()[flat]
+        theta = th0 + sigma * (k0 + 0.5 * dk * sigma)
+        kappa = k0 + dk * sigma
+        # Straight segments in closed form; clothoid arcs by Gauss-Legendre.
+        x = self.x0.ravel()[flat] + sigma * np.cos(self.theta0).ravel()[flat]
+        y = self.y0.ravel()[flat] + sigma * np.sin(self.theta0).ravel()[flat]
+        curved = (k0 != 0.0) | (dk != 0.0)
+        if curved.any():
+            sg = sigma[curved]
+            u = sg[:, None] * _GL_U
+            th = th0[curved][:, None] + u * (k0[curved][:, None] + 0.5 * dk[curved][:, None] * u)
+            fl = flat[curved]
+            x[curved] = self.x0.ravel()[fl] + sg * (np.cos(th) @ _GL_W2)
+            y[curved] = self.y0.ravel()[fl] + sg * (np.sin(th) @ _GL_W2)
+        return x, y, theta, kappa
+
+
+# ---------------------------------------------------------------------------- builder
+
+
+def build_paths(
+    route: str,
+    waypoints: np.ndarray,
+    lane_width: float = 3.5,
+    R: float = 80.0,
+    approach_length: float = 250.0,
+    exit_length: float = 250.0,
+) -> PathBatch:
+    """Fit the paths ``L1 (+) S2 (+) L3`` of N strategies of one route (eqs. 1-2).
+
+    Args:
+        route: one of ``ROUTES``.
+        waypoints: ``(N, 4)`` array ``[x2, y2, x3, y3]`` [m], canonical frame
+            (``x2, y2`` ignored for ``"right"``). Rounded to 1e-9 m before fitting.
+        lane_width: lane width ``l`` [m]; ``p1 = (l/2, R)``.
+        R: distance of the stop line / turn start ``y = R`` [m].
+        approach_length: length of ``L1`` [m] (``s`` starts at ``-approach_length``).
+        exit_length: length of ``L3`` [m].
+
+    Returns:
+        The batch of paths. Infeasible strategies are flagged, never raised
+        (see the module docstring).
+
+    Raises:
+        ValueError: unknown route, waypoints not ``(N, 4)``, non-finite
+            waypoints (the offending rows are named), or bad scalar arguments.
+    """
+    _check_route(route)
+    wp = np.asarray(waypoints, dtype=float)
+    if wp.ndim != 2 or wp.shape[1] != 4:
+        raise ValueError(f"waypoints: expected shape (N, 4) = [x2, y2, x3, y3], got {wp.shape}")
+    bad = ~np.isfinite(wp).all(axis=1)
+    if bad.any():
+        rows = np.flatnonzero(bad)
+        raise ValueError(
+            f"waypoints: non-finite values in row(s) {rows[:10].tolist()}"
+            + (" ..." if rows.size > 10 else "")
+            + f" (first: {wp[rows[0]].tolist()})"
+        )
+    for name, val in (
+        ("lane_width", lane_width),
+        ("approach_length", approach_length),
+        ("exit_length", exit_length),
+    ):
+        if not (math.isfinite(val) and val > 0.0):
+            raise ValueError(f"{name} must be finite and > 0, got {val}")
+    if not math.isfinite(R):
+        raise ValueError(f"R must be finite, got {R}")
+
+    n = wp.shape[0]
+    n_arcs = _N_ARCS[route]
+    th1, th2, th3 = _HEADINGS[route]
+    lane_width = float(lane_width)
+    R = float(R)
+    x1, y1 = lane_width / 2.0, R
+    wp = np.round(wp, _ROUND_DIGITS)
+
+    # -- raw library fits (cached per rounded waypoint tuple) --------------------------
+    key_cols = wp[:, 2:] if route == "right" else wp
+    status = np.empty(n, dtype=np.int64)
+    raw = np.empty((n, n_arcs * 6))
+    for i, row in enumerate(key_cols.tolist()):
+        st, params = _fit_curve(route, lane_width, R, tuple(row))
+        status[i] = st
+        raw[i] = params
+    arcs = raw.reshape(n, n_arcs, 6)
+    ax0, ay0, ath, ak0, adk, alen = (arcs[..., j] for j in range(6))
+
+    # -- validation (vectorized) ---------------------------------------------------
+    with np.errstate(all="ignore"):
+        finite = np.isfinite(arcs).all(axis=(1, 2)) & (alen >= 0.0).all(axis=1)
+        ex, ey, eth, ek = _arc_end(ax0, ay0, ath, ak0, adk, alen)
+        # Targets: every arc's end must meet the next arc's start, the last arc p3.
+        tx = np.concatenate([ax0[:, 1:], wp[:, 2:3]], axis=1)
+        ty = np.concatenate([ay0[:, 1:], wp[:, 3:4]], axis=1)
+        tth = np.concatenate([ath[:, 1:], np.full((n, 1), th3)], axis=1)
+        tk = np.concatenate([ak0[:, 1:], np.zeros((n, 1))], axis=1)
+        err = np.maximum.reduce(
+            [np.abs(ex - tx), np.abs(ey - ty), np.abs(eth - tth), np.abs(ek - tk)]
+        ).max(axis=1)
+        # Starts at p1 and (two-G2 routes) at p2 with the fixed heading and kappa2.
+        start_err = np.maximum.reduce(
+            [
+                np.abs(ax0[:, 0] - x1),
+                np.abs(ay0[:, 0] - y1),
+                np.abs(ath[:, 0] - th1),
+                np.abs(ak0[:, 0]),
+            ]
+        )
+        if route == "right":
+            poly = np.hypot(wp[:, 2] - x1, wp[:, 3] - y1)
+        else:
+            p1 = np.array([x1, y1])
+            k2 = menger_curvature(p1, wp[:, 0:2], wp[:, 2:4])
+            start_err = np.maximum.reduce(
+                [
+                    start_err,
+                    np.abs(ax0[:, 3] - wp[:, 0]),
+                    np.abs(ay0[:, 3] - wp[:, 1]),
+                    np.abs(ath[:, 3] - th2),
+                    np.abs(ak0[:, 3] - k2),
+                ]
+            )
+            poly = np.hypot(wp[:, 0] - x1, wp[:, 1] - y1) + np.hypot(
+                wp[:, 2] - wp[:, 0], wp[:, 3] - wp[:, 1]
+            )
+        turning = _abs_turning(ak0, adk, alen).sum(axis=1)
+        s2_len = alen.sum(axis=1)
+        kmax = np.maximum(np.abs(ak0), np.abs(ak0 + adk * alen)).max(axis=1)
+        feasible = (
+            (status >= 0)
+            & finite
+            & (err <= JUNCTION_TOL)
+            & (start_err <= JUNCTION_TOL)
+            & (turning <= abs(th3 - th1) + math.pi)
+            & (s2_len <= MAX_LENGTH_RATIO * poly)
+        )
+    feasible &= np.isfinite(kmax)  # implied by `finite`; explicit for readers
+    max_abs_kappa = np.where(
+        feasible,
+        kmax,
+        np.where(np.isfinite(kmax), np.minimum(kmax, KAPPA_SENTINEL), KAPPA_SENTINEL),
+    )
+
+    # -- fallback geometry for infeasible rows: straight north through p1 ---------------
+    bad = ~feasible
+    if bad.any():
+        fall_len = np.where(poly > 0.0, poly, 1.0)[bad, None] / n_arcs
+        alen = alen.copy()
+        alen[bad] = fall_len
+        starts = fall_len * np.arange(n_arcs)
+        ax0, ay0, ath, ak0, adk = (a.copy() for a in (ax0, ay0, ath, ak0, adk))
+        ax0[bad] = x1
+        ay0[bad] = y1 + starts
+        ath[bad] = _HALF_PI
+        ak0[bad] = 0.0
+        adk[bad] = 0.0
+
+    # -- assemble L1, arcs, L3 ---------------------------------------------------------
+    curve_end = alen.sum(axis=1)
+    arc_start = np.concatenate([np.zeros((n, 1)), np.cumsum(alen, axis=1)[:, :-1]], axis=1)
+    seg_start = np.concatenate(
+        [np.full((n, 1), -float(approach_length)), arc_start, curve_end[:, None]], axis=1
+    )
+    ones = np.ones((n, 1))
+    x3 = np.where(feasible, wp[:, 2], x1)[:, None]
+    y3 = np.where(feasible, wp[:, 3], y1 + curve_end)[:, None]
+    th3c = np.where(feasible, th3, _HALF_PI)[:, None]
+    return PathBatch(
+        seg_start=seg_start,
+        x0=np.concatenate([x1 * ones, ax0, x3], axis=1),
+        y0=np.concatenate([(y1 - approach_length) * ones, ay0, y3], axis=1),
+        theta0=np.concatenate([th1 * ones, ath, th3c], axis=1),
+        kappa0=np.concatenate([0.0 * ones, ak0, 0.0 * ones], axis=1),
+        dk=np.concatenate([0.0 * ones, adk, 0.0 * ones], axis=1),
+        length=np.concatenate([approach_length * ones, alen, exit_length * ones], axis=1),
+        feasible=feasible,
+        max_abs_kappa=max_abs_kappa,
+        curve_end=curve_end,
+        s_end=curve_end + float(exit_length),
+    )

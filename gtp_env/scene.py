@@ -1,0 +1,104 @@
+"""The scene: both vehicles' states at one instant, and payoff evaluation from it.
+
+A :class:`Scene` is what model-based agents (the GTP-UDrive solver) receive
+from the environment (``env.state()``, ``info[agent]["state"]``): the scenario
+and, per vehicle, its arc length along its path (0 at p1, negative before),
+its speed and, once it has entered its curve, the waypoints it is committed to.
+:func:`evaluate` rolls out batches of strategies from the scene and returns
+:func:`gtp_env.payoff.payoff_matrix` of them.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from gtp_env.config import AGENTS, ScenarioConfig
+from gtp_env.payoff import Payoffs, payoff_matrix
+from gtp_env.rollout import Trajectory, rollout_strategies
+from gtp_env.strategy import agent_bounds, check_strategies, nominal_strategy
+
+
+@dataclass(frozen=True)
+class VehicleState:
+    """One vehicle's state along its path."""
+
+    s: float
+    """Arc length of the centre along the path, 0 at p1 (the stop line), negative before [m]."""
+    v: float
+    """Speed [m/s]."""
+    waypoints: tuple[float, float, float, float] | None = None
+    """(x2, y2, x3, y3) the vehicle is committed to once in its curve, else None [m]."""
+
+
+@dataclass(frozen=True)
+class Scene:
+    """Both vehicles' states at ``time`` seconds into the episode."""
+
+    config: ScenarioConfig
+    ego: VehicleState
+    opponent: VehicleState
+    time: float = 0.0
+
+    def vehicle(self, agent: str) -> VehicleState:
+        if agent not in AGENTS:
+            raise ValueError(f"unknown agent {agent!r}; expected one of {AGENTS}")
+        return self.ego if agent == "ego" else self.opponent
+
+    def with_vehicle(self, agent: str, state: VehicleState) -> Scene:
+        return replace(self, **{agent: state})
+
+    def nominal(self, agent: str) -> np.ndarray:
+        """The agent's nominal strategy from this scene (cruise at its current speed), (6,)."""
+        st = self.vehicle(agent)
+        s = nominal_strategy(self.config, agent, st.v)
+        if st.waypoints is not None:
+            s[:4] = st.waypoints
+        return s
+
+
+def initial_scene(cfg: ScenarioConfig, rng: np.random.Generator | int | None = None) -> Scene:
+    """Initial scene: distances and speeds fixed or sampled from the scenario's ranges."""
+    rng = rng if isinstance(rng, np.random.Generator) else np.random.default_rng(rng)
+    states = {}
+    for agent in AGENTS:
+        p = cfg.player(agent)
+        states[agent] = VehicleState(s=-p.distance.sample(rng), v=p.speed.sample(rng))
+    return Scene(config=cfg, **states)
+
+
+def committed(scene: Scene, agent: str, strategies: np.ndarray) -> np.ndarray:
+    """Validated strategies (N, 6) with the waypoints replaced by the committed ones, if any."""
+    low, high = agent_bounds(scene.config, agent)
+    s = check_strategies(strategies, low, high, name=f"{agent} strategies")
+    wp = scene.vehicle(agent).waypoints
+    if wp is not None:
+        s = s.copy()
+        s[:, :4] = wp
+    return s
+
+
+def rollout_agent(
+    scene: Scene, agent: str, strategies: np.ndarray, n_steps: int | None = None
+) -> Trajectory:
+    """Roll ``agent``'s strategies (N, 6) out from the scene."""
+    st = scene.vehicle(agent)
+    s = committed(scene, agent, strategies)
+    return rollout_strategies(scene.config, agent, s, st.s, st.v, n_steps=n_steps, check=False)
+
+
+def evaluate(
+    scene: Scene,
+    ego_strategies: np.ndarray,
+    opponent_strategies: np.ndarray,
+    n_steps: int | None = None,
+) -> tuple[Payoffs, Trajectory, Trajectory]:
+    """Payoffs of N ego strategies against M opponent strategies played from ``scene``.
+
+    Returns:
+        ``(payoffs, ego_trajectories, opponent_trajectories)``; payoff arrays are (N, M).
+    """
+    ego = rollout_agent(scene, "ego", ego_strategies, n_steps)
+    opp = rollout_agent(scene, "opponent", opponent_strategies, n_steps)
+    return payoff_matrix(ego, opp, scene.config), ego, opp

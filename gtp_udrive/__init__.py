@@ -1,0 +1,1 @@
+"""Command-line interface of the gtp-udrive distribution (``gtp-udrive ...``)."""

@@ -1,0 +1,3 @@
+from gtp_udrive.cli import main
+
+raise SystemExit(main())

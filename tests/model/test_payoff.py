@@ -1,0 +1,221 @@
+"""Payoffs (eqs. 6-16): hand-computed terms, batch vs loop vs brute force, the nominal collision."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from gtp_env.config import load_scenario
+from gtp_env.geometry import box_corners, ellipse_value, gap_to_collision
+from gtp_env.payoff import payoff_matrix
+from gtp_env.rollout import Trajectory
+from gtp_env.scene import evaluate, initial_scene
+from gtp_env.strategy import action_to_strategy, agent_bounds
+
+CFG = load_scenario("default")
+VEH = CFG.ego.vehicle
+T = CFG.time.n_steps + 1
+t_grid = CFG.time.grid
+
+
+def make_traj(x, y, theta, v, *, xc=None, yc=None, thetac=None, route="left",
+              approach="south", max_abs_kappa=0.0, feasible=True) -> Trajectory:  # fmt: skip
+    """A one-row trajectory held at constant values over the grid (world = canonical by default)."""
+
+    def row(val):
+        return np.broadcast_to(np.asarray(val, dtype=float), (1, T)).copy()
+
+    x, y, theta, v = row(x), row(y), row(theta), row(v)
+    return Trajectory(
+        t=t_grid, s=np.zeros((1, T)), v=v, a=np.zeros((1, T)), x=x, y=y, theta=theta,
+        xc=x if xc is None else row(xc), yc=y if yc is None else row(yc),
+        thetac=theta if thetac is None else row(thetac), kappa=np.zeros((1, T)),
+        feasible=np.array([feasible]), max_abs_kappa=np.array([max_abs_kappa]),
+        stop_skipped=np.array([False]), route=route, approach=approach, vehicle=VEH,
+    )  # fmt: skip
+
+
+# Canonical poses well on the approach lane centre (no lane or off-road violation).
+LANE_X, LANE_Y = CFG.road.lane_width / 2, 40.0
+
+
+def test_hand_computed_efficiency_and_safety():
+    # ego held on its lane at 5 m/s, opponent 7 m ahead on the same heading
+    ego = make_traj(LANE_X, LANE_Y, math.pi / 2, 5.0)
+    opp = make_traj(LANE_X, LANE_Y + 7.0, math.pi / 2, 0.0, xc=-LANE_X, yc=LANE_Y,
+                    thetac=math.pi / 2)  # fmt: skip
+    pay = payoff_matrix(ego, opp, CFG)
+    gtc = 7.0 - VEH.length
+    assert pay.min_gtc[0, 0] == pytest.approx(gtc)
+    assert not pay.collision[0, 0]
+    assert pay.ego.I_safe[0, 0] == pytest.approx(math.exp(-gtc / CFG.safety.g_crit))
+    assert pay.ego.I_eff[0, 0] == pytest.approx((13.0 - 5.0) / 13.0)
+    assert pay.opponent.I_eff[0, 0] == pytest.approx(1.0)
+    # ego's ellipse: D = L/2 + TTC v = 1.95 + 10, d = 0.95 + 0.2; nearest opponent vertices
+    D, d = VEH.length / 2 + 2.0 * 5.0, VEH.width / 2 + 0.2
+    along, lat = 7.0 - VEH.length / 2, VEH.width / 2
+    zone = 1 - (along**2 / D**2 + lat**2 / d**2)
+    assert zone > 0
+    assert pay.ego.safety_zone[0, 0] == pytest.approx(zone)
+    # the opponent stands still: its ellipse (D = 1.95) does not reach the ego
+    assert pay.opponent.safety_zone[0, 0] == 0.0
+    # eq. 13, 15, 16
+    assert pay.ego.penalty[0, 0] == pytest.approx(1e3 * zone)
+    f = 0.5 * pay.ego.I_safe[0, 0] + 0.5 * pay.ego.I_eff[0, 0]
+    assert pay.ego.Q[0, 0] == pytest.approx(f + 1e3 * zone)
+    assert pay.opponent.Q[0, 0] == pytest.approx(0.5 * pay.ego.I_safe[0, 0] + 0.5)
+
+
+def test_hand_computed_collision():
+    ego = make_traj(LANE_X, LANE_Y, math.pi / 2, 0.0)
+    opp = make_traj(LANE_X + 1.0, LANE_Y + 1.0, 0.3, 0.0, xc=-LANE_X, yc=LANE_Y,
+                    thetac=math.pi / 2)  # fmt: skip
+    pay = payoff_matrix(ego, opp, CFG)
+    assert pay.collision[0, 0] and pay.min_gtc[0, 0] == 0.0
+    assert pay.t_min_gtc[0, 0] == 0.0
+    assert pay.ego.I_safe[0, 0] == 1.0
+
+
+def test_hand_computed_lane_boundary():
+    far = make_traj(60.0, -200.0, 0.0, 0.0, xc=-LANE_X, yc=LANE_Y, thetac=math.pi / 2)
+    ego = make_traj(LANE_X + 0.7, LANE_Y, math.pi / 2, 0.0)
+    pay = payoff_matrix(ego, far, CFG)
+    # closest point on the edge x = l is 1.05 m to the side; d = 1.15 m (eq. 12)
+    assert pay.ego.lane_boundary[0, 0] == pytest.approx(1 - (1.05 / 1.15) ** 2)
+    assert pay.ego.C[0, 0] == pytest.approx(1 - (1.05 / 1.15) ** 2)
+
+
+def test_hand_computed_off_road_and_curvature():
+    far = make_traj(60.0, -200.0, 0.0, 0.0, xc=-LANE_X, yc=LANE_Y, thetac=math.pi / 2)
+    R = CFG.road.R
+    # inside the box near its south-west corner: one corner 0.45 m west of the road
+    ego = make_traj(-3.0, R + 0.5, math.pi / 2, 0.0, max_abs_kappa=0.36)
+    pay = payoff_matrix(ego, far, CFG)
+    assert pay.ego.off_road[0, 0] == pytest.approx(0.45)
+    assert pay.ego.curvature_excess[0, 0] == pytest.approx(0.36 / 0.3 - 1)
+    assert pay.ego.lane_boundary[0, 0] == 0.0
+    assert pay.ego.C[0, 0] == pytest.approx(0.45)
+
+
+def test_infeasible_path_gets_the_maximal_finite_penalty():
+    far = make_traj(60.0, -200.0, 0.0, 0.0, xc=-LANE_X, yc=LANE_Y, thetac=math.pi / 2)
+    ego = make_traj(LANE_X, LANE_Y, math.pi / 2, 0.0, feasible=False)
+    pay = payoff_matrix(ego, far, CFG)
+    assert pay.ego.infeasible[0, 0]
+    assert pay.ego.penalty[0, 0] == pytest.approx(1e3 * CFG.payoff.infeasible_violation)
+    assert np.isfinite(pay.ego.Q[0, 0])
+
+
+def _random_scene_batches(seed, n, m):
+    rng = np.random.default_rng(seed)
+    scene = initial_scene(CFG, rng)
+    lo_e, hi_e = agent_bounds(CFG, "ego")
+    lo_o, hi_o = agent_bounds(CFG, "opponent")
+    se = action_to_strategy(rng.uniform(-1, 1, (n, 6)), lo_e, hi_e)
+    so = action_to_strategy(rng.uniform(-1, 1, (m, 6)), lo_o, hi_o)
+    se[: n // 2, :4] = scene.nominal("ego")[:4]  # feasible paths in half the rows
+    return scene, se, so
+
+
+NAMES = ("Q", "f", "penalty", "C", "I_safe", "I_eff", "safety_zone", "lane_boundary",
+         "off_road", "curvature_excess", "infeasible")  # fmt: skip
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_batch_equals_per_pair_loop(seed):
+    scene, se, so = _random_scene_batches(seed, 6, 5)
+    pay, ego, opp = evaluate(scene, se, so)
+    for i in range(6):
+        for j in range(5):
+            one = payoff_matrix(ego.take([i]), opp.take([j]), CFG)
+            assert one.min_gtc[0, 0] == pytest.approx(pay.min_gtc[i, j], abs=1e-12)
+            assert one.t_min_gtc[0, 0] == pay.t_min_gtc[i, j]
+            for agent in ("ego", "opponent"):
+                a, b = one.player(agent), pay.player(agent)
+                for k in NAMES:
+                    assert getattr(a, k)[0, 0] == pytest.approx(getattr(b, k)[i, j], abs=1e-12)
+
+
+def test_pruned_pair_terms_equal_brute_force():
+    """The centre-distance pruning must not change min GTC or the safety-zone terms."""
+    rng = np.random.default_rng(7)
+    cfg = load_scenario("default", ego={"distance": [10, 40], "speed": [3, 9]},
+                        opponent={"distance": [15, 50], "speed": [3, 9]})  # fmt: skip
+    interacting = []
+    for _ in range(4):
+        scene = initial_scene(cfg, rng)
+        se = action_to_strategy(rng.uniform(-1, 1, (8, 6)), *agent_bounds(cfg, "ego"))
+        so = action_to_strategy(rng.uniform(-1, 1, (8, 6)), *agent_bounds(cfg, "opponent"))
+        se[:, :4] = scene.nominal("ego")[:4]
+        pay, ego, opp = evaluate(scene, se, so)
+        ce = box_corners(ego.x, ego.y, ego.theta, VEH.length, VEH.width)  # (N, T, 4, 2)
+        co = box_corners(opp.x, opp.y, opp.theta, VEH.length, VEH.width)
+        gtc = gap_to_collision(ce[:, None], co[None, :])  # (N, M, T)
+        np.testing.assert_allclose(pay.min_gtc, gtc.min(axis=2), atol=1e-9)
+        # the reported instant holds the minimum (ties between equal gaps may pick either)
+        k = np.rint(pay.t_min_gtc / CFG.time.dt).astype(int)
+        at_t = np.take_along_axis(gtc, k[:, :, None], axis=2)[:, :, 0]
+        np.testing.assert_allclose(at_t, gtc.min(axis=2), atol=1e-9)
+        De = VEH.length / 2 + 2.0 * ego.v
+        ze = ellipse_value(co[None, :], ego.x[:, None], ego.y[:, None], ego.theta[:, None],
+                           De[:, None], 1.15).max(axis=(2, 3))  # fmt: skip
+        np.testing.assert_allclose(pay.ego.safety_zone, np.maximum(ze, 0), atol=1e-9)
+        Do = VEH.length / 2 + 2.0 * opp.v
+        zo = ellipse_value(ce[:, None], opp.x[None, :], opp.y[None, :], opp.theta[None, :],
+                           Do[None, :], 1.15).max(axis=(2, 3))  # fmt: skip
+        np.testing.assert_allclose(pay.opponent.safety_zone, np.maximum(zo, 0), atol=1e-9)
+        interacting.append(pay.collision.any() or pay.ego.safety_zone.any())
+    assert any(interacting)  # the test saw pairs that do interact
+
+
+def test_nominal_scenario_collides():
+    cfg = load_scenario("nominal")
+    scene = initial_scene(cfg, 0)
+    pay, _, _ = evaluate(scene, scene.nominal("ego"), scene.nominal("opponent"))
+    assert pay.collision[0, 0]
+    assert pay.ego.Q[0, 0] > 100 and pay.opponent.Q[0, 0] > 100
+
+
+def test_mismatched_time_grids_raise():
+    scene = initial_scene(CFG, 0)
+    _, ego, opp = evaluate(scene, scene.nominal("ego"), scene.nominal("opponent"))
+    from gtp_env.scene import rollout_agent
+
+    short = rollout_agent(scene, "opponent", scene.nominal("opponent"), n_steps=10)
+    with pytest.raises(ValueError, match="share one time grid"):
+        payoff_matrix(ego, short, CFG)
+
+
+@pytest.mark.parametrize(
+    ("bad", "message"),
+    [(np.full(6, np.inf), "must be finite"), (np.zeros((2, 3)), "must have shape"),
+     (np.array([0.4, 83.8, -5.0, 85.25, 5.0, -1.0]), "tau = -1 lies outside")],
+)  # fmt: skip
+def test_evaluate_rejects_bad_strategies(bad, message):
+    scene = initial_scene(CFG, 0)
+    with pytest.raises(ValueError, match=message):
+        evaluate(scene, bad, scene.nominal("opponent"))
+
+
+@pytest.mark.parametrize("seed", [0, 5])
+def test_compiled_kernel_equals_numpy_path(seed):
+    scene, se, so = _random_scene_batches(seed, 24, 20)
+    from gtp_env.scene import rollout_agent
+
+    ego, opp = rollout_agent(scene, "ego", se), rollout_agent(scene, "opponent", so)
+    a = payoff_matrix(ego, opp, CFG, kernel="compiled")
+    b = payoff_matrix(ego, opp, CFG, kernel="numpy")
+    np.testing.assert_allclose(a.min_gtc, b.min_gtc, atol=1e-9)
+    for agent in ("ego", "opponent"):
+        np.testing.assert_allclose(a.player(agent).Q, b.player(agent).Q, atol=1e-8)
+        np.testing.assert_allclose(a.player(agent).safety_zone, b.player(agent).safety_zone,
+                                   atol=1e-9)  # fmt: skip
+
+
+def test_unknown_kernel_raises():
+    scene = initial_scene(CFG, 0)
+    _, ego, opp = evaluate(scene, scene.nominal("ego"), scene.nominal("opponent"))
+    with pytest.raises(ValueError, match="kernel must be"):
+        payoff_matrix(ego, opp, CFG, kernel="gpu")
