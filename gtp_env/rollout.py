@@ -144,7 +144,10 @@ def rollout(
     # ---- speed-limit grid along each path: curvature cap, cruise speed, braking (section 5)
     reach = (max(float(v0.max(initial=0.0)), float(v_c.max(initial=0.0))) + a_max * dt) * dt
     width = int(np.ceil(reach / DS)) + 1
-    travel = max(float(v0.max(initial=0.0)), float(v_c.max(initial=0.0))) * n_steps * dt
+    v_top = max(float(v0.max(initial=0.0)), float(v_c.max(initial=0.0)))
+    # the grid reaches past the last step by a braking distance, so that short rollouts
+    # (receding decisions) still see the curve or the stop line they must brake for
+    travel = v_top * n_steps * dt + v_top**2 / (2.0 * b_plan) + 5.0
     n_grid = int(np.ceil(travel / DS)) + width + 2
     s_grid = s0[:, None] + DS * np.arange(n_grid)
     _, kappa_grid = paths.heading_curvature(s_grid)

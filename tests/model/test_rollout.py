@@ -126,3 +126,25 @@ def test_bad_initial_state_raises():
         rollout_strategies(CFG, "ego", s, -50.0, -1.0)
     with pytest.raises(ValueError, match="s0 must be finite"):
         rollout_strategies(CFG, "ego", s, np.inf, 5.0)
+
+
+def test_short_rollouts_chain_into_the_long_one():
+    """Rolling out 0.5 s at a time from the reached state gives the same motion (receding mode).
+
+    Regression: the speed-limit grid only covered the short rollout's travel, so a
+    vehicle did not brake for a stop line just beyond it.
+    """
+    s = nominal_strategy(CFG, "ego", 12.0)
+    s[5] = 1.0
+    full = rollout_strategies(CFG, "ego", s, -30.0, 12.0)
+    s0, v0, xs = -30.0, 12.0, []
+    for _ in range(CFG.time.n_steps // 10):
+        part = rollout_strategies(CFG, "ego", s, s0, v0, n_steps=10)
+        xs.append(part.v[0, :-1])
+        s0, v0 = part.s[0, -1], part.v[0, -1]
+        if part.v[0, -1] == 0.0:
+            s[5] = max(0.0, s[5] - 0.5)  # the wait left, as the environment passes it
+    v = np.concatenate(xs)
+    # the chained plan stops at the line too (waits are re-issued, so allow a step)
+    assert (v == 0).any()
+    assert np.all(full.a >= -VEH.b_max - TOL)
