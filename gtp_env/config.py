@@ -225,7 +225,9 @@ class ScenarioConfig:
     ego: PlayerConfig = field(default_factory=PlayerConfig)
     opponent: PlayerConfig = field(
         default_factory=lambda: PlayerConfig(
-            approach="north", route="straight", distance=Interval(60.0, 130.0),
+            approach="north",
+            route="straight",
+            distance=Interval(60.0, 130.0),
             speed=Interval(8.0, 13.0),
         )
     )
@@ -418,7 +420,9 @@ def _check_consistency(cfg: ScenarioConfig, path: str) -> None:
                 f"safety.v_max = {cfg.safety.v_max} [m/s]"
             )
     if cfg.ego.approach == cfg.opponent.approach:
-        raise ConfigError(f"{path}: ego and opponent cannot share the approach {cfg.ego.approach!r}")
+        raise ConfigError(
+            f"{path}: ego and opponent cannot share the approach {cfg.ego.approach!r}"
+        )
 
 
 # --------------------------------------------------------------------------- #

@@ -1,19 +1,9 @@
-"""Speed plan and rollout of a batch of strategies on the time grid (DESIGN.md section 5).
+"""Rollout of a batch of strategies on the time grid (DESIGN.md section 5).
 
-The paper gives no speed law; ours **[choice]**: along its path each vehicle
-tracks its cruise speed ``v_c`` with acceleration at most ``a_max`` and braking
-at most ``b_max``, and slows ahead of curves so that its lateral acceleration
-``v^2 |kappa|`` stays under ``a_lat_max``. With a wait ``tau > 0`` it stops with
-its front bumper at the stop line, waits ``tau`` seconds, then goes on to
-``v_c``. A stop it can no longer make (too fast, too close, or already past the
-line) is skipped and flagged.
-
-Implementation: the speed limit is built once per vehicle on an arc-length grid
-(``ds`` = 0.1 m): the curvature cap and ``v_c``, made braking-consistent by a
-closed-form backward pass (``v(s)^2 <= v(s')^2 + 2 b (s' - s)``, a reversed
-cumulative minimum), then a forward running minimum over one step's reach so
-that a step never ends above the limit. The time loop then advances all N
-vehicles together, one numpy operation per step.
+Builds each strategy's path (:mod:`gtp_env.paths`), runs the speed plan
+(:mod:`gtp_env.speed_plan`: cruise speed, acceleration and braking limits,
+lateral-acceleration cap, stop and wait at the line) and samples the path at
+the reached arc lengths, in the vehicle's canonical frame and in the world.
 """
 
 from __future__ import annotations
@@ -25,6 +15,7 @@ import numpy as np
 from gtp_env.config import ScenarioConfig, VehicleConfig
 from gtp_env.frames import to_world
 from gtp_env.paths import PathBatch, build_paths
+from gtp_env.speed_plan import speed_plan
 from gtp_env.strategy import agent_bounds, check_strategies
 
 DS = 0.1
@@ -33,8 +24,6 @@ BRAKE_MARGIN = 0.9
 """Share of b_max the speed plan brakes with, keeping headroom for time discretization [-]."""
 STOP_REACH = 1.0
 """A vehicle at rest within this distance behind its stop position counts as stopped at the line [m]."""
-
-_APPROACH, _WAIT, _GO = 0, 1, 2
 
 
 @dataclass(frozen=True)
@@ -87,21 +76,6 @@ def stop_position(vehicle: VehicleConfig) -> float:
     return -0.5 * vehicle.length
 
 
-def _running_min_ahead(v: np.ndarray, width: int) -> np.ndarray:
-    """out[:, i] = min(v[:, i : i + width + 1]) (the window is cut at the grid's end)."""
-    out = v.copy()
-    for k in range(1, width + 1):
-        np.minimum(out[:, :-k], v[:, k:], out=out[:, :-k])
-    return out
-
-
-def _braking_consistent(vlim: np.ndarray, s_grid: np.ndarray, b: float) -> np.ndarray:
-    """Largest profile <= vlim that can brake at ``b``: v_i^2 = min_{j>=i}(v_j^2 + 2b(s_j - s_i))."""
-    w = vlim**2 + 2.0 * b * s_grid
-    w = np.minimum.accumulate(w[:, ::-1], axis=1)[:, ::-1]
-    return np.sqrt(np.maximum(w - 2.0 * b * s_grid, 0.0))
-
-
 def rollout(
     paths: PathBatch,
     s0: np.ndarray | float,
@@ -115,6 +89,7 @@ def rollout(
     lane_width: float,
     R: float,
     route: str = "",
+    compiled: bool = True,
 ) -> Trajectory:
     """Roll N vehicles out along their paths.
 
@@ -129,80 +104,23 @@ def rollout(
         approach: arm the vehicle arrives on (for the world pose).
         lane_width, R: road geometry [m].
         route: route name recorded in the result.
+        compiled: run the compiled speed plan (False: the same code in plain Python).
 
     Returns:
         The :class:`Trajectory`.
     """
     n = len(paths)
-    s0 = np.broadcast_to(np.asarray(s0, dtype=np.float64), (n,)).copy()
-    v0 = np.broadcast_to(np.asarray(v0, dtype=np.float64), (n,)).copy()
+    s0 = np.broadcast_to(np.asarray(s0, dtype=np.float64), (n,))
+    v0 = np.broadcast_to(np.asarray(v0, dtype=np.float64), (n,))
     v_c = np.broadcast_to(np.asarray(v_c, dtype=np.float64), (n,))
     tau = np.broadcast_to(np.asarray(tau, dtype=np.float64), (n,))
-    a_max, b_max = vehicle.a_max, vehicle.b_max
-    b_plan = BRAKE_MARGIN * b_max
-
-    # ---- speed-limit grid along each path: curvature cap, cruise speed, braking (section 5)
-    reach = (max(float(v0.max(initial=0.0)), float(v_c.max(initial=0.0))) + a_max * dt) * dt
-    width = int(np.ceil(reach / DS)) + 1
-    v_top = max(float(v0.max(initial=0.0)), float(v_c.max(initial=0.0)))
-    # the grid reaches past the last step by a braking distance, so that short rollouts
-    # (receding decisions) still see the curve or the stop line they must brake for
-    travel = v_top * n_steps * dt + v_top**2 / (2.0 * b_plan) + 5.0
-    n_grid = int(np.ceil(travel / DS)) + width + 2
-    s_grid = s0[:, None] + DS * np.arange(n_grid)
-    _, kappa_grid = paths.heading_curvature(s_grid)
-    v_curve = np.sqrt(vehicle.a_lat_max / np.maximum(np.abs(kappa_grid), 1e-12))
-    # curvature is linear within a segment: its peaks are on grid points or segment ends,
-    # so put each segment end's cap into the grid cell that holds it
-    k_end = np.maximum(np.abs(paths.kappa0), np.abs(paths.kappa0 + paths.dk * paths.length))
-    cell = np.floor((paths.seg_start + paths.length - s0[:, None]) / DS).astype(np.int64)
-    inside = (cell >= 0) & (cell < n_grid)
-    r, c = np.nonzero(inside)
-    cap = np.sqrt(vehicle.a_lat_max / np.maximum(k_end[r, c], 1e-12))
-    np.minimum.at(v_curve, (r, cell[r, c]), cap)
-    kept = cell[r, c] + 1 < n_grid
-    np.minimum.at(v_curve, (r[kept], cell[r, c][kept] + 1), cap[kept])
-    v_go = _braking_consistent(np.minimum(v_curve, v_c[:, None]), s_grid, b_plan)
-    s_stop = stop_position(vehicle)
-    # the stop target sits `width` cells ahead so that the running minimum lands it on s_stop
-    v_stop = np.sqrt(2.0 * b_plan * np.maximum(s_stop + width * DS - s_grid, 0.0))
-    lim_go = _running_min_ahead(v_go, width)
-    lim_stop = _running_min_ahead(np.minimum(v_go, v_stop), width)
-
-    # ---- which vehicles can still make their stop
-    wants_stop = tau > 0
-    can_stop = (s0 <= s_stop + STOP_REACH) & (v0**2 / (2.0 * b_max) <= s_stop - s0 + STOP_REACH)
-    stop_skipped = wants_stop & ~can_stop
-    phase = np.where(wants_stop & can_stop, _APPROACH, _GO)
-    wait_left = tau.copy()
-
-    # ---- time loop, all vehicles at once
+    s_out, v_out, stop_skipped = speed_plan(
+        paths.seg_start, paths.kappa0, paths.dk, paths.length, s0, v0, v_c, tau,
+        a_max=vehicle.a_max, b_max=vehicle.b_max, b_plan=BRAKE_MARGIN * vehicle.b_max,
+        a_lat=vehicle.a_lat_max, dt=dt, n_steps=n_steps, ds=DS,
+        s_stop=stop_position(vehicle), stop_reach=STOP_REACH, compiled=compiled,
+    )  # fmt: skip
     T = n_steps + 1
-    s_out = np.empty((n, T))
-    v_out = np.empty((n, T))
-    s, v = s0.copy(), v0.copy()
-    rows = np.arange(n)
-    for k in range(T):
-        s_out[:, k], v_out[:, k] = s, v
-        if k == n_steps:
-            break
-        idx = np.minimum(((s - s0) * (1.0 / DS)).astype(np.int64), n_grid - 1)
-        np.maximum(idx, 0, out=idx)
-        lim = np.where(phase == _APPROACH, lim_stop[rows, idx], lim_go[rows, idx])
-        lim[phase == _WAIT] = 0.0
-        v_new = np.maximum(np.minimum(v + a_max * dt, lim), v - b_max * dt)
-        np.maximum(v_new, 0.0, out=v_new)
-        # arrive at the line: at rest near the stop position -> start waiting
-        arrived = (phase == _APPROACH) & (v_new <= 1e-9) & (s >= s_stop - STOP_REACH)
-        v_new[arrived] = 0.0
-        phase[arrived] = _WAIT
-        waiting = phase == _WAIT
-        wait_left[waiting & ~arrived] -= dt
-        done = waiting & (wait_left <= 1e-9)
-        phase[done] = _GO
-        s = s + 0.5 * (v + v_new) * dt
-        v = v_new
-
     a_out = np.zeros((n, T))
     a_out[:, :-1] = np.diff(v_out, axis=1) / dt
     xc, yc, thc, kappa = paths.sample(s_out)

@@ -148,3 +148,20 @@ def test_short_rollouts_chain_into_the_long_one():
     # the chained plan stops at the line too (waits are re-issued, so allow a step)
     assert (v == 0).any()
     assert np.all(full.a >= -VEH.b_max - TOL)
+
+
+def test_compiled_speed_plan_equals_plain_python():
+    """The numba kernel and the same code run as plain Python agree."""
+    from gtp_env.paths import build_paths
+    from gtp_env.rollout import rollout
+
+    rng = np.random.default_rng(11)
+    s = _random_strategies(rng, 6)
+    paths = build_paths("left", s[:, :4], CFG.road.lane_width, CFG.road.R)
+    args = (paths, -35.0, 9.0, s[:, 4], s[:, 5], VEH, CFG.time.dt, 60, "south",
+            CFG.road.lane_width, CFG.road.R)  # fmt: skip
+    a = rollout(*args, compiled=True)
+    b = rollout(*args, compiled=False)
+    np.testing.assert_array_equal(a.s, b.s)
+    np.testing.assert_array_equal(a.v, b.v)
+    np.testing.assert_array_equal(a.stop_skipped, b.stop_skipped)

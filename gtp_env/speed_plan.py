@@ -1,0 +1,167 @@
+"""The speed plan of DESIGN.md section 5 as one compiled loop per vehicle.
+
+**[choice]** (the paper gives no speed law): along its path each vehicle
+tracks its cruise speed ``v_c`` with acceleration at most ``a_max`` and braking
+at most ``b_max``, and slows ahead of curves so that its lateral acceleration
+``v^2 |kappa|`` stays under ``a_lat_max``. With a wait ``tau > 0`` it stops with
+its front bumper at the stop line, waits ``tau`` seconds, then goes on to
+``v_c``. A stop it can no longer make (too fast, too close, or already past
+the line) is skipped and flagged.
+
+Per vehicle: the speed limit on an arc-length grid (step ``ds``) from the
+curvature of its path (linear in ``s`` on each clothoid segment, so its peaks
+are on grid points or segment ends, which are added to the cell that holds
+them), capped by ``v_c``, made braking-consistent by a backward pass
+(``v(s)^2 <= v(s')^2 + 2 b (s' - s)``) and turned into a running minimum over
+one step's reach, so a step never ends above the limit; then the time loop.
+The function is plain Python compiled by numba; without numba it runs as is
+(slowly), and tests compare both.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+try:
+    import numba
+except ImportError:  # pragma: no cover - numba is a declared dependency
+    numba = None
+
+APPROACH, WAIT, GO = 0, 1, 2
+"""Phases of a vehicle with a planned stop."""
+
+
+def _speed_plan(
+    seg_start, kappa0, dk, seg_len, s0, v0, v_c, tau,
+    a_max, b_max, b_plan, a_lat, dt, n_steps, ds, s_stop, stop_reach,
+    s_out, v_out, skipped,
+):  # fmt: skip
+    n, n_seg = seg_start.shape
+    for i in range(n):
+        v_top = max(v0[i], v_c[i])
+        width = int(math.ceil((v_top + a_max * dt) * dt / ds)) + 1
+        travel = v_top * n_steps * dt + v_top * v_top / (2.0 * b_plan) + 5.0
+        n_grid = int(math.ceil(travel / ds)) + width + 2
+
+        # -- curvature cap and cruise speed on the grid
+        lim = np.empty(n_grid)
+        seg = 0
+        for g in range(n_grid):
+            s = s0[i] + g * ds
+            while seg + 1 < n_seg and seg_start[i, seg + 1] <= s:
+                seg += 1
+            sig = min(max(s - seg_start[i, seg], 0.0), seg_len[i, seg])
+            kap = abs(kappa0[i, seg] + dk[i, seg] * sig)
+            lim[g] = min(math.sqrt(a_lat / max(kap, 1e-12)), v_c[i])
+        for k in range(n_seg):
+            k_end = max(abs(kappa0[i, k]), abs(kappa0[i, k] + dk[i, k] * seg_len[i, k]))
+            cap = math.sqrt(a_lat / max(k_end, 1e-12))
+            cell = int(math.floor((seg_start[i, k] + seg_len[i, k] - s0[i]) / ds))
+            for c in (cell, cell + 1):
+                if 0 <= c < n_grid and cap < lim[c]:
+                    lim[c] = cap
+
+        # -- braking-consistent (backward pass), then the stop profile
+        w_min = math.inf
+        for g in range(n_grid - 1, -1, -1):
+            s = s0[i] + g * ds
+            w_min = min(w_min, lim[g] * lim[g] + 2.0 * b_plan * s)
+            lim[g] = math.sqrt(max(w_min - 2.0 * b_plan * s, 0.0))
+        lim_stop = np.empty(n_grid)
+        for g in range(n_grid):
+            s = s0[i] + g * ds
+            # the target sits `width` cells ahead so that the running minimum lands it on s_stop
+            lim_stop[g] = min(lim[g], math.sqrt(2.0 * b_plan * max(s_stop + width * ds - s, 0.0)))
+        # -- running minimum over one step's reach (in place, ascending order is safe)
+        for g in range(n_grid):
+            top = min(n_grid, g + width + 1)
+            m_go, m_st = lim[g], lim_stop[g]
+            for h in range(g + 1, top):
+                m_go = min(m_go, lim[h])
+                m_st = min(m_st, lim_stop[h])
+            lim[g], lim_stop[g] = m_go, m_st
+
+        # -- stop feasibility at t = 0
+        can_stop = s0[i] <= s_stop + stop_reach and (
+            v0[i] * v0[i] / (2.0 * b_max) <= s_stop - s0[i] + stop_reach
+        )
+        phase = GO
+        if tau[i] > 0:
+            if can_stop:
+                phase = APPROACH
+            else:
+                skipped[i] = True
+        wait_left = tau[i]
+
+        # -- time loop
+        s, v = s0[i], v0[i]
+        for k in range(n_steps + 1):
+            s_out[i, k], v_out[i, k] = s, v
+            if k == n_steps:
+                break
+            g = min(max(int((s - s0[i]) * (1.0 / ds)), 0), n_grid - 1)
+            if phase == WAIT:
+                limit = 0.0
+            elif phase == APPROACH:
+                limit = lim_stop[g]
+            else:
+                limit = lim[g]
+            v_new = max(min(v + a_max * dt, limit), v - b_max * dt)
+            v_new = max(v_new, 0.0)
+            arrived = phase == APPROACH and v_new <= 1e-9 and s >= s_stop - stop_reach
+            if arrived:
+                v_new = 0.0
+                phase = WAIT
+            elif phase == WAIT:
+                wait_left -= dt
+            if phase == WAIT and wait_left <= 1e-9:
+                phase = GO
+            s = s + 0.5 * (v + v_new) * dt
+            v = v_new
+
+
+if numba is not None:
+    _compiled = numba.njit(cache=True, nogil=True)(_speed_plan)
+else:  # pragma: no cover
+    _compiled = _speed_plan
+
+
+def speed_plan(
+    seg_start: np.ndarray, kappa0: np.ndarray, dk: np.ndarray, seg_len: np.ndarray,
+    s0: np.ndarray, v0: np.ndarray, v_c: np.ndarray, tau: np.ndarray,
+    *, a_max: float, b_max: float, b_plan: float, a_lat: float, dt: float, n_steps: int,
+    ds: float, s_stop: float, stop_reach: float, compiled: bool = True,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:  # fmt: skip
+    """Arc length [m] and speed [m/s] of N vehicles on the time grid, shape (N, n_steps + 1).
+
+    Args:
+        seg_start, kappa0, dk, seg_len: each path's segments (N, K): start arc length [m],
+            start curvature [1/m], sharpness [1/m^2], length [m].
+        s0, v0: initial arc length [m] and speed [m/s], (N,).
+        v_c, tau: cruise speed [m/s] and wait at the stop line [s], (N,).
+        a_max, b_max: acceleration and braking limits [m/s^2]; b_plan: the braking the
+            plan anticipates with [m/s^2]; a_lat: lateral acceleration cap [m/s^2].
+        dt, n_steps: time step [s] and number of steps.
+        ds: arc-length grid step [m]; s_stop: stop position of the centre [m];
+        stop_reach: distance behind s_stop within which a vehicle at rest counts as stopped [m].
+        compiled: run the numba kernel (False: the same code in plain Python).
+
+    Returns:
+        ``(s, v, stop_skipped)`` with ``stop_skipped`` (N,) bool.
+    """
+    n = s0.shape[0]
+    s_out = np.empty((n, n_steps + 1))
+    v_out = np.empty((n, n_steps + 1))
+    skipped = np.zeros(n, dtype=np.bool_)
+    f = np.ascontiguousarray
+    fn = _compiled if compiled else _speed_plan
+    fn(
+        f(seg_start, dtype=np.float64), f(kappa0, dtype=np.float64), f(dk, dtype=np.float64),
+        f(seg_len, dtype=np.float64), f(s0, dtype=np.float64), f(v0, dtype=np.float64),
+        f(v_c, dtype=np.float64), f(tau, dtype=np.float64), float(a_max), float(b_max),
+        float(b_plan), float(a_lat), float(dt), int(n_steps), float(ds), float(s_stop),
+        float(stop_reach), s_out, v_out, skipped,
+    )  # fmt: skip
+    return s_out, v_out, skipped
