@@ -6,7 +6,10 @@ over (ego, opponent, instant) with two cheap exits per instant:
 
 - GTC, branch and bound: one of each box's two face normals lies within 45
   degrees of the centre line, so ``GTC >= d / sqrt(2) - lb_r``; an instant
-  whose bound is not below the best gap so far cannot hold the minimum;
+  whose bound is not below the best gap so far cannot hold the minimum. The
+  minimum runs over the interaction window (instants when either vehicle
+  occupies the conflict zone); the collision flag over every instant, where
+  boxes can only touch when the centres are closer than both circumradii;
 - ellipses: a vertex can only be inside the ellipse when the centres are closer
   than the semi-major axis plus the other box's circumradius.
 
@@ -29,18 +32,21 @@ AVAILABLE = numba is not None
 
 
 def _pair_kernel(
-    xe, ye, ce, se, De, xo, yo, co, so, Do,
-    le, we, lo, wo, de, do, r_e, r_o, lb_r,
-    min_gtc, arg_gtc, zone_e, zone_o,
+    xe, ye, ce, se, De, ze_in, xo, yo, co, so, Do, zo_in,
+    le, we, lo, wo, de, do, r_e, r_o, lb_r, no_interaction,
+    min_gtc, arg_gtc, zone_e, zone_o, collision,
 ):  # fmt: skip
     n, T = xe.shape
     m = xo.shape[0]
     hle, hwe, hlo, hwo = 0.5 * le, 0.5 * we, 0.5 * lo, 0.5 * wo
     for i in range(n):
         for j in range(m):
-            best = math.inf
+            best = no_interaction
             best_k = 0
-            thr2 = math.inf
+            t = best + lb_r
+            thr2 = 2.0 * t * t
+            hit = False
+            touch2 = (r_e + r_o) * (r_e + r_o)
             ze = 0.0
             zo = 0.0
             for k in range(T):
@@ -54,14 +60,17 @@ def _pair_kernel(
                 # centre offset in the ego frame (a along, b across) and the opponent frame
                 a = cei * dx + sei * dy
                 b = -sei * dx + cei * dy
-                if d2 < thr2:
+                interacting = ze_in[i, k] or zo_in[j, k]
+                if (interacting and d2 < thr2) or (not hit and d2 < touch2):
                     # SAT gaps on the four face normals (eqs. 7-8)
                     g1 = abs(a) - hle - (hlo * ac + hwo * as_)
                     g2 = abs(b) - hwe - (hlo * as_ + hwo * ac)
                     g3 = abs(coj * dx + soj * dy) - hlo - (hle * ac + hwe * as_)
                     g4 = abs(-soj * dx + coj * dy) - hwo - (hle * as_ + hwe * ac)
                     g = max(max(g1, g2), max(max(g3, g4), 0.0))
-                    if g < best:
+                    if g <= 0.0:
+                        hit = True
+                    if interacting and g < best:
                         best = g
                         best_k = k
                         t = best + lb_r
@@ -100,6 +109,7 @@ def _pair_kernel(
             arg_gtc[i, j] = best_k
             zone_e[i, j] = ze
             zone_o[i, j] = zo
+            collision[i, j] = hit
 
 
 if AVAILABLE:
@@ -109,25 +119,29 @@ else:  # pragma: no cover
 
 
 def pair_terms_compiled(
-    xe: np.ndarray, ye: np.ndarray, the: np.ndarray, De: np.ndarray,
-    xo: np.ndarray, yo: np.ndarray, tho: np.ndarray, Do: np.ndarray,
-    le: float, we: float, lo: float, wo: float, de: float, do: float,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:  # fmt: skip
-    """min GTC [m], its first instant index, ego and opponent safety-zone violations, each (N, M).
+    xe: np.ndarray, ye: np.ndarray, the: np.ndarray, De: np.ndarray, in_e: np.ndarray,
+    xo: np.ndarray, yo: np.ndarray, tho: np.ndarray, Do: np.ndarray, in_o: np.ndarray,
+    le: float, we: float, lo: float, wo: float, de: float, do: float, no_interaction: float,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:  # fmt: skip
+    """Pair terms, each (N, M): min GTC over the interaction window [m], its first instant
+    index, ego and opponent safety-zone violations, and the collision flag (GTC = 0 at any
+    instant).
 
     Inputs: world poses (N, T) / (M, T) [m, rad], semi-major axes ``De``, ``Do``
-    per instant [m], body sizes [m], semi-minor axes ``de``, ``do`` [m].
+    per instant [m], ``in_e``, ``in_o`` (N, T) / (M, T) bool: the vehicle occupies the
+    conflict zone, body sizes [m], semi-minor axes ``de``, ``do`` [m], and the gap
+    reported when the window is empty [m].
     """
     n, m = xe.shape[0], xo.shape[0]
     r_e, r_o = 0.5 * math.hypot(le, we), 0.5 * math.hypot(lo, wo)
     lb_r = min(0.5 * max(le, we) + r_o, 0.5 * max(lo, wo) + r_e)
     out = (np.empty((n, m)), np.empty((n, m), dtype=np.int64), np.empty((n, m)),
-           np.empty((n, m)))  # fmt: skip
+           np.empty((n, m)), np.empty((n, m), dtype=np.bool_))  # fmt: skip
     f = np.ascontiguousarray
     _compiled(
-        f(xe), f(ye), f(np.cos(the)), f(np.sin(the)), f(De),
-        f(xo), f(yo), f(np.cos(tho)), f(np.sin(tho)), f(Do),
+        f(xe), f(ye), f(np.cos(the)), f(np.sin(the)), f(De), f(in_e, dtype=np.bool_),
+        f(xo), f(yo), f(np.cos(tho)), f(np.sin(tho)), f(Do), f(in_o, dtype=np.bool_),
         float(le), float(we), float(lo), float(wo), float(de), float(do),
-        float(r_e), float(r_o), float(lb_r), *out,
+        float(r_e), float(r_o), float(lb_r), float(no_interaction), *out,
     )  # fmt: skip
     return out

@@ -4,7 +4,12 @@
 It takes two batches of rolled-out trajectories and returns every term of each
 player's payoff as named (N, M) arrays:
 
-- ``I_safe`` (eq. 9, **[choice]** the *worst* instant: ``exp(-min_t GTC / G_crit)``),
+- ``I_safe`` (eq. 9, **[choice]** the *worst* instant: ``exp(-min_t GTC / G_crit)``,
+  the minimum taken over the interaction window ``[t_min, t_max]`` of eq. 9,
+  **[choice]** the instants when either vehicle occupies the conflict zone:
+  oncoming cars passing each other on their own lanes, 1.6 m apart, do not
+  interact; ``min_gtc`` is ``NO_INTERACTION_GTC`` (100 m) when the window is
+  empty),
 - ``I_eff`` (eq. 6, ``|V_max - mean_t v| / V_max``),
 - ``safety_zone``: the player's own elliptic safety zone (eqs. 10-12) against the
   other vehicle's box vertices, the largest ``1 - lhs(eq. 11)`` over the horizon,
@@ -18,7 +23,8 @@ player's payoff as named (N, M) arrays:
   ``f`` = ``w1 I_safe + w2 I_eff`` (eq. 13), ``Q`` = ``f + penalty`` (eq. 15),
 
 plus the shared ``min_gtc`` [m], ``t_min_gtc`` [s] (first instant of the
-minimum, so the impact time when they collide) and ``collision`` (GTC = 0).
+minimum, so the impact time when they collide; NaN when they never interact)
+and ``collision`` (GTC = 0 at any instant).
 Violations are reported as their positive part (0 = satisfied): the penalty
 only sees that part, and it lets the pair computation skip instants that
 cannot violate.
@@ -39,17 +45,13 @@ from dataclasses import dataclass, fields
 import numpy as np
 
 from gtp_env.config import ScenarioConfig
-from gtp_env.geometry import (
-    box_corners,
-    ellipse_value,
-    gap_to_collision_poses,
-    lane_boundary_value,
-    off_road_distance,
-    safety_zone_axes,
-)
+from gtp_env.geometry import box_corners, ellipse_value, gap_to_collision_poses, safety_zone_axes
+from gtp_env.own_terms_kernel import own_terms
 from gtp_env.pair_kernel import AVAILABLE, pair_terms_compiled
 from gtp_env.rollout import Trajectory
 
+NO_INTERACTION_GTC = 100.0
+"""Gap reported when the vehicles never occupy the conflict zone in the horizon [m]."""
 PAIR_CHUNK_ELEMENTS = 1 << 21
 """Pose pairs processed per chunk of ego rows (bounds the memory of the pair pass)."""
 
@@ -86,9 +88,9 @@ class Payoffs:
     ego: PlayerPayoff
     opponent: PlayerPayoff
     min_gtc: np.ndarray
-    """Smallest gap to collision over the horizon [m], (N, M)."""
+    """Smallest gap to collision over the interaction window [m], (N, M)."""
     t_min_gtc: np.ndarray
-    """First instant the smallest gap is reached [s], (N, M)."""
+    """First instant the smallest gap is reached [s] (NaN without interaction), (N, M)."""
     collision: np.ndarray
     """True where the boxes touch or overlap at some instant (GTC = 0), (N, M)."""
 
@@ -118,25 +120,46 @@ def efficiency(traj: Trajectory, v_max: float) -> np.ndarray:
     return np.abs(v_max - traj.v.mean(axis=1)) / v_max
 
 
+def _own(traj: Trajectory, cfg: ScenarioConfig) -> dict[str, np.ndarray]:
+    """Own-trajectory terms, computed once per trajectory and configuration (cached)."""
+    key = (cfg.road, cfg.safety, cfg.payoff)
+    hit = traj.cache.get(key)
+    if hit is None:
+        veh, road, safety = traj.vehicle, cfg.road, cfg.safety
+        D, d = safety_zone_axes(veh.length, veh.width, traj.v, safety.ttc, safety.d_safe)
+        lane, off, in_zone = own_terms(
+            traj.xc, traj.yc, traj.thetac, D, float(d), veh.length, veh.width,
+            road.lane_width, road.R, traj.route,
+        )  # fmt: skip
+        hit = {
+            "lane_boundary": np.maximum(lane, 0.0),
+            "off_road": off / cfg.payoff.off_road_scale,
+            "curvature_excess": np.maximum(traj.max_abs_kappa / veh.kappa_max - 1.0, 0.0),
+            "infeasible": ~traj.feasible,
+            "in_zone": in_zone,
+        }
+        traj.cache[key] = hit
+    return hit
+
+
 def own_violations(traj: Trajectory, cfg: ScenarioConfig) -> dict[str, np.ndarray]:
     """Constraint terms that depend on one trajectory only, each of shape (N,).
 
-    Lane boundaries (eq. 11 with the closest edge points), off-road distance in
-    the box, curvature excess and infeasibility.
+    ``lane_boundary`` (eq. 11 with the closest points of the lane edges, positive
+    part), ``off_road`` (largest distance of a corner to the drivable area /
+    ``payoff.off_road_scale``), ``curvature_excess`` and ``infeasible``.
     """
-    veh, road, safety = traj.vehicle, cfg.road, cfg.safety
-    D, d = safety_zone_axes(veh.length, veh.width, traj.v, safety.ttc, safety.d_safe)
-    lane = lane_boundary_value(
-        traj.xc, traj.yc, traj.thetac, D, d, traj.route, road.lane_width, road.R
-    )
-    lane = np.maximum(lane.max(axis=1), 0.0)
-    corners = box_corners(traj.xc, traj.yc, traj.thetac, veh.length, veh.width)
-    off = off_road_distance(corners, road.lane_width, road.R).max(axis=1)
-    off = off / cfg.payoff.off_road_scale
-    curv = np.maximum(traj.max_abs_kappa / veh.kappa_max - 1.0, 0.0)
-    infeasible = ~traj.feasible
-    return {"lane_boundary": lane, "off_road": off, "curvature_excess": curv,
-            "infeasible": infeasible}  # fmt: skip
+    own = _own(traj, cfg)
+    return {k: own[k] for k in ("lane_boundary", "off_road", "curvature_excess", "infeasible")}
+
+
+def in_conflict_zone(traj: Trajectory, cfg: ScenarioConfig) -> np.ndarray:
+    """(N, T) bool: a corner of the vehicle's box lies in the conflict zone (the box).
+
+    The box is a square centred on the intersection, so the canonical-frame test holds
+    in the world frame too.
+    """
+    return _own(traj, cfg)["in_zone"]
 
 
 # --------------------------------------------------------------------------- #
@@ -146,8 +169,9 @@ def own_violations(traj: Trajectory, cfg: ScenarioConfig) -> dict[str, np.ndarra
 
 def _pair_terms(
     ego: Trajectory, opp: Trajectory, cfg: ScenarioConfig, kernel: str | None = None
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """min GTC, its first instant index, and both safety-zone violations, each (N, M).
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """min GTC over the interaction window, its first instant index, both safety-zone
+    violations and the collision flag, each (N, M).
 
     ``kernel``: ``"compiled"`` (numba, the default when available) or ``"numpy"``;
     the environment variable ``GTP_UDRIVE_KERNEL`` sets the default.
@@ -155,42 +179,47 @@ def _pair_terms(
     kernel = kernel or os.environ.get("GTP_UDRIVE_KERNEL") or ("compiled" if AVAILABLE else "numpy")
     if kernel not in ("compiled", "numpy"):
         raise ValueError(f"kernel must be 'compiled' or 'numpy', got {kernel!r}")
+    ve, vo, safety = ego.vehicle, opp.vehicle, cfg.safety
+    De, de = safety_zone_axes(ve.length, ve.width, ego.v, safety.ttc, safety.d_safe)
+    Do, do = safety_zone_axes(vo.length, vo.width, opp.v, safety.ttc, safety.d_safe)
+    in_e, in_o = in_conflict_zone(ego, cfg), in_conflict_zone(opp, cfg)
     if kernel == "compiled":
-        ve, vo, safety = ego.vehicle, opp.vehicle, cfg.safety
-        De, de = safety_zone_axes(ve.length, ve.width, ego.v, safety.ttc, safety.d_safe)
-        Do, do = safety_zone_axes(vo.length, vo.width, opp.v, safety.ttc, safety.d_safe)
         return pair_terms_compiled(
-            ego.x, ego.y, ego.theta, De, opp.x, opp.y, opp.theta, Do,
-            ve.length, ve.width, vo.length, vo.width, float(de), float(do),
+            ego.x, ego.y, ego.theta, De, in_e, opp.x, opp.y, opp.theta, Do, in_o,
+            ve.length, ve.width, vo.length, vo.width, float(de), float(do), NO_INTERACTION_GTC,
         )  # fmt: skip
-    return _pair_terms_numpy(ego, opp, cfg)
+    return _pair_terms_numpy(ego, opp, De, float(de), in_e, Do, float(do), in_o)
 
 
 def _pair_terms_numpy(
-    ego: Trajectory, opp: Trajectory, cfg: ScenarioConfig
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Numpy path of :func:`_pair_terms` (reference for the compiled kernel)."""
+    ego: Trajectory, opp: Trajectory, De: np.ndarray, de: float, in_e: np.ndarray,
+    Do: np.ndarray, do: float, in_o: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:  # fmt: skip
+    """Numpy path of :func:`_pair_terms` (the reference the compiled kernel is tested on)."""
     n, m, T = len(ego), len(opp), ego.t.shape[0]
     ve, vo = ego.vehicle, opp.vehicle
-    safety = cfg.safety
     r_e = 0.5 * np.hypot(ve.length, ve.width)  # circumradius [m]
     r_o = 0.5 * np.hypot(vo.length, vo.width)
     w_half = 0.5 * (ve.width + vo.width)  # inscribed radii sum [m]
     lb_r = min(0.5 * max(ve.length, ve.width) + r_o, 0.5 * max(vo.length, vo.width) + r_e)
-    De, de = safety_zone_axes(ve.length, ve.width, ego.v, safety.ttc, safety.d_safe)
-    Do, do = safety_zone_axes(vo.length, vo.width, opp.v, safety.ttc, safety.d_safe)
     ce, se = np.cos(ego.theta), np.sin(ego.theta)
     co, so = np.cos(opp.theta), np.sin(opp.theta)
     corners_e = box_corners(ego.x, ego.y, ego.theta, ve.length, ve.width)  # (N, T, 4, 2)
     corners_o = box_corners(opp.x, opp.y, opp.theta, vo.length, vo.width)  # (M, T, 4, 2)
+    reach_e2 = (De + r_o) ** 2  # ellipse reach (semi-major + circumradius)^2, (N, T)
+    reach_o2 = (Do + r_e) ** 2  # (M, T)
 
     min_gtc = np.empty((n, m))
     arg_gtc = np.empty((n, m), dtype=np.int64)
     zone_e = np.zeros((n, m))
     zone_o = np.zeros((n, m))
-    # ellipse reach (semi-major + other's circumradius), squared, per instant
-    reach_e2 = (De + r_o) ** 2  # (N, T)
-    reach_o2 = (Do + r_e) ** 2  # (M, T)
+    collision = np.zeros((n, m), dtype=bool)
+
+    def gtc_at(i, j, k):
+        return gap_to_collision_poses(
+            ego.x[i, k], ego.y[i, k], ce[i, k], se[i, k], ve.length, ve.width,
+            opp.x[j, k], opp.y[j, k], co[j, k], so[j, k], vo.length, vo.width,
+        )  # fmt: skip
 
     rows = max(1, PAIR_CHUNK_ELEMENTS // max(1, m * T))
     for lo in range(0, n, rows):
@@ -200,23 +229,27 @@ def _pair_terms_numpy(
         dy = ego.y[sl, None, :] - opp.y[None, :, :]
         d2 = dx * dx
         d2 += dy * dy
+        window = in_e[sl, None, :] | in_o[None, :, :]
 
-        # -- GTC (eqs. 7-8), exact only at the instants that can hold the minimum:
-        # GTC <= box distance <= d - w_half (inscribed circles), and, as one of each box's
-        # two face normals is within 45 degrees of the centre line, GTC >= d / sqrt(2) - lb_r
-        d_min = np.sqrt(d2.min(axis=2))  # (n_c, M)
-        cut = np.sqrt(2.0) * (np.maximum(d_min - w_half, 0.0) + lb_r)
-        cand = d2 <= (cut * cut)[:, :, None]
-        i, j, k = np.nonzero(cand)
-        gi = i + lo
+        # -- GTC (eqs. 7-8) over the interaction window, exact only at the instants that can
+        # hold the minimum: GTC <= box distance <= d - w_half (inscribed circles), and, as one
+        # of each box's two face normals is within 45 degrees of the centre line,
+        # GTC >= d / sqrt(2) - lb_r
+        d_win = np.where(window, d2, np.inf).min(axis=2)  # (n_c, M)
+        cut = np.sqrt(2.0) * (np.maximum(np.sqrt(d_win) - w_half, 0.0) + lb_r)
+        i, j, k = np.nonzero(window & (d2 <= (cut * cut)[:, :, None]))
         gtc = np.full(d2.shape, np.inf)
-        gtc[i, j, k] = gap_to_collision_poses(
-            ego.x[gi, k], ego.y[gi, k], ce[gi, k], se[gi, k], ve.length, ve.width,
-            opp.x[j, k], opp.y[j, k], co[j, k], so[j, k], vo.length, vo.width,
-        )  # fmt: skip
+        gtc[i, j, k] = gtc_at(i + lo, j, k)
         arg = gtc.argmin(axis=2)
-        arg_gtc[sl] = arg
-        min_gtc[sl] = np.take_along_axis(gtc, arg[:, :, None], axis=2)[:, :, 0]
+        best = np.take_along_axis(gtc, arg[:, :, None], axis=2)[:, :, 0]
+        empty = ~np.isfinite(best)
+        best[empty], arg[empty] = NO_INTERACTION_GTC, 0
+        min_gtc[sl], arg_gtc[sl] = best, arg
+        # -- collision at any instant: boxes can only touch within both circumradii
+        i, j, k = np.nonzero(d2 < (r_e + r_o) ** 2)
+        hit = np.zeros(d2.shape, dtype=bool)
+        hit[i, j, k] = gtc_at(i + lo, j, k) <= 0.0
+        collision[sl] = hit.any(axis=2)
 
         # -- ego's safety zone against the opponent's vertices (eqs. 10-12)
         i, j, k = np.nonzero(d2 <= reach_e2[sl, None, :])
@@ -238,7 +271,7 @@ def _pair_terms_numpy(
             buf = np.zeros(d2.shape)
             buf[i, j, k] = val
             zone_o[sl] = np.maximum(buf.max(axis=2), 0.0)
-    return min_gtc, arg_gtc, zone_e, zone_o
+    return min_gtc, arg_gtc, zone_e, zone_o, collision
 
 
 # --------------------------------------------------------------------------- #
@@ -295,8 +328,8 @@ def payoff_matrix(
             f"ego and opponent trajectories must share one time grid, got {ego.t.shape[0]} and "
             f"{opp.t.shape[0]} instants"
         )
-    min_gtc, arg, zone_e, zone_o = _pair_terms(ego, opp, cfg, kernel)
-    i_safe = np.exp(-min_gtc / cfg.safety.g_crit)  # eq. 9, worst instant
+    min_gtc, arg, zone_e, zone_o, collision = _pair_terms(ego, opp, cfg, kernel)
+    i_safe = np.exp(-min_gtc / cfg.safety.g_crit)  # eq. 9, worst instant of the interaction
     v_max = cfg.safety.v_max
     ego_pay = _player_payoff(
         own_violations(ego, cfg), efficiency(ego, v_max), i_safe, zone_e, cfg, axis=0
@@ -305,6 +338,7 @@ def payoff_matrix(
         own_violations(opp, cfg), efficiency(opp, v_max), i_safe, zone_o, cfg, axis=1
     )
     return Payoffs(
-        ego=ego_pay, opponent=opp_pay, min_gtc=min_gtc, t_min_gtc=ego.t[arg],
-        collision=min_gtc <= 0.0,
+        ego=ego_pay, opponent=opp_pay, min_gtc=min_gtc,
+        t_min_gtc=np.where(min_gtc < NO_INTERACTION_GTC, ego.t[arg], np.nan),
+        collision=collision,
     )  # fmt: skip

@@ -8,7 +8,7 @@ the reached arc lengths, in the vehicle's canonical frame and in the world.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -56,6 +56,8 @@ class Trajectory:
     route: str
     approach: str
     vehicle: VehicleConfig
+    cache: dict = field(default_factory=dict, compare=False, repr=False)
+    """Derived per-trajectory terms, filled by :mod:`gtp_env.payoff` (not part of the value)."""
 
     def __len__(self) -> int:
         return self.s.shape[0]

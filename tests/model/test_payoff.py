@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from gtp_env.config import load_scenario
-from gtp_env.geometry import box_corners, ellipse_value, gap_to_collision
+from gtp_env.geometry import box_corners, corners_in_box, ellipse_value, gap_to_collision
 from gtp_env.payoff import payoff_matrix
 from gtp_env.rollout import Trajectory
 from gtp_env.scene import evaluate, initial_scene
@@ -37,14 +37,14 @@ def make_traj(x, y, theta, v, *, xc=None, yc=None, thetac=None, route="left",
     )  # fmt: skip
 
 
-# Canonical poses well on the approach lane centre (no lane or off-road violation).
-LANE_X, LANE_Y = CFG.road.lane_width / 2, 40.0
+# Lane centre of the approach; LANE_Y on the approach, BOX_Y inside the conflict zone.
+LANE_X, LANE_Y, BOX_Y = CFG.road.lane_width / 2, 40.0, CFG.road.R + 1.0
 
 
 def test_hand_computed_efficiency_and_safety():
-    # ego held on its lane at 5 m/s, opponent 7 m ahead on the same heading
-    ego = make_traj(LANE_X, LANE_Y, math.pi / 2, 5.0)
-    opp = make_traj(LANE_X, LANE_Y + 7.0, math.pi / 2, 0.0, xc=-LANE_X, yc=LANE_Y,
+    # ego held in the conflict zone at 5 m/s, opponent 7 m ahead on the same heading
+    ego = make_traj(LANE_X, BOX_Y, math.pi / 2, 5.0)
+    opp = make_traj(LANE_X, BOX_Y + 7.0, math.pi / 2, 0.0, xc=-LANE_X, yc=LANE_Y,
                     thetac=math.pi / 2)  # fmt: skip
     pay = payoff_matrix(ego, opp, CFG)
     gtc = 7.0 - VEH.length
@@ -68,9 +68,20 @@ def test_hand_computed_efficiency_and_safety():
     assert pay.opponent.Q[0, 0] == pytest.approx(0.5 * pay.ego.I_safe[0, 0] + 0.5)
 
 
+def test_oncoming_cars_on_their_lanes_do_not_interact():
+    """I_safe's window is the conflict zone: passing 1.6 m apart on the approach is normal."""
+    ego = make_traj(LANE_X, LANE_Y, math.pi / 2, 10.0)
+    opp = make_traj(-LANE_X, LANE_Y, -math.pi / 2, 10.0, xc=LANE_X, yc=LANE_Y,
+                    thetac=math.pi / 2)  # fmt: skip
+    pay = payoff_matrix(ego, opp, CFG)
+    assert pay.min_gtc[0, 0] == 100.0 and np.isnan(pay.t_min_gtc[0, 0])
+    assert pay.ego.I_safe[0, 0] < 1e-40 and not pay.collision[0, 0]
+    assert pay.ego.safety_zone[0, 0] == 0.0  # lateral offset 2.55 m > d = 1.15 m
+
+
 def test_hand_computed_collision():
-    ego = make_traj(LANE_X, LANE_Y, math.pi / 2, 0.0)
-    opp = make_traj(LANE_X + 1.0, LANE_Y + 1.0, 0.3, 0.0, xc=-LANE_X, yc=LANE_Y,
+    ego = make_traj(LANE_X, BOX_Y, math.pi / 2, 0.0)
+    opp = make_traj(LANE_X + 1.0, BOX_Y + 1.0, 0.3, 0.0, xc=-LANE_X, yc=LANE_Y,
                     thetac=math.pi / 2)  # fmt: skip
     pay = payoff_matrix(ego, opp, CFG)
     assert pay.collision[0, 0] and pay.min_gtc[0, 0] == 0.0
@@ -131,7 +142,7 @@ def test_batch_equals_per_pair_loop(seed):
         for j in range(5):
             one = payoff_matrix(ego.take([i]), opp.take([j]), CFG)
             assert one.min_gtc[0, 0] == pytest.approx(pay.min_gtc[i, j], abs=1e-12)
-            assert one.t_min_gtc[0, 0] == pay.t_min_gtc[i, j]
+            np.testing.assert_equal(one.t_min_gtc[0, 0], pay.t_min_gtc[i, j])
             for agent in ("ego", "opponent"):
                 a, b = one.player(agent), pay.player(agent)
                 for k in NAMES:
@@ -153,9 +164,15 @@ def test_pruned_pair_terms_equal_brute_force():
         ce = box_corners(ego.x, ego.y, ego.theta, VEH.length, VEH.width)  # (N, T, 4, 2)
         co = box_corners(opp.x, opp.y, opp.theta, VEH.length, VEH.width)
         gtc = gap_to_collision(ce[:, None], co[None, :])  # (N, M, T)
-        np.testing.assert_allclose(pay.min_gtc, gtc.min(axis=2), atol=1e-9)
+        np.testing.assert_array_equal(pay.collision, (gtc <= 0).any(axis=2))
+        zone = lambda c: corners_in_box(c, CFG.road.lane_width, CFG.road.R)  # noqa: E731
+        window = zone(ce)[:, None, :] | zone(co)[None, :, :]
+        gtc = np.where(window, gtc, np.inf)
+        expected = np.where(window.any(axis=2), gtc.min(axis=2), 100.0)
+        np.testing.assert_allclose(pay.min_gtc, expected, atol=1e-9)
+        gtc = np.where(window, gtc, 100.0)
         # the reported instant holds the minimum (ties between equal gaps may pick either)
-        k = np.rint(pay.t_min_gtc / CFG.time.dt).astype(int)
+        k = np.rint(np.nan_to_num(pay.t_min_gtc) / CFG.time.dt).astype(int)
         at_t = np.take_along_axis(gtc, k[:, :, None], axis=2)[:, :, 0]
         np.testing.assert_allclose(at_t, gtc.min(axis=2), atol=1e-9)
         De = VEH.length / 2 + 2.0 * ego.v
@@ -219,3 +236,29 @@ def test_unknown_kernel_raises():
     _, ego, opp = evaluate(scene, scene.nominal("ego"), scene.nominal("opponent"))
     with pytest.raises(ValueError, match="kernel must be"):
         payoff_matrix(ego, opp, CFG, kernel="gpu")
+
+
+def test_own_terms_kernel_equals_geometry_functions():
+    """The compiled lane/off-road/zone pass equals the validated geometry functions."""
+    from gtp_env.geometry import lane_boundary_value, off_road_distance
+    from gtp_env.own_terms_kernel import own_terms
+    from gtp_env.scene import rollout_agent
+
+    cfg = load_scenario("default", ego={"distance": [5, 30], "speed": [2, 9]})
+    rng = np.random.default_rng(4)
+    for agent in ("ego", "opponent"):
+        scene = initial_scene(cfg, rng)
+        s = action_to_strategy(rng.uniform(-1, 1, (12, 6)), *agent_bounds(cfg, agent))
+        tr = rollout_agent(scene, agent, s)
+        D = VEH.length / 2 + 2.0 * tr.v
+        lane, off, zone = own_terms(tr.xc, tr.yc, tr.thetac, D, 1.15, VEH.length, VEH.width,
+                                    CFG.road.lane_width, CFG.road.R, tr.route)  # fmt: skip
+        ref_lane = lane_boundary_value(tr.xc, tr.yc, tr.thetac, D, 1.15, tr.route,
+                                       CFG.road.lane_width, CFG.road.R).max(axis=1)  # fmt: skip
+        corners = box_corners(tr.xc, tr.yc, tr.thetac, VEH.length, VEH.width)
+        np.testing.assert_allclose(lane, ref_lane, atol=1e-9)
+        np.testing.assert_allclose(off, off_road_distance(corners, CFG.road.lane_width,
+                                                          CFG.road.R).max(axis=1), atol=1e-9)  # fmt: skip
+        np.testing.assert_array_equal(zone, corners_in_box(corners, CFG.road.lane_width,
+                                                           CFG.road.R))  # fmt: skip
+        assert zone.any()

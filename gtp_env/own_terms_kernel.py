@@ -1,0 +1,100 @@
+"""Compiled per-trajectory constraint terms: lane boundaries, off-road distance, conflict zone.
+
+The same quantities as :func:`gtp_env.geometry.lane_boundary_value`,
+:func:`gtp_env.geometry.off_road_distance` and
+:func:`gtp_env.geometry.corners_in_box` (a test holds them equal), in one pass
+over each trajectory's poses: the numpy versions cost about 5 ms for 64
+trajectories, which the solver pays at every best-response step.
+
+Canonical frame (the vehicle approaches from the south on ``x in [0, l]``):
+on the approach arm (``y < R``) and on its route's exit arm the closest point
+of each lane edge is the foot of the perpendicular from the centre (the edges
+are straight and the centre lies beside them), tested against the safety
+ellipse of eq. 11; elsewhere no lane edge applies.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+try:
+    import numba
+except ImportError:  # pragma: no cover - numba is a declared dependency
+    numba = None
+
+ROUTE_CODE = {"left": 0, "straight": 1, "right": 2}
+
+
+def _own_terms(xc, yc, thc, D, d, length, width, lw, R, route, lane_max, off_max, in_zone):
+    n, T = xc.shape
+    hl, hw = 0.5 * length, 0.5 * width
+    id2 = 1.0 / (d * d)
+    for i in range(n):
+        lane = -math.inf
+        off = 0.0
+        for k in range(T):
+            x, y, th = xc[i, k], yc[i, k], thc[i, k]
+            c, s = math.cos(th), math.sin(th)
+            # -- corners: off-road distance and conflict-zone occupancy
+            inside = False
+            for sl in (1.0, -1.0):
+                for sw in (-1.0, 1.0):
+                    px = x + sl * hl * c - sw * hw * s
+                    py = y + sl * hl * s + sw * hw * c
+                    dist = min(abs(px) - lw, abs(py - (R + lw)) - lw)
+                    if dist > off:
+                        off = dist
+                    if -lw <= px <= lw and R <= py <= R + 2.0 * lw:
+                        inside = True
+            in_zone[i, k] = inside
+            # -- lane edges of the arm the centre is on (eq. 11 with edge points)
+            if y < R:
+                e1x, e1y, e2x, e2y = 0.0, y, lw, y
+            elif route == 0 and x < -lw:
+                e1x, e1y, e2x, e2y = x, R + lw, x, R + 2.0 * lw
+            elif route == 1 and y > R + 2.0 * lw:
+                e1x, e1y, e2x, e2y = 0.0, y, lw, y
+            elif route == 2 and x > lw:
+                e1x, e1y, e2x, e2y = x, R, x, R + lw
+            else:
+                continue
+            iD2 = 1.0 / (D[i, k] * D[i, k])
+            for ex, ey in ((e1x, e1y), (e2x, e2y)):
+                u = c * (ex - x) + s * (ey - y)
+                w = s * (ex - x) - c * (ey - y)
+                val = 1.0 - u * u * iD2 - w * w * id2
+                if val > lane:
+                    lane = val
+        lane_max[i] = lane
+        off_max[i] = off
+
+
+if numba is not None:
+    _compiled = numba.njit(cache=True, nogil=True)(_own_terms)
+else:  # pragma: no cover
+    _compiled = _own_terms
+
+
+def own_terms(
+    xc: np.ndarray, yc: np.ndarray, thc: np.ndarray, D: np.ndarray, d: float,
+    length: float, width: float, lane_width: float, R: float, route: str,
+    compiled: bool = True,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:  # fmt: skip
+    """Per-trajectory terms from canonical poses (N, T) and ellipse semi-axes.
+
+    Returns:
+        ``(lane_max, off_max, in_zone)``: the largest lane-boundary value over the
+        horizon (N,) (``-inf`` if no lane edge ever applies), the largest off-road
+        distance of a corner [m] (N,), and (N, T) bool, a corner in the conflict zone.
+    """
+    n = xc.shape[0]
+    lane_max, off_max = np.empty(n), np.empty(n)
+    in_zone = np.empty(xc.shape, dtype=np.bool_)
+    f = np.ascontiguousarray
+    fn = _compiled if compiled else _own_terms
+    D = np.broadcast_to(np.asarray(D, dtype=np.float64), xc.shape)
+    fn(f(xc), f(yc), f(thc), f(D), float(d), float(length), float(width), float(lane_width),
+       float(R), ROUTE_CODE[route], lane_max, off_max, in_zone)  # fmt: skip
+    return lane_max, off_max, in_zone
