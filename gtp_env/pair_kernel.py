@@ -33,7 +33,7 @@ AVAILABLE = numba is not None
 
 def _pair_kernel(
     xe, ye, ce, se, De, ze_in, xo, yo, co, so, Do, zo_in,
-    le, we, lo, wo, de, do, r_e, r_o, lb_r, no_interaction,
+    le, we, lo, wo, de, do, re_e, re_o, r_e, r_o, lb_r, no_interaction,
     min_gtc, arg_gtc, zone_e, zone_o, collision,
 ):  # fmt: skip
     n, T = xe.shape
@@ -80,12 +80,13 @@ def _pair_kernel(
                 reach = D + r_o
                 if d2 < reach * reach:
                     iD2 = 1.0 / (D * D)
+                    iR2 = 1.0 / (re_e * re_e)
                     id2 = 1.0 / (de * de)
                     for sl in (-1.0, 1.0):
                         for sw in (-1.0, 1.0):
                             u = a + sl * hlo * C - sw * hwo * S
                             w = b + sl * hlo * S + sw * hwo * C
-                            val = 1.0 - u * u * iD2 - w * w * id2
+                            val = 1.0 - u * u * (iD2 if u >= 0.0 else iR2) - w * w * id2
                             if val > ze:
                                 ze = val
                 # opponent's ellipse against the ego's vertices
@@ -93,6 +94,7 @@ def _pair_kernel(
                 reach = D + r_e
                 if d2 < reach * reach:
                     iD2 = 1.0 / (D * D)
+                    iR2 = 1.0 / (re_o * re_o)
                     id2 = 1.0 / (do * do)
                     # ego centre seen from the opponent: -(dx, dy) in the opponent frame
                     a2 = -(coj * dx + soj * dy)
@@ -102,7 +104,7 @@ def _pair_kernel(
                             # ego vertex offsets in the opponent frame: angle -(theta_o - theta_e)
                             u = a2 + sl * hle * C + sw * hwe * S
                             w = b2 - sl * hle * S + sw * hwe * C
-                            val = 1.0 - u * u * iD2 - w * w * id2
+                            val = 1.0 - u * u * (iD2 if u >= 0.0 else iR2) - w * w * id2
                             if val > zo:
                                 zo = val
             min_gtc[i, j] = best
@@ -121,7 +123,8 @@ else:  # pragma: no cover
 def pair_terms_compiled(
     xe: np.ndarray, ye: np.ndarray, the: np.ndarray, De: np.ndarray, in_e: np.ndarray,
     xo: np.ndarray, yo: np.ndarray, tho: np.ndarray, Do: np.ndarray, in_o: np.ndarray,
-    le: float, we: float, lo: float, wo: float, de: float, do: float, no_interaction: float,
+    le: float, we: float, lo: float, wo: float, de: float, do: float, rear_e: float,
+    rear_o: float, no_interaction: float,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:  # fmt: skip
     """Pair terms, each (N, M): min GTC over the interaction window [m], its first instant
     index, ego and opponent safety-zone violations, and the collision flag (GTC = 0 at any
@@ -129,8 +132,9 @@ def pair_terms_compiled(
 
     Inputs: world poses (N, T) / (M, T) [m, rad], semi-major axes ``De``, ``Do``
     per instant [m], ``in_e``, ``in_o`` (N, T) / (M, T) bool: the vehicle occupies the
-    conflict zone, body sizes [m], semi-minor axes ``de``, ``do`` [m], and the gap
-    reported when the window is empty [m].
+    conflict zone, body sizes [m], semi-minor axes ``de``, ``do`` [m], the semi-axes
+    behind each centre ``rear_e``, ``rear_o`` [m], and the gap reported when the window
+    is empty [m].
     """
     n, m = xe.shape[0], xo.shape[0]
     r_e, r_o = 0.5 * math.hypot(le, we), 0.5 * math.hypot(lo, wo)
@@ -142,6 +146,7 @@ def pair_terms_compiled(
         f(xe), f(ye), f(np.cos(the)), f(np.sin(the)), f(De), f(in_e, dtype=np.bool_),
         f(xo), f(yo), f(np.cos(tho)), f(np.sin(tho)), f(Do), f(in_o, dtype=np.bool_),
         float(le), float(we), float(lo), float(wo), float(de), float(do),
-        float(r_e), float(r_o), float(lb_r), float(no_interaction), *out,
+        float(rear_e), float(rear_o), float(r_e), float(r_o), float(lb_r),
+        float(no_interaction), *out,
     )  # fmt: skip
     return out

@@ -12,7 +12,9 @@ player's payoff as named (N, M) arrays:
   empty),
 - ``I_eff`` (eq. 6, ``|V_max - mean_t v| / V_max``),
 - ``safety_zone``: the player's own elliptic safety zone (eqs. 10-12) against the
-  other vehicle's box vertices, the largest ``1 - lhs(eq. 11)`` over the horizon,
+  other vehicle's box vertices, the largest ``1 - lhs(eq. 11)`` over the horizon;
+  **[choice]** stretched by ``TTC * v`` ahead of the centre only, with semi-axis
+  ``L_v/2 + d_safe`` behind it (:func:`gtp_env.geometry.rear_semi_axis`),
 - ``lane_boundary``: the same ellipse test against the closest points of its own
   lane's edges on the approach and exit arms,
 - ``off_road``: inside the box, how far a corner leaves the drivable area
@@ -45,7 +47,13 @@ from dataclasses import dataclass, fields
 import numpy as np
 
 from gtp_env.config import ScenarioConfig
-from gtp_env.geometry import box_corners, ellipse_value, gap_to_collision_poses, safety_zone_axes
+from gtp_env.geometry import (
+    box_corners,
+    ellipse_value,
+    gap_to_collision_poses,
+    rear_semi_axis,
+    safety_zone_axes,
+)
 from gtp_env.own_terms_kernel import own_terms
 from gtp_env.pair_kernel import AVAILABLE, pair_terms_compiled
 from gtp_env.rollout import Trajectory
@@ -183,17 +191,20 @@ def _pair_terms(
     De, de = safety_zone_axes(ve.length, ve.width, ego.v, safety.ttc, safety.d_safe)
     Do, do = safety_zone_axes(vo.length, vo.width, opp.v, safety.ttc, safety.d_safe)
     in_e, in_o = in_conflict_zone(ego, cfg), in_conflict_zone(opp, cfg)
+    rear_e = rear_semi_axis(ve.length, safety.d_safe)
+    rear_o = rear_semi_axis(vo.length, safety.d_safe)
     if kernel == "compiled":
         return pair_terms_compiled(
             ego.x, ego.y, ego.theta, De, in_e, opp.x, opp.y, opp.theta, Do, in_o,
-            ve.length, ve.width, vo.length, vo.width, float(de), float(do), NO_INTERACTION_GTC,
+            ve.length, ve.width, vo.length, vo.width, float(de), float(do), rear_e, rear_o,
+            NO_INTERACTION_GTC,
         )  # fmt: skip
-    return _pair_terms_numpy(ego, opp, De, float(de), in_e, Do, float(do), in_o)
+    return _pair_terms_numpy(ego, opp, De, float(de), rear_e, in_e, Do, float(do), rear_o, in_o)
 
 
 def _pair_terms_numpy(
-    ego: Trajectory, opp: Trajectory, De: np.ndarray, de: float, in_e: np.ndarray,
-    Do: np.ndarray, do: float, in_o: np.ndarray,
+    ego: Trajectory, opp: Trajectory, De: np.ndarray, de: float, rear_e: float,
+    in_e: np.ndarray, Do: np.ndarray, do: float, rear_o: float, in_o: np.ndarray,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:  # fmt: skip
     """Numpy path of :func:`_pair_terms` (the reference the compiled kernel is tested on)."""
     n, m, T = len(ego), len(opp), ego.t.shape[0]
@@ -256,7 +267,13 @@ def _pair_terms_numpy(
         if i.size:
             gi = i + lo
             val = ellipse_value(
-                corners_o[j, k], ego.x[gi, k], ego.y[gi, k], ego.theta[gi, k], De[gi, k], de
+                corners_o[j, k],
+                ego.x[gi, k],
+                ego.y[gi, k],
+                ego.theta[gi, k],
+                De[gi, k],
+                de,
+                semi_major_rear=rear_e,
             ).max(axis=-1)
             buf = np.zeros(d2.shape)
             buf[i, j, k] = val
@@ -266,7 +283,13 @@ def _pair_terms_numpy(
         if i.size:
             gi = i + lo
             val = ellipse_value(
-                corners_e[gi, k], opp.x[j, k], opp.y[j, k], opp.theta[j, k], Do[j, k], do
+                corners_e[gi, k],
+                opp.x[j, k],
+                opp.y[j, k],
+                opp.theta[j, k],
+                Do[j, k],
+                do,
+                semi_major_rear=rear_o,
             ).max(axis=-1)
             buf = np.zeros(d2.shape)
             buf[i, j, k] = val

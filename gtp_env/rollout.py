@@ -18,7 +18,7 @@ from gtp_env.paths import PathBatch, build_paths
 from gtp_env.speed_plan import speed_plan
 from gtp_env.strategy import agent_bounds, check_strategies
 
-DS = 0.1
+DS = 0.25
 """Arc-length step of the speed-limit grid [m]."""
 BRAKE_MARGIN = 0.9
 """Share of b_max the speed plan brakes with, keeping headroom for time discretization [-]."""
@@ -73,9 +73,14 @@ _BATCH_FIELDS = ("s", "v", "a", "x", "y", "theta", "xc", "yc", "thetac", "kappa"
                  "max_abs_kappa", "stop_skipped")  # fmt: skip
 
 
+STOP_MARGIN = 0.5
+"""Gap kept between the front bumper of a stopped vehicle and the stop line [m]."""
+
+
 def stop_position(vehicle: VehicleConfig) -> float:
-    """Arc length of the centre when the front bumper is on the stop line (s = 0 at p1) [m]."""
-    return -0.5 * vehicle.length
+    """Arc length of the centre of a vehicle stopped at the line (s = 0 at p1): the front
+    bumper ``STOP_MARGIN`` before the line, so a waiting car is outside the conflict zone [m]."""
+    return -0.5 * vehicle.length - STOP_MARGIN
 
 
 def rollout(

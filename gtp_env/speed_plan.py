@@ -45,8 +45,9 @@ def _speed_plan(
         travel = v_top * n_steps * dt + v_top * v_top / (2.0 * b_plan) + 5.0
         n_grid = int(math.ceil(travel / ds)) + width + 2
 
-        # -- curvature cap and cruise speed on the grid
+        # -- curvature cap and cruise speed on the grid, as squared speeds [m^2/s^2]
         lim = np.empty(n_grid)
+        vc2 = v_c[i] * v_c[i]
         seg = 0
         for g in range(n_grid):
             s = s0[i] + g * ds
@@ -54,10 +55,10 @@ def _speed_plan(
                 seg += 1
             sig = min(max(s - seg_start[i, seg], 0.0), seg_len[i, seg])
             kap = abs(kappa0[i, seg] + dk[i, seg] * sig)
-            lim[g] = min(math.sqrt(a_lat / max(kap, 1e-12)), v_c[i])
+            lim[g] = min(a_lat / max(kap, 1e-12), vc2)
         for k in range(n_seg):
             k_end = max(abs(kappa0[i, k]), abs(kappa0[i, k] + dk[i, k] * seg_len[i, k]))
-            cap = math.sqrt(a_lat / max(k_end, 1e-12))
+            cap = a_lat / max(k_end, 1e-12)
             cell = int(math.floor((seg_start[i, k] + seg_len[i, k] - s0[i]) / ds))
             for c in (cell, cell + 1):
                 if 0 <= c < n_grid and cap < lim[c]:
@@ -67,21 +68,27 @@ def _speed_plan(
         w_min = math.inf
         for g in range(n_grid - 1, -1, -1):
             s = s0[i] + g * ds
-            w_min = min(w_min, lim[g] * lim[g] + 2.0 * b_plan * s)
-            lim[g] = math.sqrt(max(w_min - 2.0 * b_plan * s, 0.0))
-        lim_stop = np.empty(n_grid)
-        for g in range(n_grid):
-            s = s0[i] + g * ds
-            # the target sits `width` cells ahead so that the running minimum lands it on s_stop
-            lim_stop[g] = min(lim[g], math.sqrt(2.0 * b_plan * max(s_stop + width * ds - s, 0.0)))
+            w_min = min(w_min, lim[g] + 2.0 * b_plan * s)
+            lim[g] = max(w_min - 2.0 * b_plan * s, 0.0)
+        plans_stop = tau[i] > 0
+        lim_stop = np.empty(n_grid if plans_stop else 0)
+        if plans_stop:
+            for g in range(n_grid):
+                s = s0[i] + g * ds
+                # the target sits `width` cells ahead so the running minimum lands it on s_stop
+                lim_stop[g] = min(lim[g], 2.0 * b_plan * max(s_stop + width * ds - s, 0.0))
         # -- running minimum over one step's reach (in place, ascending order is safe)
         for g in range(n_grid):
             top = min(n_grid, g + width + 1)
-            m_go, m_st = lim[g], lim_stop[g]
+            m_go = lim[g]
             for h in range(g + 1, top):
                 m_go = min(m_go, lim[h])
-                m_st = min(m_st, lim_stop[h])
-            lim[g], lim_stop[g] = m_go, m_st
+            lim[g] = m_go
+            if plans_stop:
+                m_st = lim_stop[g]
+                for h in range(g + 1, top):
+                    m_st = min(m_st, lim_stop[h])
+                lim_stop[g] = m_st
 
         # -- stop feasibility at t = 0
         can_stop = s0[i] <= s_stop + stop_reach and (
@@ -105,9 +112,9 @@ def _speed_plan(
             if phase == WAIT:
                 limit = 0.0
             elif phase == APPROACH:
-                limit = lim_stop[g]
+                limit = math.sqrt(lim_stop[g])
             else:
-                limit = lim[g]
+                limit = math.sqrt(lim[g])
             v_new = max(min(v + a_max * dt, limit), v - b_max * dt)
             v_new = max(v_new, 0.0)
             arrived = phase == APPROACH and v_new <= 1e-9 and s >= s_stop - stop_reach

@@ -26,7 +26,7 @@ Paper equations: GTC by the Separating Axis Theorem (eqs. 7-8) in
 from __future__ import annotations
 
 from gtp_env.geometry.boxes import box_corners
-from gtp_env.geometry.ellipse import ellipse_value, safety_zone_axes
+from gtp_env.geometry.ellipse import ellipse_value, rear_semi_axis, safety_zone_axes
 from gtp_env.geometry.road import (
     ROUTES,
     LaneEdges,
@@ -60,5 +60,6 @@ __all__ = [
     "lane_boundary_value",
     "lane_edges",
     "off_road_distance",
+    "rear_semi_axis",
     "safety_zone_axes",
 ]

@@ -23,7 +23,7 @@ from gtp_env.geometry.boxes import (
     _check_positive,
 )
 
-__all__ = ["ellipse_value", "safety_zone_axes"]
+__all__ = ["ellipse_value", "rear_semi_axis", "safety_zone_axes"]
 
 
 def _check_nonnegative(name: str, arr: NDArray[np.float64]) -> None:
@@ -88,6 +88,7 @@ def ellipse_value(
     semi_major: ArrayLike,
     semi_minor: ArrayLike,
     *,
+    semi_major_rear: ArrayLike | None = None,
     check: bool = True,
 ) -> NDArray[np.float64]:
     """Safety-zone constraint value ``1 - lhs(eq. 11)`` of points against ellipses.
@@ -104,6 +105,9 @@ def ellipse_value(
         theta: Ellipse orientation (vehicle heading) [rad], same.
         semi_major: Semi-axis ``D`` along the heading [m], > 0, same.
         semi_minor: Semi-axis ``d`` across the heading [m], > 0, same.
+        semi_major_rear: Semi-axis behind the centre [m], > 0, same (None: ``semi_major``,
+            the symmetric ellipse of eq. 11). The safety zone of :mod:`gtp_env.payoff`
+            stretches by TTC * v ahead only (see :func:`safety_zone_axes`).
         check: Validate inputs (finite, positive axes, shapes). ``False``
             skips it on hot paths.
 
@@ -140,6 +144,17 @@ def ellipse_value(
         )
     # Per-ellipse coefficients (small arrays), with a trailing axis for K; one
     # common shape so that every later in-place operation has the output shape.
+    if semi_major_rear is not None:
+        rear = np.asarray(semi_major_rear, dtype=np.float64)
+        if check:
+            _check_positive("semi_major_rear", rear)
+        c, s = np.cos(theta)[..., None], np.sin(theta)[..., None]
+        dx = points[..., 0] - np.asarray(x)[..., None]
+        dy = points[..., 1] - np.asarray(y)[..., None]
+        along = c * dx + s * dy
+        across = s * dx - c * dy
+        axis = np.where(along >= 0.0, np.asarray(semi_major)[..., None], rear[..., None])
+        return 1.0 - (along / axis) ** 2 - (across / np.asarray(semi_minor)[..., None]) ** 2
     x, y, theta, semi_major, semi_minor = np.broadcast_arrays(x, y, theta, semi_major, semi_minor)
     c = np.cos(theta)[..., None]
     s = np.sin(theta)[..., None]
@@ -158,3 +173,16 @@ def ellipse_value(
     np.square(w, out=w)
     u += w  # lhs of eq. 11
     return np.subtract(1.0, u, out=u)
+
+
+def rear_semi_axis(length: float, d_safe: float) -> float:
+    """Semi-axis of the safety zone behind the vehicle's centre: ``L_v/2 + d_safe`` [m].
+
+    **[choice]** eq. 12 stretches the ellipse by ``TTC * v``, the distance covered in
+    TTC seconds, which lies *ahead* of the vehicle. The symmetric ellipse of eq. 11
+    would also reach ``TTC * v`` behind it, so a car crossing safely behind a passing
+    car would violate the passing car's constraint (a constraint the crossing car does
+    not pay for): the game then has no equilibrium in most yield scenes. Behind the
+    centre the zone keeps the safety margin only, like its sides (``d = W/2 + d_safe``).
+    """
+    return 0.5 * float(length) + float(d_safe)

@@ -59,7 +59,7 @@ def test_hand_computed_efficiency_and_safety():
     zone = 1 - (along**2 / D**2 + lat**2 / d**2)
     assert zone > 0
     assert pay.ego.safety_zone[0, 0] == pytest.approx(zone)
-    # the opponent stands still: its ellipse (D = 1.95) does not reach the ego
+    # the opponent stands still, the ego behind it: its zone behind is L/2 + d_safe = 2.15 m
     assert pay.opponent.safety_zone[0, 0] == 0.0
     # eq. 13, 15, 16
     assert pay.ego.penalty[0, 0] == pytest.approx(1e3 * zone)
@@ -176,12 +176,13 @@ def test_pruned_pair_terms_equal_brute_force():
         at_t = np.take_along_axis(gtc, k[:, :, None], axis=2)[:, :, 0]
         np.testing.assert_allclose(at_t, gtc.min(axis=2), atol=1e-9)
         De = VEH.length / 2 + 2.0 * ego.v
+        rear = VEH.length / 2 + 0.2
         ze = ellipse_value(co[None, :], ego.x[:, None], ego.y[:, None], ego.theta[:, None],
-                           De[:, None], 1.15).max(axis=(2, 3))  # fmt: skip
+                           De[:, None], 1.15, semi_major_rear=rear).max(axis=(2, 3))  # fmt: skip
         np.testing.assert_allclose(pay.ego.safety_zone, np.maximum(ze, 0), atol=1e-9)
         Do = VEH.length / 2 + 2.0 * opp.v
         zo = ellipse_value(ce[:, None], opp.x[None, :], opp.y[None, :], opp.theta[None, :],
-                           Do[None, :], 1.15).max(axis=(2, 3))  # fmt: skip
+                           Do[None, :], 1.15, semi_major_rear=rear).max(axis=(2, 3))  # fmt: skip
         np.testing.assert_allclose(pay.opponent.safety_zone, np.maximum(zo, 0), atol=1e-9)
         interacting.append(pay.collision.any() or pay.ego.safety_zone.any())
     assert any(interacting)  # the test saw pairs that do interact
@@ -244,7 +245,8 @@ def test_own_terms_kernel_equals_geometry_functions():
     from gtp_env.own_terms_kernel import own_terms
     from gtp_env.scene import rollout_agent
 
-    cfg = load_scenario("default", ego={"distance": [5, 30], "speed": [2, 9]})
+    cfg = load_scenario("default", ego={"distance": [5, 30], "speed": [2, 9]},
+                        opponent={"distance": [5, 30], "speed": [2, 9]})  # fmt: skip
     rng = np.random.default_rng(4)
     for agent in ("ego", "opponent"):
         scene = initial_scene(cfg, rng)
@@ -262,3 +264,20 @@ def test_own_terms_kernel_equals_geometry_functions():
         np.testing.assert_array_equal(zone, corners_in_box(corners, CFG.road.lane_width,
                                                            CFG.road.R))  # fmt: skip
         assert zone.any()
+
+
+def test_safety_zone_reaches_ahead_only():
+    """[choice] TTC * v stretches the zone ahead; behind the centre it is L/2 + d_safe."""
+    ahead = make_traj(LANE_X, BOX_Y + 7.0, math.pi / 2, 0.0, xc=-LANE_X, yc=LANE_Y,
+                      thetac=math.pi / 2)  # fmt: skip
+    behind = make_traj(LANE_X, BOX_Y - 7.0, math.pi / 2, 0.0, xc=-LANE_X, yc=LANE_Y,
+                       thetac=math.pi / 2)  # fmt: skip
+    ego = make_traj(LANE_X, BOX_Y, math.pi / 2, 5.0)
+    assert payoff_matrix(ego, ahead, CFG).ego.safety_zone[0, 0] > 0
+    assert payoff_matrix(ego, behind, CFG).ego.safety_zone[0, 0] == 0.0
+    # 2 m behind: the nearest vertices are 0.05 m behind the rear bumper, inside 2.15 m
+    close = make_traj(LANE_X, BOX_Y - VEH.length - 0.05, math.pi / 2, 0.0, xc=-LANE_X,
+                      yc=LANE_Y, thetac=math.pi / 2)  # fmt: skip
+    along, lat, rear = VEH.length / 2 + 0.05, VEH.width / 2, VEH.length / 2 + 0.2
+    expected = 1 - along**2 / rear**2 - lat**2 / 1.15**2
+    assert payoff_matrix(ego, close, CFG).ego.safety_zone[0, 0] == pytest.approx(max(expected, 0))

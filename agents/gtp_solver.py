@@ -1,0 +1,492 @@
+"""GTP-UDrive solver: a generalized Nash equilibrium of the crossing game (paper eqs. 3-5).
+
+Each player p minimizes its payoff Q^p (eq. 15) over its strategy box, given
+the other's strategy (eqs. 3.a, 3.b). A generalized Nash equilibrium (eq. 4)
+is a joint strategy where neither can improve alone, i.e. where the
+Nikaido-Isoda gap (eq. 5)
+
+    J(s^v, s^o) = [Q^v(s^v, s^o) - min_s Q^v(s, s^o)]_+ + [Q^o(s^v, s^o) - min_s Q^o(s^v, s)]_+
+
+is zero. The paper minimizes J with Particle Swarm Optimization over the joint
+strategy space. Two modes:
+
+- ``mode="reference"``: the paper taken literally: an outer PSO over the joint
+  space minimizes J, each J evaluated with two inner PSOs (the ``min`` terms).
+  For validation and as the speed baseline.
+- ``mode="fast"`` (default): the same fixed point, far sooner.
+  1. *Pool game*: both players' strategies on a pool (nominal waypoints x a
+     grid of cruise speeds and waits) are rolled out once; the payoff
+     bimatrix of the pool gives every pure equilibrium of the pool exactly.
+  2. *Selection*: candidates are ranked by a rule that depends on the scene
+     alone (lowest J, then the lower sum of both payoffs, then a fixed order),
+     never on the seed, so two agents solving the same game independently
+     pick the same equilibrium (who yields to whom).
+  3. *Refinement*: alternating best responses from the selected pool pair,
+     each a batched compass-and-direction search over the full 6-D strategy
+     (waypoints included), until neither player improves by more than ``tol``.
+  Warm-started (receding horizon), step 1 is skipped and the refinement starts
+  from the last equilibrium. Fast mode uses fixed search directions: it is
+  deterministic and seed-independent.
+
+Both modes are anytime: with ``budget_ms`` they return their best point when
+the budget ends. Strategies are 6-vectors (x2, y2, x3, y3, v_c, tau), see
+:mod:`gtp_env.strategy`; the search runs on the normalized action cube.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from gtp_env.config import AGENTS
+from gtp_env.payoff import payoff_matrix
+from gtp_env.rollout import Trajectory
+from gtp_env.scene import Scene, rollout_agent
+from gtp_env.strategy import action_to_strategy, agent_bounds, strategy_to_action
+
+OTHER = {"ego": "opponent", "opponent": "ego"}
+
+
+# --------------------------------------------------------------------------- #
+# Configuration and result
+# --------------------------------------------------------------------------- #
+
+
+@dataclass(frozen=True)
+class SolverConfig:
+    """Settings of :func:`solve`."""
+
+    mode: str = "fast"
+    """``"fast"`` or ``"reference"`` (the paper's nested PSO)."""
+    budget_ms: float | None = None
+    """Wall-time budget of one solve [ms]; None = run to convergence."""
+    seed: int = 0
+    """Seed of the reference PSO (fast mode is deterministic and ignores it)."""
+    tol: float = 2e-4
+    """Improvement below which a best response counts as converged [-]."""
+    # fast mode
+    pool_speeds: int = 14
+    """Cruise-speed levels in the pool game (evenly spaced over the v_c box)."""
+    pool_waits: tuple[float, ...] = (0.0, 1.0, 2.5, 4.5)
+    """Waits at the stop line in the pool game [s]."""
+    max_rounds: int = 5
+    """Alternating best-response rounds of the refinement."""
+    max_candidates: int = 4
+    """Pool equilibria refined, in rank order, until one converges."""
+    search_iters: int = 12
+    """Iterations of one local best-response search (24 candidates each)."""
+    search_step: float = 1.0
+    """Initial step factor of the local search (times its per-field unit step) [-]."""
+    warm_step: float = 0.5
+    """Initial step when warm-started [-]."""
+    # reference mode
+    swarm: int = 16
+    """Particles of the outer PSO (joint strategies)."""
+    iters: int = 20
+    """Iterations of the outer PSO."""
+    inner_swarm: int = 16
+    """Particles of each inner best-response PSO."""
+    inner_iters: int = 12
+    """Iterations of each inner PSO."""
+    inertia: float = 0.72
+    """PSO inertia weight [-]."""
+    c_personal: float = 1.49
+    """PSO cognitive coefficient [-]."""
+    c_social: float = 1.49
+    """PSO social coefficient [-]."""
+
+    def __post_init__(self) -> None:
+        if self.mode not in ("fast", "reference"):
+            raise ValueError(f"mode must be 'fast' or 'reference', got {self.mode!r}")
+        if self.budget_ms is not None and not self.budget_ms > 0:
+            raise ValueError(f"budget_ms must be positive [ms] or None, got {self.budget_ms!r}")
+
+
+@dataclass(frozen=True)
+class Equilibrium:
+    """A solver's answer: a joint strategy, its gap J (eq. 5), payoffs and their terms."""
+
+    ego: np.ndarray
+    """Ego strategy (x2, y2, x3, y3, v_c, tau), canonical frame [m, m, m, m, m/s, s]."""
+    opponent: np.ndarray
+    """Opponent strategy, same layout."""
+    J: float
+    """Nikaido-Isoda gap of eq. 5 as estimated by the solver's own best-response search."""
+    Q: dict[str, float]
+    """Payoff Q^p (eq. 15) of each player."""
+    terms: dict[str, dict[str, float]]
+    """Every payoff term of each player (see :mod:`gtp_env.payoff`)."""
+    gaps: dict[str, float]
+    """Each player's improvement found by its last best-response search [-]."""
+    iterations: int
+    """Refinement rounds (fast) or outer PSO iterations (reference)."""
+    evaluations: int
+    """Strategy evaluations (one strategy against one other) spent."""
+    wall_time: float
+    """Wall time of the solve [s]."""
+    mode: str
+    """Solver mode."""
+    label: str = ""
+    """Who yields: ``"ego yields"``, ``"opponent yields"`` or ``"no conflict"``."""
+    info: dict[str, Any] = field(default_factory=dict)
+    """Extra diagnostics (pool equilibria found, budget hit, ...)."""
+
+    def strategy(self, agent: str) -> np.ndarray:
+        return self.ego if agent == "ego" else self.opponent
+
+
+# --------------------------------------------------------------------------- #
+# Evaluation helpers
+# --------------------------------------------------------------------------- #
+
+
+class _Game:
+    """Payoff evaluations of one scene, counted, with the players' boxes."""
+
+    def __init__(self, scene: Scene, deadline: float | None) -> None:
+        self.scene = scene
+        self.cfg = scene.config
+        self.bounds = {a: agent_bounds(self.cfg, a) for a in AGENTS}
+        self.evaluations = 0
+        self.deadline = deadline
+
+    def out_of_time(self) -> bool:
+        return self.deadline is not None and time.perf_counter() >= self.deadline
+
+    def to_strategy(self, agent: str, action: np.ndarray) -> np.ndarray:
+        return action_to_strategy(np.clip(action, -1.0, 1.0), *self.bounds[agent])
+
+    def to_action(self, agent: str, strategy: np.ndarray) -> np.ndarray:
+        return strategy_to_action(strategy, *self.bounds[agent])
+
+    def rollout(self, agent: str, strategies: np.ndarray) -> Trajectory:
+        return rollout_agent(self.scene, agent, np.atleast_2d(strategies))
+
+    def payoffs_against(self, agent: str, strategies: np.ndarray, other: Trajectory) -> np.ndarray:
+        """Q of ``agent``'s strategies (N, 6) against the other's one trajectory, shape (N,)."""
+        return self.payoffs_of(agent, self.rollout(agent, strategies), other)
+
+    def payoffs_of(self, agent: str, own: Trajectory, other: Trajectory) -> np.ndarray:
+        """Q of ``agent``'s rolled-out trajectories (N) against the other's one, shape (N,)."""
+        self.evaluations += len(own)
+        if agent == "ego":
+            return payoff_matrix(own, other, self.cfg).ego.Q[:, 0]
+        return payoff_matrix(other, own, self.cfg).opponent.Q[0, :]
+
+
+def _compass_moves() -> np.ndarray:
+    eye = np.eye(6)
+    moves = [eye, -eye, 2 * eye, -2 * eye]
+    for i, j in ((1, 3), (0, 2), (0, 1), (2, 3)):  # (y2, y3), (x2, x3), (x2, y2), (x3, y3)
+        for si in (1.0, -1.0):
+            for sj in (1.0, -1.0):
+                d = np.zeros(6)
+                d[i], d[j] = si, sj
+                moves.append(d[None, :])
+    return np.concatenate(moves)
+
+
+_MOVES = _compass_moves()
+STEP_SCALE = np.array([0.25, 0.25, 0.25, 0.25, 0.5, 0.5])
+"""Unit step of the local search per strategy field: waypoints [m], v_c [m/s], tau [s]."""
+
+
+def local_best_response(
+    game: _Game,
+    agent: str,
+    start: np.ndarray,
+    other: Trajectory,
+    *,
+    iters: int,
+    step: float,
+    min_step: float = 1e-2,
+    pool: tuple[np.ndarray, Trajectory] | None = None,
+) -> tuple[np.ndarray, float, float]:
+    """Batched pattern search for ``agent``'s best response (eqs. 3.a/3.b).
+
+    Hooke-Jeeves in the strategy's own units (metres, m/s, s): each iteration tries
+    every coordinate move (+-1 and +-2 steps), the metric waypoint diagonals (the
+    curvature limit leaves narrow diagonal valleys in (y2, y3) and (x2, x3)) and
+    pattern moves along the last improvement; the step halves on failure.
+
+    Args:
+        game: the scene's evaluations.
+        agent: the player who moves.
+        start: its current strategy (6,).
+        other: the other player's rolled-out strategy (one row).
+        iters: iterations; step, min_step: initial and smallest step factor
+            (times ``STEP_SCALE``).
+        pool: ``(strategies (P, 6), their trajectories)`` tried first, so the search is
+            global at the pool's resolution (it hops to another basin when one is better).
+
+    Returns:
+        ``(strategy, Q, Q_start)``: the best strategy found, its payoff, and the payoff
+        of ``start`` (so ``Q_start - Q`` is the improvement).
+    """
+    low, high = game.bounds[agent]
+    x = np.clip(np.asarray(start, dtype=np.float64), low, high)
+    # the wait is discontinuous at 0 (tau = 0 means no stop): always try the other side
+    hop = x.copy()
+    hop[5] = 0.0 if x[5] > 0.0 else min(high[5], 0.3)
+    cand = np.stack([x, hop])
+    q = game.payoffs_against(agent, cand, other)
+    q_start = float(q[0])
+    if pool is not None:
+        cand = np.concatenate([cand, pool[0]])
+        q = np.concatenate([q, game.payoffs_of(agent, pool[1], other)])
+    k = int(np.argmin(q))
+    x, fx = cand[k].copy(), float(q[k])
+    last = np.zeros(6)
+    for _ in range(iters):
+        if game.out_of_time() or step < min_step:
+            break
+        trial = x[None, :] + step * STEP_SCALE * _MOVES
+        if np.any(last):
+            trial = np.concatenate([trial, x + last[None, :] * np.array([[1.0], [2.0], [4.0]])])
+        trial = np.clip(trial, low, high)
+        q = game.payoffs_against(agent, trial, other)
+        k = int(np.argmin(q))
+        if q[k] < fx - 1e-12:
+            last = trial[k] - x
+            x, fx = trial[k], float(q[k])
+        else:
+            last[:] = 0.0
+            step /= 2.0
+    return x, fx, q_start
+
+
+# --------------------------------------------------------------------------- #
+# Fast mode
+# --------------------------------------------------------------------------- #
+
+
+def _pool(game: _Game, agent: str, cfg: SolverConfig) -> np.ndarray:
+    """Pool strategies: nominal waypoints x cruise speeds x waits, shape (P, 6)."""
+    low, high = game.bounds[agent]
+    base = game.scene.nominal(agent)
+    speeds = np.linspace(low[4], high[4], cfg.pool_speeds)
+    waits = np.array([w for w in cfg.pool_waits if low[5] <= w <= high[5]])
+    grid = np.array([(v, w) for w in waits for v in speeds])
+    pool = np.tile(base, (len(grid), 1))
+    pool[:, 4:] = grid
+    return pool
+
+
+def _rank_key(J: float, q_sum: float, order: int, tol: float) -> tuple:
+    """Selection rule (scene-only): lowest J (to tol), then lowest Q^v + Q^o, then fixed order."""
+    return (round(J / tol) if np.isfinite(J) else np.inf, q_sum, order)
+
+
+def _pool_equilibria(
+    game: _Game, cfg: SolverConfig, pools: dict[str, tuple[np.ndarray, Trajectory]]
+) -> list[tuple[np.ndarray, np.ndarray, float]]:
+    """Pure equilibria of the pool bimatrix (or its lowest-J pairs), ranked by the rule."""
+    trajs = {a: pools[a][1] for a in AGENTS}
+    pools = {a: pools[a][0] for a in AGENTS}
+    pay = payoff_matrix(trajs["ego"], trajs["opponent"], game.cfg)
+    game.evaluations += pay.min_gtc.size
+    qe, qo = pay.ego.Q, pay.opponent.Q
+    J = (qe - qe.min(axis=0, keepdims=True)) + (qo - qo.min(axis=1, keepdims=True))  # eq. 5
+    flat = np.argsort(J, axis=None, kind="stable")[:8]
+    ranked = sorted(
+        (_rank_key(J.flat[f], qe.flat[f] + qo.flat[f], int(f), cfg.tol), int(f)) for f in flat
+    )
+    out = []
+    for _, f in ranked:
+        i, j = np.unravel_index(f, J.shape)
+        out.append((pools["ego"][i], pools["opponent"][j], float(J[i, j])))
+    return out
+
+
+def _refine(
+    game: _Game, cfg: SolverConfig, se: np.ndarray, so: np.ndarray, step: float,
+    pools: dict[str, tuple[np.ndarray, Trajectory]],
+) -> tuple[np.ndarray, np.ndarray, dict[str, float], int]:  # fmt: skip
+    """Alternating best responses (opponent, then ego) until a round in which neither moves.
+
+    Each search tries the player's whole pool first (a better basin is taken), then
+    refines locally. A player moves only when it gains more than ``tol``, so in the last
+    round each gain was measured against the other's final strategy: the returned gaps
+    are those of the returned pair (eq. 5). When ``max_rounds`` ends first, one more
+    round measures the gaps without moving.
+    """
+    strat = {"ego": se, "opponent": so}
+    gaps = {"ego": np.inf, "opponent": np.inf}
+
+    def best_response(agent: str) -> tuple[np.ndarray, float]:
+        other = game.rollout(OTHER[agent], strat[OTHER[agent]])
+        best, q, q0 = local_best_response(
+            game, agent, strat[agent], other, iters=cfg.search_iters, step=step,
+            pool=pools[agent],
+        )  # fmt: skip
+        return best, max(q0 - q, 0.0)
+
+    rounds = 0
+    converged = False
+    for rounds in range(1, cfg.max_rounds + 1):
+        moved = False
+        for agent in ("opponent", "ego"):
+            best, gaps[agent] = best_response(agent)
+            if gaps[agent] > cfg.tol:
+                strat[agent], moved = best, True
+            if game.out_of_time():
+                break
+        if game.out_of_time():
+            break
+        if not moved:
+            converged = True
+            break
+    if not converged and not game.out_of_time():
+        for agent in ("opponent", "ego"):
+            _, gaps[agent] = best_response(agent)
+    return strat["ego"], strat["opponent"], gaps, rounds
+
+
+def _solve_fast(game: _Game, cfg: SolverConfig, warm: Equilibrium | None) -> dict[str, Any]:
+    """Pool game, then refinement of the ranked candidates until one converges."""
+    info: dict[str, Any] = {}
+    pools = {}
+    for agent in AGENTS:
+        strategies = _pool(game, agent, cfg)
+        pools[agent] = (strategies, game.rollout(agent, strategies))
+    if warm is not None:
+        starts = [(warm.ego, warm.opponent, np.nan)]
+        step = cfg.warm_step
+    else:
+        starts = _pool_equilibria(game, cfg, pools)
+        info["pool_J"] = [round(j, 6) for _, _, j in starts[:3]]
+        step = cfg.search_step
+    best = None
+    for order, (se, so, _) in enumerate(starts[: cfg.max_candidates]):
+        se, so, gaps, rounds = _refine(game, cfg, se, so, step, pools)
+        J = float(sum(gaps.values()))
+        key = (J > cfg.tol, J, order)  # the first converged candidate in rank order wins
+        if best is None or key < best[0]:
+            best = (key, {"ego": se, "opponent": so, "gaps": gaps, "J": J,
+                          "iterations": rounds, "candidate": order})  # fmt: skip
+        if J <= cfg.tol or game.out_of_time():
+            break
+    out = best[1]
+    info["candidate"] = out.pop("candidate")
+    out["info"] = info
+    return out
+
+
+# --------------------------------------------------------------------------- #
+# Reference mode: the paper's nested PSO
+# --------------------------------------------------------------------------- #
+
+
+def _pso(
+    objective, dim: int, swarm: int, iters: int, rng: np.random.Generator, cfg: SolverConfig,
+    game: _Game, init: np.ndarray | None = None,
+) -> tuple[np.ndarray, float]:  # fmt: skip
+    """Minimize ``objective(X (swarm, dim)) -> (swarm,)`` over [-1, 1]^dim by PSO."""
+    x = rng.uniform(-1.0, 1.0, (swarm, dim))
+    if init is not None:
+        x[: len(init)] = init
+    v = rng.uniform(-0.2, 0.2, (swarm, dim))
+    f = objective(x)
+    p_best, p_val = x.copy(), f.copy()
+    g = int(np.argmin(f))
+    g_best, g_val = x[g].copy(), float(f[g])
+    for _ in range(iters):
+        if game.out_of_time():
+            break
+        r1, r2 = rng.uniform(size=(2, swarm, dim))
+        v = cfg.inertia * v + cfg.c_personal * r1 * (p_best - x) + cfg.c_social * r2 * (g_best - x)
+        x = np.clip(x + v, -1.0, 1.0)
+        f = objective(x)
+        better = f < p_val
+        p_best[better], p_val[better] = x[better], f[better]
+        g = int(np.argmin(p_val))
+        if p_val[g] < g_val:
+            g_best, g_val = p_best[g].copy(), float(p_val[g])
+    return g_best, g_val
+
+
+def _solve_reference(game: _Game, cfg: SolverConfig) -> dict[str, Any]:
+    rng = np.random.default_rng(cfg.seed)
+    last_gaps: dict[str, float] = {}
+
+    def J_of(joint: np.ndarray) -> np.ndarray:
+        """eq. 5 for each joint particle, each min term by an inner PSO."""
+        out = np.empty(len(joint))
+        for n, z in enumerate(joint):
+            s = {
+                "ego": game.to_strategy("ego", z[:6]),
+                "opponent": game.to_strategy("opponent", z[6:]),
+            }
+            total = 0.0
+            for agent in AGENTS:
+                other = game.rollout(OTHER[agent], s[OTHER[agent]])
+                q_here = float(game.payoffs_against(agent, s[agent], other)[0])
+
+                def inner(x, agent=agent, other=other):
+                    return game.payoffs_against(agent, game.to_strategy(agent, x), other)
+
+                _, q_best = _pso(inner, 6, cfg.inner_swarm, cfg.inner_iters, rng, cfg, game,
+                                 init=z[None, :6] if agent == "ego" else z[None, 6:])  # fmt: skip
+                gap = max(q_here - q_best, 0.0)
+                last_gaps[agent] = gap
+                total += gap
+            out[n] = total
+        return out
+
+    nominal = np.concatenate([game.to_action(a, game.scene.nominal(a)) for a in AGENTS])
+    z, J = _pso(J_of, 12, cfg.swarm, cfg.iters, rng, cfg, game, init=nominal[None, :])
+    gaps = dict(last_gaps)
+    J_of(z[None, :])  # the gaps of the returned point
+    gaps = dict(last_gaps)
+    return {"ego": game.to_strategy("ego", z[:6]), "opponent": game.to_strategy("opponent", z[6:]),
+            "gaps": gaps, "J": float(sum(gaps.values())), "iterations": cfg.iters, "info": {}}  # fmt: skip
+
+
+# --------------------------------------------------------------------------- #
+# Entry point
+# --------------------------------------------------------------------------- #
+
+
+def _label(terms: dict[str, dict[str, float]], se: np.ndarray, so: np.ndarray) -> str:
+    if terms["ego"]["min_gtc"] >= 100.0:
+        return "no conflict"
+    # the player whose plan is slower (relative to its box) yields
+    return "ego yields" if se[4] - 2.0 * se[5] < so[4] - 2.0 * so[5] else "opponent yields"
+
+
+def solve(
+    scene: Scene, config: SolverConfig | None = None, warm_start: Equilibrium | None = None,
+    **overrides: Any,
+) -> Equilibrium:  # fmt: skip
+    """Find a generalized Nash equilibrium of the game played from ``scene``.
+
+    Args:
+        scene: both vehicles' states and the scenario (``env.state()``).
+        config: solver settings (defaults: :class:`SolverConfig`).
+        warm_start: the previous equilibrium (receding horizon): fast mode starts there.
+        **overrides: fields of :class:`SolverConfig` to change, e.g. ``budget_ms=30``.
+
+    Returns:
+        The :class:`Equilibrium`.
+    """
+    cfg = SolverConfig(**{**(config.__dict__ if config else {}), **overrides})
+    t0 = time.perf_counter()
+    deadline = None if cfg.budget_ms is None else t0 + cfg.budget_ms / 1e3
+    game = _Game(scene, deadline)
+    raw = (
+        _solve_reference(game, cfg)
+        if cfg.mode == "reference"
+        else _solve_fast(game, cfg, warm_start)
+    )
+    se, so = raw["ego"], raw["opponent"]
+    pay = payoff_matrix(game.rollout("ego", se), game.rollout("opponent", so), scene.config)
+    terms = {a: pay.terms(a, 0, 0) for a in AGENTS}
+    return Equilibrium(
+        ego=se, opponent=so, J=raw["J"], Q={a: terms[a]["Q"] for a in AGENTS}, terms=terms,
+        gaps=raw["gaps"], iterations=raw["iterations"], evaluations=game.evaluations,
+        wall_time=time.perf_counter() - t0, mode=cfg.mode, label=_label(terms, se, so),
+        info={**raw.get("info", {}), "budget_hit": game.out_of_time()},
+    )  # fmt: skip
