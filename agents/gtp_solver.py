@@ -326,7 +326,7 @@ def _refine(
 
     rounds = 0
     converged = False
-    for rounds in range(1, cfg.max_rounds + 1):
+    for rounds in range(1, cfg.max_rounds + 1):  # noqa: B007 (read after the loop)
         moved = False
         for agent in ("opponent", "ego"):
             best, gaps[agent] = best_response(agent)

@@ -7,8 +7,8 @@ over (ego, opponent, instant) with two cheap exits per instant:
 - GTC, branch and bound: one of each box's two face normals lies within 45
   degrees of the centre line, so ``GTC >= d / sqrt(2) - lb_r``; an instant
   whose bound is not below the best gap so far cannot hold the minimum. The
-  minimum runs over the interaction window (instants when either vehicle
-  occupies the conflict zone); the collision flag over every instant, where
+  minimum runs over the interaction window (instants when both vehicles
+  occupy the conflict zone); the collision flag over every instant, where
   boxes can only touch when the centres are closer than both circumradii;
 - ellipses: a vertex can only be inside the ellipse when the centres are closer
   than the semi-major axis plus the other box's circumradius.
@@ -60,7 +60,7 @@ def _pair_kernel(
                 # centre offset in the ego frame (a along, b across) and the opponent frame
                 a = cei * dx + sei * dy
                 b = -sei * dx + cei * dy
-                interacting = ze_in[i, k] or zo_in[j, k]
+                interacting = ze_in[i, k] and zo_in[j, k]
                 if (interacting and d2 < thr2) or (not hit and d2 < touch2):
                     # SAT gaps on the four face normals (eqs. 7-8)
                     g1 = abs(a) - hle - (hlo * ac + hwo * as_)

@@ -6,10 +6,10 @@ player's payoff as named (N, M) arrays:
 
 - ``I_safe`` (eq. 9, **[choice]** the *worst* instant: ``exp(-min_t GTC / G_crit)``,
   the minimum taken over the interaction window ``[t_min, t_max]`` of eq. 9,
-  **[choice]** the instants when either vehicle occupies the conflict zone:
-  oncoming cars passing each other on their own lanes, 1.6 m apart, do not
-  interact; ``min_gtc`` is ``NO_INTERACTION_GTC`` (100 m) when the window is
-  empty),
+  **[choice]** the instants when both vehicles occupy the conflict zone:
+  oncoming cars passing each other on their own lanes, 1.6 m apart (also a car
+  waiting at its stop line beside one crossing the box), do not interact;
+  ``min_gtc`` is ``NO_INTERACTION_GTC`` (100 m) when the window is empty),
 - ``I_eff`` (eq. 6, ``|V_max - mean_t v| / V_max``),
 - ``safety_zone``: the player's own elliptic safety zone (eqs. 10-12) against the
   other vehicle's box vertices, the largest ``1 - lhs(eq. 11)`` over the horizon;
@@ -240,9 +240,9 @@ def _pair_terms_numpy(
         dy = ego.y[sl, None, :] - opp.y[None, :, :]
         d2 = dx * dx
         d2 += dy * dy
-        window = in_e[sl, None, :] | in_o[None, :, :]
+        window = in_e[sl, None, :] & in_o[None, :, :]
 
-        # -- GTC (eqs. 7-8) over the interaction window, exact only at the instants that can
+        # -- GTC (eqs. 7-8) over the interaction window (both in the zone), exact only where it can
         # hold the minimum: GTC <= box distance <= d - w_half (inscribed circles), and, as one
         # of each box's two face normals is within 45 degrees of the centre line,
         # GTC >= d / sqrt(2) - lb_r

@@ -44,8 +44,7 @@ LANE_X, LANE_Y, BOX_Y = CFG.road.lane_width / 2, 40.0, CFG.road.R + 1.0
 def test_hand_computed_efficiency_and_safety():
     # ego held in the conflict zone at 5 m/s, opponent 7 m ahead on the same heading
     ego = make_traj(LANE_X, BOX_Y, math.pi / 2, 5.0)
-    opp = make_traj(LANE_X, BOX_Y + 7.0, math.pi / 2, 0.0, xc=-LANE_X, yc=LANE_Y,
-                    thetac=math.pi / 2)  # fmt: skip
+    opp = make_traj(LANE_X, BOX_Y + 7.0, math.pi / 2, 0.0)
     pay = payoff_matrix(ego, opp, CFG)
     gtc = 7.0 - VEH.length
     assert pay.min_gtc[0, 0] == pytest.approx(gtc)
@@ -69,7 +68,7 @@ def test_hand_computed_efficiency_and_safety():
 
 
 def test_oncoming_cars_on_their_lanes_do_not_interact():
-    """I_safe's window is the conflict zone: passing 1.6 m apart on the approach is normal."""
+    """I_safe's window: both in the conflict zone; passing 1.6 m apart on the approach is normal."""
     ego = make_traj(LANE_X, LANE_Y, math.pi / 2, 10.0)
     opp = make_traj(-LANE_X, LANE_Y, -math.pi / 2, 10.0, xc=LANE_X, yc=LANE_Y,
                     thetac=math.pi / 2)  # fmt: skip
@@ -81,8 +80,7 @@ def test_oncoming_cars_on_their_lanes_do_not_interact():
 
 def test_hand_computed_collision():
     ego = make_traj(LANE_X, BOX_Y, math.pi / 2, 0.0)
-    opp = make_traj(LANE_X + 1.0, BOX_Y + 1.0, 0.3, 0.0, xc=-LANE_X, yc=LANE_Y,
-                    thetac=math.pi / 2)  # fmt: skip
+    opp = make_traj(LANE_X + 1.0, BOX_Y + 1.0, 0.3, 0.0)
     pay = payoff_matrix(ego, opp, CFG)
     assert pay.collision[0, 0] and pay.min_gtc[0, 0] == 0.0
     assert pay.t_min_gtc[0, 0] == 0.0
@@ -166,7 +164,7 @@ def test_pruned_pair_terms_equal_brute_force():
         gtc = gap_to_collision(ce[:, None], co[None, :])  # (N, M, T)
         np.testing.assert_array_equal(pay.collision, (gtc <= 0).any(axis=2))
         zone = lambda c: corners_in_box(c, CFG.road.lane_width, CFG.road.R)  # noqa: E731
-        window = zone(ce)[:, None, :] | zone(co)[None, :, :]
+        window = zone(ce)[:, None, :] & zone(co)[None, :, :]
         gtc = np.where(window, gtc, np.inf)
         expected = np.where(window.any(axis=2), gtc.min(axis=2), 100.0)
         np.testing.assert_allclose(pay.min_gtc, expected, atol=1e-9)
@@ -268,16 +266,13 @@ def test_own_terms_kernel_equals_geometry_functions():
 
 def test_safety_zone_reaches_ahead_only():
     """[choice] TTC * v stretches the zone ahead; behind the centre it is L/2 + d_safe."""
-    ahead = make_traj(LANE_X, BOX_Y + 7.0, math.pi / 2, 0.0, xc=-LANE_X, yc=LANE_Y,
-                      thetac=math.pi / 2)  # fmt: skip
-    behind = make_traj(LANE_X, BOX_Y - 7.0, math.pi / 2, 0.0, xc=-LANE_X, yc=LANE_Y,
-                       thetac=math.pi / 2)  # fmt: skip
+    ahead = make_traj(LANE_X, BOX_Y + 7.0, math.pi / 2, 0.0)
+    behind = make_traj(LANE_X, BOX_Y - 7.0, math.pi / 2, 0.0)
     ego = make_traj(LANE_X, BOX_Y, math.pi / 2, 5.0)
     assert payoff_matrix(ego, ahead, CFG).ego.safety_zone[0, 0] > 0
     assert payoff_matrix(ego, behind, CFG).ego.safety_zone[0, 0] == 0.0
     # 2 m behind: the nearest vertices are 0.05 m behind the rear bumper, inside 2.15 m
-    close = make_traj(LANE_X, BOX_Y - VEH.length - 0.05, math.pi / 2, 0.0, xc=-LANE_X,
-                      yc=LANE_Y, thetac=math.pi / 2)  # fmt: skip
+    close = make_traj(LANE_X, BOX_Y - VEH.length - 0.05, math.pi / 2, 0.0)
     along, lat, rear = VEH.length / 2 + 0.05, VEH.width / 2, VEH.length / 2 + 0.2
     expected = 1 - along**2 / rear**2 - lat**2 / 1.15**2
     assert payoff_matrix(ego, close, CFG).ego.safety_zone[0, 0] == pytest.approx(max(expected, 0))

@@ -1,0 +1,84 @@
+"""Validation of the actions an environment receives, and their map to strategies.
+
+Continuous action: the normalized strategy in ``[-1, 1]^6`` (DESIGN.md
+section 3), mapped onto the agent's strategy box with
+:func:`gtp_env.strategy.action_to_strategy`. Discrete action: an index into
+the agent's lattice (:mod:`gtp_env.envs.lattice`).
+
+Errors are :class:`ValueError` with the agent's name and what was expected:
+NaN or infinite entries, a wrong shape, a non-integer or out-of-range index.
+A finite continuous action outside ``[-1, 1]`` is clipped (and reported once
+per episode by the environment).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from gtp_env.strategy import STRATEGY_DIM, STRATEGY_FIELDS, action_to_strategy
+
+ACTION_TYPES = ("continuous", "discrete")
+
+
+def continuous_strategy(
+    action: Any, agent: str, low: np.ndarray, high: np.ndarray
+) -> tuple[np.ndarray, bool]:
+    """Map a continuous action of ``agent`` onto its strategy box.
+
+    Args:
+        action: array-like of shape (6,): normalized (x2, y2, x3, y3, v_c, tau).
+        agent: the agent's name (for messages).
+        low, high: the agent's strategy box (strategy units), shape (6,) each.
+
+    Returns:
+        ``(strategy (6,) float64, clipped)`` where ``clipped`` tells whether the
+        action had to be clipped into ``[-1, 1]``.
+
+    Raises:
+        ValueError: not numeric, wrong shape, NaN or infinite entries.
+    """
+    try:
+        a = np.asarray(action, dtype=np.float64)
+    except (TypeError, ValueError) as err:
+        raise ValueError(
+            f"action of {agent!r} must be a numeric array of shape ({STRATEGY_DIM},), got {action!r}"
+        ) from err
+    if a.shape != (STRATEGY_DIM,):
+        raise ValueError(
+            f"action of {agent!r} must have shape ({STRATEGY_DIM},) "
+            f"[x2, y2, x3, y3, v_c, tau] in [-1, 1], got shape {a.shape}"
+        )
+    bad = ~np.isfinite(a)
+    if bad.any():
+        j = int(np.argmax(bad))
+        raise ValueError(
+            f"action of {agent!r} must be finite, got {a[j]} at index {j} ({STRATEGY_FIELDS[j]})"
+        )
+    clipped = bool(np.any(np.abs(a) > 1.0))
+    if clipped:
+        a = np.clip(a, -1.0, 1.0)
+    return np.clip(action_to_strategy(a, low, high), low, high), clipped
+
+
+def discrete_index(action: Any, agent: str, n: int) -> int:
+    """Validate a discrete action of ``agent``: an integer in ``[0, n)``.
+
+    Python ints, numpy integers and one-element integer arrays are accepted.
+
+    Raises:
+        ValueError: not an integer, or out of range.
+    """
+    if isinstance(action, bool | np.bool_):
+        raise ValueError(f"action of {agent!r} must be an integer in [0, {n}), got {action!r}")
+    a = np.asarray(action)
+    if a.size != 1 or a.dtype.kind not in "iu":
+        raise ValueError(
+            f"action of {agent!r} must be an integer in [0, {n}) (an index into its lattice), "
+            f"got {action!r}"
+        )
+    k = int(a.reshape(()))
+    if not 0 <= k < n:
+        raise ValueError(f"action of {agent!r} must be an integer in [0, {n}), got {k}")
+    return k

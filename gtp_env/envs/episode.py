@@ -1,0 +1,171 @@
+"""Bookkeeping of the executed trajectory of one vehicle during an episode.
+
+A :class:`Track` stores, on the episode's time grid ``t_i = i * dt``, every
+executed step of one vehicle (arc length, speed, world and canonical pose,
+curvature), its conflict-zone status (entered, cleared) and the waypoints it
+has committed to. :meth:`Track.trajectory` turns the executed prefix into a
+:class:`gtp_env.rollout.Trajectory` of one row, so the payoff of what was
+actually driven is :func:`gtp_env.payoff.payoff_matrix` of two tracks.
+
+Path-level terms of the executed trajectory **[choice]**: once the vehicle has
+entered its curve it is committed to that curve, so ``feasible`` and
+``max_abs_kappa`` are those of the committed path (the whole curve, even if
+the episode ends half-way through it); a vehicle that never reached its curve
+drove the straight approach only: ``feasible = True``, ``max_abs_kappa = 0``.
+``stop_skipped`` is True if any decision asked for a stop it could no longer make.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from gtp_env.config import ScenarioConfig
+from gtp_env.frames import to_world
+from gtp_env.geometry import box_corners, corners_in_box
+from gtp_env.payoff import Payoffs
+from gtp_env.rollout import Trajectory
+from gtp_env.scene import Scene, rollout_agent
+
+_FIELDS = ("s", "v", "x", "y", "theta", "xc", "yc", "thetac", "kappa")
+
+
+class Track:
+    """Executed steps of one vehicle (module docstring).
+
+    Args:
+        cfg: the scenario.
+        agent: ``"ego"`` or ``"opponent"``.
+        capacity: largest number of grid points the episode can hold.
+    """
+
+    def __init__(self, cfg: ScenarioConfig, agent: str, capacity: int) -> None:
+        self.cfg = cfg
+        self.agent = agent
+        self.player = cfg.player(agent)
+        self.vehicle = self.player.vehicle
+        self._data = {k: np.zeros(capacity) for k in _FIELDS}
+        self.n = 0
+        self.entered = False
+        self.cleared = False
+        self.inside = False
+        self.feasible = True
+        self.max_abs_kappa = 0.0
+        self.stop_skipped = False
+
+    # ------------------------------------------------------------------ filling
+
+    def start(self, scene: Scene) -> None:
+        """Record the vehicle's pose at the scene's instant as grid point 0."""
+        st = scene.vehicle(self.agent)
+        road = self.cfg.road
+        if st.s <= 0.0 and st.waypoints is None:
+            # the straight approach, in closed form: canonical (l/2, R + s, pi/2)
+            xc = np.array([0.5 * road.lane_width])
+            yc = np.array([road.R + st.s])
+            thc = np.array([0.5 * np.pi])
+            x, y, th = to_world(xc, yc, thc, self.player.approach, road.lane_width, road.R)
+            point = {"s": [st.s], "v": [st.v], "x": x, "y": y, "theta": th, "xc": xc, "yc": yc,
+                     "thetac": thc, "kappa": [0.0]}  # fmt: skip
+        else:
+            tr = rollout_agent(scene, self.agent, scene.nominal(self.agent), n_steps=0)
+            point = {k: getattr(tr, k)[0, :1] for k in _FIELDS}
+            if st.waypoints is not None:
+                self._commit_path(tr)
+        for k in _FIELDS:
+            self._data[k][0] = np.asarray(point[k], dtype=np.float64)[0]
+        self.n = 1
+        self._update_zone(0, 1)
+
+    def append(self, chunk: Trajectory, n_new: int, committed: bool) -> None:
+        """Append points ``1 .. n_new`` of a one-row rollout that starts at the last point.
+
+        Args:
+            chunk: one-row trajectory whose point 0 is the current state.
+            n_new: number of new steps to keep (``<= chunk`` steps).
+            committed: the vehicle's waypoints are locked after this chunk
+                (it has entered its curve), so the chunk's path is the driven one.
+        """
+        lo, hi = self.n, self.n + n_new
+        for k in _FIELDS:
+            self._data[k][lo:hi] = getattr(chunk, k)[0, 1 : n_new + 1]
+        self.n = hi
+        self.stop_skipped |= bool(chunk.stop_skipped[0])
+        if committed:
+            self._commit_path(chunk)
+        self._update_zone(lo, hi)
+
+    def set_all(self, traj: Trajectory) -> None:
+        """Replace the track by a whole one-row trajectory (one-shot mode)."""
+        n = traj.t.shape[0]
+        for k in _FIELDS:
+            self._data[k][:n] = getattr(traj, k)[0]
+        self.n = n
+        self.entered = self.cleared = self.inside = False
+        self.stop_skipped = bool(traj.stop_skipped[0])
+        if traj.s[0, -1] >= 0.0:
+            self._commit_path(traj)
+        self._update_zone(0, n)
+
+    def _commit_path(self, traj: Trajectory) -> None:
+        self.feasible = bool(traj.feasible[0])
+        self.max_abs_kappa = float(traj.max_abs_kappa[0])
+
+    def _update_zone(self, lo: int, hi: int) -> None:
+        """Conflict-zone status over points ``lo .. hi - 1`` (DESIGN.md section 2)."""
+        d, road = self._data, self.cfg.road
+        corners = box_corners(
+            d["xc"][lo:hi], d["yc"][lo:hi], d["thetac"][lo:hi],
+            self.vehicle.length, self.vehicle.width,
+        )  # fmt: skip
+        self._corners = corners[-1]
+        occupied = corners_in_box(corners, road.lane_width, road.R)
+        for inside in occupied.tolist():
+            if inside:
+                self.entered = True
+            elif self.entered:
+                self.cleared = True
+        self.inside = bool(occupied[-1])
+
+    # ------------------------------------------------------------------ reading
+
+    def last(self, key: str) -> float:
+        """Value of ``key`` (one of s, v, x, y, theta, xc, yc, thetac, kappa) at the last point."""
+        return float(self._data[key][self.n - 1])
+
+    def column(self, key: str, lo: int = 0, hi: int | None = None) -> np.ndarray:
+        """A copy of ``key`` over points ``lo .. hi - 1`` (default: all executed points)."""
+        return self._data[key][lo : self.n if hi is None else hi].copy()
+
+    def corners(self) -> np.ndarray:
+        """Canonical box corners at the last point, shape (4, 2) [m]."""
+        return self._corners.copy()
+
+    def trajectory(self, n: int | None = None) -> Trajectory:
+        """The executed prefix of ``n`` points (default: all) as a one-row Trajectory."""
+        n = self.n if n is None else n
+        dt = self.cfg.time.dt
+        cols = {k: self._data[k][:n].copy()[None, :] for k in _FIELDS}
+        a = np.zeros((1, n))
+        if n > 1:
+            a[:, :-1] = np.diff(cols["v"], axis=1) / dt
+        return Trajectory(
+            t=np.arange(n) * dt, a=a, feasible=np.array([self.feasible]),
+            max_abs_kappa=np.array([self.max_abs_kappa]),
+            stop_skipped=np.array([self.stop_skipped]), route=self.player.route,
+            approach=self.player.approach, vehicle=self.vehicle, **cols,
+        )  # fmt: skip
+
+
+def payoff_terms(payoffs: Payoffs, agent: str) -> dict[str, Any]:
+    """``payoffs.terms(agent, 0, 0)`` with NaN (``t_min_gtc`` without interaction) as None.
+
+    Infos must compare equal to themselves (PettingZoo's and Gymnasium's
+    determinism checks compare them with ``==``), which NaN never does.
+    """
+    return {
+        k: None if isinstance(v, float) and math.isnan(v) else v
+        for k, v in payoffs.terms(agent, 0, 0).items()
+    }

@@ -1,0 +1,676 @@
+"""The PettingZoo ``ParallelEnv`` of the GTP-UDrive unprotected left turn.
+
+A thin adapter over the model (:mod:`gtp_env.scene`, :mod:`gtp_env.rollout`,
+:mod:`gtp_env.payoff`): it maps actions onto strategies, rolls both vehicles
+out, keeps the executed trajectories (:mod:`gtp_env.envs.episode`) and turns
+payoffs into rewards. The class docstring is the environment card.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Mapping
+from typing import Any
+
+import gymnasium
+import numpy as np
+from gymnasium import spaces
+from gymnasium.utils import seeding
+from pettingzoo import ParallelEnv
+
+from gtp_env.config import AGENTS, load_scenario
+from gtp_env.envs.actions import ACTION_TYPES, continuous_strategy, discrete_index
+from gtp_env.envs.episode import Track, payoff_terms
+from gtp_env.envs.lattice import build_lattice
+from gtp_env.envs.observation import (
+    VehicleView,
+    build_observation,
+    observation_space,
+    zone_distance,
+)
+from gtp_env.envs.viewer import PATH_AHEAD, PATH_STEP, Window, render_frame
+from gtp_env.frames import to_world
+from gtp_env.geometry import gap_to_collision_poses
+from gtp_env.paths import build_paths
+from gtp_env.payoff import Payoffs, payoff_matrix
+from gtp_env.rollout import Trajectory, rollout
+from gtp_env.scene import Scene, VehicleState, committed, evaluate, initial_scene
+from gtp_env.strategy import STRATEGY_DIM, agent_bounds
+
+MODES = ("one_shot", "receding")
+REWARDS = ("terminal", "dense")
+OUTCOMES = ("collision", "cleared", "timeout")
+PATH_CACHE_SIZE = 64
+"""Paths kept per environment, keyed on (agent, waypoints)."""
+
+
+class UnprotectedLeftTurnParallelEnv(ParallelEnv):
+    """Unprotected left turn at an unsignalized intersection: a two-player game (GTP-UDrive).
+
+    | Import             | `gtp_env.parallel_env(mode="receding")` (or `mode="one_shot"`) |
+    |--------------------|-----------------------------------------------------------------|
+    | Actions            | Continuous (default) or Discrete (`action_type="discrete"`)      |
+    | Parallel API       | Yes (AEC: `gtp_env.env()`)                                       |
+    | Manual Control     | No                                                               |
+    | Agents             | `agents= ['ego', 'opponent']`                                    |
+    | Number of Agents   | 2                                                                |
+    | Action Shape       | (6,)                                                             |
+    | Action Values      | [-1, 1]                                                          |
+    | Discrete Actions   | Discrete(36) with the default lattice                            |
+    | Observation Shape  | (16,)                                                            |
+    | Observation Values | [-1, 1]                                                          |
+    | State              | `gtp_env.scene.Scene` (structured, no state space)               |
+
+    ## Description
+
+    The autonomous vehicle (agent `"ego"`) turns left from the south arm in front of
+    an oncoming car (agent `"opponent"`, by default driving straight from the north
+    arm), on two crossing two-way roads with one lane per direction (DESIGN.md
+    sections 2-3). Each player picks a *strategy*: the waypoints `p2`, `p3` of its
+    clothoid path through the intersection, a cruise speed `v_c` and a wait `tau`
+    at the stop line. The environment builds the paths, rolls both vehicles out on
+    the time grid (`dt` = 0.05 s) and pays each player minus its game-theoretic
+    payoff `Q` (paper eqs. 6-16: safety indicator from the gap to collision,
+    efficiency, and a penalty on safety-zone, lane, off-road and curvature
+    violations). The game is general-sum: each agent gets its own reward.
+
+    Two modes:
+
+    - `"one_shot"` (the paper's static game): one step; both actions are whole
+      strategies; the crossing is rolled out over the horizon `T_h` (12 s).
+    - `"receding"` (default): a decision every `decision_interval` (0.5 s = 10
+      steps). The waypoint part of an action applies until the vehicle enters its
+      curve (arc length `s >= 0`, past `p1`); from then on the waypoints it drove
+      in are locked (`Scene.<agent>.waypoints`) and later waypoint parts are
+      ignored. The speed part (`v_c`, `tau`) always applies; `tau` counts from the
+      current decision (a vehicle stopped at the line waits `tau` from now).
+
+    ## Action Space
+
+    Continuous (default): `Box(-1, 1, (6,), float32)`, the normalized strategy,
+    mapped affinely onto the agent's strategy box (`scenario.strategy_boxes`, in
+    its route's canonical frame, `y` past the stop line):
+
+    | Num | Action | Default box, left route | Default box, straight route | Unit |
+    |-----|--------|-------------------------|-----------------------------|------|
+    | 0   | `x2`: mid-curve waypoint x | [-1.0, 1.75] | [1.0, 2.5] | m |
+    | 1   | `y2`: mid-curve waypoint y - R | [2.5, 5.0] | [2.0, 5.0] | m |
+    | 2   | `x3`: curve end x | [-7.0, -3.5] | [1.0, 2.5] | m |
+    | 3   | `y3`: curve end y - R | [4.6, 5.9] | [5.5, 8.5] | m |
+    | 4   | `v_c`: cruise speed | [0, 13] | [0, 13] | m/s |
+    | 5   | `tau`: wait at the stop line (0 = no stop) | [0, 6] | [0, 6] | s |
+
+    NaN, infinite or wrongly shaped actions and unknown agent keys raise
+    `ValueError`; finite values outside [-1, 1] are clipped, and the first clip of
+    an episode is reported in `infos[agent]["warnings"]`.
+
+    Discrete (`action_type="discrete"`, or a dict per agent): `Discrete(K)`, an
+    index into the agent's lattice of strategies, `env.lattice(agent)` of shape
+    `(K, 6)` (see `gtp_env.envs.lattice`; default: nominal waypoints and two
+    variants x `v_c` in {4, 7, 10, 13} m/s x `tau` in {0, 2, 4} s, K = 36).
+
+    ## Observation Space
+
+    `Box(low, high, (16,), float32)`, the same for both agents: each observes itself
+    in its canonical frame and the other vehicle in its own body frame (x forward,
+    y left). Raw quantities are divided by the scale and clipped into the bounds.
+
+    | Num | Observation | Scale | Min | Max | Unit |
+    |-----|-------------|-------|-----|-----|------|
+    | 0   | own canonical x | 200 | -1 | 1 | m |
+    | 1   | own canonical y - R (past the stop line) | 200 | -1 | 1 | m |
+    | 2   | cos of own canonical heading | 1 | -1 | 1 | - |
+    | 3   | sin of own canonical heading | 1 | -1 | 1 | - |
+    | 4   | own speed | V_max = 13 | 0 | 1 | m/s |
+    | 5   | own arc length s along its path (0 at p1) | 200 | -1 | 1 | m |
+    | 6   | front bumper to the stop line (> 0 before it) | 200 | -1 | 1 | m |
+    | 7   | distance to the conflict zone (> 0 before, 0 inside, < 0 after) | 200 | -1 | 1 | m |
+    | 8   | waypoints committed (1 once in its curve) | 1 | 0 | 1 | - |
+    | 9   | other's centre, forward in own body frame | 200 | -1 | 1 | m |
+    | 10  | other's centre, left in own body frame | 200 | -1 | 1 | m |
+    | 11  | cos of other's heading minus own heading | 1 | -1 | 1 | - |
+    | 12  | sin of other's heading minus own heading | 1 | -1 | 1 | - |
+    | 13  | other's speed | V_max = 13 | 0 | 1 | m/s |
+    | 14  | other's distance to the conflict zone (signed as 7) | 200 | -1 | 1 | m |
+    | 15  | time since the start of the episode | T_h = 12 | 0 | 1 | s |
+
+    Model-based agents get the structured scene: `env.state()` and
+    `infos[agent]["state"]` (a `gtp_env.scene.Scene`).
+
+    ## Rewards
+
+    Minus the agent's payoff `Q` (eq. 15: `w1 I_safe + w2 I_eff + lambda max(C, 0)`).
+
+    - `"one_shot"`: `-Q` of the rolled-out pair of strategies, in the one step.
+    - `"receding"`, `reward="terminal"` (default): 0 until the last step, then `-Q`
+      of the *executed* trajectories (both on the same time grid, up to the end of
+      the episode; `feasible` and `max |kappa|` from the committed path).
+    - `"receding"`, `reward="dense"`: `r_k = -(Q_k - Q_{k-1})`, with `Q_k` the payoff
+      of the executed prefix up to decision `k` and `Q_0 = 0`; the episode's sum is
+      exactly `-Q` of the executed trajectories.
+
+    `infos[agent]` holds: `"agent"` (its name), `"state"` (the Scene), `"collision"`
+    (bool, a collision so far), `"gtc"` (the gap to collision now [m]), after a step
+    `"strategy"` (the 6 strategy values applied, committed waypoints included),
+    `"payoff_terms"` (every term of `Payoffs.terms(agent)`: `Q`, `f`, `penalty`,
+    `C`, `I_safe`, `I_eff`, `safety_zone`, `lane_boundary`, `off_road`,
+    `curvature_excess`, `infeasible`, `min_gtc`, `t_min_gtc` (None when the vehicles
+    never share the conflict zone), `collision`; of the executed prefix so far; present at every step with `reward="dense"` or
+    `step_payoff=True`, else in the last step only), at the end `"outcome"`
+    (`"collision"`, `"cleared"` or `"timeout"`), and once per episode
+    `"warnings"` (a list of messages, e.g. a clipped action).
+
+    ## Starting State
+
+    Each vehicle starts on its approach lane centre, heading to the intersection,
+    at a distance before its stop line and a speed drawn uniformly from the
+    scenario's ranges (`scenario.ego.distance`, `.speed`, ...) with the episode's
+    seed; `reset(options={"scene": Scene})` starts from a given scene instead (the
+    episode clock restarting at 0).
+
+    ## Episode End
+
+    - Termination: a collision (gap to collision 0 at an executed step; the
+      executed trajectories stop at that instant), or both vehicles through (each
+      has entered and then cleared the conflict zone, the intersection box); in
+      `"one_shot"` mode always after the single step.
+    - Truncation: at the horizon `T_h` (`scenario.time.horizon`, 12 s = 24
+      decisions), or after `max_cycles` decisions.
+
+    ## Arguments
+
+    | Argument | Default | Meaning |
+    |----------|---------|---------|
+    | `scenario` | `"default"` | name in `configs/scenarios/`, YAML path, mapping or `ScenarioConfig` |
+    | `mode` | `"receding"` | `"receding"` or `"one_shot"` |
+    | `render_mode` | `None` | `None`, `"rgb_array"` or `"human"` |
+    | `reward` | `"terminal"` | `"terminal"` or `"dense"` (receding mode) |
+    | `action_type` | `"continuous"` | `"continuous"`, `"discrete"`, or a dict per agent |
+    | `lattice` | `None` | lattice spec of the discrete strategies (`gtp_env.envs.lattice`) |
+    | `max_cycles` | `None` | truncate after this many decisions (default: the horizon) |
+    | `step_payoff` | `None` | payoff terms in `infos` at every step (default: only with dense reward) |
+    | `render_size` | `(600, 600)` | (width, height) of rendered frames [px] |
+    | `**overrides` | | scenario values, validated as the YAML, e.g. `time={"dt": 0.1}` |
+
+    ## Version History
+
+    * v0: initial release (one-shot and receding modes, continuous and lattice actions).
+    """
+
+    metadata = {
+        "render_modes": ["human", "rgb_array"],
+        "name": "gtp_udrive_v0",
+        "is_parallelizable": True,
+        "render_fps": 2,
+    }
+
+    def __init__(
+        self,
+        scenario: Any = "default",
+        mode: str = "receding",
+        render_mode: str | None = None,
+        *,
+        reward: str = "terminal",
+        action_type: str | Mapping[str, str] = "continuous",
+        lattice: Any = None,
+        max_cycles: int | None = None,
+        step_payoff: bool | None = None,
+        render_size: tuple[int, int] = (600, 600),
+        **overrides: Any,
+    ) -> None:
+        if mode not in MODES:
+            raise ValueError(f"mode must be one of {MODES}, got {mode!r}")
+        if reward not in REWARDS:
+            raise ValueError(f"reward must be one of {REWARDS}, got {reward!r}")
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(
+                f"render_mode must be None or one of {self.metadata['render_modes']}, "
+                f"got {render_mode!r}"
+            )
+        if max_cycles is not None and (
+            isinstance(max_cycles, bool) or not isinstance(max_cycles, int) or max_cycles < 1
+        ):
+            raise ValueError(f"max_cycles must be a positive int or None, got {max_cycles!r}")
+        size = tuple(render_size)
+        if len(size) != 2 or not all(isinstance(v, int) and v > 0 for v in size):
+            raise ValueError(f"render_size must be (width, height) in pixels, got {render_size!r}")
+
+        self.cfg = load_scenario(scenario, **overrides)
+        self.mode = mode
+        self.reward_type = reward
+        self.render_mode = render_mode
+        self.render_size: tuple[int, int] = size  # type: ignore[assignment]
+        self.max_cycles = max_cycles
+        self.step_payoff = reward == "dense" or bool(step_payoff)
+        self.possible_agents = list(AGENTS)
+        self.agents: list[str] = []
+        self.action_types = self._action_types(action_type)
+        self._bounds = {a: agent_bounds(self.cfg, a) for a in AGENTS}
+        self._lattices = {a: build_lattice(self.cfg, a, lattice) for a in AGENTS}
+        for lat in self._lattices.values():
+            lat.setflags(write=False)
+        self._observation_spaces = {a: observation_space() for a in AGENTS}
+        self._action_spaces = {
+            a: spaces.Discrete(len(self._lattices[a]))
+            if self.action_types[a] == "discrete"
+            else spaces.Box(-1.0, 1.0, (STRATEGY_DIM,), dtype=np.float32)
+            for a in AGENTS
+        }
+        t = self.cfg.time
+        self.decision_steps = int(round(t.decision_interval / t.dt))
+        self.n_steps = t.n_steps
+        # an instance copy: the class-level metadata is never written
+        self.metadata = {**type(self).metadata, "render_fps": 1.0 / t.decision_interval}
+        self._np_random: np.random.Generator | None = None
+        self._np_random_seed: int | None = None
+        self._scene: Scene | None = None
+        self._window: Window | None = None
+        self._paths: dict[tuple, Any] = {}
+
+    @staticmethod
+    def _action_types(action_type: str | Mapping[str, str]) -> dict[str, str]:
+        if isinstance(action_type, str):
+            types = dict.fromkeys(AGENTS, action_type)
+        elif isinstance(action_type, Mapping):
+            unknown = set(action_type) - set(AGENTS)
+            if unknown:
+                raise ValueError(
+                    f"action_type: unknown agents {sorted(unknown)}; expected {AGENTS}"
+                )
+            types = {a: action_type.get(a, "continuous") for a in AGENTS}
+        else:
+            raise ValueError(f"action_type must be a str or a dict per agent, got {action_type!r}")
+        for a, kind in types.items():
+            if kind not in ACTION_TYPES:
+                raise ValueError(
+                    f"action_type of {a!r} must be one of {ACTION_TYPES}, got {kind!r}"
+                )
+        return types
+
+    # ------------------------------------------------------------------ spaces, seeding
+
+    def observation_space(self, agent: str) -> spaces.Box:
+        """The (cached) observation space of ``agent``."""
+        return self._observation_spaces[self._check_agent(agent)]
+
+    def action_space(self, agent: str) -> spaces.Space:
+        """The (cached) action space of ``agent``: Box(-1, 1, (6,)) or Discrete(K)."""
+        return self._action_spaces[self._check_agent(agent)]
+
+    def lattice(self, agent: str) -> np.ndarray:
+        """The agent's lattice of discrete strategies, (K, 6) strategy units (read-only)."""
+        return self._lattices[self._check_agent(agent)]
+
+    def strategy_bounds(self, agent: str) -> tuple[np.ndarray, np.ndarray]:
+        """Lower and upper corner of the agent's strategy box (strategy units), (6,) each."""
+        low, high = self._bounds[self._check_agent(agent)]
+        return low.copy(), high.copy()
+
+    @property
+    def np_random(self) -> np.random.Generator:
+        """The environment's random generator (seeded by ``reset(seed=...)``)."""
+        if self._np_random is None:
+            self._np_random, self._np_random_seed = seeding.np_random()
+        return self._np_random
+
+    @staticmethod
+    def _check_agent(agent: str) -> str:
+        if agent not in AGENTS:
+            raise ValueError(f"unknown agent {agent!r}; expected one of {list(AGENTS)}")
+        return agent
+
+    # ------------------------------------------------------------------ reset
+
+    def reset(
+        self, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[dict[str, np.ndarray], dict[str, dict[str, Any]]]:
+        """Start an episode.
+
+        Args:
+            seed: seeds the environment's generator (initial distances and speeds).
+            options: ``{"scene": Scene}`` starts from that scene (its config must be
+                this environment's; the episode clock restarts at 0, so the scene's
+                ``time`` is replaced by 0); other keys are ignored.
+
+        Returns:
+            ``(observations, infos)`` per agent.
+        """
+        if seed is not None or self._np_random is None:
+            self._np_random, self._np_random_seed = seeding.np_random(seed)
+        scene = (options or {}).get("scene")
+        if scene is None:
+            scene = initial_scene(self.cfg, self._np_random)
+        else:
+            self._check_scene(scene)
+            scene = dataclasses.replace(scene, time=0.0)  # the episode clock starts at 0
+        self.agents = self.possible_agents[:]
+        self._scene = scene
+        self._tracks = {a: Track(self.cfg, a, self.n_steps + 1) for a in AGENTS}
+        for a in AGENTS:
+            self._tracks[a].start(scene)
+        self._steps = 0
+        self._decisions = 0
+        self._gtc = self._gtc_now()
+        self._collision = self._gtc <= 0.0
+        self._strategies: dict[str, np.ndarray | None] = dict.fromkeys(AGENTS)
+        self._warned = dict.fromkeys(AGENTS, False)
+        self._q_prev = dict.fromkeys(AGENTS, 0.0)
+        self._payoffs: Payoffs | None = None
+        self._outcome: str | None = None
+        if self.step_payoff and self.mode == "receding":
+            self._payoffs = self._executed_payoffs()
+        obs = self._observations()
+        infos = {a: self._info(a, []) for a in AGENTS}
+        if self.render_mode == "human":
+            self._show(wait=False)
+        return obs, infos
+
+    def _check_scene(self, scene: Any) -> None:
+        if not isinstance(scene, Scene):
+            raise ValueError(f"options['scene'] must be a gtp_env.scene.Scene, got {scene!r}")
+        if scene.config != self.cfg:
+            raise ValueError(
+                "options['scene'] was built for another scenario than this environment's"
+            )
+        for a in AGENTS:
+            st = scene.vehicle(a)
+            if not (math.isfinite(st.s) and math.isfinite(st.v)):
+                raise ValueError(f"options['scene'].{a} must have finite s and v, got {st}")
+            if st.s >= 0.0 and st.waypoints is None:
+                raise ValueError(
+                    f"options['scene'].{a} is past p1 (s = {st.s} >= 0) and must carry the "
+                    "waypoints it is committed to"
+                )
+
+    # ------------------------------------------------------------------ step
+
+    def step(self, actions: dict[str, Any]) -> tuple[dict, dict, dict, dict, dict]:
+        """Apply both agents' actions (a dict keyed by agent).
+
+        Returns:
+            ``(observations, rewards, terminations, truncations, infos)`` per agent.
+
+        Raises:
+            ValueError: a bad action, an unknown agent key or a missing action.
+            RuntimeError: the episode is over (call :meth:`reset`).
+        """
+        if self._scene is None:
+            raise RuntimeError("call reset() before step()")
+        if not self.agents:
+            raise RuntimeError("the episode is over; call reset() to start a new one")
+        if not isinstance(actions, Mapping):
+            raise ValueError(f"actions must be a dict keyed by agent, got {type(actions).__name__}")
+        unknown = [a for a in actions if a not in AGENTS]
+        if unknown:
+            raise ValueError(f"unknown agent key(s) {unknown}; expected {list(AGENTS)}")
+        missing = [a for a in self.agents if a not in actions]
+        if missing:
+            raise ValueError(f"missing action(s) for {missing}; every live agent must act")
+        strategies, warnings = {}, {}
+        for a in AGENTS:
+            strategies[a], warnings[a] = self._strategy(a, actions[a])
+        if self.mode == "one_shot":
+            done = self._step_one_shot(strategies)
+        else:
+            done = self._step_receding(strategies)
+        terminated = done
+        truncated = not terminated and (
+            self._steps >= self.n_steps
+            or (self.max_cycles is not None and self._decisions >= self.max_cycles)
+        )
+        over = terminated or truncated
+        if over:
+            cleared = all(self._tracks[a].cleared for a in AGENTS)
+            self._outcome = "collision" if self._collision else "cleared" if cleared else "timeout"
+        rewards = self._rewards(over)
+        obs = self._observations()
+        infos = {a: self._info(a, warnings[a]) for a in AGENTS}
+        terminations = dict.fromkeys(AGENTS, bool(terminated))
+        truncations = dict.fromkeys(AGENTS, bool(truncated))
+        if over:
+            self.agents = []
+        if self.render_mode == "human":
+            self._show(wait=True)
+        return obs, rewards, terminations, truncations, infos
+
+    def _strategy(self, agent: str, action: Any) -> tuple[np.ndarray, list[str]]:
+        """The strategy (6,) of an action, committed waypoints applied, and its warnings."""
+        warnings: list[str] = []
+        if self.action_types[agent] == "discrete":
+            k = discrete_index(action, agent, len(self._lattices[agent]))
+            strategy = self._lattices[agent][k].copy()
+        else:
+            low, high = self._bounds[agent]
+            strategy, clipped = continuous_strategy(action, agent, low, high)
+            if clipped and not self._warned[agent]:
+                self._warned[agent] = True
+                warnings.append(
+                    f"action of {agent!r} {np.asarray(action).tolist()} clipped to [-1, 1] "
+                    "(reported once per episode)"
+                )
+        return committed(self._scene, agent, strategy)[0], warnings
+
+    def _step_one_shot(self, strategies: dict[str, np.ndarray]) -> bool:
+        scene = self._scene
+        payoffs, ego, opp = evaluate(scene, strategies["ego"][None], strategies["opponent"][None])
+        for a, traj in (("ego", ego), ("opponent", opp)):
+            self._tracks[a].set_all(traj)
+        self._strategies = dict(strategies)
+        self._payoffs = payoffs
+        self._steps = self.n_steps
+        self._decisions = 1
+        self._collision = bool(payoffs.collision[0, 0])
+        self._scene = self._advance(strategies, ego.t.shape[0] - 1)
+        self._gtc = self._gtc_now()
+        return True
+
+    def _step_receding(self, strategies: dict[str, np.ndarray]) -> bool:
+        scene = self._scene
+        k = min(self.decision_steps, self.n_steps - self._steps)
+        chunks = {a: self._rollout(scene, a, strategies[a], k) for a in AGENTS}
+        # collision check on the k new steps only (eqs. 7-8)
+        e, o = chunks["ego"], chunks["opponent"]
+        ve, vo = self.cfg.ego.vehicle, self.cfg.opponent.vehicle
+        gtc = gap_to_collision_poses(
+            e.x[0, 1:], e.y[0, 1:], np.cos(e.theta[0, 1:]), np.sin(e.theta[0, 1:]),
+            ve.length, ve.width,
+            o.x[0, 1:], o.y[0, 1:], np.cos(o.theta[0, 1:]), np.sin(o.theta[0, 1:]),
+            vo.length, vo.width,
+        )  # fmt: skip
+        hit = gtc <= 0.0
+        n_new = int(np.argmax(hit)) + 1 if hit.any() else k
+        self._gtc = float(gtc[n_new - 1])
+        self._collision = self._collision or bool(hit.any())
+        for a in AGENTS:
+            locked = scene.vehicle(a).waypoints is not None or chunks[a].s[0, n_new] >= 0.0
+            self._tracks[a].append(chunks[a], n_new, committed=locked)
+        self._strategies = dict(strategies)
+        self._steps += n_new
+        self._decisions += 1
+        self._scene = self._advance(strategies, n_new)
+        if self.step_payoff:
+            self._payoffs = self._executed_payoffs()
+        return self._collision or all(self._tracks[a].cleared for a in AGENTS)
+
+    def _rollout(self, scene: Scene, agent: str, strategy: np.ndarray, k: int) -> Trajectory:
+        """``rollout_agent(scene, agent, strategy, n_steps=k)``, with the agent's paths cached.
+
+        The same computation as :func:`gtp_env.scene.rollout_agent` (``strategy``
+        already validated and committed by :meth:`_strategy`), minus rebuilding the
+        path when the waypoints repeat (committed waypoints, lattices, nominal play).
+        """
+        player, road = self.cfg.player(agent), self.cfg.road
+        key = (agent, *strategy[:4].tolist())
+        paths = self._paths.get(key)
+        if paths is None:
+            paths = build_paths(player.route, strategy[None, :4], road.lane_width, road.R)
+            if len(self._paths) >= PATH_CACHE_SIZE:
+                self._paths.pop(next(iter(self._paths)))
+            self._paths[key] = paths
+        st = scene.vehicle(agent)
+        return rollout(
+            paths, st.s, st.v, strategy[4:5], strategy[5:6], player.vehicle, self.cfg.time.dt,
+            k, player.approach, road.lane_width, road.R, route=player.route,
+        )  # fmt: skip
+
+    def _advance(self, strategies: dict[str, np.ndarray], n_new: int) -> Scene:
+        """The scene after ``n_new`` more steps (tracks already appended)."""
+        scene = self._scene
+        states = {}
+        for a in AGENTS:
+            tr, st = self._tracks[a], scene.vehicle(a)
+            s = tr.last("s")
+            wp = st.waypoints
+            if wp is None and s >= 0.0:
+                wp = tuple(float(x) for x in strategies[a][:4])
+            states[a] = VehicleState(s=s, v=tr.last("v"), waypoints=wp)
+        return Scene(config=self.cfg, time=self._steps * self.cfg.time.dt, **states)
+
+    def _executed_payoffs(self) -> Payoffs:
+        """Payoffs of the executed trajectories so far (eqs. 6-16)."""
+        return payoff_matrix(
+            self._tracks["ego"].trajectory(), self._tracks["opponent"].trajectory(), self.cfg
+        )
+
+    def _rewards(self, over: bool) -> dict[str, float]:
+        if self.mode == "one_shot":
+            return {a: -float(self._payoffs.player(a).Q[0, 0]) for a in AGENTS}
+        if self.reward_type == "dense":
+            out = {}
+            for a in AGENTS:
+                q = float(self._payoffs.player(a).Q[0, 0])
+                out[a] = -(q - self._q_prev[a])
+                self._q_prev[a] = q
+            return out
+        if not over:
+            return dict.fromkeys(AGENTS, 0.0)
+        if not self.step_payoff:
+            self._payoffs = self._executed_payoffs()
+        return {a: -float(self._payoffs.player(a).Q[0, 0]) for a in AGENTS}
+
+    # ------------------------------------------------------------------ observations, infos
+
+    def _gtc_now(self) -> float:
+        """Gap to collision at the current instant [m]."""
+        e, o = self._tracks["ego"], self._tracks["opponent"]
+        ve, vo = self.cfg.ego.vehicle, self.cfg.opponent.vehicle
+        g = gap_to_collision_poses(
+            e.last("x"), e.last("y"), math.cos(e.last("theta")), math.sin(e.last("theta")),
+            ve.length, ve.width,
+            o.last("x"), o.last("y"), math.cos(o.last("theta")), math.sin(o.last("theta")),
+            vo.length, vo.width,
+        )  # fmt: skip
+        return float(g)
+
+    def _view(self, agent: str) -> VehicleView:
+        tr = self._tracks[agent]
+        road = self.cfg.road
+        dist = zone_distance(tr.corners(), road.lane_width, road.R)
+        if tr.inside:
+            dist = 0.0
+        elif tr.cleared:
+            dist = -dist
+        return VehicleView(
+            xc=tr.last("xc"), yc=tr.last("yc"), thetac=tr.last("thetac"), x=tr.last("x"),
+            y=tr.last("y"), theta=tr.last("theta"), v=tr.last("v"), s=tr.last("s"),
+            length=tr.vehicle.length, committed=self._scene.vehicle(agent).waypoints is not None,
+            zone_distance=dist,
+        )  # fmt: skip
+
+    def _observations(self) -> dict[str, np.ndarray]:
+        views = {a: self._view(a) for a in AGENTS}
+        t = self._scene.time
+        return {
+            "ego": build_observation(views["ego"], views["opponent"], self.cfg, t),
+            "opponent": build_observation(views["opponent"], views["ego"], self.cfg, t),
+        }
+
+    def _info(self, agent: str, warnings: list[str]) -> dict[str, Any]:
+        info: dict[str, Any] = {
+            "agent": agent,
+            "state": self._scene,
+            "collision": bool(self._collision),
+            "gtc": float(self._gtc),
+        }
+        strategy = self._strategies[agent]
+        if strategy is not None:
+            info["strategy"] = [float(x) for x in strategy]
+        if self._payoffs is not None:
+            info["payoff_terms"] = payoff_terms(self._payoffs, agent)
+        if self._outcome is not None:
+            info["outcome"] = self._outcome
+        if warnings:
+            info["warnings"] = list(warnings)
+        return info
+
+    def state(self) -> Scene:
+        """The current :class:`gtp_env.scene.Scene` (both vehicles' s, v, waypoints; time)."""
+        if self._scene is None:
+            raise RuntimeError("call reset() before state()")
+        return self._scene
+
+    def trajectories(self) -> dict[str, Any]:
+        """The executed trajectories so far, one-row :class:`gtp_env.rollout.Trajectory` per agent."""
+        if self._scene is None:
+            raise RuntimeError("call reset() before trajectories()")
+        return {a: self._tracks[a].trajectory() for a in AGENTS}
+
+    # ------------------------------------------------------------------ rendering
+
+    def render(self) -> np.ndarray | None:
+        """An (H, W, 3) uint8 frame in ``"rgb_array"`` mode; shows it in ``"human"`` mode."""
+        if self.render_mode is None:
+            gymnasium.logger.warn(
+                "You are calling render method without specifying any render mode "
+                "(pass render_mode='rgb_array' or 'human' to the constructor)."
+            )
+            return None
+        if self._scene is None:
+            raise RuntimeError("call reset() before render()")
+        if self.render_mode == "rgb_array":
+            return self._frame()
+        self._show(wait=False)
+        return None
+
+    def _show(self, wait: bool) -> None:
+        if self._window is None:
+            self._window = Window(f"GTP-UDrive ({self.cfg.name}, {self.mode})")
+        self._window.show(self._frame(), self.metadata["render_fps"] if wait else None)
+
+    def _frame(self) -> np.ndarray:
+        vehicles = {}
+        for a in AGENTS:
+            tr = self._tracks[a]
+            trail = np.stack([tr.column("x"), tr.column("y")], axis=1)
+            vehicles[a] = {
+                "x": tr.last("x"), "y": tr.last("y"), "theta": tr.last("theta"),
+                "v": tr.last("v"), "path": self._planned_path(a), "trail": trail,
+            }  # fmt: skip
+        return render_frame(
+            self.cfg, vehicles, float(self._gtc), float(self._scene.time), size=self.render_size
+        )
+
+    def _planned_path(self, agent: str) -> np.ndarray | None:
+        """(K, 2) world points of the path of the agent's last strategy, ahead of it [m]."""
+        strategy = self._strategies[agent]
+        if strategy is None:
+            return None
+        player, road = self.cfg.player(agent), self.cfg.road
+        path = build_paths(player.route, strategy[None, :4], road.lane_width, road.R)
+        s = self._tracks[agent].last("s") + np.arange(0.0, PATH_AHEAD + PATH_STEP, PATH_STEP)
+        s = np.minimum(s, path.s_end[0])
+        xc, yc, thc, _ = path.sample(s[None, :])
+        x, y, _ = to_world(xc[0], yc[0], thc[0], player.approach, road.lane_width, road.R)
+        return np.stack([x, y], axis=1)
+
+    def close(self) -> None:
+        """Close the window, if any (safe to call more than once)."""
+        if self._window is not None:
+            self._window.close()
+            self._window = None
+
+    def __getstate__(self) -> dict[str, Any]:
+        state = self.__dict__.copy()
+        state["_window"] = None
+        return state

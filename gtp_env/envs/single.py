@@ -1,0 +1,205 @@
+"""Gymnasium single-agent face: the ego against a fixed opponent policy.
+
+Registered (from :mod:`gtp_env`) as ``gtp_env/UnprotectedLeftTurn-v0``
+(receding), ``gtp_env/UnprotectedLeftTurnOneShot-v0``,
+``gtp_env/UnprotectedLeftTurnDiscrete-v0`` and
+``gtp_env/UnprotectedLeftTurnOneShotDiscrete-v0``.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium
+import numpy as np
+
+from gtp_env.envs.parallel import UnprotectedLeftTurnParallelEnv
+from gtp_env.registry import make_agent
+from gtp_env.strategy import agent_bounds, strategy_to_action
+
+
+class ScenarioNominalPolicy:
+    """The scene's nominal strategy (lane centre, cruise at the current speed, no wait).
+
+    ``act`` maps ``info["state"].nominal(info["agent"])`` onto the normalized
+    action; the same policy as ``agents.NominalAgent``, kept here so that the
+    environment can play it without importing :mod:`agents`.
+    """
+
+    def reset(self, seed: int | None = None) -> None:
+        """Nothing to reset (deterministic)."""
+
+    def act(self, observation: np.ndarray, info: dict[str, Any]) -> np.ndarray:
+        agent, scene = info["agent"], info["state"]
+        low, high = agent_bounds(scene.config, agent)
+        action = strategy_to_action(scene.nominal(agent), low, high)
+        return np.clip(action, -1.0, 1.0).astype(np.float32)
+
+
+def resolve_policy(policy: Any) -> Any:
+    """``"nominal"``, a registered agent name (``gtp_env.registry``) or an agent object."""
+    if isinstance(policy, str):
+        return ScenarioNominalPolicy() if policy == "nominal" else make_agent(policy)
+    if not (callable(getattr(policy, "act", None)) and callable(getattr(policy, "reset", None))):
+        raise ValueError(
+            "opponent must be 'nominal', a registered agent name or an object with "
+            f"reset(seed=None) and act(observation, info); got {policy!r}"
+        )
+    return policy
+
+
+class UnprotectedLeftTurnEnv(gymnasium.Env):
+    """The ego's view of the unprotected left turn, against a fixed opponent policy.
+
+    | Import             | `gymnasium.make("gtp_env/UnprotectedLeftTurn-v0")` (after `import gtp_env`) |
+    |--------------------|------------------------------------------------------------------------------|
+    | Other ids          | `...OneShot-v0`, `...Discrete-v0`, `...OneShotDiscrete-v0`                    |
+    | Action Shape       | (6,)                                                                         |
+    | Action Values      | [-1, 1]                                                                      |
+    | Discrete Actions   | Discrete(36) with the default lattice                                        |
+    | Observation Shape  | (16,)                                                                        |
+    | Observation Values | [-1, 1]                                                                      |
+
+    ## Description
+
+    The ego's side of :class:`gtp_env.envs.parallel.UnprotectedLeftTurnParallelEnv`
+    (see its card for the game, the spaces, the rewards and the episode end): the
+    agent acts as `"ego"`, and the opponent's action comes from a fixed policy
+    every step, `opponent.act(observation, info)` on the opponent's own
+    observation and info.
+
+    ## Action Space
+
+    The ego's action space of the parallel environment: `Box(-1, 1, (6,), float32)`
+    (normalized `x2, y2, x3, y3, v_c, tau`), or `Discrete(K)` (the ego's lattice,
+    `env.unwrapped.lattice("ego")`) for the discrete ids.
+
+    ## Observation Space
+
+    The ego's observation of the parallel environment, `Box(low, high, (16,), float32)`:
+
+    | Num | Observation | Min | Max |
+    |-----|-------------|-----|-----|
+    | 0   | own canonical x / 200 m | -1 | 1 |
+    | 1   | own canonical y - R / 200 m | -1 | 1 |
+    | 2   | cos of own canonical heading | -1 | 1 |
+    | 3   | sin of own canonical heading | -1 | 1 |
+    | 4   | own speed / V_max | 0 | 1 |
+    | 5   | own arc length s / 200 m | -1 | 1 |
+    | 6   | front bumper to the stop line / 200 m | -1 | 1 |
+    | 7   | signed distance to the conflict zone / 200 m | -1 | 1 |
+    | 8   | waypoints committed (0 or 1) | 0 | 1 |
+    | 9   | opponent's centre forward of the ego / 200 m | -1 | 1 |
+    | 10  | opponent's centre left of the ego / 200 m | -1 | 1 |
+    | 11  | cos of the relative heading | -1 | 1 |
+    | 12  | sin of the relative heading | -1 | 1 |
+    | 13  | opponent's speed / V_max | 0 | 1 |
+    | 14  | opponent's signed distance to the conflict zone / 200 m | -1 | 1 |
+    | 15  | time / T_h | 0 | 1 |
+
+    ## Rewards
+
+    The ego's reward of the parallel environment, as a Python float: `-Q` of the
+    executed trajectories at the end (`reward="terminal"`), or its dense split
+    (`reward="dense"`); in one-shot mode `-Q` of the rolled-out pair. `info` is the
+    ego's info (`"agent"`, `"state"`, `"payoff_terms"`, `"collision"`, `"outcome"`,
+    ...) plus `"opponent_reward"`.
+
+    ## Starting State
+
+    As the parallel environment: distances and speeds drawn from the scenario.
+
+    ## Episode End
+
+    As the parallel environment: collision or both through (terminated), horizon
+    (truncated); one step in one-shot mode.
+
+    ## Arguments
+
+    | Argument | Default | Meaning |
+    |----------|---------|---------|
+    | `scenario` | `"default"` | name in `configs/scenarios/`, YAML path, mapping or `ScenarioConfig` |
+    | `mode` | `"receding"` | `"receding"` or `"one_shot"` |
+    | `render_mode` | `None` | `None`, `"rgb_array"` or `"human"` |
+    | `opponent` | `"nominal"` | `"nominal"` (the scene's nominal strategy), a registered agent name or an agent object |
+    | `action_type` | `"continuous"` | the ego's: `"continuous"` or `"discrete"` |
+    | `opponent_action_type` | `"continuous"` | what the opponent policy returns |
+    | `**kwargs` | | passed on to the parallel environment (`reward`, `lattice`, `step_payoff`, `render_size`, scenario overrides) |
+
+    ## Version History
+
+    * v0: initial release.
+    """
+
+    metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 2}
+
+    def __init__(
+        self,
+        scenario: Any = "default",
+        mode: str = "receding",
+        render_mode: str | None = None,
+        *,
+        opponent: Any = "nominal",
+        action_type: str = "continuous",
+        opponent_action_type: str = "continuous",
+        **kwargs: Any,
+    ) -> None:
+        self.par = UnprotectedLeftTurnParallelEnv(
+            scenario,
+            mode,
+            render_mode,
+            action_type={"ego": action_type, "opponent": opponent_action_type},
+            **kwargs,
+        )
+        self.opponent = resolve_policy(opponent)
+        self.render_mode = render_mode
+        self.observation_space = self.par.observation_space("ego")
+        self.action_space = self.par.action_space("ego")
+        self.metadata = {**type(self).metadata, "render_fps": self.par.metadata["render_fps"]}
+        self._opp_obs: np.ndarray | None = None
+        self._opp_info: dict[str, Any] | None = None
+
+    @property
+    def cfg(self):
+        """The scenario (:class:`gtp_env.config.ScenarioConfig`)."""
+        return self.par.cfg
+
+    def lattice(self, agent: str = "ego") -> np.ndarray:
+        """The agent's lattice of discrete strategies, (K, 6)."""
+        return self.par.lattice(agent)
+
+    def state(self):
+        """The current :class:`gtp_env.scene.Scene`."""
+        return self.par.state()
+
+    def trajectories(self) -> dict[str, Any]:
+        """The executed trajectories so far, per agent."""
+        return self.par.trajectories()
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, dict[str, Any]]:
+        obs, infos = self.par.reset(seed=seed, options=options)
+        self._np_random = self.par.np_random
+        self._np_random_seed = self.par._np_random_seed
+        self.opponent.reset(seed=seed)
+        self._opp_obs, self._opp_info = obs["opponent"], infos["opponent"]
+        return obs["ego"], infos["ego"]
+
+    def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        if self._opp_info is None:
+            raise RuntimeError("call reset() before step()")
+        if not self.par.agents:
+            raise RuntimeError("the episode is over; call reset() to start a new one")
+        opp_action = self.opponent.act(self._opp_obs, self._opp_info)
+        obs, rewards, terms, truncs, infos = self.par.step({"ego": action, "opponent": opp_action})
+        self._opp_obs, self._opp_info = obs["opponent"], infos["opponent"]
+        info = infos["ego"]
+        info["opponent_reward"] = float(rewards["opponent"])
+        return obs["ego"], float(rewards["ego"]), bool(terms["ego"]), bool(truncs["ego"]), info
+
+    def render(self) -> np.ndarray | None:
+        return self.par.render()
+
+    def close(self) -> None:
+        self.par.close()
