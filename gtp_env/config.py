@@ -233,6 +233,8 @@ class ScenarioConfig:
     )
     strategy_boxes: dict[str, StrategyBox] = field(default_factory=_default_boxes)
     """Strategy box of each route (keys: left, straight, right)."""
+    players: dict[str, str] = field(default_factory=lambda: {"ego": "gtp", "opponent": "gtp"})
+    """Agent names ``gtp-udrive simulate`` plays by default (registry names, see agents)."""
 
     def player(self, agent: str) -> PlayerConfig:
         """The :class:`PlayerConfig` of ``"ego"`` or ``"opponent"``."""
@@ -373,6 +375,16 @@ def scenario_from_dict(data: Mapping[str, Any], path: str = "scenario") -> Scena
     for key in AGENTS:
         if key in data:
             out[key] = _player(data[key], f"{path}.{key}")
+    if "players" in data:
+        players = data["players"]
+        if not isinstance(players, Mapping) or set(players) - set(AGENTS):
+            raise ConfigError(
+                f"{path}.players must map 'ego' and 'opponent' to agent names, got {players!r}"
+            )
+        for k, v in players.items():
+            if not isinstance(v, str) or not v:
+                raise ConfigError(f"{path}.players.{k} must be an agent name, got {v!r}")
+        out["players"] = {**{"ego": "gtp", "opponent": "gtp"}, **players}
     if "strategy_boxes" in data:
         boxes = data["strategy_boxes"]
         if not isinstance(boxes, Mapping):

@@ -68,8 +68,11 @@ def episode_summary(
     """The summary of one played pair (times in s, gaps in m), JSON-ready (None for absent).
 
     Keys: ``collision``, ``t_collision`` (first instant with GTC = 0, else None),
-    ``min_gtc``, ``t_min_gtc``, ``stops`` (per agent, ``[[t_start, t_end], ...]``),
-    ``conflict_zone`` (per agent, ``[t_enter, t_clear]`` or None).
+    ``min_gtc`` and ``t_min_gtc`` (the smallest gap over the whole horizon and its first
+    instant: the curve of the paper's figures), ``min_gtc_interaction`` (the payoff's
+    minimum over the interaction window, eq. 9), ``stops`` (per agent,
+    ``[[t_start, t_end], ...]``), ``conflict_zone`` (per agent, ``[t_enter, t_clear]`` or
+    None).
     """
     from gtp_env.geometry import gap_to_collision_poses  # local: keeps the import light
 
@@ -79,7 +82,7 @@ def episode_summary(
         opp.x[j], opp.y[j], np.cos(opp.theta[j]), np.sin(opp.theta[j]), vo.length, vo.width,
     )  # fmt: skip
     hit = np.flatnonzero(gtc <= 0.0)
-    t_min = float(pay.t_min_gtc[i, j])
+    k_min = int(np.argmin(gtc))
     zones = {
         "ego": conflict_zone_interval(ego, cfg, i),
         "opponent": conflict_zone_interval(opp, cfg, j),
@@ -87,8 +90,9 @@ def episode_summary(
     return {
         "collision": bool(pay.collision[i, j]),
         "t_collision": float(ego.t[hit[0]]) if hit.size else None,
-        "min_gtc": float(pay.min_gtc[i, j]),
-        "t_min_gtc": None if np.isnan(t_min) else t_min,
+        "min_gtc": float(gtc[k_min]),
+        "t_min_gtc": float(ego.t[k_min]),
+        "min_gtc_interaction": float(pay.min_gtc[i, j]),
         "stops": {"ego": [list(x) for x in stop_intervals(ego, i)],
                   "opponent": [list(x) for x in stop_intervals(opp, j)]},
         "conflict_zone": {a: (list(z) if z else None) for a, z in zones.items()},

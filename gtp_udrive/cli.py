@@ -1,24 +1,37 @@
-"""``gtp-udrive``: the command-line interface on top of gtp_env, agents and baselines."""
+"""``gtp-udrive``: the command-line interface on top of gtp_env, agents and baselines.
+
+Commands::
+
+    gtp-udrive demo                      # the paper's three scenes, figures in out/demo/
+    gtp-udrive simulate --scenario case2 --ego gtp --opponent gtp --out DIR
+    gtp-udrive payoffs --scenario nominal    # every payoff term of the nominal strategies
+    gtp-udrive train ...                 # stable-baselines3 baselines (baselines.train)
+    gtp-udrive evaluate ...              # agent-vs-agent tournament (baselines.tournament)
+    gtp-udrive highway-eval ...          # GTP-UDrive in highway-env (baselines.highway_eval)
+"""
 
 from __future__ import annotations
 
 import argparse
 import sys
+from pathlib import Path
 
 TERMS = ("Q", "f", "penalty", "I_safe", "I_eff", "safety_zone", "lane_boundary", "off_road",
          "curvature_excess", "infeasible")  # fmt: skip
 
 
-def _payoff_report(scenario: str) -> str:
+def payoff_report(scenario: str) -> str:
+    """Every payoff term of both players for the scenario's nominal strategies."""
     from gtp_env.config import load_scenario
     from gtp_env.scene import evaluate, initial_scene
 
     cfg = load_scenario(scenario)
     scene = initial_scene(cfg, 0)
     pay, _, _ = evaluate(scene, scene.nominal("ego"), scene.nominal("opponent"))
+    t = pay.t_min_gtc[0, 0]
     lines = [f"scenario {cfg.name!r}: nominal strategies (lane centre, cruise, no stop)",
-             f"  collision: {bool(pay.collision[0, 0])}   min GTC: {pay.min_gtc[0, 0]:.3f} m "
-             f"at t = {pay.t_min_gtc[0, 0]:.2f} s"]  # fmt: skip
+             f"  collision: {bool(pay.collision[0, 0])}   min GTC (interaction): "
+             f"{pay.min_gtc[0, 0]:.3f} m at t = {t:.2f} s"]  # fmt: skip
     lines.append(f"  {'term':18s}{'ego':>14s}{'opponent':>14s}")
     e, o = pay.terms("ego"), pay.terms("opponent")
     for k in TERMS:
@@ -26,18 +39,78 @@ def _payoff_report(scenario: str) -> str:
     return "\n".join(lines)
 
 
+def cmd_payoffs(args: argparse.Namespace) -> int:
+    print(payoff_report(args.scenario))
+    return 0
+
+
+def cmd_simulate(args: argparse.Namespace) -> int:
+    from gtp_udrive.simulate import describe, simulate
+
+    summary = simulate(args.scenario, args.ego, args.opponent, args.out, args.mode, args.seed,
+                       certify_budget=args.certify_budget)  # fmt: skip
+    print(describe(summary))
+    print(f"  figures and summary.json in {Path(args.out).resolve()}")
+    return 0
+
+
 def cmd_demo(args: argparse.Namespace) -> int:
-    for name in ("nominal", "case1"):
-        print(_payoff_report(name))
+    """The paper's scenes: nominal (no GTP-UDrive: collision), case 1 and case 2 (GTP vs GTP)."""
+    from gtp_udrive.simulate import describe, simulate
+
+    print(payoff_report("nominal"))
+    print()
+    root = Path(args.out)
+    for name in ("nominal", "case1", "case2"):
+        summary = simulate(name, out=root / name, certify_budget=args.certify_budget)
+        print(describe(summary))
+        print(f"  figures: {(root / name).resolve()}/{{trajectories,gtc,speeds}}.png")
         print()
     return 0
 
 
+def _forward(module: str):
+    def run(args: argparse.Namespace) -> int:
+        import importlib
+
+        return int(importlib.import_module(module).main(args.rest) or 0)
+
+    return run
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="gtp-udrive", description=__doc__)
+    parser = argparse.ArgumentParser(prog="gtp-udrive", description=__doc__.split("\n\n")[0])
     sub = parser.add_subparsers(dest="command", required=True)
-    p = sub.add_parser("demo", help="run the main job on its built-in defaults")
+
+    p = sub.add_parser("demo", help="the paper's nominal case, case 1 and case 2, with figures")
+    p.add_argument("--out", default="out/demo", help="output folder (default: out/demo)")
+    p.add_argument("--certify-budget", type=int, default=1024,
+                   help="samples per player of the J certificate (0: skip)")  # fmt: skip
     p.set_defaults(func=cmd_demo)
+
+    p = sub.add_parser("simulate", help="play two agents in a scenario, write figures + summary")
+    p.add_argument("--scenario", default="case1", help="scenario name or YAML path")
+    p.add_argument("--ego", default=None, help="ego agent name (default: the scenario's)")
+    p.add_argument("--opponent", default=None, help="opponent agent name (default: the scenario's)")
+    p.add_argument("--out", default="out/simulate", help="output folder")
+    p.add_argument("--mode", default="one_shot", choices=("one_shot", "receding"))
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--certify-budget", type=int, default=1024,
+                   help="samples per player of the J certificate (0: skip)")  # fmt: skip
+    p.set_defaults(func=cmd_simulate)
+
+    p = sub.add_parser("payoffs", help="payoff terms of the nominal strategies")
+    p.add_argument("--scenario", default="nominal")
+    p.set_defaults(func=cmd_payoffs)
+
+    for name, module, text in (
+        ("train", "baselines.train", "train a stable-baselines3 baseline"),
+        ("evaluate", "baselines.tournament", "agent-vs-agent tournament"),
+        ("highway-eval", "baselines.highway_eval", "GTP-UDrive in highway-env's intersection"),
+    ):
+        p = sub.add_parser(name, help=text, add_help=False)
+        p.add_argument("rest", nargs=argparse.REMAINDER)
+        p.set_defaults(func=_forward(module))
     return parser
 
 

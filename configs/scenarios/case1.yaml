@@ -4,3 +4,4 @@ name: case1
 description: Nominal initial conditions; both players solve the game.
 ego: {distance: 80.0, speed: 13.0}
 opponent: {distance: 110.0, speed: 13.0}
+players: {ego: gtp, opponent: gtp}

@@ -36,6 +36,7 @@ opponent:
   distance: [60.0, 130.0]
   speed: [8.0, 13.0]
   vehicle: {length: 3.9, width: 1.9, kappa_max: 0.3, a_max: 2.0, b_max: 4.0, a_lat_max: 3.0}
+players: {ego: gtp, opponent: gtp}   # default agents of `gtp-udrive simulate`
 strategy_boxes:
   left:
     x2: [-1.0, 1.75]

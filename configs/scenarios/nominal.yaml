@@ -4,3 +4,4 @@ name: nominal
 description: Both vehicles enter the conflict zone together; nominal strategies collide.
 ego: {distance: 80.0, speed: 13.0}
 opponent: {distance: 110.0, speed: 13.0}
+players: {ego: nominal, opponent: nominal}
