@@ -410,17 +410,19 @@ def _pso(
 
 def _solve_reference(game: _Game, cfg: SolverConfig) -> dict[str, Any]:
     rng = np.random.default_rng(cfg.seed)
-    last_gaps: dict[str, float] = {}
+    best: dict[str, Any] = {"J": np.inf, "gaps": {a: np.inf for a in AGENTS}, "z": None}
 
     def J_of(joint: np.ndarray) -> np.ndarray:
         """eq. 5 for each joint particle, each min term by an inner PSO."""
-        out = np.empty(len(joint))
+        out = np.full(len(joint), np.inf)
         for n, z in enumerate(joint):
+            if game.out_of_time() and best["z"] is not None:
+                break  # anytime: the particles left keep J = inf
             s = {
                 "ego": game.to_strategy("ego", z[:6]),
                 "opponent": game.to_strategy("opponent", z[6:]),
             }
-            total = 0.0
+            gaps = {}
             for agent in AGENTS:
                 other = game.rollout(OTHER[agent], s[OTHER[agent]])
                 q_here = float(game.payoffs_against(agent, s[agent], other)[0])
@@ -430,19 +432,17 @@ def _solve_reference(game: _Game, cfg: SolverConfig) -> dict[str, Any]:
 
                 _, q_best = _pso(inner, 6, cfg.inner_swarm, cfg.inner_iters, rng, cfg, game,
                                  init=z[None, :6] if agent == "ego" else z[None, 6:])  # fmt: skip
-                gap = max(q_here - q_best, 0.0)
-                last_gaps[agent] = gap
-                total += gap
-            out[n] = total
+                gaps[agent] = max(q_here - q_best, 0.0)
+            out[n] = sum(gaps.values())
+            if out[n] < best["J"]:
+                best.update(J=float(out[n]), gaps=gaps, z=z.copy())
         return out
 
     nominal = np.concatenate([game.to_action(a, game.scene.nominal(a)) for a in AGENTS])
-    z, J = _pso(J_of, 12, cfg.swarm, cfg.iters, rng, cfg, game, init=nominal[None, :])
-    gaps = dict(last_gaps)
-    J_of(z[None, :])  # the gaps of the returned point
-    gaps = dict(last_gaps)
+    _pso(J_of, 12, cfg.swarm, cfg.iters, rng, cfg, game, init=nominal[None, :])
+    z = best["z"]
     return {"ego": game.to_strategy("ego", z[:6]), "opponent": game.to_strategy("opponent", z[6:]),
-            "gaps": gaps, "J": float(sum(gaps.values())), "iterations": cfg.iters, "info": {}}  # fmt: skip
+            "gaps": best["gaps"], "J": best["J"], "iterations": cfg.iters, "info": {}}  # fmt: skip
 
 
 # --------------------------------------------------------------------------- #
@@ -457,9 +457,23 @@ def _label(terms: dict[str, dict[str, float]], se: np.ndarray, so: np.ndarray) -
     return "ego yields" if se[4] - 2.0 * se[5] < so[4] - 2.0 * so[5] else "opponent yields"
 
 
+def _solve_lattice(
+    game: _Game, cfg: SolverConfig, lattice: dict[str, np.ndarray]
+) -> dict[str, Any]:
+    """The pool game on given strategy lattices, without refinement (exact on the lattice)."""
+    pools = {}
+    for agent in AGENTS:
+        low, high = game.bounds[agent]
+        strategies = np.clip(np.atleast_2d(np.asarray(lattice[agent], dtype=np.float64)), low, high)
+        pools[agent] = (strategies, game.rollout(agent, strategies))
+    se, so, J = _pool_equilibria(game, cfg, pools)[0]
+    return {"ego": se, "opponent": so, "J": J, "gaps": {"lattice": J}, "iterations": 0,
+            "info": {"lattice": True}}  # fmt: skip
+
+
 def solve(
     scene: Scene, config: SolverConfig | None = None, warm_start: Equilibrium | None = None,
-    **overrides: Any,
+    lattice: dict[str, np.ndarray] | None = None, **overrides: Any,
 ) -> Equilibrium:  # fmt: skip
     """Find a generalized Nash equilibrium of the game played from ``scene``.
 
@@ -467,6 +481,9 @@ def solve(
         scene: both vehicles' states and the scenario (``env.state()``).
         config: solver settings (defaults: :class:`SolverConfig`).
         warm_start: the previous equilibrium (receding horizon): fast mode starts there.
+        lattice: ``{"ego": (K, 6), "opponent": (L, 6)}`` strategies: solve the finite
+            game on them only (the pool game, exact, no refinement); ``J`` is then the
+            lattice gap.
         **overrides: fields of :class:`SolverConfig` to change, e.g. ``budget_ms=30``.
 
     Returns:
@@ -476,11 +493,12 @@ def solve(
     t0 = time.perf_counter()
     deadline = None if cfg.budget_ms is None else t0 + cfg.budget_ms / 1e3
     game = _Game(scene, deadline)
-    raw = (
-        _solve_reference(game, cfg)
-        if cfg.mode == "reference"
-        else _solve_fast(game, cfg, warm_start)
-    )
+    if lattice is not None:
+        raw = _solve_lattice(game, cfg, lattice)
+    elif cfg.mode == "reference":
+        raw = _solve_reference(game, cfg)
+    else:
+        raw = _solve_fast(game, cfg, warm_start)
     se, so = raw["ego"], raw["opponent"]
     pay = payoff_matrix(game.rollout("ego", se), game.rollout("opponent", so), scene.config)
     terms = {a: pay.terms(a, 0, 0) for a in AGENTS}

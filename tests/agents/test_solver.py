@@ -1,0 +1,178 @@
+"""The GTP-UDrive solver: the paper's scenarios, certified equilibria, determinism, budgets."""
+
+from __future__ import annotations
+
+import statistics
+
+import numpy as np
+import pytest
+
+from agents import GTPAgent, equilibrium_gap, solve
+from agents.lattice_game import bimatrix, mixed_equilibria, pure_equilibria
+from gtp_env.config import load_scenario
+from gtp_env.envs.lattice import build_lattice
+from gtp_env.metrics import episode_summary
+from gtp_env.scene import Scene, VehicleState, evaluate, initial_scene
+
+
+def _played(name: str):
+    cfg = load_scenario(name)
+    scene = initial_scene(cfg, 0)
+    eq = solve(scene)
+    pay, ego, opp = evaluate(scene, eq.ego, eq.opponent)
+    return scene, eq, episode_summary(ego, opp, pay, cfg)
+
+
+@pytest.fixture(scope="module")
+def case1():
+    return _played("case1")
+
+
+@pytest.fixture(scope="module")
+def case2():
+    return _played("case2")
+
+
+def test_nominal_strategies_collide():
+    scene = initial_scene(load_scenario("nominal"), 0)
+    pay, ego, opp = evaluate(scene, scene.nominal("ego"), scene.nominal("opponent"))
+    summary = episode_summary(ego, opp, pay, scene.config)
+    assert summary["collision"] and summary["t_collision"] is not None
+
+
+def test_case1_both_cross_without_stopping_or_collision(case1):
+    scene, eq, s = case1
+    assert not s["collision"]
+    assert s["stops"] == {"ego": [], "opponent": []}
+    assert s["conflict_zone"]["ego"] and s["conflict_zone"]["opponent"]  # both cross
+    moved = np.abs(eq.ego[:4] - scene.nominal("ego")[:4]).max()
+    assert moved > 0.05, "the ego's waypoints are adjusted from the nominal ones"
+
+
+def test_case2_ego_yields_at_the_line(case2):
+    _, eq, s = case2
+    assert not s["collision"]
+    (t1, t2), *_ = s["stops"]["ego"]
+    assert t2 - t1 >= 1.0  # a real stop (paper: 2.85 s to 5.76 s)
+    ego_zone, opp_zone = s["conflict_zone"]["ego"], s["conflict_zone"]["opponent"]
+    assert opp_zone[0] < ego_zone[0], "the opponent reaches the conflict zone first"
+    assert ego_zone[0] >= opp_zone[1], "the ego enters only after the opponent has cleared"
+    assert s["stops"]["opponent"] == []
+
+
+@pytest.mark.parametrize("which", ["case1", "case2"])
+def test_paper_equilibria_are_certified(which, case1, case2):
+    scene, eq, _ = case1 if which == "case1" else case2
+    assert eq.J <= 1e-3
+    cert = equilibrium_gap(scene, eq.ego, eq.opponent, budget=1024)
+    assert cert.J <= 1e-3, cert.gaps
+
+
+def test_certificate_sees_a_non_equilibrium():
+    """The nominal pair is no equilibrium: both gain a lot by deviating."""
+    scene = initial_scene(load_scenario("nominal"), 0)
+    cert = equilibrium_gap(scene, scene.nominal("ego"), scene.nominal("opponent"), budget=256)
+    assert cert.gaps["ego"] > 100 and cert.gaps["opponent"] > 100
+
+
+def test_deterministic_and_seed_independent():
+    scene = initial_scene(load_scenario("default"), 3)
+    a, b, c = solve(scene, seed=0), solve(scene, seed=0), solve(scene, seed=99)
+    np.testing.assert_array_equal(a.ego, b.ego)
+    np.testing.assert_array_equal(a.opponent, b.opponent)
+    # two agents with different seeds pick the same equilibrium (who yields to whom)
+    np.testing.assert_array_equal(a.ego, c.ego)
+    assert a.label == c.label
+
+
+def test_reference_mode_is_seeded():
+    scene = initial_scene(load_scenario("case2"), 0)
+    kw = dict(mode="reference", swarm=4, iters=2, inner_swarm=4, inner_iters=2)
+    a, b = solve(scene, seed=1, **kw), solve(scene, seed=1, **kw)
+    np.testing.assert_array_equal(a.ego, b.ego)
+    assert np.isfinite(a.J) and a.mode == "reference"
+
+
+def test_time_budget_is_respected():
+    scene = initial_scene(load_scenario("default"), 5)
+    solve(scene)  # compile and warm caches
+    for mode in ("fast", "reference"):
+        times = [solve(scene, mode=mode, budget_ms=200).wall_time for _ in range(3)]
+        assert statistics.median(times) <= 0.2 * 1.2, (mode, times)
+
+
+@pytest.mark.parametrize(
+    ("ego", "opp"),
+    [
+        (VehicleState(s=3.0, v=0.0, waypoints=(0.4, 83.8, -5.0, 85.25)), VehicleState(-30.0, 13.0)),
+        (
+            VehicleState(s=-2.45, v=0.0),
+            VehicleState(s=1.0, v=8.0, waypoints=(1.75, 83.5, 1.75, 87.0)),
+        ),
+        (VehicleState(s=40.0, v=10.0, waypoints=(0.4, 83.8, -5.0, 85.25)), VehicleState(-5.0, 0.0)),
+        (
+            VehicleState(s=-150.0, v=13.0),
+            VehicleState(s=60.0, v=13.0, waypoints=(1.75, 83.5, 1.75, 87.0)),
+        ),
+    ],
+)
+def test_no_nan_for_odd_scenes(ego, opp):
+    """Vehicles in the intersection, stopped, or past it: a finite answer, never NaN."""
+    scene = Scene(config=load_scenario("default"), ego=ego, opponent=opp, time=2.0)
+    eq = solve(scene, budget_ms=400)
+    assert np.all(np.isfinite(eq.ego)) and np.all(np.isfinite(eq.opponent))
+    assert np.isfinite(eq.J) and all(np.isfinite(v) for v in eq.Q.values())
+    if ego.waypoints is not None:
+        np.testing.assert_allclose(eq.ego[:4], ego.waypoints)  # committed waypoints kept
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_lattice_solver_lands_on_a_pure_equilibrium(seed):
+    """Restricted to the discrete lattice, the solver returns a pure equilibrium of the exactly
+    enumerated bimatrix game whenever one exists."""
+    cfg = load_scenario("default")
+    scene = initial_scene(cfg, seed)
+    lat = {a: build_lattice(cfg, a) for a in ("ego", "opponent")}
+    A, B = bimatrix(scene, lat["ego"], lat["opponent"])
+    pure = pure_equilibria(A, B)
+    eq = solve(scene, lattice=lat)
+    i = int(np.argmin(np.abs(lat["ego"] - eq.ego).sum(axis=1)))
+    j = int(np.argmin(np.abs(lat["opponent"] - eq.opponent).sum(axis=1)))
+    if pure:
+        assert (i, j) in pure and eq.J <= 1e-12
+    else:
+        assert eq.J > 0
+        assert mixed_equilibria(A, B, limit=1)  # Nash: a mixed one exists
+
+
+def test_pure_equilibria_enumeration_matches_nashpy_on_a_small_game():
+    A = np.array([[1.0, 3.0], [0.0, 2.0]])  # costs: row 1 dominates
+    B = np.array([[1.0, 0.0], [2.0, 1.0]])  # column 1 dominates
+    assert pure_equilibria(A, B) == [(1, 1)]
+    (x, y), *_ = mixed_equilibria(A, B)
+    np.testing.assert_allclose(x, [0, 1])
+    np.testing.assert_allclose(y, [0, 1])
+
+
+def test_gtp_agent_plays_its_part_and_warm_starts():
+    import gtp_env
+
+    env = gtp_env.parallel_env("case2", mode="receding")
+    obs, infos = env.reset(seed=0)
+    agents = {a: GTPAgent(budget_ms=300) for a in env.possible_agents}
+    for a in agents.values():
+        a.reset(seed=0)
+    for _ in range(3):
+        actions = {a: agents[a].act(obs[a], infos[a]) for a in env.agents}
+        assert all(env.action_space(a).contains(actions[a]) for a in env.agents)
+        obs, _, _, _, infos = env.step(actions)
+    eq = agents["ego"].last_equilibrium
+    assert eq is not None and np.isfinite(eq.J)
+    assert agents["ego"]._last_time == pytest.approx(1.0)
+
+
+def test_bad_solver_settings_raise():
+    with pytest.raises(ValueError, match="mode must be"):
+        solve(initial_scene(load_scenario("default"), 0), mode="exact")
+    with pytest.raises(ValueError, match="budget_ms must be positive"):
+        solve(initial_scene(load_scenario("default"), 0), budget_ms=-5)
