@@ -76,7 +76,7 @@ class SolverConfig:
     """Alternating best-response rounds of the refinement."""
     max_candidates: int = 4
     """Pool equilibria refined, in rank order, until one converges."""
-    search_iters: int = 12
+    search_iters: int = 16
     """Iterations of one local best-response search (24 candidates each)."""
     search_step: float = 1.0
     """Initial step factor of the local search (times its per-field unit step) [-]."""
@@ -204,6 +204,7 @@ def local_best_response(
     step: float,
     min_step: float = 1e-2,
     pool: tuple[np.ndarray, Trajectory] | None = None,
+    n_starts: int = 2,
 ) -> tuple[np.ndarray, float, float]:
     """Batched pattern search for ``agent``'s best response (eqs. 3.a/3.b).
 
@@ -221,46 +222,118 @@ def local_best_response(
             (times ``STEP_SCALE``).
         pool: ``(strategies (P, 6), their trajectories)`` tried first, so the search is
             global at the pool's resolution (it hops to another basin when one is better).
+        n_starts: searches run side by side (1: the best candidate only; 2: also the best
+            of the other wait basin, stopping or not).
 
     Returns:
         ``(strategy, Q, Q_start)``: the best strategy found, its payoff, and the payoff
         of ``start`` (so ``Q_start - Q`` is the improvement).
     """
     low, high = game.bounds[agent]
-    x = np.clip(np.asarray(start, dtype=np.float64), low, high)
+    x0 = np.clip(np.asarray(start, dtype=np.float64), low, high)
     # the wait is discontinuous at 0 (tau = 0 means no stop): always try the other side
-    hop = x.copy()
-    hop[5] = 0.0 if x[5] > 0.0 else min(high[5], 0.3)
-    cand = np.stack([x, hop])
+    hop = x0.copy()
+    hop[5] = 0.0 if x0[5] > 0.0 else min(high[5], 0.3)
+    cand = [x0, hop]
+    if game.scene.vehicle(agent).waypoints is None:  # waypoints still free: try the fast ones
+        for wp in good_waypoints(game.scene, agent):
+            for base in (x0, hop):
+                c = base.copy()
+                c[:4] = wp
+                cand.append(c)
+    cand = np.stack(cand)
     q = game.payoffs_against(agent, cand, other)
     q_start = float(q[0])
     if pool is not None:
         cand = np.concatenate([cand, pool[0]])
         q = np.concatenate([q, game.payoffs_of(agent, pool[1], other)])
-    k = int(np.argmin(q))
-    x, fx = cand[k].copy(), float(q[k])
-    last = np.zeros(6)
+    # two starts searched side by side: the best stopping and the best non-stopping
+    # candidate (the two basins of the wait), so a better basin is found after refinement
+    starts = []
+    for mask in (cand[:, 5] <= 0.0, cand[:, 5] > 0.0):
+        if mask.any():
+            k = int(np.flatnonzero(mask)[np.argmin(q[mask])])
+            starts.append((cand[k].copy(), float(q[k])))
+    starts.sort(key=lambda xs: xs[1])
+    starts = starts[:n_starts]
+    x = np.stack([xs[0] for xs in starts])  # (S, 6)
+    fx = np.array([xs[1] for xs in starts])
+    steps = np.full(len(x), float(step))
+    last = np.zeros_like(x)
+    pattern = np.array([[1.0], [2.0], [4.0]])
     for _ in range(iters):
-        if game.out_of_time() or step < min_step:
+        live = steps >= min_step
+        if game.out_of_time() or not live.any():
             break
-        trial = x[None, :] + step * STEP_SCALE * _MOVES
-        if np.any(last):
-            trial = np.concatenate([trial, x + last[None, :] * np.array([[1.0], [2.0], [4.0]])])
-        trial = np.clip(trial, low, high)
-        q = game.payoffs_against(agent, trial, other)
-        k = int(np.argmin(q))
-        if q[k] < fx - 1e-12:
-            last = trial[k] - x
-            x, fx = trial[k], float(q[k])
-        else:
-            last[:] = 0.0
-            step /= 2.0
-    return x, fx, q_start
+        trials = []
+        for i in np.flatnonzero(live):
+            t = x[i][None, :] + steps[i] * STEP_SCALE * _MOVES
+            if np.any(last[i]):
+                t = np.concatenate([t, x[i] + last[i][None, :] * pattern])
+            trials.append((i, np.clip(t, low, high)))
+        q = game.payoffs_against(agent, np.concatenate([t for _, t in trials]), other)
+        at = 0
+        for i, t in trials:
+            qi = q[at : at + len(t)]
+            at += len(t)
+            k = int(np.argmin(qi))
+            if qi[k] < fx[i] - 1e-12:
+                last[i] = t[k] - x[i]
+                x[i], fx[i] = t[k], float(qi[k])
+            else:
+                last[i] = 0.0
+                steps[i] /= 2.0
+    best = int(np.argmin(fx))
+    return x[best], float(fx[best]), q_start
 
 
 # --------------------------------------------------------------------------- #
 # Fast mode
 # --------------------------------------------------------------------------- #
+
+_WAYPOINT_CACHE: dict[tuple, np.ndarray] = {}
+
+
+def good_waypoints(scene: Scene, agent: str, count: int = 6, grid: int = 7) -> np.ndarray:
+    """The ``count`` waypoint sets (x2, y2, x3, y3) of the agent's box with the gentlest
+    curves, shape (count, 4): extra starts of the best-response search.
+
+    The box is gridded (``grid`` levels per coordinate) and the feasible paths ranked by
+    their peak curvature: the lateral-acceleration cap makes it the turn's speed limit, and
+    the curvature limit leaves the good waypoints in narrow valleys a local search finds
+    hard to follow. The choice depends on the scenario only, so it is cached per road,
+    box and vehicle.
+    """
+    from gtp_env.paths import build_paths
+
+    cfg = scene.config
+    player = cfg.player(agent)
+    key = (
+        player.route,
+        cfg.road,
+        player.vehicle,
+        cfg.safety.v_max,
+        repr(cfg.box(agent)),
+        count,
+        grid,
+    )
+    hit = _WAYPOINT_CACHE.get(key)
+    if hit is not None:
+        return hit
+    low, high = agent_bounds(cfg, agent)
+    axes = [np.linspace(low[i], high[i], grid) for i in range(4)]
+    wp = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 4)
+    wp = np.concatenate([scene.nominal(agent)[None, :4], wp])
+    paths = build_paths(player.route, wp, cfg.road.lane_width, cfg.road.R)
+    veh = player.vehicle
+    ok = paths.feasible & (paths.max_abs_kappa <= veh.kappa_max)
+    cost = np.where(ok, paths.max_abs_kappa, np.inf)
+    order = np.argsort(cost, kind="stable")[:count]
+    out = wp[order[np.isfinite(cost[order])]]
+    if len(out) == 0:
+        out = wp[:1]
+    _WAYPOINT_CACHE[key] = out
+    return out
 
 
 def _pool(game: _Game, agent: str, cfg: SolverConfig) -> np.ndarray:

@@ -1,0 +1,103 @@
+"""Benchmark: the GTP-UDrive solver, fast against reference, on seeded random scenes.
+
+For --scenes seeded scenes drawn from the default scenario's ranges, in one run:
+
+- ``fast`` and ``reference`` (the paper's nested PSO): wall time per solve
+  (median and 95th percentile) and J of their answers as certified by
+  :func:`agents.equilibrium_gap` (an independent best-response search);
+- warm-started receding re-solves: both players execute 0.5 s of the fast
+  equilibrium, then the solver re-solves the new scene from it.
+
+Pin to one core: ``taskset -c 0 python benchmarks/bench_solver.py``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import time
+
+import numpy as np
+from tqdm import tqdm
+
+from agents import equilibrium_gap, solve
+from gtp_env.config import load_scenario
+from gtp_env.scene import Scene, VehicleState, initial_scene, rollout_agent
+
+
+def advance(scene: Scene, se: np.ndarray, so: np.ndarray, seconds: float) -> Scene:
+    """The scene after both play their strategies for ``seconds``."""
+    k = int(round(seconds / scene.config.time.dt))
+    states = {}
+    for agent, s in (("ego", se), ("opponent", so)):
+        tr = rollout_agent(scene, agent, s, n_steps=k)
+        wp = tuple(float(v) for v in s[:4]) if tr.s[0, -1] >= 0 else scene.vehicle(agent).waypoints
+        states[agent] = VehicleState(s=float(tr.s[0, -1]), v=float(tr.v[0, -1]), waypoints=wp)
+    return Scene(config=scene.config, time=scene.time + k * scene.config.time.dt, **states)
+
+
+def pct(x, q):
+    return float(np.percentile(np.asarray(x), q))
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--scenes", type=int, default=50)
+    parser.add_argument("--reference-scenes", type=int, default=None,
+                        help="scenes also solved by the reference mode (default: all)")  # fmt: skip
+    parser.add_argument("--budget", type=int, default=2048, help="certificate samples per player")
+    parser.add_argument("--out", default=None, help="write the raw results as JSON here")
+    args = parser.parse_args()
+
+    cfg = load_scenario("default")
+    n_ref = args.scenes if args.reference_scenes is None else args.reference_scenes
+    solve(initial_scene(cfg, 0))  # compile the kernels outside the timings
+    rows = []
+    for seed in tqdm(range(args.scenes), desc="scenes"):
+        scene = initial_scene(cfg, seed)
+        row = {"seed": seed}
+        fast = solve(scene)
+        row["fast_s"] = fast.wall_time
+        row["fast_J"] = equilibrium_gap(scene, fast.ego, fast.opponent, budget=args.budget).J
+        row["fast_label"] = fast.label
+        nxt = advance(scene, fast.ego, fast.opponent, cfg.time.decision_interval)
+        warm = solve(nxt, warm_start=fast)
+        row["warm_s"] = warm.wall_time
+        row["warm_J"] = equilibrium_gap(nxt, warm.ego, warm.opponent, budget=args.budget).J
+        if seed < n_ref:
+            ref = solve(scene, mode="reference", seed=seed)
+            row["ref_s"] = ref.wall_time
+            row["ref_J"] = equilibrium_gap(scene, ref.ego, ref.opponent, budget=args.budget).J
+        rows.append(row)
+
+    def col(k):
+        return [r[k] for r in rows if k in r]
+
+    print(f"machine: {platform.machine()}, {os.cpu_count()} cores, affinity "
+          f"{len(os.sched_getaffinity(0))} core(s); {args.scenes} scenes of 'default'; "
+          f"certificate budget {args.budget}")  # fmt: skip
+    print(f"{'':12s}{'median ms':>10s}{'p95 ms':>10s}{'J med':>10s}{'J p95':>10s}{'J<=1e-3':>9s}")
+    for name, t, J in (("fast", "fast_s", "fast_J"), ("warm", "warm_s", "warm_J"),
+                       ("reference", "ref_s", "ref_J")):  # fmt: skip
+        if not col(t):
+            continue
+        ok = np.mean(np.asarray(col(J)) <= 1e-3)
+        print(f"{name:12s}{1e3 * np.median(col(t)):10.1f}{1e3 * pct(col(t), 95):10.1f}"
+              f"{np.median(col(J)):10.2e}{pct(col(J), 95):10.2e}{ok:9.0%}")  # fmt: skip
+    if col("ref_s"):
+        both = [r for r in rows if "ref_s" in r]
+        ratio = np.median([r["ref_s"] for r in both]) / np.median([r["fast_s"] for r in both])
+        better = np.mean([r["fast_J"] <= r["ref_J"] + 1e-9 for r in both])
+        print(f"reference / fast median time: {ratio:.0f}x; fast J <= reference J on {better:.0%} "
+              f"of {len(both)} scenes")  # fmt: skip
+    if args.out:
+        with open(args.out, "w") as fh:
+            json.dump(rows, fh, indent=1)
+
+
+if __name__ == "__main__":
+    t0 = time.perf_counter()
+    main()
+    print(f"total {time.perf_counter() - t0:.0f} s")
