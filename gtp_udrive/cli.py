@@ -58,8 +58,9 @@ def cmd_demo(args: argparse.Namespace) -> int:
     """The paper's scenes: nominal (no GTP-UDrive: collision), case 1 and case 2 (GTP vs GTP)."""
     from gtp_udrive.simulate import describe, simulate
 
-    print(payoff_report("nominal"))
-    print()
+    for name in ("nominal", "case1"):
+        print(payoff_report(name))
+        print()
     root = Path(args.out)
     for name in ("nominal", "case1", "case2"):
         summary = simulate(name, out=root / name, certify_budget=args.certify_budget)
