@@ -21,11 +21,8 @@ def intersection_centre(lane_width: float, R: float) -> tuple[float, float]:
     return 0.0, R + lane_width
 
 
-def to_world(
-    x: np.ndarray, y: np.ndarray, theta: np.ndarray, approach: str, lane_width: float, R: float
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Canonical pose (x [m], y [m], theta [rad]) -> world pose, for arrays of any shape."""
-    phi = APPROACH_ANGLE[approach]
+def _turn(x, y, theta, phi: float, lane_width: float, R: float):
+    """Pose turned by ``phi`` [rad] about the intersection centre."""
     if phi == 0.0:
         return x, y, theta
     cx, cy = intersection_centre(lane_width, R)
@@ -34,17 +31,18 @@ def to_world(
     return cx + c * dx - s * dy, cy + s * dx + c * dy, theta + phi
 
 
+def to_world(
+    x: np.ndarray, y: np.ndarray, theta: np.ndarray, approach: str, lane_width: float, R: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Canonical pose (x [m], y [m], theta [rad]) -> world pose, for arrays of any shape."""
+    return _turn(x, y, theta, APPROACH_ANGLE[approach], lane_width, R)
+
+
 def to_canonical(
     x: np.ndarray, y: np.ndarray, theta: np.ndarray, approach: str, lane_width: float, R: float
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """World pose -> canonical pose of the given approach (inverse of :func:`to_world`)."""
-    phi = APPROACH_ANGLE[approach]
-    if phi == 0.0:
-        return x, y, theta
-    cx, cy = intersection_centre(lane_width, R)
-    c, s = np.cos(phi), np.sin(phi)
-    dx, dy = x - cx, y - cy
-    return cx + c * dx + s * dy, cy - s * dx + c * dy, theta - phi
+    return _turn(x, y, theta, -APPROACH_ANGLE[approach], lane_width, R)
 
 
 def wrap_angle(theta: np.ndarray) -> np.ndarray:

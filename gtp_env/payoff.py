@@ -202,6 +202,30 @@ def _pair_terms(
     return _pair_terms_numpy(ego, opp, De, float(de), rear_e, in_e, Do, float(do), rear_o, in_o)
 
 
+def _zone_violation(
+    near: np.ndarray, lo: int, corners: np.ndarray, owner: Trajectory, D: np.ndarray,
+    d: float, rear: float, *, ego_rows: bool,
+) -> np.ndarray:  # fmt: skip
+    """Positive part of the largest ellipse value (eq. 11) per pair of a chunk, (n_c, M).
+
+    ``near`` (n_c, M, T) marks the instants where a vertex can be inside; ``owner`` is the
+    player whose ellipse it is (``ego_rows``: the ego, indexed by the chunk's rows from
+    ``lo``), ``corners`` the other player's box vertices (., T, 4, 2).
+    """
+    i, j, k = np.nonzero(near)
+    if not i.size:
+        return np.zeros(near.shape[:2])
+    gi = i + lo
+    own, other = (gi, j) if ego_rows else (j, gi)
+    val = ellipse_value(
+        corners[other, k], owner.x[own, k], owner.y[own, k], owner.theta[own, k], D[own, k], d,
+        semi_major_rear=rear,
+    ).max(axis=-1)  # fmt: skip
+    buf = np.zeros(near.shape)
+    buf[i, j, k] = val
+    return np.maximum(buf.max(axis=2), 0.0)
+
+
 def _pair_terms_numpy(
     ego: Trajectory, opp: Trajectory, De: np.ndarray, de: float, rear_e: float,
     in_e: np.ndarray, Do: np.ndarray, do: float, rear_o: float, in_o: np.ndarray,
@@ -262,38 +286,10 @@ def _pair_terms_numpy(
         hit[i, j, k] = gtc_at(i + lo, j, k) <= 0.0
         collision[sl] = hit.any(axis=2)
 
-        # -- ego's safety zone against the opponent's vertices (eqs. 10-12)
-        i, j, k = np.nonzero(d2 <= reach_e2[sl, None, :])
-        if i.size:
-            gi = i + lo
-            val = ellipse_value(
-                corners_o[j, k],
-                ego.x[gi, k],
-                ego.y[gi, k],
-                ego.theta[gi, k],
-                De[gi, k],
-                de,
-                semi_major_rear=rear_e,
-            ).max(axis=-1)
-            buf = np.zeros(d2.shape)
-            buf[i, j, k] = val
-            zone_e[sl] = np.maximum(buf.max(axis=2), 0.0)
-        # -- opponent's safety zone against the ego's vertices
-        i, j, k = np.nonzero(d2 <= reach_o2[None, :, :])
-        if i.size:
-            gi = i + lo
-            val = ellipse_value(
-                corners_e[gi, k],
-                opp.x[j, k],
-                opp.y[j, k],
-                opp.theta[j, k],
-                Do[j, k],
-                do,
-                semi_major_rear=rear_o,
-            ).max(axis=-1)
-            buf = np.zeros(d2.shape)
-            buf[i, j, k] = val
-            zone_o[sl] = np.maximum(buf.max(axis=2), 0.0)
+        # -- each player's safety zone against the other's vertices (eqs. 10-12)
+        near_e, near_o = d2 <= reach_e2[sl, None, :], d2 <= reach_o2[None, :, :]
+        zone_e[sl] = _zone_violation(near_e, lo, corners_o, ego, De, de, rear_e, ego_rows=True)
+        zone_o[sl] = _zone_violation(near_o, lo, corners_e, opp, Do, do, rear_o, ego_rows=False)
     return min_gtc, arg_gtc, zone_e, zone_o, collision
 
 
