@@ -77,11 +77,13 @@ class SolverConfig:
     max_candidates: int = 4
     """Pool equilibria refined, in rank order, until one converges."""
     search_iters: int = 16
-    """Iterations of one local best-response search (24 candidates each)."""
+    """Iterations of one local best-response search (about 45 candidates per start each)."""
     search_step: float = 1.0
     """Initial step factor of the local search (times its per-field unit step) [-]."""
     warm_step: float = 0.5
-    """Initial step when warm-started [-]."""
+    """Initial step factor when warm-started (receding horizon) [-]."""
+    warm_iters: int = 8
+    """Iterations of each local search when warm-started."""
     # reference mode
     swarm: int = 16
     """Particles of the outer PSO (joint strategies)."""
@@ -376,7 +378,8 @@ def _pool_equilibria(
 
 def _refine(
     game: _Game, cfg: SolverConfig, se: np.ndarray, so: np.ndarray, step: float,
-    pools: dict[str, tuple[np.ndarray, Trajectory]],
+    pools: dict[str, tuple[np.ndarray, Trajectory]] | None, iters: int | None = None,
+    n_starts: int = 2,
 ) -> tuple[np.ndarray, np.ndarray, dict[str, float], int]:  # fmt: skip
     """Alternating best responses (opponent, then ego) until a round in which neither moves.
 
@@ -392,8 +395,8 @@ def _refine(
     def best_response(agent: str) -> tuple[np.ndarray, float]:
         other = game.rollout(OTHER[agent], strat[OTHER[agent]])
         best, q, q0 = local_best_response(
-            game, agent, strat[agent], other, iters=cfg.search_iters, step=step,
-            pool=pools[agent],
+            game, agent, strat[agent], other, iters=iters or cfg.search_iters, step=step,
+            pool=None if pools is None else pools[agent], n_starts=n_starts,
         )  # fmt: skip
         return best, max(q0 - q, 0.0)
 
@@ -419,22 +422,31 @@ def _refine(
 
 
 def _solve_fast(game: _Game, cfg: SolverConfig, warm: Equilibrium | None) -> dict[str, Any]:
-    """Pool game, then refinement of the ranked candidates until one converges."""
+    """Pool game, then refinement of the ranked candidates until one converges.
+
+    Warm-started, it first refines the previous equilibrium alone, locally (no pool,
+    one search start, ``warm_step``); only if that does not converge does it solve cold.
+    """
     info: dict[str, Any] = {}
+    if warm is not None:
+        se, so, gaps, rounds = _refine(
+            game, cfg, warm.ego, warm.opponent, cfg.warm_step, None, iters=cfg.warm_iters,
+            n_starts=1,
+        )  # fmt: skip
+        J = float(sum(gaps.values()))
+        if J <= cfg.tol or game.out_of_time():
+            return {"ego": se, "opponent": so, "gaps": gaps, "J": J, "iterations": rounds,
+                    "info": {"warm": True}}  # fmt: skip
+        info["warm_fallback"] = True
     pools = {}
     for agent in AGENTS:
         strategies = _pool(game, agent, cfg)
         pools[agent] = (strategies, game.rollout(agent, strategies))
-    if warm is not None:
-        starts = [(warm.ego, warm.opponent, np.nan)]
-        step = cfg.warm_step
-    else:
-        starts = _pool_equilibria(game, cfg, pools)
-        info["pool_J"] = [round(j, 6) for _, _, j in starts[:3]]
-        step = cfg.search_step
+    starts = _pool_equilibria(game, cfg, pools)
+    info["pool_J"] = [round(j, 6) for _, _, j in starts[:3]]
     best = None
     for order, (se, so, _) in enumerate(starts[: cfg.max_candidates]):
-        se, so, gaps, rounds = _refine(game, cfg, se, so, step, pools)
+        se, so, gaps, rounds = _refine(game, cfg, se, so, cfg.search_step, pools)
         J = float(sum(gaps.values()))
         key = (J > cfg.tol, J, order)  # the first converged candidate in rank order wins
         if best is None or key < best[0]:
