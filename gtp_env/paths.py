@@ -257,6 +257,116 @@ def _abs_turning(k0, dk, length):
     return 0.5 * length * np.where(same, tot, cross)
 
 
+# ------------------------------------------------------------------ one row, scalar path
+
+_GL_U_LIST = [float(u) for u in _GL_U]
+_GL_W2_LIST = [float(w) for w in _GL_W2]
+SMALL_BATCH = 4
+"""Batches up to this size are built row by row in plain Python (same result, less
+numpy overhead: about 0.1 ms instead of 0.7 ms for one strategy)."""
+
+
+def _arc_end_scalar(x0, y0, th0, k0, dk, length):
+    """Closed-form end pose of one arc, exactly as :func:`_arc_end` (same quadrature)."""
+    cx = sx = 0.0
+    for u, w in zip(_GL_U_LIST, _GL_W2_LIST, strict=True):
+        v = length * u
+        th = th0 + k0 * v + 0.5 * dk * v * v
+        cx += w * math.cos(th)
+        sx += w * math.sin(th)
+    return (
+        x0 + length * cx,
+        y0 + length * sx,
+        th0 + k0 * length + 0.5 * dk * length * length,
+        k0 + dk * length,
+    )
+
+
+def _build_row(route, wp, lane_width, R, approach_length, exit_length):
+    """One path's segment parameters and flags, in plain Python (see :func:`build_paths`)."""
+    n_arcs = _N_ARCS[route]
+    th1, th2, th3 = _HEADINGS[route]
+    x1, y1 = lane_width / 2.0, R
+    key = tuple(wp[2:]) if route == "right" else tuple(wp)
+    status, params = _fit_curve(route, lane_width, R, key)
+    arcs = [params[6 * a : 6 * a + 6] for a in range(n_arcs)]
+    finite = all(math.isfinite(v) for v in params) and all(a[5] >= 0.0 for a in arcs)
+    err = start_err = turning = s2_len = kmax = math.nan
+    if finite:
+        err = 0.0
+        for a in range(n_arcs):
+            ex, ey, eth, ek = _arc_end_scalar(*arcs[a])
+            if a + 1 < n_arcs:
+                tx, ty, tth, tk = arcs[a + 1][0], arcs[a + 1][1], arcs[a + 1][2], arcs[a + 1][3]
+            else:
+                tx, ty, tth, tk = wp[2], wp[3], th3, 0.0
+            err = max(err, abs(ex - tx), abs(ey - ty), abs(eth - tth), abs(ek - tk))
+        a0 = arcs[0]
+        start_err = max(abs(a0[0] - x1), abs(a0[1] - y1), abs(a0[2] - th1), abs(a0[3]))
+        if route == "right":
+            poly = math.hypot(wp[2] - x1, wp[3] - y1)
+        else:
+            k2 = _menger_scalar(x1, y1, wp[0], wp[1], wp[2], wp[3])
+            a3 = arcs[3]
+            start_err = max(start_err, abs(a3[0] - wp[0]), abs(a3[1] - wp[1]),
+                            abs(a3[2] - th2), abs(a3[3] - k2))  # fmt: skip
+            poly = math.hypot(wp[0] - x1, wp[1] - y1) + math.hypot(wp[2] - wp[0], wp[3] - wp[1])
+        turning = s2_len = kmax = 0.0
+        for _, _, _, k0, dk, length in arcs:
+            k1 = k0 + dk * length
+            tot = abs(k0) + abs(k1)
+            if k0 * k1 >= 0.0:
+                turning += 0.5 * length * tot
+            elif tot > 0.0:
+                turning += 0.5 * length * (k0 * k0 + k1 * k1) / tot
+            s2_len += length
+            kmax = max(kmax, abs(k0), abs(k1))
+    else:
+        poly = (math.hypot(wp[2] - x1, wp[3] - y1) if route == "right" else
+                math.hypot(wp[0] - x1, wp[1] - y1) + math.hypot(wp[2] - wp[0], wp[3] - wp[1]))  # fmt: skip
+    feasible = bool(
+        status >= 0 and finite and err <= JUNCTION_TOL and start_err <= JUNCTION_TOL
+        and turning <= abs(th3 - th1) + math.pi and s2_len <= MAX_LENGTH_RATIO * poly
+        and math.isfinite(kmax)
+    )  # fmt: skip
+    if feasible:
+        max_abs_kappa = kmax
+    else:
+        max_abs_kappa = min(kmax, KAPPA_SENTINEL) if math.isfinite(kmax) else KAPPA_SENTINEL
+        fall = (poly if poly > 0.0 else 1.0) / n_arcs
+        arcs = [(x1, y1 + fall * a, _HALF_PI, 0.0, 0.0, fall) for a in range(n_arcs)]
+    curve_end = 0.0
+    starts = []
+    for arc in arcs:
+        starts.append(curve_end)
+        curve_end += arc[5]
+    x3, y3, t3 = (wp[2], wp[3], th3) if feasible else (x1, y1 + curve_end, _HALF_PI)
+    cols = (
+        [-float(approach_length)] + starts + [curve_end],
+        [x1] + [a[0] for a in arcs] + [x3],
+        [y1 - approach_length] + [a[1] for a in arcs] + [y3],
+        [th1] + [a[2] for a in arcs] + [t3],
+        [0.0] + [a[3] for a in arcs] + [0.0],
+        [0.0] + [a[4] for a in arcs] + [0.0],
+        [float(approach_length)] + [a[5] for a in arcs] + [float(exit_length)],
+    )
+    return cols, feasible, max_abs_kappa, curve_end
+
+
+def _build_small(route, wp, lane_width, R, approach_length, exit_length) -> PathBatch:
+    rows = [
+        _build_row(route, row, lane_width, R, approach_length, exit_length) for row in wp.tolist()
+    ]
+    fields = [np.array([r[0][f] for r in rows], dtype=np.float64) for f in range(7)]
+    curve_end = np.array([r[3] for r in rows], dtype=np.float64)
+    return PathBatch(
+        seg_start=fields[0], x0=fields[1], y0=fields[2], theta0=fields[3], kappa0=fields[4],
+        dk=fields[5], length=fields[6], feasible=np.array([r[1] for r in rows], dtype=bool),
+        max_abs_kappa=np.array([r[2] for r in rows], dtype=np.float64), curve_end=curve_end,
+        s_end=curve_end + float(exit_length),
+    )  # fmt: skip
+
+
 # -------------------------------------------------------------------------- the batch
 
 
@@ -436,6 +546,8 @@ def build_paths(
     R = float(R)
     x1, y1 = lane_width / 2.0, R
     wp = np.round(wp, _ROUND_DIGITS)
+    if 0 < n <= SMALL_BATCH:
+        return _build_small(route, wp, lane_width, R, approach_length, exit_length)
 
     # -- raw library fits (cached per rounded waypoint tuple) --------------------------
     key_cols = wp[:, 2:] if route == "right" else wp

@@ -349,3 +349,25 @@ def test_route_headings():
     assert route_headings("left") == (math.pi / 2, 3 * math.pi / 4, math.pi)
     assert route_headings("straight") == (math.pi / 2,) * 3
     assert route_headings("right")[0] == math.pi / 2 and route_headings("right")[2] == 0.0
+
+
+@pytest.mark.parametrize("route", ["left", "straight", "right"])
+def test_small_batches_equal_the_vectorized_build(route):
+    """Batches of up to SMALL_BATCH rows take a plain-Python path: it must give the same
+    paths (feasible and infeasible rows alike) as the vectorized build."""
+    from gtp_env.paths import SMALL_BATCH
+
+    rng = np.random.default_rng(17)
+    base = {"left": [0.4, 83.8, -5.0, 85.25], "straight": [1.75, 83.5, 1.75, 87.0],
+            "right": [2.5, 80.75, 5.0, 81.75]}[route]  # fmt: skip
+    wp = np.array(base) + rng.uniform(-1.5, 1.5, (40, 4))
+    wp[3] = [30.0, 60.0, -40.0, 10.0]  # absurd: infeasible
+    big = build_paths(route, wp)
+    assert big.feasible.any() and not big.feasible.all()
+    for i in range(0, 40, SMALL_BATCH):
+        small = build_paths(route, wp[i : i + SMALL_BATCH])
+        for name in ("seg_start", "x0", "y0", "theta0", "kappa0", "dk", "length",
+                     "max_abs_kappa", "curve_end", "s_end"):  # fmt: skip
+            np.testing.assert_allclose(getattr(small, name), getattr(big, name)[i : i + SMALL_BATCH],
+                                       rtol=0, atol=1e-12, err_msg=name)  # fmt: skip
+        np.testing.assert_array_equal(small.feasible, big.feasible[i : i + SMALL_BATCH])
