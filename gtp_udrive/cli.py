@@ -70,13 +70,12 @@ def cmd_demo(args: argparse.Namespace) -> int:
     return 0
 
 
-def _forward(module: str):
-    def run(args: argparse.Namespace) -> int:
-        import importlib
-
-        return int(importlib.import_module(module).main(args.rest) or 0)
-
-    return run
+FORWARDED = {
+    "train": ("baselines.train", "train a stable-baselines3 baseline"),
+    "evaluate": ("baselines.tournament", "agent-vs-agent tournament"),
+    "highway-eval": ("baselines.highway_eval", "GTP-UDrive in highway-env's intersection"),
+}
+"""Commands whose arguments belong to another module's ``main(argv)``."""
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -104,18 +103,18 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--scenario", default="nominal")
     p.set_defaults(func=cmd_payoffs)
 
-    for name, module, text in (
-        ("train", "baselines.train", "train a stable-baselines3 baseline"),
-        ("evaluate", "baselines.tournament", "agent-vs-agent tournament"),
-        ("highway-eval", "baselines.highway_eval", "GTP-UDrive in highway-env's intersection"),
-    ):
-        p = sub.add_parser(name, help=text, add_help=False)
-        p.add_argument("rest", nargs=argparse.REMAINDER)
-        p.set_defaults(func=_forward(module))
+    for name, (_module, text) in FORWARDED.items():
+        sub.add_parser(name, help=f"{text} (see: gtp-udrive {name} --help)", add_help=False)
     return parser
 
 
 def main(argv: list[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if argv and argv[0] in FORWARDED:
+        import importlib
+
+        module = importlib.import_module(FORWARDED[argv[0]][0])
+        return int(module.main(argv[1:]) or 0)
     args = build_parser().parse_args(argv)
     return args.func(args)
 
