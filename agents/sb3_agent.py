@@ -1,0 +1,111 @@
+"""A trained stable-baselines3 policy behind the shared ``reset`` / ``act`` interface.
+
+.. warning::
+   SB3 model files (``.zip``) hold pickled Python objects: loading one can run
+   arbitrary code. Load only files you trust (the ones shipped in ``models/``,
+   or ones you trained yourself). :class:`SB3Agent` loads only the path it is
+   given; it never downloads anything.
+
+The observation given to :meth:`SB3Agent.act` is the environment's
+observation for that agent (the 16-vector of the card). A parameter-sharing
+self-play policy (:mod:`baselines.selfplay`) was trained on that vector plus
+the one-hot role (``ego`` = (1, 0), ``opponent`` = (0, 1)); the agent appends
+it from ``info["agent"]`` when the model's observation space asks for it.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import zipfile
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+ROLE_INDICATOR = {"ego": (1.0, 0.0), "opponent": (0.0, 1.0)}
+"""One-hot role appended for self-play (parameter-sharing) models."""
+
+_POLICY_MODULES = {
+    "stable_baselines3.sac.policies": "SAC",
+    "stable_baselines3.td3.policies": "TD3",
+    "stable_baselines3.dqn.policies": "DQN",
+    "stable_baselines3.common.policies": "PPO",
+}
+
+
+def detect_algo(path: str | os.PathLike) -> str:
+    """The SB3 algorithm that saved ``path``, from the policy class named in the zip's
+    ``data`` entry (``ActorCriticPolicy`` is taken as PPO; pass ``algo="A2C"`` for A2C).
+
+    Raises:
+        ValueError: not an SB3 model file, or an unknown policy module.
+    """
+    try:
+        with zipfile.ZipFile(path) as zf:
+            data = json.loads(zf.read("data"))
+        module = data["policy_class"]["__module__"]
+    except (OSError, KeyError, zipfile.BadZipFile, json.JSONDecodeError) as err:
+        raise ValueError(f"{path}: not a stable-baselines3 model file ({err})") from err
+    if module not in _POLICY_MODULES:
+        raise ValueError(f"{path}: unknown policy module {module!r}; pass algo= explicitly")
+    return _POLICY_MODULES[module]
+
+
+class SB3Agent:
+    """Plays a saved stable-baselines3 model.
+
+    Args:
+        path: the model file (``.zip``). Model files are pickles: trust them first.
+        algo: ``"PPO"``, ``"SAC"``, ``"DQN"``, ... (None: read from the file).
+        deterministic: act with the policy's mode (True, the default) or sample.
+        device: torch device of the policy.
+
+    Raises:
+        FileNotFoundError: ``path`` does not exist.
+    """
+
+    def __init__(
+        self,
+        path: str | os.PathLike,
+        algo: str | None = None,
+        deterministic: bool = True,
+        device: str = "cpu",
+    ) -> None:
+        import stable_baselines3
+
+        self.path = Path(path)
+        if not self.path.is_file():
+            raise FileNotFoundError(f"SB3 model file not found: {self.path}")
+        self.algo = (algo or detect_algo(self.path)).upper()
+        cls = getattr(stable_baselines3, self.algo)
+        self.model = cls.load(self.path, device=device)
+        self.deterministic = bool(deterministic)
+        self.observation_space = self.model.observation_space
+        self.action_space = self.model.action_space
+        self.discrete = hasattr(self.action_space, "n")
+        self.role_indicator = self.observation_space.shape[0] == 16 + len(ROLE_INDICATOR)
+
+    @property
+    def action_type(self) -> str:
+        """``"discrete"`` (a lattice index) or ``"continuous"``."""
+        return "discrete" if self.discrete else "continuous"
+
+    def reset(self, seed: int | None = None) -> None:
+        """Seed torch's sampling (only used with ``deterministic=False``)."""
+        if seed is not None and not self.deterministic:
+            self.model.set_random_seed(seed)
+
+    def act(self, observation: np.ndarray, info: dict[str, Any]) -> Any:
+        """The model's action for this agent's observation (an int for discrete models)."""
+        obs = np.asarray(observation, dtype=np.float32)
+        if self.role_indicator:
+            role = (info or {}).get("agent", "ego")
+            obs = np.concatenate([obs, np.asarray(ROLE_INDICATOR[role], np.float32)])
+        action, _ = self.model.predict(obs, deterministic=self.deterministic)
+        if self.discrete:
+            return int(np.asarray(action).reshape(()))
+        return np.asarray(action, dtype=np.float32).reshape(-1)
+
+    def __repr__(self) -> str:
+        return f"SB3Agent({str(self.path)!r}, algo={self.algo!r})"

@@ -1,0 +1,541 @@
+"""The tournament: every ego policy against every opponent, over the same seeded scenes.
+
+::
+
+    gtp-udrive evaluate --ego gtp,ppo,sac,nominal,gap_acceptance \\
+        --opponent nominal,gap_acceptance,gtp,ppo --episodes 200 --seeds 3 --out DIR
+
+Agents (``--ego`` / ``--opponent``, comma-separated):
+
+- registered agents: ``gtp``, ``nominal``, ``gap_acceptance``, ``cautious``,
+  ``aggressive``, ``random`` (``gtp_env.registry``);
+- shipped models (``models/``, see :data:`MODEL_ALIASES`): ``ppo``, ``sac``
+  (as ego: trained against ``nominal``; as opponent: the self-play model of the
+  same algorithm, since an ego policy drives the left-turn route only),
+  ``ppo_gtp``, ``sac_gtp`` (ego trained against ``gtp``), ``ppo_selfplay``,
+  ``sac_selfplay`` (either role), ``dqn`` (ego on the discrete lattice); the file
+  is ``models/<algo>_<mode>_...zip`` of the tournament's mode;
+- any model file: ``label=path/to/model.zip`` (or just the path). Model files are
+  pickles: only load files you trust.
+
+**[choice] Mode**: ``--mode one_shot`` (default) is the paper's static game:
+both players commit to a whole strategy from the initial scene, one step per
+episode; fast, and the best-response gap is exact to the search's resolution.
+``--mode receding`` re-decides every 0.5 s (the ``gtp`` agent then solves at
+every decision: give it ``--gtp-budget-ms``); the best-response gap is not
+defined there and is reported as NaN.
+
+Scenes: seed ``k`` of ``--seeds`` draws ``--episodes`` scene seeds from
+``SeedSequence([base_seed, k])``; every pair plays the same scenes. Work is
+split into chunks of scenes over a ``spawn`` process pool (``--workers``, 2 by
+default; one torch thread each); inside a worker, one-shot decisions of the
+deterministic ``gtp`` agent and best responses to the same opponent strategy
+are computed once per scene and reused across pairs (exact, see
+:class:`baselines.common.CachedAgent`).
+
+Outputs in ``--out`` (all written atomically): ``results.csv`` (one row per
+pair, each metric's mean over seeds and its 95% CI half-width),
+``results.md`` (the same as a Markdown table), ``episodes.csv`` (every
+episode), ``heatmap_<metric>.png`` (ego x opponent, per metric),
+``payoff_scatter.png`` (mean payoff of each player per pair) and
+``tournament.json`` (arguments, command, agent files, wall time). Metrics:
+:mod:`baselines.metrics`.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import io
+import json
+import math
+import multiprocessing
+import os
+import shlex
+import sys
+import time
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from baselines.metrics import METRICS, aggregate, episode_metrics
+
+MODES = ("one_shot", "receding")
+MODE_SHORT = {"one_shot": "oneshot", "receding": "receding"}
+REGISTERED = ("gtp", "nominal", "gap_acceptance", "cautious", "aggressive", "random")
+MODEL_ALIASES: dict[str, dict[str, str]] = {
+    "ppo": {"ego": "ppo_{mode}_vs_nominal", "opponent": "ppo_{mode}_selfplay"},
+    "sac": {"ego": "sac_{mode}_vs_nominal", "opponent": "sac_{mode}_selfplay"},
+    "ppo_gtp": {"ego": "ppo_{mode}_vs_gtp"},
+    "sac_gtp": {"ego": "sac_{mode}_vs_gtp"},
+    "ppo_selfplay": {"ego": "ppo_{mode}_selfplay", "opponent": "ppo_{mode}_selfplay"},
+    "sac_selfplay": {"ego": "sac_{mode}_selfplay", "opponent": "sac_{mode}_selfplay"},
+    "dqn": {"ego": "dqn_{mode}_vs_nominal"},
+}
+"""Shipped-model names: role -> file stem in ``models/`` (``{mode}``: ``oneshot`` or ``receding``)."""
+
+OTHER_SEED = 0x5BD1E995
+"""XOR-ed into the scene seed to seed the opponent agent (the ego gets the scene seed)."""
+
+
+def models_dir() -> Path:
+    """Folder of the shipped models: ``$GTP_UDRIVE_MODELS`` or ``<repo>/models``."""
+    env = os.environ.get("GTP_UDRIVE_MODELS")
+    return Path(env) if env else Path(__file__).resolve().parents[1] / "models"
+
+
+# --------------------------------------------------------------------------- #
+# Agent specs
+# --------------------------------------------------------------------------- #
+
+
+def resolve_agent(text: str, role: str, mode: str) -> dict[str, Any]:
+    """A picklable agent spec ``{"label", "kind", "name" | "path"}`` from a command-line name.
+
+    Raises:
+        ValueError: unknown name, or a shipped model missing for this role and mode.
+    """
+    text = text.strip()
+    label, _, path = text.partition("=")
+    if path:
+        return {"label": label, "kind": "model", "path": str(Path(path).resolve())}
+    if text.endswith(".zip"):
+        return {"label": Path(text).stem, "kind": "model", "path": str(Path(text).resolve())}
+    if text in MODEL_ALIASES:
+        stem = MODEL_ALIASES[text].get(role)
+        if stem is None:
+            raise ValueError(
+                f"{text!r} has no shipped model for the {role} role; use label=path.zip"
+            )
+        file = models_dir() / (stem.format(mode=MODE_SHORT[mode]) + ".zip")
+        if not file.is_file():
+            raise ValueError(
+                f"{text!r} as {role} in {mode} mode needs {file}, which does not exist"
+            )
+        return {"label": text, "kind": "model", "path": str(file)}
+    from gtp_env.registry import registered_agents
+
+    if text in registered_agents():
+        return {"label": text, "kind": "registered", "name": text}
+    raise ValueError(
+        f"unknown agent {text!r}: expected a registered agent {registered_agents()}, a shipped "
+        f"model {sorted(MODEL_ALIASES)}, a .zip path, or label=path.zip"
+    )
+
+
+def _build_agent(spec: Mapping[str, Any], mode: str, gtp_kwargs: Mapping[str, Any]) -> Any:
+    from baselines.common import CachedAgent
+    from gtp_env.registry import make_agent
+
+    if spec["kind"] == "model":
+        from agents.sb3_agent import SB3Agent
+
+        return SB3Agent(spec["path"])
+    if spec["name"] == "gtp":
+        agent = make_agent("gtp", **gtp_kwargs)
+        # one-shot: the decision depends on the scene alone (deterministic solver, no warm
+        # start at t = 0), so it is solved once per (role, scene) and reused across pairs
+        exact = mode == "one_shot" and gtp_kwargs.get("budget_ms") is None
+        return CachedAgent(agent) if exact else agent
+    return make_agent(spec["name"])
+
+
+def _action_type(agent: Any) -> str:
+    return getattr(agent, "action_type", "continuous")
+
+
+# --------------------------------------------------------------------------- #
+# Worker
+# --------------------------------------------------------------------------- #
+
+_W: dict[str, Any] = {}
+
+
+def _init_worker(setup: dict[str, Any]) -> None:
+    """Pool initializer: one torch thread, agents and environments built once per process."""
+    if any(s["kind"] == "model" for s in setup["egos"] + setup["opponents"]):
+        import torch  # only when a model plays: the import alone takes seconds
+
+        torch.set_num_threads(1)
+    _W.clear()
+    _W["setup"] = setup
+    mode = setup["mode"]
+    _W["egos"] = {s["label"]: _build_agent(s, mode, setup["gtp_kwargs"]) for s in setup["egos"]}
+    _W["opps"] = {
+        s["label"]: _build_agent(s, mode, setup["gtp_kwargs"]) for s in setup["opponents"]
+    }
+    _W["envs"] = {}
+    _W["br"] = {}
+
+
+def _env(ego_type: str, opp_type: str) -> Any:
+    import gtp_env
+
+    key = (ego_type, opp_type)
+    if key not in _W["envs"]:
+        setup = _W["setup"]
+        _W["envs"][key] = gtp_env.parallel_env(
+            setup["scenario"], mode=setup["mode"],
+            action_type={"ego": ego_type, "opponent": opp_type},
+        )  # fmt: skip
+    return _W["envs"][key]
+
+
+def play_episode(env: Any, ego: Any, opp: Any, scene_seed: int) -> dict[str, Any]:
+    """Play one episode of ``env`` (a parallel env) from ``scene_seed``.
+
+    Returns:
+        ``{"metrics", "scene", "strategies", "outcome"}``: the per-episode metrics
+        (:func:`baselines.metrics.episode_metrics`), the initial Scene, each agent's
+        last applied strategy (6,) and the outcome.
+    """
+    obs, infos = env.reset(seed=int(scene_seed))
+    scene = env.state()
+    ego.reset(seed=int(scene_seed))
+    opp.reset(seed=int(scene_seed) ^ OTHER_SEED)
+    while env.agents:
+        actions = {"ego": ego.act(obs["ego"], infos["ego"]),
+                   "opponent": opp.act(obs["opponent"], infos["opponent"])}  # fmt: skip
+        obs, _, _, _, infos = env.step(actions)
+    trajs = env.trajectories()
+    metrics = episode_metrics(trajs["ego"], trajs["opponent"], infos["ego"]["payoff_terms"],
+                              infos["opponent"]["payoff_terms"], env.cfg)  # fmt: skip
+    strategies = {a: np.asarray(infos[a]["strategy"], dtype=float) for a in ("ego", "opponent")}
+    return {"metrics": metrics, "scene": scene, "strategies": strategies,
+            "outcome": infos["ego"].get("outcome")}  # fmt: skip
+
+
+def best_response_gap(
+    scene: Any, q_ego: float, opponent_strategy: np.ndarray, budget: int, memo: dict | None = None
+) -> float:
+    """``Q_ego`` minus the payoff of the ego's best response to ``opponent_strategy`` (>= 0).
+
+    The best response is :func:`agents.certificate.best_response_search` with
+    ``budget`` uniform samples (plus its speed-plan grid), 4 starts and 8 rounds of
+    coordinate descent. ``memo`` caches it per (scene, opponent strategy).
+    """
+    from agents.certificate import best_response_search
+
+    key = (id(scene) if memo is None else _scene_id(scene), tuple(np.round(opponent_strategy, 12)))
+    if memo is not None and key in memo:
+        best_q = memo[key]
+    else:
+        _, best_q, _ = best_response_search(scene, "ego", opponent_strategy, budget=budget,
+                                            starts=4, descent_iters=8)  # fmt: skip
+        if memo is not None:
+            memo[key] = best_q
+    return max(float(q_ego) - float(best_q), 0.0)
+
+
+def _scene_id(scene: Any) -> tuple:
+    return (scene.time, scene.ego.s, scene.ego.v, scene.opponent.s, scene.opponent.v)
+
+
+def _run_chunk(task: tuple[int, list[tuple[int, int]]]) -> list[dict[str, Any]]:
+    """All pairs on a chunk of scenes: ``(seed index, [(episode index, scene seed), ...])``."""
+    k, scenes = task
+    setup = _W["setup"]
+    out = []
+    for i, scene_seed in scenes:
+        memo_br: dict = {}
+        for ego_label, ego in _W["egos"].items():
+            for opp_label, opp in _W["opps"].items():
+                env = _env(_action_type(ego), _action_type(opp))
+                t0 = time.perf_counter()
+                ep = play_episode(env, ego, opp, scene_seed)
+                m = ep["metrics"]
+                if setup["mode"] == "one_shot" and setup["br_budget"] > 0:
+                    m["br_gap"] = best_response_gap(ep["scene"], m["Q_ego"],
+                                                    ep["strategies"]["opponent"],
+                                                    setup["br_budget"], memo_br)  # fmt: skip
+                else:
+                    m["br_gap"] = math.nan
+                out.append({"ego": ego_label, "opponent": opp_label, "seed": k, "episode": i,
+                            "scene_seed": int(scene_seed), "outcome": ep["outcome"], **m,
+                            "wall_time_s": time.perf_counter() - t0})  # fmt: skip
+    return out
+
+
+# --------------------------------------------------------------------------- #
+# Outputs
+# --------------------------------------------------------------------------- #
+
+
+def _atomic_text(path: Path, text: str) -> None:
+    from gtp_env.video import atomic_path
+
+    with atomic_path(path) as tmp:
+        Path(tmp).write_text(text)
+
+
+def _csv_text(rows: Sequence[Mapping[str, Any]]) -> str:
+    buf = io.StringIO()
+    if rows:
+        w = csv.DictWriter(buf, fieldnames=list(rows[0]), lineterminator="\n")
+        w.writeheader()
+        for r in rows:
+            w.writerow(
+                {k: ("" if isinstance(v, float) and math.isnan(v) else v) for k, v in r.items()}
+            )
+    return buf.getvalue()
+
+
+def _fmt(mean: float, ci: float, digits: int = 3) -> str:
+    if mean is None or (isinstance(mean, float) and math.isnan(mean)):
+        return "n/a"
+    s = f"{mean:.{digits}g}" if abs(mean) >= 1000 else f"{mean:.{digits}f}"
+    if ci is not None and not math.isnan(ci):
+        s += f" ± {ci:.{digits}g}" if abs(ci) >= 1000 else f" ± {ci:.{digits}f}"
+    return s
+
+
+def markdown_table(
+    rows: Sequence[Mapping[str, Any]], metrics: Sequence[str] = tuple(METRICS)
+) -> str:
+    """The results as a Markdown table (mean ± 95% CI over seeds)."""
+    head = ["ego", "opponent", *[METRICS[m] for m in metrics]]
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for r in rows:
+        cells = [str(r["ego"]), str(r["opponent"])]
+        cells += [_fmt(r[m], r[f"{m}_ci95"], 2 if m.startswith(("min_gtc", "clear", "stop_time")) else 3)
+                  for m in metrics]  # fmt: skip
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def _plots(
+    rows: Sequence[Mapping[str, Any]], egos: list[str], opps: list[str], out: Path
+) -> list[str]:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from gtp_env.video import atomic_path
+
+    index = {(r["ego"], r["opponent"]): r for r in rows}
+    written = []
+    for m, label in METRICS.items():
+        grid = np.array([[index[(e, o)][m] for o in opps] for e in egos], dtype=float)
+        if np.all(np.isnan(grid)):
+            continue
+        fig, ax = plt.subplots(figsize=(1.3 * len(opps) + 2.5, 0.6 * len(egos) + 1.8), dpi=100)
+        shown = np.sign(grid) * np.log10(1.0 + np.abs(grid)) if m.startswith("Q_") else grid
+        im = ax.imshow(np.ma.masked_invalid(shown), cmap="viridis", aspect="auto")
+        ax.set_xticks(range(len(opps)), opps, rotation=30, ha="right")
+        ax.set_yticks(range(len(egos)), egos)
+        ax.set_xlabel("opponent")
+        ax.set_ylabel("ego")
+        ax.set_title(label + (" (colour: log10(1 + Q))" if m.startswith("Q_") else ""), fontsize=9)
+        lo, hi = np.nanmin(shown), np.nanmax(shown)
+        for (a, b), v in np.ndenumerate(grid):
+            bright = hi > lo and (shown[a, b] - lo) / (hi - lo) > 0.6  # viridis turns yellow
+            ax.text(b, a, "n/a" if np.isnan(v) else f"{v:.3g}", ha="center", va="center",
+                    color="k" if bright else "w", fontsize=8)  # fmt: skip
+        fig.colorbar(im, ax=ax)
+        fig.tight_layout()
+        path = out / f"heatmap_{m}.png"
+        with atomic_path(path) as tmp:
+            fig.savefig(tmp)
+        plt.close(fig)
+        written.append(path.name)
+    # payoff scatter: colour = ego, marker = opponent, log axes (Q > 0), 95% CI bars
+    fig, ax = plt.subplots(figsize=(8, 5.5), dpi=100)
+    colours = plt.get_cmap("tab10")
+    markers = "osD^vP*Xh<>"
+    for r in rows:
+        c = colours(egos.index(r["ego"]) % 10)
+        mk = markers[opps.index(r["opponent"]) % len(markers)]
+        x, y = max(r["Q_ego"], 1e-3), max(r["Q_opponent"], 1e-3)
+        xerr = [[min(_nz(r["Q_ego_ci95"]), 0.999 * x)], [_nz(r["Q_ego_ci95"])]]
+        yerr = [[min(_nz(r["Q_opponent_ci95"]), 0.999 * y)], [_nz(r["Q_opponent_ci95"])]]
+        ax.errorbar(x, y, xerr=xerr, yerr=yerr, fmt=mk, color=c, ms=6, capsize=2, alpha=0.85)
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    handles = [plt.Line2D([], [], color=colours(i % 10), marker="o", ls="", label=e)
+               for i, e in enumerate(egos)]  # fmt: skip
+    handles += [plt.Line2D([], [], color="k", marker=markers[i % len(markers)], ls="",
+                           label=f"vs {o}") for i, o in enumerate(opps)]  # fmt: skip
+    ax.legend(handles=handles, fontsize=7, loc="center left", bbox_to_anchor=(1.01, 0.5))
+    ax.set_xlabel("ego mean payoff Q (lower is better, log)")
+    ax.set_ylabel("opponent mean payoff Q (log)")
+    ax.set_title("mean payoff per pair (colour: ego, marker: opponent; 95% CI over seeds)",
+                 fontsize=9)  # fmt: skip
+    ax.grid(alpha=0.3, which="both")
+    fig.tight_layout()
+    with atomic_path(out / "payoff_scatter.png") as tmp:
+        fig.savefig(tmp)
+    plt.close(fig)
+    written.append("payoff_scatter.png")
+    return written
+
+
+def _nz(x: float) -> float:
+    return 0.0 if x is None or math.isnan(x) else x
+
+
+# --------------------------------------------------------------------------- #
+# Entry points
+# --------------------------------------------------------------------------- #
+
+
+def run_tournament(
+    egos: Sequence[str],
+    opponents: Sequence[str],
+    episodes: int = 200,
+    seeds: int = 3,
+    out_dir: str | os.PathLike = "tournament",
+    *,
+    mode: str = "one_shot",
+    scenario: str = "default",
+    workers: int = 2,
+    br_budget: int = 256,
+    gtp_budget_ms: float | None = None,
+    base_seed: int = 0,
+    chunk: int = 10,
+    progress: bool = True,
+    command: str | None = None,
+) -> dict[str, Any]:
+    """Play every ego against every opponent and write the outputs (module docstring).
+
+    Args:
+        egos, opponents: agent names (see the module docstring).
+        episodes: scenes per seed.
+        seeds: seeds (independent sets of scenes); the CIs are over these.
+        out_dir: output folder.
+        mode: ``"one_shot"`` or ``"receding"``.
+        scenario: scenario name or YAML path.
+        workers: worker processes (1: in this process).
+        br_budget: samples of the best-response search (0: skip the gap).
+        gtp_budget_ms: per-solve budget of the ``gtp`` agent [ms] (None: to convergence).
+        base_seed: seed of the scene seeds.
+        chunk: scenes per task.
+        progress: show a progress bar.
+        command: the command line to record (None: ``sys.argv``).
+
+    Returns:
+        ``{"rows": per-pair aggregates, "files": written file names, "wall_time_s": ...}``.
+    """
+    from tqdm.auto import tqdm
+
+    t0 = time.perf_counter()
+    mode = {"oneshot": "one_shot"}.get(mode, mode)
+    if mode not in MODES:
+        raise ValueError(f"mode must be one of {MODES}, got {mode!r}")
+    if episodes < 1 or seeds < 1:
+        raise ValueError(f"episodes and seeds must be >= 1, got {episodes} and {seeds}")
+    ego_specs = [resolve_agent(e, "ego", mode) for e in egos]
+    opp_specs = [resolve_agent(o, "opponent", mode) for o in opponents]
+    for specs, what in ((ego_specs, "ego"), (opp_specs, "opponent")):
+        labels = [s["label"] for s in specs]
+        if len(set(labels)) != len(labels):
+            raise ValueError(f"duplicate {what} labels {labels}; use label=path.zip")
+    gtp_kwargs = {} if gtp_budget_ms is None else {"budget_ms": float(gtp_budget_ms)}
+    setup = {"egos": ego_specs, "opponents": opp_specs, "mode": mode, "scenario": scenario,
+             "br_budget": int(br_budget), "gtp_kwargs": gtp_kwargs}  # fmt: skip
+    scene_seeds = {k: np.random.SeedSequence([base_seed, k]).generate_state(episodes).tolist()
+                   for k in range(seeds)}  # fmt: skip
+    tasks = [(k, [(i, scene_seeds[k][i]) for i in range(j, min(j + chunk, episodes))])
+             for k in range(seeds) for j in range(0, episodes, chunk)]  # fmt: skip
+    n_pairs = len(ego_specs) * len(opp_specs)
+    bar = tqdm(total=n_pairs * episodes * seeds, desc="tournament", unit="ep", disable=not progress)
+    records: list[dict[str, Any]] = []
+    if workers <= 1:
+        _init_worker(setup)
+        for task in tasks:
+            res = _run_chunk(task)
+            records += res
+            bar.update(len(res))
+    else:
+        ctx = multiprocessing.get_context("spawn")
+        with ctx.Pool(workers, initializer=_init_worker, initargs=(setup,)) as pool:
+            for res in pool.imap_unordered(_run_chunk, tasks):
+                records += res
+                bar.update(len(res))
+    bar.close()
+
+    # ---------------------------------------------------------------- aggregate, write
+    order = {(e["label"], o["label"]): n for n, (e, o) in
+             enumerate((e, o) for e in ego_specs for o in opp_specs)}  # fmt: skip
+    records.sort(key=lambda r: (order[(r["ego"], r["opponent"])], r["seed"], r["episode"]))
+    rows = aggregate(records)
+    rows.sort(key=lambda r: order[(r["ego"], r["opponent"])])
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    _atomic_text(out / "results.csv", _csv_text(rows))
+    _atomic_text(out / "episodes.csv", _csv_text(records))
+    wall = time.perf_counter() - t0
+    header = (f"Tournament: {mode} mode, scenario {scenario!r}, {episodes} episodes x {seeds} seeds "
+              f"per pair; mean ± 95% CI over seeds (Student's t). Lower Q is better.\n\n")  # fmt: skip
+    _atomic_text(out / "results.md", header + markdown_table(rows))
+    files = ["results.csv", "episodes.csv", "results.md"]
+    files += _plots(rows, [s["label"] for s in ego_specs], [s["label"] for s in opp_specs], out)
+    wall = time.perf_counter() - t0
+    meta = {"command": command or shlex.join([sys.executable, *sys.argv]), "cwd": os.getcwd(),
+            "egos": ego_specs, "opponents": opp_specs, "episodes": episodes, "seeds": seeds,
+            "mode": mode, "scenario": scenario, "workers": workers, "br_budget": br_budget,
+            "gtp_budget_ms": gtp_budget_ms, "base_seed": base_seed, "chunk": chunk,
+            "wall_time_s": round(wall, 2), "files": files + ["tournament.json"],
+            "cpu_count": os.cpu_count()}  # fmt: skip
+    _atomic_text(out / "tournament.json", json.dumps(meta, indent=2) + "\n")
+    return {"rows": rows, "files": meta["files"], "wall_time_s": wall, "out_dir": str(out)}
+
+
+def build_parser(prog: str = "gtp-udrive evaluate") -> argparse.ArgumentParser:
+    """The arguments of ``gtp-udrive evaluate`` (= ``python -m baselines.tournament``)."""
+    p = argparse.ArgumentParser(prog=prog, description=__doc__.split("\n\n")[0])
+    p.add_argument(
+        "--ego",
+        default="gtp,ppo,sac,nominal,gap_acceptance",
+        help="comma-separated ego agents (names, shipped models, label=path.zip)",
+    )
+    p.add_argument(
+        "--opponent",
+        default="nominal,gap_acceptance,gtp,ppo",
+        help="comma-separated opponent agents",
+    )
+    p.add_argument("--episodes", type=int, default=200, help="scenes per seed")
+    p.add_argument("--seeds", type=int, default=3, help="seeds (sets of scenes); CIs are over them")
+    p.add_argument("--out", default="tournament", help="output folder")
+    p.add_argument(
+        "--mode",
+        choices=("one_shot", "oneshot", "receding"),
+        default="one_shot",
+        help="one_shot (the paper's static game, default) or receding",
+    )
+    p.add_argument("--scenario", default="default", help="scenario name or YAML path")
+    p.add_argument("--workers", type=int, default=2, help="worker processes")
+    p.add_argument(
+        "--br-budget",
+        type=int,
+        default=256,
+        help="samples of the ego's best-response search (0: no gap)",
+    )
+    p.add_argument(
+        "--gtp-budget-ms",
+        type=float,
+        default=None,
+        help="per-solve time budget of the gtp agent [ms] (default: to convergence)",
+    )
+    p.add_argument("--base-seed", type=int, default=0, help="seed of the scene seeds")
+    p.add_argument("--chunk", type=int, default=10, help="scenes per worker task")
+    p.add_argument("--no-progress", dest="progress", action="store_false", help="no progress bar")
+    return p  # fmt: skip
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of ``gtp-udrive evaluate``; prints the Markdown table."""
+    a = build_parser().parse_args(argv)
+    res = run_tournament(a.ego.split(","), a.opponent.split(","), a.episodes, a.seeds, a.out,
+                         mode=a.mode, scenario=a.scenario, workers=a.workers,
+                         br_budget=a.br_budget, gtp_budget_ms=a.gtp_budget_ms,
+                         base_seed=a.base_seed, chunk=a.chunk, progress=a.progress)  # fmt: skip
+    print((Path(res["out_dir"]) / "results.md").read_text())
+    print(f"wrote {', '.join(res['files'])} to {res['out_dir']} in {res['wall_time_s']:.1f} s")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,97 @@
+"""Benchmark: PPO training throughput on the GTP-UDrive envs, and the share of time in the env.
+
+For each environment (one-shot, receding; opponent ``nominal``) and each
+vectorized-env class (``DummyVecEnv``, ``SubprocVecEnv``, 2 envs), trains PPO
+with the shipped hyper-parameters (``configs/baselines/ppo.yml``, no evaluation
+and no checkpoints) for ``--steps`` environment steps through
+:func:`baselines.train.train`, and reports
+
+- environment steps per second of ``model.learn`` (rollouts and updates),
+- the share of that wall time the learner waits on the vectorized env
+  (:class:`baselines.common.VecEnvTimer`: ``reset`` + ``step_async`` + ``step_wait``),
+- the bare env speed (one env, random actions, no learner) for reference.
+
+``--torch-threads`` sets torch's intra-op threads of the learner. Numbers are
+from one run each (the machine may be shared: see ``os.getloadavg`` in the output).
+
+    python benchmarks/bench_rl.py --steps 8192
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import tempfile
+import time
+from pathlib import Path
+
+import gymnasium
+import numpy as np
+
+import gtp_env  # noqa: F401  (registers the ids)
+from baselines.common import ENV_ALIASES, load_hyperparams
+from baselines.train import train
+
+
+def bare_env_speed(env_id: str, seconds: float = 3.0) -> float:
+    """Steps per second of one env with random actions, resets included."""
+    env = gymnasium.make(env_id)
+    env.reset(seed=0)
+    env.action_space.seed(0)
+    n, t0 = 0, time.perf_counter()
+    while time.perf_counter() - t0 < seconds:
+        _, _, term, trunc, _ = env.step(env.action_space.sample())
+        n += 1
+        if term or trunc:
+            env.reset()
+    return n / (time.perf_counter() - t0)
+
+
+def ppo_speed(env_id: str, vec_env: str, steps: int, threads: int, out: Path) -> dict:
+    """Train PPO for ``steps`` and return its summary.json."""
+    hp = load_hyperparams("ppo", env_id)
+    hp.update(eval_freq=10**9, save_freq=10**9, torch_threads=threads, vec_env=vec_env)
+    run = train("ppo", env_id, "nominal", steps, 0, out, config={"default": hp}, progress=False)
+    return json.loads((run / "summary.json").read_text())
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--steps", type=int, default=8192, help="PPO steps per configuration")
+    p.add_argument("--torch-threads", type=int, default=1)
+    p.add_argument("--envs", default="oneshot,receding", help="short env names")
+    p.add_argument("--vec", default="dummy,subproc")
+    p.add_argument("--json", default=None, help="write the results here")
+    args = p.parse_args()
+    print(f"cpus: {os.cpu_count()}  load average: {os.getloadavg()}")
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for short in args.envs.split(","):
+            env_id = ENV_ALIASES[short]
+            bare = bare_env_speed(env_id)
+            print(f"{short:10s} bare env (1 env, random actions): {bare:8.0f} steps/s")
+            for vec in args.vec.split(","):
+                s = ppo_speed(env_id, vec, args.steps, args.torch_threads, Path(tmp))
+                rows.append({"env": short, "vec_env": vec, "bare_env_steps_per_s": round(bare, 1),
+                             **{k: s[k] for k in ("steps_per_s", "env_time_share", "learn_time_s",
+                                                  "num_timesteps", "torch_threads")}})  # fmt: skip
+                print(f"{short:10s} PPO {vec:8s} 2 envs: {s['steps_per_s']:8.0f} steps/s, "
+                      f"env {100 * s['env_time_share']:.0f}% of the wall time "
+                      f"({s['num_timesteps']} steps in {s['learn_time_s']} s)")  # fmt: skip
+    print(f"load average after: {os.getloadavg()}")
+    if args.json:
+        Path(args.json).write_text(json.dumps(rows, indent=2) + "\n")
+    best = {}
+    for r in rows:
+        if r["env"] not in best or r["steps_per_s"] > best[r["env"]]["steps_per_s"]:
+            best[r["env"]] = r
+    print(
+        "fastest:",
+        {k: v["vec_env"] for k, v in best.items()},
+        np.round([v["steps_per_s"] for v in best.values()]),
+    )
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,31 @@
+# DQN hyper-parameters (the discrete lattice ids), rl-baselines3-zoo layout (see ppo.yml).
+default:
+  policy: MlpPolicy
+  policy_kwargs: {net_arch: [64, 64]}
+  n_timesteps: 30000
+  n_envs: 2
+  vec_env: dummy
+  torch_threads: 1
+  reward_transform: log1p
+  eval_freq: 2000
+  n_eval_episodes: 20
+  save_freq: 10000
+  learning_rate: 1.0e-3
+  buffer_size: 50000
+  learning_starts: 500
+  batch_size: 64
+  train_freq: 4
+  gradient_steps: 1
+  target_update_interval: 500
+  exploration_fraction: 0.3
+  exploration_final_eps: 0.05
+  gamma: 0.99
+
+gtp_env/UnprotectedLeftTurnOneShotDiscrete-v0:
+  n_timesteps: 30000
+  opponents:
+    gtp:
+      scene_pool: 1000
+
+gtp_env/UnprotectedLeftTurnDiscrete-v0:
+  n_timesteps: 40000

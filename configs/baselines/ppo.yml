@@ -1,0 +1,57 @@
+# PPO hyper-parameters, rl-baselines3-zoo layout: keyed by Gymnasium id, with a `default:`.
+# Each env entry is merged over `default` (baselines.common.load_hyperparams); an entry's
+# `opponents: {<name>: {...}}` is merged last for that opponent (`self` = self-play).
+# Training keys (read by baselines/train.py): n_timesteps, policy, n_envs, vec_env,
+# reward_transform, env_kwargs, opponent_kwargs, scene_pool, eval_freq, n_eval_episodes,
+# save_freq, torch_threads, log_std_init_per_dim. Every other key goes to stable_baselines3.PPO.
+default:
+  policy: MlpPolicy
+  policy_kwargs: {net_arch: [64, 64]}
+  # initial log std per action dim (x2, y2, x3, y3, v_c, tau): the waypoints x2, y2 are
+  # feasible (no curvature / lane penalty) in a band of a few % of their box only
+  log_std_init_per_dim: [-3.0, -3.0, -2.0, -2.0, -1.0, -1.0]
+  n_timesteps: 30000
+  n_envs: 2
+  vec_env: dummy            # measured (benchmarks/bench_rl.py): SubprocVecEnv is no faster on 2 shared cores
+  torch_threads: 1
+  reward_transform: log1p   # -Q -> -log(1 + Q): monotone, keeps the optimal policy
+  eval_freq: 2000           # environment steps between evaluations
+  n_eval_episodes: 20
+  save_freq: 10000          # environment steps between checkpoints
+  learning_rate: 5.0e-4
+  n_steps: 64               # per env: 128 steps per update
+  batch_size: 64
+  n_epochs: 10
+  gamma: 0.99
+  gae_lambda: 0.95
+  clip_range: 0.2
+  ent_coef: 0.0
+
+# one step per episode: a contextual bandit (gamma and GAE play no role)
+gtp_env/UnprotectedLeftTurnOneShot-v0:
+  n_timesteps: 30000
+  opponents:
+    gtp:
+      scene_pool: 1000      # GTP decisions pre-solved once on these scenes (exact in one-shot)
+    self:
+      n_timesteps: 40000    # slot steps: 2 per simulated crossing
+
+gtp_env/UnprotectedLeftTurn-v0:
+  n_timesteps: 40000
+  n_steps: 256              # ~10 episodes per env per update
+  eval_freq: 4000
+  opponents:
+    gtp:
+      n_timesteps: 6000
+      eval_freq: 2000
+      n_eval_episodes: 5
+      opponent_kwargs: {budget_ms: 20}   # a re-solve per 0.5 s decision: small anytime budget
+    self:
+      n_timesteps: 40000
+
+gtp_env/UnprotectedLeftTurnOneShotDiscrete-v0:
+  n_timesteps: 30000
+
+gtp_env/UnprotectedLeftTurnDiscrete-v0:
+  n_timesteps: 40000
+  n_steps: 256

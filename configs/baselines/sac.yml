@@ -1,0 +1,39 @@
+# SAC hyper-parameters, rl-baselines3-zoo layout (see ppo.yml for the key conventions).
+default:
+  policy: MlpPolicy
+  policy_kwargs: {net_arch: [64, 64]}
+  n_timesteps: 15000
+  n_envs: 2
+  vec_env: dummy
+  torch_threads: 1
+  reward_transform: log1p
+  eval_freq: 2000
+  n_eval_episodes: 20
+  save_freq: 5000
+  learning_rate: 1.0e-3
+  buffer_size: 100000
+  learning_starts: 500
+  batch_size: 256
+  train_freq: 1
+  gradient_steps: 1
+  gamma: 0.99
+  tau: 0.01
+  ent_coef: auto
+
+gtp_env/UnprotectedLeftTurnOneShot-v0:
+  n_timesteps: 15000
+  opponents:
+    gtp:
+      scene_pool: 1000
+    self:
+      n_timesteps: 20000
+
+gtp_env/UnprotectedLeftTurn-v0:
+  n_timesteps: 20000
+  eval_freq: 4000
+  opponents:
+    gtp:
+      n_timesteps: 5000
+      eval_freq: 2500
+      n_eval_episodes: 5
+      opponent_kwargs: {budget_ms: 20}

@@ -1,0 +1,155 @@
+"""SB3Agent: loads a model and plays through the shared interface; the shipped models beat random.
+
+The shipped-model checks run every model in ``models/`` against the
+``nominal`` opponent over 50 seeded episodes (fast); the ``slow`` variant
+plays each model against the opponent it was trained with.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import gymnasium
+import numpy as np
+import pytest
+
+import gtp_env
+from agents.base import Agent
+from agents.human import RandomAgent
+from agents.sb3_agent import SB3Agent, detect_algo
+
+REPO = Path(__file__).resolve().parents[2]
+MODELS = sorted((REPO / "models").glob("*.zip"))
+N_EPISODES = 50
+
+
+@pytest.fixture(scope="module")
+def tiny_models(tmp_path_factory):
+    from stable_baselines3 import DQN, PPO, SAC
+
+    out = tmp_path_factory.mktemp("models")
+    paths = {}
+    for cls, env_id in ((PPO, "gtp_env/UnprotectedLeftTurnOneShot-v0"),
+                        (SAC, "gtp_env/UnprotectedLeftTurnOneShot-v0"),
+                        (DQN, "gtp_env/UnprotectedLeftTurnOneShotDiscrete-v0")):  # fmt: skip
+        model = cls("MlpPolicy", gymnasium.make(env_id), policy_kwargs={"net_arch": [8]},
+                    device="cpu", **({"buffer_size": 100} if cls is not PPO else {}))  # fmt: skip
+        paths[cls.__name__] = out / f"{cls.__name__.lower()}.zip"
+        model.save(paths[cls.__name__])
+    return paths
+
+
+def test_detect_algo_and_interface(tiny_models):
+    for algo, path in tiny_models.items():
+        assert detect_algo(path) == algo
+        agent = SB3Agent(path)
+        assert isinstance(agent, Agent)
+        env = gymnasium.make(
+            "gtp_env/UnprotectedLeftTurnOneShotDiscrete-v0"
+            if algo == "DQN"
+            else "gtp_env/UnprotectedLeftTurnOneShot-v0"
+        )
+        obs, info = env.reset(seed=0)
+        agent.reset(seed=0)
+        a1, a2 = agent.act(obs, info), agent.act(obs, info)
+        if algo == "DQN":
+            assert isinstance(a1, int) and env.action_space.contains(a1)
+            assert agent.action_type == "discrete"
+        else:
+            assert a1.shape == (6,) and a1.dtype == np.float32 and env.action_space.contains(a1)
+            np.testing.assert_array_equal(a1, a2)  # deterministic by default
+        env.step(a1)
+
+
+def test_stochastic_mode_is_seeded(tiny_models):
+    agent = SB3Agent(tiny_models["PPO"], deterministic=False)
+    env = gymnasium.make("gtp_env/UnprotectedLeftTurnOneShot-v0")
+    obs, info = env.reset(seed=0)
+    agent.reset(seed=3)
+    a = agent.act(obs, info)
+    agent.reset(seed=3)
+    np.testing.assert_array_equal(a, agent.act(obs, info))
+
+
+def test_errors(tmp_path):
+    with pytest.raises(FileNotFoundError):
+        SB3Agent(tmp_path / "missing.zip")
+    bad = tmp_path / "bad.zip"
+    bad.write_bytes(b"not a zip")
+    with pytest.raises(ValueError, match="not a stable-baselines3 model"):
+        detect_algo(bad)
+
+
+def test_plays_as_the_single_env_opponent(tiny_models):
+    """Any agent object can be the single-agent env's opponent, an SB3Agent included."""
+    env = gymnasium.make(
+        "gtp_env/UnprotectedLeftTurnOneShot-v0", opponent=SB3Agent(tiny_models["SAC"])
+    )
+    env.reset(seed=1)
+    _, r, term, _, info = env.step(env.action_space.sample())
+    assert term and np.isfinite(r) and "opponent_reward" in info
+
+
+# --------------------------------------------------------------------------- shipped models
+
+
+def _meta(path: Path) -> dict:
+    return json.loads((path.with_suffix("") / "summary.json").read_text())
+
+
+def _mean_payoff(path: Path, agent, opponent: str, role: str = "ego") -> float:
+    """Mean Q of ``agent`` playing ``role`` against ``opponent`` over 50 seeded episodes."""
+    from gtp_env.registry import make_agent
+
+    mode = "receding" if "_receding_" in path.name else "one_shot"
+    action_type = "discrete" if path.name.startswith("dqn") else "continuous"
+    other = make_agent(opponent)
+    env = gtp_env.parallel_env(mode=mode, action_type={role: action_type})
+    qs = []
+    for seed in range(N_EPISODES):
+        obs, infos = env.reset(seed=seed)
+        agent.reset(seed=seed)
+        other.reset(seed=seed)
+        while env.agents:
+            acts = {a: (agent if a == role else other).act(obs[a], infos[a]) for a in env.agents}
+            obs, _, _, _, infos = env.step(acts)
+        qs.append(infos[role]["payoff_terms"]["Q"])
+    return float(np.mean(qs))
+
+
+def _random_for(path: Path) -> RandomAgent:
+    return RandomAgent(n_actions=36) if path.name.startswith("dqn") else RandomAgent()
+
+
+def test_models_are_shipped():
+    names = {p.stem for p in MODELS}
+    for algo in ("ppo", "sac"):
+        for mode in ("oneshot", "receding"):
+            for opp in ("nominal", "gtp"):
+                assert f"{algo}_{mode}_vs_{opp}" in names
+    total = sum(p.stat().st_size for p in MODELS)
+    assert total < 5e6, f"shipped models weigh {total / 1e6:.1f} MB"
+    for p in MODELS:
+        meta = _meta(p)
+        assert meta["num_timesteps"] > 0 and meta["learn_time_s"] > 0
+        assert (p.with_suffix("") / "command.txt").is_file()
+        assert (p.with_suffix("") / "config.yml").is_file()
+
+
+@pytest.mark.parametrize("path", MODELS, ids=[p.stem for p in MODELS])
+def test_shipped_model_beats_random_against_nominal(path):
+    agent = SB3Agent(path)
+    roles = ("ego", "opponent") if agent.role_indicator else ("ego",)
+    for role in roles:
+        q_model = _mean_payoff(path, agent, "nominal", role)
+        q_random = _mean_payoff(path, _random_for(path), "nominal", role)
+        assert q_model < q_random, (role, q_model, q_random)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("path", [p for p in MODELS if "_vs_gtp" in p.name],
+                         ids=[p.stem for p in MODELS if "_vs_gtp" in p.name])  # fmt: skip
+def test_shipped_model_beats_random_against_its_training_opponent(path):
+    agent = SB3Agent(path)
+    assert _mean_payoff(path, agent, "gtp") < _mean_payoff(path, _random_for(path), "gtp")
