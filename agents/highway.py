@@ -133,7 +133,9 @@ from gtp_env.strategy import action_to_strategy, agent_bounds
 __all__ = [
     "ARM_APPROACH",
     "DESTINATION",
+    "POLICIES",
     "Actuator",
+    "Candidate",
     "Conflict",
     "ConstantSpeedPolicy",
     "Decision",
@@ -145,9 +147,14 @@ __all__ = [
     "Threat",
     "default_gtp_agent",
     "find_threats",
+    "has_right_of_way",
     "highway_scenario",
+    "leader_acceleration",
     "make_highway_env",
+    "make_policy",
+    "scene_observation",
     "threat_scene",
+    "vehicle_route",
 ]
 
 # --------------------------------------------------------------------------- #
