@@ -98,13 +98,14 @@ def _meta(path: Path) -> dict:
     return json.loads((path.with_suffix("") / "summary.json").read_text())
 
 
-def _mean_payoff(path: Path, agent, opponent: str, role: str = "ego") -> float:
-    """Mean Q of ``agent`` playing ``role`` against ``opponent`` over 50 seeded episodes."""
+def _mean_payoff(path: Path, agent, opponent, role: str = "ego") -> float:
+    """Mean Q of ``agent`` playing ``role`` against ``opponent`` (a name or an agent)
+    over 50 seeded episodes, in the mode and action type of the model ``path``."""
     from gtp_env.registry import make_agent
 
     mode = "receding" if "_receding_" in path.name else "one_shot"
     action_type = "discrete" if path.name.startswith("dqn") else "continuous"
-    other = make_agent(opponent)
+    other = make_agent(opponent) if isinstance(opponent, str) else opponent
     env = gtp_env.parallel_env(mode=mode, action_type={role: action_type})
     qs = []
     for seed in range(N_EPISODES):
@@ -151,5 +152,11 @@ def test_shipped_model_beats_random_against_nominal(path):
 @pytest.mark.parametrize("path", [p for p in MODELS if "_vs_gtp" in p.name],
                          ids=[p.stem for p in MODELS if "_vs_gtp" in p.name])  # fmt: skip
 def test_shipped_model_beats_random_against_its_training_opponent(path):
+    """Against ``gtp`` as in training: one-shot decisions solved once per scene (exact),
+    receding re-solves with the training budget (20 ms)."""
+    from agents import GTPAgent
+    from baselines.common import CachedAgent
+
+    gtp = GTPAgent(budget_ms=20) if "_receding_" in path.name else CachedAgent(GTPAgent())
     agent = SB3Agent(path)
-    assert _mean_payoff(path, agent, "gtp") < _mean_payoff(path, _random_for(path), "gtp")
+    assert _mean_payoff(path, agent, gtp) < _mean_payoff(path, _random_for(path), gtp)
