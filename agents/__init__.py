@@ -14,6 +14,7 @@ from agents.gtp_agent import GTPAgent
 from agents.gtp_solver import Equilibrium, SolverConfig, solve
 from agents.human import GapAcceptanceAgent, RandomAgent
 from agents.nominal import NominalAgent
+from agents.sb3_agent import SB3Agent
 from gtp_env.registry import register_agent
 
 register_agent("nominal", NominalAgent)
@@ -22,6 +23,7 @@ register_agent("gap_acceptance", GapAcceptanceAgent)
 register_agent("cautious", partial(GapAcceptanceAgent, preset="cautious"))
 register_agent("aggressive", partial(GapAcceptanceAgent, preset="aggressive"))
 register_agent("random", RandomAgent)
+register_agent("sb3", SB3Agent)  # needs path=: a model file the user trusts
 
 __all__ = [
     "Agent",
@@ -31,6 +33,7 @@ __all__ = [
     "GapAcceptanceAgent",
     "NominalAgent",
     "RandomAgent",
+    "SB3Agent",
     "SolverConfig",
     "equilibrium_gap",
     "solve",
