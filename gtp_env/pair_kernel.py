@@ -121,8 +121,9 @@ else:  # pragma: no cover
 
 
 def pair_terms_compiled(
-    xe: np.ndarray, ye: np.ndarray, the: np.ndarray, De: np.ndarray, in_e: np.ndarray,
-    xo: np.ndarray, yo: np.ndarray, tho: np.ndarray, Do: np.ndarray, in_o: np.ndarray,
+    xe: np.ndarray, ye: np.ndarray, ce: np.ndarray, se: np.ndarray, De: np.ndarray,
+    in_e: np.ndarray, xo: np.ndarray, yo: np.ndarray, co: np.ndarray, so: np.ndarray,
+    Do: np.ndarray, in_o: np.ndarray,
     le: float, we: float, lo: float, wo: float, de: float, do: float, rear_e: float,
     rear_o: float, no_interaction: float,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:  # fmt: skip
@@ -130,7 +131,8 @@ def pair_terms_compiled(
     index, ego and opponent safety-zone violations, and the collision flag (GTC = 0 at any
     instant).
 
-    Inputs: world poses (N, T) / (M, T) [m, rad], semi-major axes ``De``, ``Do``
+    Inputs: world positions (N, T) / (M, T) [m] and cos / sin of the headings,
+    semi-major axes ``De``, ``Do``
     per instant [m], ``in_e``, ``in_o`` (N, T) / (M, T) bool: the vehicle occupies the
     conflict zone, body sizes [m], semi-minor axes ``de``, ``do`` [m], the semi-axes
     behind each centre ``rear_e``, ``rear_o`` [m], and the gap reported when the window
@@ -143,8 +145,8 @@ def pair_terms_compiled(
            np.empty((n, m)), np.empty((n, m), dtype=np.bool_))  # fmt: skip
     f = np.ascontiguousarray
     _compiled(
-        f(xe), f(ye), f(np.cos(the)), f(np.sin(the)), f(De), f(in_e, dtype=np.bool_),
-        f(xo), f(yo), f(np.cos(tho)), f(np.sin(tho)), f(Do), f(in_o, dtype=np.bool_),
+        f(xe), f(ye), f(ce), f(se), f(De), f(in_e, dtype=np.bool_),
+        f(xo), f(yo), f(co), f(so), f(Do), f(in_o, dtype=np.bool_),
         float(le), float(we), float(lo), float(wo), float(de), float(do),
         float(rear_e), float(rear_o), float(r_e), float(r_o), float(lb_r),
         float(no_interaction), *out,

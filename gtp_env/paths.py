@@ -73,6 +73,8 @@ from dataclasses import dataclass
 import numpy as np
 from pyclothoids._clothoids_cpp import G2solve3arc
 
+from gtp_env import path_kernel
+
 __all__ = [
     "KAPPA_SENTINEL",
     "N_QUAD",
@@ -90,7 +92,7 @@ ROUTES = ("left", "straight", "right")
 KAPPA_SENTINEL = 1e3
 """``max_abs_kappa`` reported for infeasible fits without a finite measure [1/m]."""
 
-N_QUAD = 10
+N_QUAD = path_kernel.N_QUAD
 """Gauss-Legendre nodes per position integral."""
 
 JUNCTION_TOL = 1e-6
@@ -105,9 +107,8 @@ _ROUND_DIGITS = 9
 _CACHE_SIZE = 4096
 """Bound of the per-process LRU cache of fitted curves (keyed on rounded waypoints)."""
 
-_GL_T, _GL_W = np.polynomial.legendre.leggauss(N_QUAD)
-_GL_U = (_GL_T + 1.0) / 2.0  # nodes on [0, 1]
-_GL_W2 = _GL_W / 2.0  # weights for [0, 1]
+_GL_U = path_kernel.GL_U  # nodes on [0, 1]
+_GL_W2 = path_kernel.GL_W2  # weights for [0, 1]
 
 _HALF_PI = math.pi / 2.0
 _HEADINGS = {
@@ -257,116 +258,6 @@ def _abs_turning(k0, dk, length):
     return 0.5 * length * np.where(same, tot, cross)
 
 
-# ------------------------------------------------------------------ one row, scalar path
-
-_GL_U_LIST = [float(u) for u in _GL_U]
-_GL_W2_LIST = [float(w) for w in _GL_W2]
-SMALL_BATCH = 4
-"""Batches up to this size are built row by row in plain Python (same result, less
-numpy overhead: about 0.1 ms instead of 0.7 ms for one strategy)."""
-
-
-def _arc_end_scalar(x0, y0, th0, k0, dk, length):
-    """Closed-form end pose of one arc, exactly as :func:`_arc_end` (same quadrature)."""
-    cx = sx = 0.0
-    for u, w in zip(_GL_U_LIST, _GL_W2_LIST, strict=True):
-        v = length * u
-        th = th0 + k0 * v + 0.5 * dk * v * v
-        cx += w * math.cos(th)
-        sx += w * math.sin(th)
-    return (
-        x0 + length * cx,
-        y0 + length * sx,
-        th0 + k0 * length + 0.5 * dk * length * length,
-        k0 + dk * length,
-    )
-
-
-def _build_row(route, wp, lane_width, R, approach_length, exit_length):
-    """One path's segment parameters and flags, in plain Python (see :func:`build_paths`)."""
-    n_arcs = _N_ARCS[route]
-    th1, th2, th3 = _HEADINGS[route]
-    x1, y1 = lane_width / 2.0, R
-    key = tuple(wp[2:]) if route == "right" else tuple(wp)
-    status, params = _fit_curve(route, lane_width, R, key)
-    arcs = [params[6 * a : 6 * a + 6] for a in range(n_arcs)]
-    finite = all(math.isfinite(v) for v in params) and all(a[5] >= 0.0 for a in arcs)
-    err = start_err = turning = s2_len = kmax = math.nan
-    if finite:
-        err = 0.0
-        for a in range(n_arcs):
-            ex, ey, eth, ek = _arc_end_scalar(*arcs[a])
-            if a + 1 < n_arcs:
-                tx, ty, tth, tk = arcs[a + 1][0], arcs[a + 1][1], arcs[a + 1][2], arcs[a + 1][3]
-            else:
-                tx, ty, tth, tk = wp[2], wp[3], th3, 0.0
-            err = max(err, abs(ex - tx), abs(ey - ty), abs(eth - tth), abs(ek - tk))
-        a0 = arcs[0]
-        start_err = max(abs(a0[0] - x1), abs(a0[1] - y1), abs(a0[2] - th1), abs(a0[3]))
-        if route == "right":
-            poly = math.hypot(wp[2] - x1, wp[3] - y1)
-        else:
-            k2 = _menger_scalar(x1, y1, wp[0], wp[1], wp[2], wp[3])
-            a3 = arcs[3]
-            start_err = max(start_err, abs(a3[0] - wp[0]), abs(a3[1] - wp[1]),
-                            abs(a3[2] - th2), abs(a3[3] - k2))  # fmt: skip
-            poly = math.hypot(wp[0] - x1, wp[1] - y1) + math.hypot(wp[2] - wp[0], wp[3] - wp[1])
-        turning = s2_len = kmax = 0.0
-        for _, _, _, k0, dk, length in arcs:
-            k1 = k0 + dk * length
-            tot = abs(k0) + abs(k1)
-            if k0 * k1 >= 0.0:
-                turning += 0.5 * length * tot
-            elif tot > 0.0:
-                turning += 0.5 * length * (k0 * k0 + k1 * k1) / tot
-            s2_len += length
-            kmax = max(kmax, abs(k0), abs(k1))
-    else:
-        poly = (math.hypot(wp[2] - x1, wp[3] - y1) if route == "right" else
-                math.hypot(wp[0] - x1, wp[1] - y1) + math.hypot(wp[2] - wp[0], wp[3] - wp[1]))  # fmt: skip
-    feasible = bool(
-        status >= 0 and finite and err <= JUNCTION_TOL and start_err <= JUNCTION_TOL
-        and turning <= abs(th3 - th1) + math.pi and s2_len <= MAX_LENGTH_RATIO * poly
-        and math.isfinite(kmax)
-    )  # fmt: skip
-    if feasible:
-        max_abs_kappa = kmax
-    else:
-        max_abs_kappa = min(kmax, KAPPA_SENTINEL) if math.isfinite(kmax) else KAPPA_SENTINEL
-        fall = (poly if poly > 0.0 else 1.0) / n_arcs
-        arcs = [(x1, y1 + fall * a, _HALF_PI, 0.0, 0.0, fall) for a in range(n_arcs)]
-    curve_end = 0.0
-    starts = []
-    for arc in arcs:
-        starts.append(curve_end)
-        curve_end += arc[5]
-    x3, y3, t3 = (wp[2], wp[3], th3) if feasible else (x1, y1 + curve_end, _HALF_PI)
-    cols = (
-        [-float(approach_length)] + starts + [curve_end],
-        [x1] + [a[0] for a in arcs] + [x3],
-        [y1 - approach_length] + [a[1] for a in arcs] + [y3],
-        [th1] + [a[2] for a in arcs] + [t3],
-        [0.0] + [a[3] for a in arcs] + [0.0],
-        [0.0] + [a[4] for a in arcs] + [0.0],
-        [float(approach_length)] + [a[5] for a in arcs] + [float(exit_length)],
-    )
-    return cols, feasible, max_abs_kappa, curve_end
-
-
-def _build_small(route, wp, lane_width, R, approach_length, exit_length) -> PathBatch:
-    rows = [
-        _build_row(route, row, lane_width, R, approach_length, exit_length) for row in wp.tolist()
-    ]
-    fields = [np.array([r[0][f] for r in rows], dtype=np.float64) for f in range(7)]
-    curve_end = np.array([r[3] for r in rows], dtype=np.float64)
-    return PathBatch(
-        seg_start=fields[0], x0=fields[1], y0=fields[2], theta0=fields[3], kappa0=fields[4],
-        dk=fields[5], length=fields[6], feasible=np.array([r[1] for r in rows], dtype=bool),
-        max_abs_kappa=np.array([r[2] for r in rows], dtype=np.float64), curve_end=curve_end,
-        s_end=curve_end + float(exit_length),
-    )  # fmt: skip
-
-
 # -------------------------------------------------------------------------- the batch
 
 
@@ -457,16 +348,23 @@ class PathBatch:
         theta = self.theta0.ravel()[flat] + sigma * (k0 + 0.5 * dk * sigma)
         return theta, k0 + dk * sigma
 
-    def sample(self, s) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    def sample(
+        self, s, compiled: bool = True
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Pose and curvature at arc lengths ``s``.
 
         Args:
             s: ``(N, T)`` or ``(T,)`` (shared by all rows) arc lengths [m];
                 clamped into ``[seg_start[:, 0], s_end]``.
+            compiled: run the compiled loop of :mod:`gtp_env.path_kernel`
+                (False: the vectorized numpy reference; same values).
 
         Returns:
             ``x, y, theta, kappa``, each ``(N, T)`` [m, m, rad, 1/m].
         """
+        if compiled:
+            xc, yc, thc, kappa, _, _, _ = self.sample_world(s, 0.0, 0.0, 0.0)
+            return xc, yc, thc, kappa
         flat, sigma = self._locate(s)
         th0 = self.theta0.ravel()[flat]
         k0 = self.kappa0.ravel()[flat]
@@ -486,6 +384,34 @@ class PathBatch:
             y[curved] = self.y0.ravel()[fl] + sg * (np.sin(th) @ _GL_W2)
         return x, y, theta, kappa
 
+    def sample_world(self, s, phi: float, cx: float, cy: float) -> tuple[np.ndarray, ...]:
+        """Canonical pose, curvature and world pose at arc lengths ``s``, in one compiled pass.
+
+        Args:
+            s: ``(N, T)`` or ``(T,)`` arc lengths [m] (clamped onto the path).
+            phi: rotation of the world frame about ``(cx, cy)`` [rad] (see
+                :mod:`gtp_env.frames`; 0 for the identity).
+
+        Returns:
+            ``xc, yc, thetac, kappa, x, y, theta``, each ``(N, T)`` [m, m, rad, 1/m, m, m, rad].
+        """
+        n = self.seg_start.shape[0]
+        s = np.asarray(s, dtype=np.float64)
+        if s.ndim == 0:
+            s = s[None]
+        if s.ndim == 1:
+            s = np.broadcast_to(s, (n, s.shape[0]))
+        elif s.ndim != 2 or s.shape[0] != n:
+            raise ValueError(f"s must have shape (T,) or (N, T) with N = {n}, got {s.shape}")
+        if not np.isfinite(s).all():
+            raise ValueError("s must be finite")
+        out = [np.empty(s.shape) for _ in range(7)]
+        path_kernel.sample(
+            self.seg_start, self.x0, self.y0, self.theta0, self.kappa0, self.dk, self.s_end,
+            s, _GL_U, _GL_W2, float(phi), float(cx), float(cy), *out,
+        )  # fmt: skip
+        return tuple(out)
+
 
 # ---------------------------------------------------------------------------- builder
 
@@ -497,6 +423,7 @@ def build_paths(
     R: float = 80.0,
     approach_length: float = 250.0,
     exit_length: float = 250.0,
+    compiled: bool = True,
 ) -> PathBatch:
     """Fit the paths ``L1 (+) S2 (+) L3`` of N strategies of one route (eqs. 1-2).
 
@@ -508,6 +435,9 @@ def build_paths(
         R: distance of the stop line / turn start ``y = R`` [m].
         approach_length: length of ``L1`` [m] (``s`` starts at ``-approach_length``).
         exit_length: length of ``L3`` [m].
+        compiled: assemble and check the segments in the compiled loop of
+            :mod:`gtp_env.path_kernel` (False: the vectorized numpy reference;
+            same values).
 
     Returns:
         The batch of paths. Infeasible strategies are flagged, never raised
@@ -546,8 +476,6 @@ def build_paths(
     R = float(R)
     x1, y1 = lane_width / 2.0, R
     wp = np.round(wp, _ROUND_DIGITS)
-    if 0 < n <= SMALL_BATCH:
-        return _build_small(route, wp, lane_width, R, approach_length, exit_length)
 
     # -- raw library fits (cached per rounded waypoint tuple) --------------------------
     key_cols = wp[:, 2:] if route == "right" else wp
@@ -557,6 +485,9 @@ def build_paths(
         st, params = _fit_curve(route, lane_width, R, tuple(row))
         status[i] = st
         raw[i] = params
+    if compiled:
+        return _assemble_compiled(route, wp, status, raw, lane_width, R, approach_length,
+                                  exit_length)  # fmt: skip
     arcs = raw.reshape(n, n_arcs, 6)
     ax0, ay0, ath, ak0, adk, alen = (arcs[..., j] for j in range(6))
 
@@ -653,3 +584,26 @@ def build_paths(
         curve_end=curve_end,
         s_end=curve_end + float(exit_length),
     )
+
+
+def _assemble_compiled(route, wp, status, raw, lane_width, R, approach_length, exit_length):
+    """The segments of :func:`build_paths` from the raw fits, by :func:`gtp_env.path_kernel.assemble`."""
+    n = wp.shape[0]
+    n_arcs = _N_ARCS[route]
+    th1, th2, th3 = _HEADINGS[route]
+    k = n_arcs + 2
+    seg = [np.empty((n, k)) for _ in range(7)]
+    feasible = np.empty(n, dtype=np.bool_)
+    max_abs_kappa = np.empty(n)
+    curve_end = np.empty(n)
+    path_kernel.assemble(
+        path_kernel.ROUTE_CODES[route], wp, status, raw, n_arcs, th1, th2, th3,
+        lane_width / 2.0, R, float(approach_length), float(exit_length), JUNCTION_TOL,
+        MAX_LENGTH_RATIO, KAPPA_SENTINEL, _GL_U, _GL_W2, *seg, feasible, max_abs_kappa,
+        curve_end,
+    )  # fmt: skip
+    return PathBatch(
+        seg_start=seg[0], x0=seg[1], y0=seg[2], theta0=seg[3], kappa0=seg[4], dk=seg[5],
+        length=seg[6], feasible=feasible, max_abs_kappa=max_abs_kappa, curve_end=curve_end,
+        s_end=curve_end + float(exit_length),
+    )  # fmt: skip

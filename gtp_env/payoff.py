@@ -41,6 +41,7 @@ exact SAT and ellipse kernels then run only on the instants that can matter.
 
 from __future__ import annotations
 
+import math
 import os
 from dataclasses import dataclass, fields
 
@@ -52,7 +53,6 @@ from gtp_env.geometry import (
     ellipse_value,
     gap_to_collision_poses,
     rear_semi_axis,
-    safety_zone_axes,
 )
 from gtp_env.own_terms_kernel import own_terms
 from gtp_env.pair_kernel import AVAILABLE, pair_terms_compiled
@@ -134,7 +134,10 @@ def _own(traj: Trajectory, cfg: ScenarioConfig) -> dict[str, np.ndarray]:
     hit = traj.cache.get(key)
     if hit is None:
         veh, road, safety = traj.vehicle, cfg.road, cfg.safety
-        D, d = safety_zone_axes(veh.length, veh.width, traj.v, safety.ttc, safety.d_safe)
+        # eq. 12 as in safety_zone_axes (the speeds of a rollout are finite and >= 0)
+        D = safety.ttc * traj.v
+        D += 0.5 * veh.length
+        d = 0.5 * veh.width + safety.d_safe
         lane, off, in_zone = own_terms(
             traj.xc, traj.yc, traj.thetac, D, float(d), veh.length, veh.width,
             road.lane_width, road.R, traj.route,
@@ -145,6 +148,11 @@ def _own(traj: Trajectory, cfg: ScenarioConfig) -> dict[str, np.ndarray]:
             "curvature_excess": np.maximum(traj.max_abs_kappa / veh.kappa_max - 1.0, 0.0),
             "infeasible": ~traj.feasible,
             "in_zone": in_zone,
+            "D": D,
+            "d": d,
+            "cos": np.cos(traj.theta),
+            "sin": np.sin(traj.theta),
+            "i_eff": efficiency(traj, safety.v_max),
         }
         traj.cache[key] = hit
     return hit
@@ -188,16 +196,16 @@ def _pair_terms(
     if kernel not in ("compiled", "numpy"):
         raise ValueError(f"kernel must be 'compiled' or 'numpy', got {kernel!r}")
     ve, vo, safety = ego.vehicle, opp.vehicle, cfg.safety
-    De, de = safety_zone_axes(ve.length, ve.width, ego.v, safety.ttc, safety.d_safe)
-    Do, do = safety_zone_axes(vo.length, vo.width, opp.v, safety.ttc, safety.d_safe)
-    in_e, in_o = in_conflict_zone(ego, cfg), in_conflict_zone(opp, cfg)
+    own_e, own_o = _own(ego, cfg), _own(opp, cfg)
+    De, de, in_e = own_e["D"], own_e["d"], own_e["in_zone"]
+    Do, do, in_o = own_o["D"], own_o["d"], own_o["in_zone"]
     rear_e = rear_semi_axis(ve.length, safety.d_safe)
     rear_o = rear_semi_axis(vo.length, safety.d_safe)
     if kernel == "compiled":
         return pair_terms_compiled(
-            ego.x, ego.y, ego.theta, De, in_e, opp.x, opp.y, opp.theta, Do, in_o,
-            ve.length, ve.width, vo.length, vo.width, float(de), float(do), rear_e, rear_o,
-            NO_INTERACTION_GTC,
+            ego.x, ego.y, own_e["cos"], own_e["sin"], De, in_e, opp.x, opp.y, own_o["cos"],
+            own_o["sin"], Do, in_o, ve.length, ve.width, vo.length, vo.width, float(de),
+            float(do), rear_e, rear_o, NO_INTERACTION_GTC,
         )  # fmt: skip
     return _pair_terms_numpy(ego, opp, De, float(de), rear_e, in_e, Do, float(do), rear_o, in_o)
 
@@ -310,8 +318,10 @@ def _player_payoff(
     shape = i_safe.shape
 
     def spread(v: np.ndarray) -> np.ndarray:
-        v = v[:, None] if axis == 0 else v[None, :]
-        return np.broadcast_to(v, shape)
+        """(N,) or (M,) -> (N, M) along the player's axis."""
+        if axis == 0:
+            return np.repeat(v[:, None], shape[1], axis=1)
+        return np.repeat(v[None, :], shape[0], axis=0)
 
     pay = cfg.payoff
     lane, off = spread(own["lane_boundary"]), spread(own["off_road"])
@@ -328,6 +338,18 @@ def _player_payoff(
     )  # fmt: skip
 
 
+def _same_grid(a: np.ndarray, b: np.ndarray) -> bool:
+    """Whether two uniform time grids (``arange(T) * dt``) are the same: T, dt and the end."""
+    if a is b:
+        return True
+    if a.shape != b.shape:
+        return False
+    return a.shape[0] < 2 or (
+        math.isclose(a[1], b[1], rel_tol=1e-9, abs_tol=1e-12)
+        and math.isclose(a[-1], b[-1], rel_tol=1e-9, abs_tol=1e-12)
+    )
+
+
 def payoff_matrix(
     ego: Trajectory, opp: Trajectory, cfg: ScenarioConfig, kernel: str | None = None
 ) -> Payoffs:
@@ -342,20 +364,16 @@ def payoff_matrix(
     Returns:
         :class:`Payoffs` with (N, M) arrays.
     """
-    if ego.t.shape != opp.t.shape or not np.allclose(ego.t, opp.t):
+    if not _same_grid(ego.t, opp.t):
         raise ValueError(
             f"ego and opponent trajectories must share one time grid, got {ego.t.shape[0]} and "
             f"{opp.t.shape[0]} instants"
         )
     min_gtc, arg, zone_e, zone_o, collision = _pair_terms(ego, opp, cfg, kernel)
     i_safe = np.exp(-min_gtc / cfg.safety.g_crit)  # eq. 9, worst instant of the interaction
-    v_max = cfg.safety.v_max
-    ego_pay = _player_payoff(
-        own_violations(ego, cfg), efficiency(ego, v_max), i_safe, zone_e, cfg, axis=0
-    )
-    opp_pay = _player_payoff(
-        own_violations(opp, cfg), efficiency(opp, v_max), i_safe, zone_o, cfg, axis=1
-    )
+    own_e, own_o = _own(ego, cfg), _own(opp, cfg)
+    ego_pay = _player_payoff(own_e, own_e["i_eff"], i_safe, zone_e, cfg, axis=0)
+    opp_pay = _player_payoff(own_o, own_o["i_eff"], i_safe, zone_o, cfg, axis=1)
     return Payoffs(
         ego=ego_pay, opponent=opp_pay, min_gtc=min_gtc,
         t_min_gtc=np.where(min_gtc < NO_INTERACTION_GTC, ego.t[arg], np.nan),

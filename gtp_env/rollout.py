@@ -8,12 +8,13 @@ the reached arc lengths, in the vehicle's canonical frame and in the world.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from gtp_env.config import ScenarioConfig, VehicleConfig
-from gtp_env.frames import to_world
+from gtp_env.frames import APPROACH_ANGLE, intersection_centre, to_world
 from gtp_env.paths import PathBatch, build_paths
 from gtp_env.speed_plan import speed_plan
 from gtp_env.strategy import agent_bounds, check_strategies
@@ -111,16 +112,14 @@ def rollout(
         approach: arm the vehicle arrives on (for the world pose).
         lane_width, R: road geometry [m].
         route: route name recorded in the result.
-        compiled: run the compiled speed plan (False: the same code in plain Python).
+        compiled: run the compiled speed plan and path sampling (False: the same speed
+            plan in plain Python and the numpy sampling).
 
     Returns:
         The :class:`Trajectory`.
     """
     n = len(paths)
-    s0 = np.broadcast_to(np.asarray(s0, dtype=np.float64), (n,))
-    v0 = np.broadcast_to(np.asarray(v0, dtype=np.float64), (n,))
-    v_c = np.broadcast_to(np.asarray(v_c, dtype=np.float64), (n,))
-    tau = np.broadcast_to(np.asarray(tau, dtype=np.float64), (n,))
+    s0, v0, v_c, tau = (_per_row(a, n) for a in (s0, v0, v_c, tau))
     s_out, v_out, stop_skipped = speed_plan(
         paths.seg_start, paths.kappa0, paths.dk, paths.length, s0, v0, v_c, tau,
         a_max=vehicle.a_max, b_max=vehicle.b_max, b_plan=BRAKE_MARGIN * vehicle.b_max,
@@ -130,14 +129,30 @@ def rollout(
     T = n_steps + 1
     a_out = np.zeros((n, T))
     a_out[:, :-1] = np.diff(v_out, axis=1) / dt
-    xc, yc, thc, kappa = paths.sample(s_out)
-    x, y, th = to_world(xc, yc, thc, approach, lane_width, R)
+    if compiled:
+        cx, cy = intersection_centre(lane_width, R)
+        xc, yc, thc, kappa, x, y, th = paths.sample_world(s_out, APPROACH_ANGLE[approach], cx, cy)
+    else:
+        xc, yc, thc, kappa = paths.sample(s_out, compiled=False)
+        x, y, th = to_world(xc, yc, thc, approach, lane_width, R)
     return Trajectory(
         t=np.arange(T) * dt, s=s_out, v=v_out, a=a_out, x=x, y=y, theta=th, xc=xc, yc=yc,
         thetac=thc, kappa=kappa, feasible=np.asarray(paths.feasible, dtype=bool).copy(),
         max_abs_kappa=np.asarray(paths.max_abs_kappa, dtype=np.float64).copy(),
         stop_skipped=stop_skipped, route=route, approach=approach, vehicle=vehicle,
     )  # fmt: skip
+
+
+def _per_row(value, n: int) -> np.ndarray:
+    """A scalar or (n,) value as a contiguous float64 array (n,)."""
+    if isinstance(value, float | int):
+        return np.full(n, float(value))
+    a = np.asarray(value, dtype=np.float64)
+    if a.ndim == 0:
+        return np.full(n, float(a))
+    if a.shape == (n,):
+        return np.ascontiguousarray(a)
+    return np.ascontiguousarray(np.broadcast_to(a, (n,)))
 
 
 def rollout_strategies(
@@ -175,6 +190,9 @@ def rollout_strategies(
 
 
 def _check_state(s0: float | np.ndarray, v0: float | np.ndarray, v_max: float, agent: str) -> None:
+    if isinstance(s0, float | int) and isinstance(v0, float | int):  # the common, scalar case
+        if math.isfinite(s0) and math.isfinite(v0) and 0.0 <= v0 <= v_max + 1e-9:
+            return
     s0, v0 = np.asarray(s0, dtype=np.float64), np.asarray(v0, dtype=np.float64)
     if not np.all(np.isfinite(s0)):
         raise ValueError(f"{agent} initial arc length s0 must be finite [m], got {s0}")

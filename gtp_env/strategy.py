@@ -24,8 +24,16 @@ def strategy_bounds(box: StrategyBox, R: float) -> tuple[np.ndarray, np.ndarray]
 
 
 def agent_bounds(cfg: ScenarioConfig, agent: str) -> tuple[np.ndarray, np.ndarray]:
-    """Strategy box of ``agent`` ("ego" or "opponent") in strategy units."""
-    return strategy_bounds(cfg.box(agent), cfg.road.R)
+    """Strategy box of ``agent`` ("ego" or "opponent") in strategy units (read-only
+    arrays, computed once per configuration object)."""
+    cache = cfg.__dict__.setdefault("_agent_bounds", {})  # not a field: eq and hash ignore it
+    hit = cache.get(agent)
+    if hit is None:
+        hit = strategy_bounds(cfg.box(agent), cfg.road.R)
+        for a in hit:
+            a.setflags(write=False)
+        cache[agent] = hit
+    return hit
 
 
 def nominal_strategy(cfg: ScenarioConfig, agent: str, speed: float) -> np.ndarray:

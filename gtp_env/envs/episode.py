@@ -23,13 +23,16 @@ from typing import Any
 import numpy as np
 
 from gtp_env.config import ScenarioConfig
-from gtp_env.frames import to_world
-from gtp_env.geometry import box_corners, corners_in_box
+from gtp_env.envs import kernels
+from gtp_env.frames import APPROACH_ANGLE, intersection_centre, to_world
+from gtp_env.geometry import box_corners
+from gtp_env.path_kernel import GL_U, GL_W2
+from gtp_env.paths import PathBatch
 from gtp_env.payoff import Payoffs
-from gtp_env.rollout import Trajectory
+from gtp_env.rollout import BRAKE_MARGIN, DS, STOP_REACH, Trajectory, stop_position
 from gtp_env.scene import Scene, rollout_agent
 
-_FIELDS = ("s", "v", "x", "y", "theta", "xc", "yc", "thetac", "kappa")
+_FIELDS = kernels.ROWS
 
 
 class Track:
@@ -46,14 +49,41 @@ class Track:
         self.agent = agent
         self.player = cfg.player(agent)
         self.vehicle = self.player.vehicle
-        self._data = {k: np.zeros(capacity) for k in _FIELDS}
+        self._buf = np.zeros((len(_FIELDS), capacity))
+        self._data = {k: self._buf[i] for i, k in enumerate(_FIELDS)}
         self.n = 0
+        self.zone_distance = 0.0
+        """Distance of the nearest corner to the conflict zone at the last point [m]."""
+        road, dt = cfg.road, cfg.time.dt
+        v = self.vehicle
+        cx, cy = intersection_centre(road.lane_width, road.R)
+        # the arguments of kernels.advance after the strategy, fixed for the episode
+        self._plan_args = (
+            v.a_max,
+            v.b_max,
+            BRAKE_MARGIN * v.b_max,
+            v.a_lat_max,
+            dt,
+        )
+        self._sample_args = (
+            DS, stop_position(v), STOP_REACH, GL_U, GL_W2,
+            APPROACH_ANGLE[self.player.approach], cx, cy,
+        )  # fmt: skip
         self.entered = False
         self.cleared = False
         self.inside = False
         self.feasible = True
         self.max_abs_kappa = 0.0
         self.stop_skipped = False
+
+    def __getstate__(self) -> dict[str, Any]:
+        state = self.__dict__.copy()
+        del state["_data"]  # views of _buf: rebuilt on unpickling so they keep sharing it
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)
+        self._data = {k: self._buf[i] for i, k in enumerate(_FIELDS)}
 
     # ------------------------------------------------------------------ filling
 
@@ -79,22 +109,39 @@ class Track:
         self.n = 1
         self._update_zone(0, 1)
 
-    def append(self, chunk: Trajectory, n_new: int, committed: bool) -> None:
-        """Append points ``1 .. n_new`` of a one-row rollout that starts at the last point.
+    def extend(self, paths: PathBatch, v_c: float, tau: float, k: int) -> bool:
+        """Roll the vehicle ``k`` steps on from its last point along a one-row path
+        (cruise ``v_c`` [m/s], wait ``tau`` [s]) and write them after the executed
+        points, *tentatively*: :meth:`keep` decides how many count.
+
+        The same numbers as :func:`gtp_env.rollout.rollout` from the last point,
+        without building a :class:`~gtp_env.rollout.Trajectory` (see
+        :mod:`gtp_env.envs.kernels`). Returns whether a wait asked for could no
+        longer be made (stop skipped).
+        """
+        n = self.n
+        p = paths
+        return bool(kernels.advance(
+            p.seg_start, p.x0, p.y0, p.theta0, p.kappa0, p.dk, p.length, p.s_end,
+            self._buf[0, n - 1 : n], self._buf[1, n - 1 : n], np.array([v_c]), np.array([tau]),
+            *self._plan_args, k, *self._sample_args, self._buf, n,
+        ))  # fmt: skip
+
+    def keep(self, n_new: int, stop_skipped: bool, paths: PathBatch | None) -> None:
+        """Keep ``n_new`` of the points written by :meth:`extend`.
 
         Args:
-            chunk: one-row trajectory whose point 0 is the current state.
-            n_new: number of new steps to keep (``<= chunk`` steps).
-            committed: the vehicle's waypoints are locked after this chunk
-                (it has entered its curve), so the chunk's path is the driven one.
+            n_new: number of new steps kept.
+            stop_skipped: what :meth:`extend` returned.
+            paths: the one-row path driven, when the vehicle's waypoints are locked
+                after this chunk (it has entered its curve); else None.
         """
         lo, hi = self.n, self.n + n_new
-        for k in _FIELDS:
-            self._data[k][lo:hi] = getattr(chunk, k)[0, 1 : n_new + 1]
         self.n = hi
-        self.stop_skipped |= bool(chunk.stop_skipped[0])
-        if committed:
-            self._commit_path(chunk)
+        self.stop_skipped |= stop_skipped
+        if paths is not None:
+            self.feasible = bool(paths.feasible[0])
+            self.max_abs_kappa = float(paths.max_abs_kappa[0])
         self._update_zone(lo, hi)
 
     def set_all(self, traj: Trajectory) -> None:
@@ -115,19 +162,11 @@ class Track:
 
     def _update_zone(self, lo: int, hi: int) -> None:
         """Conflict-zone status over points ``lo .. hi - 1`` (DESIGN.md section 2)."""
-        d, road = self._data, self.cfg.road
-        corners = box_corners(
-            d["xc"][lo:hi], d["yc"][lo:hi], d["thetac"][lo:hi],
-            self.vehicle.length, self.vehicle.width,
+        road, v = self.cfg.road, self.vehicle
+        self.entered, self.cleared, self.inside, self.zone_distance = kernels.zone_scan(
+            self._buf, lo, hi, 0.5 * v.length, 0.5 * v.width, road.lane_width, road.R,
+            self.entered, self.cleared,
         )  # fmt: skip
-        self._corners = corners[-1]
-        occupied = corners_in_box(corners, road.lane_width, road.R)
-        for inside in occupied.tolist():
-            if inside:
-                self.entered = True
-            elif self.entered:
-                self.cleared = True
-        self.inside = bool(occupied[-1])
 
     # ------------------------------------------------------------------ reading
 
@@ -141,7 +180,9 @@ class Track:
 
     def corners(self) -> np.ndarray:
         """Canonical box corners at the last point, shape (4, 2) [m]."""
-        return self._corners.copy()
+        d, v = self._data, self.vehicle
+        i = self.n - 1
+        return box_corners(d["xc"][i], d["yc"][i], d["thetac"][i], v.length, v.width)
 
     def trajectory(self, n: int | None = None) -> Trajectory:
         """The executed prefix of ``n`` points (default: all) as a one-row Trajectory."""

@@ -42,6 +42,7 @@ import numpy as np
 from gymnasium import spaces
 
 from gtp_env.config import MAX_DISTANCE, ScenarioConfig
+from gtp_env.envs import kernels
 
 POSITION_SCALE = MAX_DISTANCE
 """Scale of every position and distance entry [m] (200 m: the longest initial distance)."""
@@ -117,30 +118,11 @@ def zone_distance(corners: np.ndarray, lane_width: float, R: float) -> float:
 
 def build_observation(own: VehicleView, other: VehicleView, cfg: ScenarioConfig, time: float):
     """The normalized, clipped float32 observation (16,) of ``own`` (layout: module docstring)."""
-    P = POSITION_SCALE
-    v_max = cfg.safety.v_max
-    c, s = np.cos(own.theta), np.sin(own.theta)
-    dx, dy = other.x - own.x, other.y - own.y
-    dth = other.theta - own.theta
-    raw = np.array(
-        [
-            own.xc / P,
-            (own.yc - cfg.road.R) / P,
-            np.cos(own.thetac),
-            np.sin(own.thetac),
-            own.v / v_max,
-            own.s / P,
-            -(own.s + 0.5 * own.length) / P,
-            own.zone_distance / P,
-            1.0 if own.committed else 0.0,
-            (c * dx + s * dy) / P,
-            (-s * dx + c * dy) / P,
-            np.cos(dth),
-            np.sin(dth),
-            other.v / v_max,
-            other.zone_distance / P,
-            time / cfg.time.horizon,
-        ],
-        dtype=np.float64,
-    )
-    return np.clip(raw.astype(np.float32), OBS_LOW, OBS_HIGH)
+    out = np.empty(OBS_DIM, dtype=np.float32)
+    kernels.observation(
+        own.xc, own.yc, own.thetac, own.x, own.y, own.theta, own.v, own.s, own.length,
+        own.zone_distance, own.committed, other.x, other.y, other.theta, other.v,
+        other.zone_distance, cfg.road.R, POSITION_SCALE, cfg.safety.v_max,
+        time / cfg.time.horizon, OBS_LOW, OBS_HIGH, out,
+    )  # fmt: skip
+    return out

@@ -20,22 +20,16 @@ from gymnasium.utils import seeding
 from pettingzoo import ParallelEnv
 
 from gtp_env.config import AGENTS, load_scenario
+from gtp_env.envs import kernels
 from gtp_env.envs.actions import ACTION_TYPES, continuous_strategy, discrete_index
 from gtp_env.envs.episode import Track, payoff_terms
 from gtp_env.envs.lattice import build_lattice
-from gtp_env.envs.observation import (
-    VehicleView,
-    build_observation,
-    observation_space,
-    zone_distance,
-)
+from gtp_env.envs.observation import VehicleView, build_observation, observation_space
 from gtp_env.envs.viewer import PATH_AHEAD, PATH_STEP, Window, render_frame
 from gtp_env.frames import to_world
-from gtp_env.geometry import gap_to_collision_poses
-from gtp_env.paths import build_paths
+from gtp_env.paths import PathBatch, build_paths
 from gtp_env.payoff import Payoffs, payoff_matrix
-from gtp_env.rollout import Trajectory, rollout
-from gtp_env.scene import Scene, VehicleState, committed, evaluate, initial_scene
+from gtp_env.scene import Scene, VehicleState, evaluate, initial_scene
 from gtp_env.strategy import STRATEGY_DIM, agent_bounds
 
 MODES = ("one_shot", "receding")
@@ -267,6 +261,7 @@ class UnprotectedLeftTurnParallelEnv(ParallelEnv):
         self._scene: Scene | None = None
         self._window: Window | None = None
         self._paths: dict[tuple, Any] = {}
+        self._gtc_buf = np.empty(self.decision_steps)
 
     @staticmethod
     def _action_types(action_type: str | Mapping[str, str]) -> dict[str, str]:
@@ -435,7 +430,11 @@ class UnprotectedLeftTurnParallelEnv(ParallelEnv):
         return obs, rewards, terminations, truncations, infos
 
     def _strategy(self, agent: str, action: Any) -> tuple[np.ndarray, list[str]]:
-        """The strategy (6,) of an action, committed waypoints applied, and its warnings."""
+        """The strategy (6,) of an action, committed waypoints applied, and its warnings.
+
+        Actions map into the agent's box by construction, so the strategy needs no
+        further check (:func:`gtp_env.scene.committed` without the validation).
+        """
         warnings: list[str] = []
         if self.action_types[agent] == "discrete":
             k = discrete_index(action, agent, len(self._lattices[agent]))
@@ -449,7 +448,10 @@ class UnprotectedLeftTurnParallelEnv(ParallelEnv):
                     f"action of {agent!r} {np.asarray(action).tolist()} clipped to [-1, 1] "
                     "(reported once per episode)"
                 )
-        return committed(self._scene, agent, strategy)[0], warnings
+        wp = self._scene.vehicle(agent).waypoints
+        if wp is not None:
+            strategy[:4] = wp
+        return strategy, warnings
 
     def _step_one_shot(self, strategies: dict[str, np.ndarray]) -> bool:
         scene = self._scene
@@ -468,38 +470,36 @@ class UnprotectedLeftTurnParallelEnv(ParallelEnv):
     def _step_receding(self, strategies: dict[str, np.ndarray]) -> bool:
         scene = self._scene
         k = min(self.decision_steps, self.n_steps - self._steps)
-        chunks = {a: self._rollout(scene, a, strategies[a], k) for a in AGENTS}
-        # collision check on the k new steps only (eqs. 7-8)
-        e, o = chunks["ego"], chunks["opponent"]
-        ve, vo = self.cfg.ego.vehicle, self.cfg.opponent.vehicle
-        gtc = gap_to_collision_poses(
-            e.x[0, 1:], e.y[0, 1:], np.cos(e.theta[0, 1:]), np.sin(e.theta[0, 1:]),
-            ve.length, ve.width,
-            o.x[0, 1:], o.y[0, 1:], np.cos(o.theta[0, 1:]), np.sin(o.theta[0, 1:]),
-            vo.length, vo.width,
-        )  # fmt: skip
-        hit = gtc <= 0.0
-        n_new = int(np.argmax(hit)) + 1 if hit.any() else k
-        self._gtc = float(gtc[n_new - 1])
-        self._collision = self._collision or bool(hit.any())
+        tracks = self._tracks
+        paths, skipped = {}, {}
         for a in AGENTS:
-            locked = scene.vehicle(a).waypoints is not None or chunks[a].s[0, n_new] >= 0.0
-            self._tracks[a].append(chunks[a], n_new, committed=locked)
+            paths[a] = self._path(a, strategies[a])
+            skipped[a] = tracks[a].extend(paths[a], strategies[a][4], strategies[a][5], k)
+        # collision check on the k new steps only (eqs. 7-8)
+        ve, vo = self.cfg.ego.vehicle, self.cfg.opponent.vehicle
+        lo = tracks["ego"].n
+        hit = kernels.first_contact(
+            tracks["ego"]._buf, tracks["opponent"]._buf, lo, lo + k, 0.5 * ve.length,
+            0.5 * ve.width, 0.5 * vo.length, 0.5 * vo.width, self._gtc_buf,
+        )  # fmt: skip
+        n_new = k if hit < 0 else hit + 1
+        self._gtc = float(self._gtc_buf[n_new - 1])
+        self._collision = self._collision or hit >= 0
+        for a in AGENTS:
+            tr = tracks[a]
+            locked = scene.vehicle(a).waypoints is not None or tr._buf[0, tr.n + n_new - 1] >= 0.0
+            tr.keep(n_new, skipped[a], paths[a] if locked else None)
         self._strategies = dict(strategies)
         self._steps += n_new
         self._decisions += 1
         self._scene = self._advance(strategies, n_new)
         if self.step_payoff:
             self._payoffs = self._executed_payoffs()
-        return self._collision or all(self._tracks[a].cleared for a in AGENTS)
+        return self._collision or all(tracks[a].cleared for a in AGENTS)
 
-    def _rollout(self, scene: Scene, agent: str, strategy: np.ndarray, k: int) -> Trajectory:
-        """``rollout_agent(scene, agent, strategy, n_steps=k)``, with the agent's paths cached.
-
-        The same computation as :func:`gtp_env.scene.rollout_agent` (``strategy``
-        already validated and committed by :meth:`_strategy`), minus rebuilding the
-        path when the waypoints repeat (committed waypoints, lattices, nominal play).
-        """
+    def _path(self, agent: str, strategy: np.ndarray) -> PathBatch:
+        """The one-row path of the strategy's waypoints, cached per agent and waypoints
+        (committed waypoints, lattices and nominal play repeat them)."""
         player, road = self.cfg.player(agent), self.cfg.road
         key = (agent, *strategy[:4].tolist())
         paths = self._paths.get(key)
@@ -508,11 +508,7 @@ class UnprotectedLeftTurnParallelEnv(ParallelEnv):
             if len(self._paths) >= PATH_CACHE_SIZE:
                 self._paths.pop(next(iter(self._paths)))
             self._paths[key] = paths
-        st = scene.vehicle(agent)
-        return rollout(
-            paths, st.s, st.v, strategy[4:5], strategy[5:6], player.vehicle, self.cfg.time.dt,
-            k, player.approach, road.lane_width, road.R, route=player.route,
-        )  # fmt: skip
+        return paths
 
     def _advance(self, strategies: dict[str, np.ndarray], n_new: int) -> Scene:
         """The scene after ``n_new`` more steps (tracks already appended)."""
@@ -552,21 +548,18 @@ class UnprotectedLeftTurnParallelEnv(ParallelEnv):
     # ------------------------------------------------------------------ observations, infos
 
     def _gtc_now(self) -> float:
-        """Gap to collision at the current instant [m]."""
+        """Gap to collision at the current instant [m] (eqs. 7-8)."""
         e, o = self._tracks["ego"], self._tracks["opponent"]
         ve, vo = self.cfg.ego.vehicle, self.cfg.opponent.vehicle
-        g = gap_to_collision_poses(
-            e.last("x"), e.last("y"), math.cos(e.last("theta")), math.sin(e.last("theta")),
-            ve.length, ve.width,
-            o.last("x"), o.last("y"), math.cos(o.last("theta")), math.sin(o.last("theta")),
-            vo.length, vo.width,
-        )  # fmt: skip
-        return float(g)
+        te, to = e.last("theta"), o.last("theta")
+        return float(kernels.gtc_pose(
+            e.last("x"), e.last("y"), math.cos(te), math.sin(te), 0.5 * ve.length, 0.5 * ve.width,
+            o.last("x"), o.last("y"), math.cos(to), math.sin(to), 0.5 * vo.length, 0.5 * vo.width,
+        ))  # fmt: skip
 
     def _view(self, agent: str) -> VehicleView:
         tr = self._tracks[agent]
-        road = self.cfg.road
-        dist = zone_distance(tr.corners(), road.lane_width, road.R)
+        dist = tr.zone_distance
         if tr.inside:
             dist = 0.0
         elif tr.cleared:

@@ -352,22 +352,25 @@ def test_route_headings():
 
 
 @pytest.mark.parametrize("route", ["left", "straight", "right"])
-def test_small_batches_equal_the_vectorized_build(route):
-    """Batches of up to SMALL_BATCH rows take a plain-Python path: it must give the same
-    paths (feasible and infeasible rows alike) as the vectorized build."""
-    from gtp_env.paths import SMALL_BATCH
-
+def test_compiled_build_and_sample_equal_the_numpy_reference(route):
+    """The compiled assembly and sampling (gtp_env.path_kernel) give the same paths,
+    feasible and infeasible rows alike, and the same samples as the numpy code,
+    whether the batch holds one row or many."""
     rng = np.random.default_rng(17)
     base = {"left": [0.4, 83.8, -5.0, 85.25], "straight": [1.75, 83.5, 1.75, 87.0],
             "right": [2.5, 80.75, 5.0, 81.75]}[route]  # fmt: skip
     wp = np.array(base) + rng.uniform(-1.5, 1.5, (40, 4))
     wp[3] = [30.0, 60.0, -40.0, 10.0]  # absurd: infeasible
-    big = build_paths(route, wp)
-    assert big.feasible.any() and not big.feasible.all()
-    for i in range(0, 40, SMALL_BATCH):
-        small = build_paths(route, wp[i : i + SMALL_BATCH])
+    ref = build_paths(route, wp, compiled=False)
+    assert ref.feasible.any() and not ref.feasible.all()
+    s = np.linspace(-260.0, 270.0, 301)
+    for rows in (slice(0, 40), slice(3, 4), slice(10, 13)):
+        fast = build_paths(route, wp[rows])
         for name in ("seg_start", "x0", "y0", "theta0", "kappa0", "dk", "length",
                      "max_abs_kappa", "curve_end", "s_end"):  # fmt: skip
-            np.testing.assert_allclose(getattr(small, name), getattr(big, name)[i : i + SMALL_BATCH],
+            np.testing.assert_allclose(getattr(fast, name), getattr(ref, name)[rows],
                                        rtol=0, atol=1e-12, err_msg=name)  # fmt: skip
-        np.testing.assert_array_equal(small.feasible, big.feasible[i : i + SMALL_BATCH])
+        np.testing.assert_array_equal(fast.feasible, ref.feasible[rows])
+        for a, b in zip(fast.sample(s), ref.take(np.arange(40)[rows]).sample(s, compiled=False),
+                        strict=True):  # fmt: skip
+            np.testing.assert_allclose(a, b, rtol=0, atol=1e-11)

@@ -1,0 +1,243 @@
+"""Compiled twins of the numpy path code in :mod:`gtp_env.paths`.
+
+Two loops, plain Python compiled by numba (without numba they run as is, slowly):
+
+- :func:`assemble` turns the raw three-arc G2 fits of N strategies (pyclothoids'
+  arcs ``x0, y0, theta0, kappa0, dk, length``) into the segments of
+  ``L1 (+) S2 (+) L3``, with the feasibility checks and the fallback geometry
+  of the :mod:`gtp_env.paths` module docstring;
+- :func:`sample` evaluates paths at arc lengths: heading and curvature in
+  closed form, positions by Gauss-Legendre quadrature on clothoid arcs and in
+  closed form on straight segments, optionally turned into the world frame.
+
+They compute the same closed forms as the vectorized numpy code (kept as the
+reference, ``compiled=False``); tests hold both paths equal. The point is the
+call overhead: one strategy costs a few microseconds here against about
+0.1-0.7 ms through numpy's small-array machinery, which is what the receding
+environment and the solver's best-response searches pay for at every step.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+try:
+    import numba
+except ImportError:  # pragma: no cover - numba is a declared dependency
+    numba = None
+
+ROUTE_CODES = {"left": 0, "straight": 1, "right": 2}
+"""Integer codes of the routes, as the kernels take them."""
+
+N_QUAD = 10
+"""Gauss-Legendre nodes per position integral."""
+
+_t, _w = np.polynomial.legendre.leggauss(N_QUAD)
+GL_U = (_t + 1.0) / 2.0
+"""Gauss-Legendre nodes on [0, 1]."""
+GL_W2 = _w / 2.0
+"""Gauss-Legendre weights on [0, 1]."""
+
+
+def _nanmax(a, b):
+    """max that propagates NaN (as np.maximum does)."""
+    if a != a or b != b:
+        return math.nan
+    return a if a >= b else b
+
+
+def _assemble(
+    route, wp, status, raw, n_arcs, th1, th2, th3, x1, y1, approach_length, exit_length,
+    jtol, max_ratio, sentinel, gl_u, gl_w2,
+    seg_start, x0, y0, theta0, kappa0, dk, length, feasible, max_abs_kappa, curve_end,
+):  # fmt: skip
+    n = wp.shape[0]
+    n_q = gl_u.shape[0]
+    half_pi = 0.5 * math.pi
+    for i in range(n):
+        x2, y2, x3, y3 = wp[i, 0], wp[i, 1], wp[i, 2], wp[i, 3]
+        finite = True
+        for j in range(n_arcs * 6):
+            if not math.isfinite(raw[i, j]):
+                finite = False
+        for a in range(n_arcs):
+            if not raw[i, 6 * a + 5] >= 0.0:
+                finite = False
+        # junction mismatch: every arc's end against the next arc's start, the last against p3
+        err = 0.0
+        turning = 0.0
+        s2_len = 0.0
+        kmax = 0.0
+        for a in range(n_arcs):
+            ax0, ay0, ath, ak0 = (
+                raw[i, 6 * a],
+                raw[i, 6 * a + 1],
+                raw[i, 6 * a + 2],
+                raw[i, 6 * a + 3],
+            )
+            adk, alen = raw[i, 6 * a + 4], raw[i, 6 * a + 5]
+            cx = 0.0
+            sx = 0.0
+            for q in range(n_q):
+                u = alen * gl_u[q]
+                th = ath + ak0 * u + 0.5 * adk * u * u
+                cx += gl_w2[q] * math.cos(th)
+                sx += gl_w2[q] * math.sin(th)
+            ex = ax0 + alen * cx
+            ey = ay0 + alen * sx
+            eth = ath + ak0 * alen + 0.5 * adk * alen * alen
+            ek = ak0 + adk * alen
+            if a + 1 < n_arcs:
+                b = 6 * (a + 1)
+                tx, ty, tth, tk = raw[i, b], raw[i, b + 1], raw[i, b + 2], raw[i, b + 3]
+            else:
+                tx, ty, tth, tk = x3, y3, th3, 0.0
+            err = _nanmax(err, abs(ex - tx))
+            err = _nanmax(err, abs(ey - ty))
+            err = _nanmax(err, abs(eth - tth))
+            err = _nanmax(err, abs(ek - tk))
+            # exact integral of |kappa| (linear in s on each arc)
+            a0, a1 = abs(ak0), abs(ek)
+            tot = a0 + a1
+            if ak0 * ek >= 0.0:
+                turning += 0.5 * alen * tot
+            elif tot > 0.0:
+                turning += 0.5 * alen * (ak0 * ak0 + ek * ek) / tot
+            elif tot != tot:
+                turning = math.nan
+            s2_len += alen
+            kmax = _nanmax(kmax, _nanmax(a0, a1))
+        start_err = _nanmax(
+            _nanmax(abs(raw[i, 0] - x1), abs(raw[i, 1] - y1)),
+            _nanmax(abs(raw[i, 2] - th1), abs(raw[i, 3])),
+        )
+        if route == 2:
+            poly = math.hypot(x3 - x1, y3 - y1)
+        else:
+            # signed Menger curvature of p1, p2, p3: the fixed kappa2 at p2
+            dax, day = x2 - x1, y2 - y1
+            dbx, dby = x3 - x2, y3 - y2
+            den = math.hypot(dax, day) * math.hypot(dbx, dby) * math.hypot(x3 - x1, y3 - y1)
+            k2 = 2.0 * (dax * dby - day * dbx) / den if den > 0.0 else 0.0
+            b = 18
+            start_err = _nanmax(start_err, _nanmax(abs(raw[i, b] - x2), abs(raw[i, b + 1] - y2)))
+            start_err = _nanmax(
+                start_err, _nanmax(abs(raw[i, b + 2] - th2), abs(raw[i, b + 3] - k2))
+            )
+            poly = math.hypot(x2 - x1, y2 - y1) + math.hypot(x3 - x2, y3 - y2)
+        ok = (
+            status[i] >= 0
+            and finite
+            and err <= jtol
+            and start_err <= jtol
+            and turning <= abs(th3 - th1) + math.pi
+            and s2_len <= max_ratio * poly
+            and math.isfinite(kmax)
+        )
+        feasible[i] = ok
+        if ok:
+            max_abs_kappa[i] = kmax
+        elif math.isfinite(kmax):
+            max_abs_kappa[i] = min(kmax, sentinel)
+        else:
+            max_abs_kappa[i] = sentinel
+        # L1, the arcs (or the straight fallback through p1), L3
+        fall = (poly if poly > 0.0 else 1.0) / n_arcs
+        seg_start[i, 0] = -approach_length
+        x0[i, 0] = x1
+        y0[i, 0] = y1 - approach_length
+        theta0[i, 0] = th1
+        kappa0[i, 0] = 0.0
+        dk[i, 0] = 0.0
+        length[i, 0] = approach_length
+        acc = 0.0
+        for a in range(n_arcs):
+            k = a + 1
+            seg_start[i, k] = acc
+            if ok:
+                x0[i, k] = raw[i, 6 * a]
+                y0[i, k] = raw[i, 6 * a + 1]
+                theta0[i, k] = raw[i, 6 * a + 2]
+                kappa0[i, k] = raw[i, 6 * a + 3]
+                dk[i, k] = raw[i, 6 * a + 4]
+                length[i, k] = raw[i, 6 * a + 5]
+            else:
+                x0[i, k] = x1
+                y0[i, k] = y1 + fall * a
+                theta0[i, k] = half_pi
+                kappa0[i, k] = 0.0
+                dk[i, k] = 0.0
+                length[i, k] = fall
+            acc += length[i, k]
+        last = n_arcs + 1
+        curve_end[i] = acc
+        seg_start[i, last] = acc
+        x0[i, last] = x3 if ok else x1
+        y0[i, last] = y3 if ok else y1 + acc
+        theta0[i, last] = th3 if ok else half_pi
+        kappa0[i, last] = 0.0
+        dk[i, last] = 0.0
+        length[i, last] = exit_length
+
+
+def _sample(
+    seg_start, x0, y0, theta0, kappa0, dk, s_end, s, gl_u, gl_w2, phi, cx, cy,
+    xc, yc, thc, kappa, xw, yw, thw,
+):  # fmt: skip
+    n, n_seg = seg_start.shape
+    T = s.shape[1]
+    n_q = gl_u.shape[0]
+    turn = phi != 0.0
+    cphi = math.cos(phi)
+    sphi = math.sin(phi)
+    for i in range(n):
+        for t in range(T):
+            # [choice] s outside the path is clamped onto it (L1 and L3 are long enough)
+            si = min(max(s[i, t], seg_start[i, 0]), s_end[i])
+            k = 0
+            for j in range(1, n_seg):
+                if si >= seg_start[i, j]:
+                    k += 1
+            sig = si - seg_start[i, k]
+            th0, k0, d = theta0[i, k], kappa0[i, k], dk[i, k]
+            th = th0 + sig * (k0 + 0.5 * d * sig)
+            if k0 != 0.0 or d != 0.0:
+                ccos = 0.0
+                csin = 0.0
+                for q in range(n_q):
+                    u = sig * gl_u[q]
+                    a = th0 + u * (k0 + 0.5 * d * u)
+                    ccos += gl_w2[q] * math.cos(a)
+                    csin += gl_w2[q] * math.sin(a)
+                px = x0[i, k] + sig * ccos
+                py = y0[i, k] + sig * csin
+            else:
+                px = x0[i, k] + sig * math.cos(th0)
+                py = y0[i, k] + sig * math.sin(th0)
+            xc[i, t] = px
+            yc[i, t] = py
+            thc[i, t] = th
+            kappa[i, t] = k0 + d * sig
+            if turn:
+                dx, dy = px - cx, py - cy
+                xw[i, t] = cx + cphi * dx - sphi * dy
+                yw[i, t] = cy + sphi * dx + cphi * dy
+                thw[i, t] = th + phi
+            else:
+                xw[i, t] = px
+                yw[i, t] = py
+                thw[i, t] = th
+
+
+if numba is not None:
+    _nanmax = numba.njit(cache=True, inline="always")(_nanmax)
+    assemble = numba.njit(cache=True, nogil=True)(_assemble)
+    sample = numba.njit(cache=True, nogil=True)(_sample)
+else:  # pragma: no cover
+    assemble = _assemble
+    sample = _sample
+
+plain_assemble = _assemble
+"""The uncompiled :func:`assemble` (same code, plain Python), for tests."""

@@ -1,0 +1,72 @@
+"""The compiled step pieces (gtp_env.envs.kernels) equal the model functions they stand for."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from gtp_env.config import load_scenario
+from gtp_env.envs import kernels
+from gtp_env.envs.observation import zone_distance
+from gtp_env.geometry import box_corners, corners_in_box, gap_to_collision_poses
+
+CFG = load_scenario("default")
+LW, R = CFG.road.lane_width, CFG.road.R
+
+
+def test_gtc_pose_equals_gap_to_collision_poses():
+    rng = np.random.default_rng(3)
+    n = 4000
+    xa, ya, xb, yb = (rng.uniform(-8, 8, n) for _ in range(4))
+    ta, tb = rng.uniform(-np.pi, np.pi, (2, n))
+    la, wa, lb, wb = rng.uniform(1.0, 5.0, (4, n))
+    ref = gap_to_collision_poses(xa, ya, np.cos(ta), np.sin(ta), la, wa,
+                                 xb, yb, np.cos(tb), np.sin(tb), lb, wb)  # fmt: skip
+    got = np.array([
+        kernels.gtc_pose(xa[i], ya[i], math.cos(ta[i]), math.sin(ta[i]), la[i] / 2, wa[i] / 2,
+                         xb[i], yb[i], math.cos(tb[i]), math.sin(tb[i]), lb[i] / 2, wb[i] / 2)
+        for i in range(n)
+    ])  # fmt: skip
+    assert (ref == 0).any() and (ref > 0).any()
+    np.testing.assert_allclose(got, ref, rtol=0, atol=1e-12)
+
+
+def test_first_contact_finds_the_first_touching_instant():
+    buf_a = np.zeros((9, 12))
+    buf_b = np.zeros((9, 12))
+    buf_a[2] = np.arange(12.0)  # a drives east along y = 0 at 1 m per point
+    buf_b[2] = 11.0  # b waits at x = 11
+    gtc = np.empty(12)
+    hit = kernels.first_contact(buf_a, buf_b, 2, 12, 2.0, 1.0, 2.0, 1.0, gtc)
+    # centres 4 m apart (two half-lengths) touch: point 7, the 6th of the chunk
+    assert hit == 5
+    np.testing.assert_allclose(gtc[:hit], 11.0 - np.arange(2.0, 7.0) - 4.0)
+    assert kernels.first_contact(buf_a, buf_b, 0, 4, 2.0, 1.0, 2.0, 1.0, gtc) == -1
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_zone_scan_equals_corners_in_box(seed):
+    rng = np.random.default_rng(seed)
+    n = 200
+    buf = np.zeros((9, n))
+    # a wandering pose through and around the intersection box
+    buf[5] = np.cumsum(rng.normal(0, 0.6, n)) * 0.3
+    buf[6] = R - 10 + np.linspace(0, 25, n) + rng.normal(0, 0.3, n)
+    buf[7] = np.pi / 2 + np.cumsum(rng.normal(0, 0.05, n))
+    length, width = 3.9, 1.6
+    corners = box_corners(buf[5], buf[6], buf[7], length, width)
+    occupied = corners_in_box(corners, LW, R)
+    entered = cleared = False
+    for lo in range(0, n, 7):
+        hi = min(lo + 7, n)
+        entered, cleared, inside, dist = kernels.zone_scan(
+            buf, lo, hi, length / 2, width / 2, LW, R, entered, cleared
+        )
+        ref_entered = occupied[:hi].any()
+        first = int(np.argmax(occupied)) if ref_entered else hi
+        assert entered == ref_entered
+        assert cleared == bool((~occupied[first:hi]).any())
+        assert inside == bool(occupied[hi - 1])
+        assert dist == pytest.approx(zone_distance(corners[hi - 1], LW, R), abs=1e-12)
