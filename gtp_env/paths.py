@@ -80,6 +80,7 @@ __all__ = [
     "N_QUAD",
     "ROUTES",
     "PathBatch",
+    "build_path",
     "build_paths",
     "fit_cache_clear",
     "menger_curvature",
@@ -584,6 +585,33 @@ def build_paths(
         curve_end=curve_end,
         s_end=curve_end + float(exit_length),
     )
+
+
+def build_path(
+    route: str,
+    waypoints: tuple[float, float, float, float],
+    lane_width: float,
+    R: float,
+    approach_length: float = 250.0,
+    exit_length: float = 250.0,
+) -> PathBatch:
+    """One path from waypoints already known to be finite: :func:`build_paths` of one row,
+    the same result, minus the validation (the environment's hot path).
+
+    Args:
+        route: one of ``ROUTES``.
+        waypoints: ``(x2, y2, x3, y3)`` [m], canonical frame, finite.
+        lane_width, R, approach_length, exit_length: as :func:`build_paths`.
+    """
+    n_arcs = _N_ARCS[route]
+    # np.round(w, 9) is rint(w * 1e9) / 1e9; Python's round() to an int rounds half to even too
+    wp = [round(w * 1e9) / 1e9 for w in waypoints]
+    status, params = _fit_curve(
+        route, lane_width, R, tuple(wp[2:]) if route == "right" else tuple(wp)
+    )
+    raw = np.array(params).reshape(1, n_arcs * 6)
+    return _assemble_compiled(route, np.array([wp]), np.array([status], dtype=np.int64), raw,
+                              float(lane_width), float(R), approach_length, exit_length)  # fmt: skip
 
 
 def _assemble_compiled(route, wp, status, raw, lane_width, R, approach_length, exit_length):

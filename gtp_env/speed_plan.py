@@ -33,6 +33,13 @@ APPROACH, WAIT, GO = 0, 1, 2
 """Phases of a vehicle with a planned stop."""
 
 
+def _grid_size(v_top, a_max, b_plan, dt, n_steps, ds):
+    """Cells of one step's reach and of the whole speed-limit grid for top speed v_top."""
+    width = int(math.ceil((v_top + a_max * dt) * dt / ds)) + 1
+    travel = v_top * n_steps * dt + v_top * v_top / (2.0 * b_plan) + 5.0
+    return width, int(math.ceil(travel / ds)) + width + 2
+
+
 def _speed_plan(
     seg_start, kappa0, dk, seg_len, s0, v0, v_c, tau,
     a_max, b_max, b_plan, a_lat, dt, n_steps, ds, s_stop, stop_reach,
@@ -40,10 +47,7 @@ def _speed_plan(
 ):  # fmt: skip
     n, n_seg = seg_start.shape
     for i in range(n):
-        v_top = max(v0[i], v_c[i])
-        width = int(math.ceil((v_top + a_max * dt) * dt / ds)) + 1
-        travel = v_top * n_steps * dt + v_top * v_top / (2.0 * b_plan) + 5.0
-        n_grid = int(math.ceil(travel / ds)) + width + 2
+        width, n_grid = _grid_size(max(v0[i], v_c[i]), a_max, b_plan, dt, n_steps, ds)
 
         # -- curvature cap and cruise speed on the grid, as squared speeds [m^2/s^2]
         lim = np.empty(n_grid)
@@ -130,9 +134,24 @@ def _speed_plan(
 
 
 if numba is not None:
+    _grid_size = numba.njit(cache=True, inline="always")(_grid_size)
     _compiled = numba.njit(cache=True, nogil=True)(_speed_plan)
 else:  # pragma: no cover
     _compiled = _speed_plan
+
+
+def lookahead(v0: float, v_c: float, a_max: float, b_plan: float, dt: float, n_steps: int,
+              ds: float) -> float:  # fmt: skip
+    """How far past its start ``s0`` the speed plan of one vehicle reads its path [m].
+
+    The plan samples the curvature on ``[s0, s0 + lookahead)`` only, and the vehicle
+    never gets that far within ``n_steps``. So while ``s0 + lookahead < 0`` the plan
+    and the driven points lie on the straight approach ``L1``, which every path of a
+    route shares: the curve does not change them (the receding environment skips
+    fitting curves that far from the line).
+    """
+    _, n_grid = _grid_size(max(v0, v_c), a_max, b_plan, dt, n_steps, ds)
+    return (n_grid + 1) * ds
 
 
 def speed_plan(

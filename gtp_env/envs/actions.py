@@ -2,7 +2,7 @@
 
 Continuous action: the normalized strategy in ``[-1, 1]^6`` (DESIGN.md
 section 3), mapped onto the agent's strategy box with
-:func:`gtp_env.strategy.action_to_strategy`. Discrete action: an index into
+:func:`gtp_env.strategy.action_to_strategy` (the same formula). Discrete action: an index into
 the agent's lattice (:mod:`gtp_env.envs.lattice`).
 
 Errors are :class:`ValueError` with the agent's name and what was expected:
@@ -13,11 +13,12 @@ per episode by the environment).
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
 
-from gtp_env.strategy import STRATEGY_DIM, STRATEGY_FIELDS, action_to_strategy
+from gtp_env.strategy import STRATEGY_DIM, STRATEGY_FIELDS
 
 ACTION_TYPES = ("continuous", "discrete")
 
@@ -50,16 +51,20 @@ def continuous_strategy(
             f"action of {agent!r} must have shape ({STRATEGY_DIM},) "
             f"[x2, y2, x3, y3, v_c, tau] in [-1, 1], got shape {a.shape}"
         )
-    bad = ~np.isfinite(a)
-    if bad.any():
-        j = int(np.argmax(bad))
-        raise ValueError(
-            f"action of {agent!r} must be finite, got {a[j]} at index {j} ({STRATEGY_FIELDS[j]})"
-        )
-    clipped = bool(np.any(np.abs(a) > 1.0))
-    if clipped:
-        a = np.clip(a, -1.0, 1.0)
-    return np.clip(action_to_strategy(a, low, high), low, high), clipped
+    # six numbers: plain Python is cheaper than numpy here (this runs at every step)
+    values = a.tolist()
+    for j, v in enumerate(values):
+        if not math.isfinite(v):
+            raise ValueError(
+                f"action of {agent!r} must be finite, got {v} at index {j} ({STRATEGY_FIELDS[j]})"
+            )
+    clipped = any(v > 1.0 or v < -1.0 for v in values)
+    out = []
+    for v, lo, hi in zip(values, low.tolist(), high.tolist(), strict=True):
+        v = min(max(v, -1.0), 1.0)
+        s = lo + 0.5 * (v + 1.0) * (hi - lo)  # gtp_env.strategy.action_to_strategy
+        out.append(min(max(s, lo), hi))
+    return np.array(out), clipped
 
 
 def discrete_index(action: Any, agent: str, n: int) -> int:

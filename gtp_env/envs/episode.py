@@ -31,6 +31,7 @@ from gtp_env.paths import PathBatch
 from gtp_env.payoff import Payoffs
 from gtp_env.rollout import BRAKE_MARGIN, DS, STOP_REACH, Trajectory, stop_position
 from gtp_env.scene import Scene, rollout_agent
+from gtp_env.speed_plan import lookahead
 
 _FIELDS = kernels.ROWS
 
@@ -127,6 +128,13 @@ class Track:
             *self._plan_args, k, *self._sample_args, self._buf, n,
         ))  # fmt: skip
 
+    def lookahead(self, v_c: float, k: int) -> float:
+        """How far ahead of the last point a ``k``-step rollout at cruise speed ``v_c``
+        reads its path [m] (:func:`gtp_env.speed_plan.lookahead`)."""
+        v = self.vehicle
+        return lookahead(self.last("v"), v_c, v.a_max, BRAKE_MARGIN * v.b_max, self.cfg.time.dt,
+                         k, DS)  # fmt: skip
+
     def keep(self, n_new: int, stop_skipped: bool, paths: PathBatch | None) -> None:
         """Keep ``n_new`` of the points written by :meth:`extend`.
 
@@ -173,6 +181,10 @@ class Track:
     def last(self, key: str) -> float:
         """Value of ``key`` (one of s, v, x, y, theta, xc, yc, thetac, kappa) at the last point."""
         return float(self._data[key][self.n - 1])
+
+    def point(self) -> list[float]:
+        """The last point's values, in the order of :data:`gtp_env.envs.kernels.ROWS`."""
+        return self._buf[:, self.n - 1].tolist()
 
     def column(self, key: str, lo: int = 0, hi: int | None = None) -> np.ndarray:
         """A copy of ``key`` over points ``lo .. hi - 1`` (default: all executed points)."""

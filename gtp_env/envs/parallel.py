@@ -27,10 +27,10 @@ from gtp_env.envs.lattice import build_lattice
 from gtp_env.envs.observation import VehicleView, build_observation, observation_space
 from gtp_env.envs.viewer import PATH_AHEAD, PATH_STEP, Window, render_frame
 from gtp_env.frames import to_world
-from gtp_env.paths import PathBatch, build_paths
+from gtp_env.paths import PathBatch, build_path, build_paths
 from gtp_env.payoff import Payoffs, payoff_matrix
 from gtp_env.scene import Scene, VehicleState, evaluate, initial_scene
-from gtp_env.strategy import STRATEGY_DIM, agent_bounds
+from gtp_env.strategy import STRATEGY_DIM, agent_bounds, nominal_strategy
 
 MODES = ("one_shot", "receding")
 REWARDS = ("terminal", "dense")
@@ -262,6 +262,7 @@ class UnprotectedLeftTurnParallelEnv(ParallelEnv):
         self._window: Window | None = None
         self._paths: dict[tuple, Any] = {}
         self._gtc_buf = np.empty(self.decision_steps)
+        self._nominal_waypoints = {a: nominal_strategy(self.cfg, a, 0.0)[:4] for a in AGENTS}
 
     @staticmethod
     def _action_types(action_type: str | Mapping[str, str]) -> dict[str, str]:
@@ -473,8 +474,14 @@ class UnprotectedLeftTurnParallelEnv(ParallelEnv):
         tracks = self._tracks
         paths, skipped = {}, {}
         for a in AGENTS:
-            paths[a] = self._path(a, strategies[a])
-            skipped[a] = tracks[a].extend(paths[a], strategies[a][4], strategies[a][5], k)
+            tr, v_c = tracks[a], strategies[a][4]
+            if scene.vehicle(a).waypoints is None and tr.last("s") + tr.lookahead(v_c, k) < 0.0:
+                # far from the line: the chunk lies on the approach L1, the same for every
+                # path of the route (gtp_env.speed_plan.lookahead), so skip fitting the curve
+                paths[a] = self._path(a, self._nominal_waypoints[a])
+            else:
+                paths[a] = self._path(a, strategies[a])
+            skipped[a] = tr.extend(paths[a], v_c, strategies[a][5], k)
         # collision check on the k new steps only (eqs. 7-8)
         ve, vo = self.cfg.ego.vehicle, self.cfg.opponent.vehicle
         lo = tracks["ego"].n
@@ -504,7 +511,7 @@ class UnprotectedLeftTurnParallelEnv(ParallelEnv):
         key = (agent, *strategy[:4].tolist())
         paths = self._paths.get(key)
         if paths is None:
-            paths = build_paths(player.route, strategy[None, :4], road.lane_width, road.R)
+            paths = build_path(player.route, key[1:], road.lane_width, road.R)
             if len(self._paths) >= PATH_CACHE_SIZE:
                 self._paths.pop(next(iter(self._paths)))
             self._paths[key] = paths
@@ -564,9 +571,9 @@ class UnprotectedLeftTurnParallelEnv(ParallelEnv):
             dist = 0.0
         elif tr.cleared:
             dist = -dist
+        s, v, x, y, theta, xc, yc, thetac, _ = tr.point()
         return VehicleView(
-            xc=tr.last("xc"), yc=tr.last("yc"), thetac=tr.last("thetac"), x=tr.last("x"),
-            y=tr.last("y"), theta=tr.last("theta"), v=tr.last("v"), s=tr.last("s"),
+            xc=xc, yc=yc, thetac=thetac, x=x, y=y, theta=theta, v=v, s=s,
             length=tr.vehicle.length, committed=self._scene.vehicle(agent).waypoints is not None,
             zone_distance=dist,
         )  # fmt: skip
@@ -588,7 +595,7 @@ class UnprotectedLeftTurnParallelEnv(ParallelEnv):
         }
         strategy = self._strategies[agent]
         if strategy is not None:
-            info["strategy"] = [float(x) for x in strategy]
+            info["strategy"] = strategy.tolist()
         if self._payoffs is not None:
             info["payoff_terms"] = payoff_terms(self._payoffs, agent)
         if self._outcome is not None:

@@ -505,7 +505,9 @@ def test_tau_counts_from_the_current_decision():
 
 
 def test_receding_chunks_equal_rollout_agent():
-    """The environment's cached-path rollout is scene.rollout_agent, step by step."""
+    """The environment's compiled, cached-path rollout is scene.rollout_agent, step by step,
+    exactly, also while it skips fitting curves far from the line (the opponent starts
+    60-130 m out, beyond the speed plan's look-ahead)."""
     env = gtp_env.parallel_env(ego={"distance": 15.0, "speed": 9.0})
     obs, infos = env.reset(seed=5)
     rng = np.random.default_rng(1)

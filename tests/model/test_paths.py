@@ -14,6 +14,7 @@ from gtp_env.paths import (
     KAPPA_SENTINEL,
     ROUTES,
     PathBatch,
+    build_path,
     build_paths,
     menger_curvature,
     route_headings,
@@ -371,6 +372,10 @@ def test_compiled_build_and_sample_equal_the_numpy_reference(route):
             np.testing.assert_allclose(getattr(fast, name), getattr(ref, name)[rows],
                                        rtol=0, atol=1e-12, err_msg=name)  # fmt: skip
         np.testing.assert_array_equal(fast.feasible, ref.feasible[rows])
+        one = build_path(route, tuple(wp[rows][0]), 3.5, 80.0)  # the unchecked single build
+        for name in ("seg_start", "x0", "y0", "theta0", "kappa0", "dk", "length", "feasible",
+                     "max_abs_kappa", "s_end"):  # fmt: skip
+            np.testing.assert_array_equal(getattr(one, name), getattr(fast, name)[:1])
         for a, b in zip(fast.sample(s), ref.take(np.arange(40)[rows]).sample(s, compiled=False),
                         strict=True):  # fmt: skip
             np.testing.assert_allclose(a, b, rtol=0, atol=1e-11)
