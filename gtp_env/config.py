@@ -236,6 +236,17 @@ class ScenarioConfig:
     players: dict[str, str] = field(default_factory=lambda: {"ego": "gtp", "opponent": "gtp"})
     """Agent names ``gtp-udrive simulate`` plays by default (registry names, see agents)."""
 
+    def __copy__(self) -> ScenarioConfig:
+        return self
+
+    def __deepcopy__(self, memo: dict) -> ScenarioConfig:
+        """**[choice]** A configuration is an immutable value (nothing writes its fields,
+        the dicts included), so copies are the object itself. The environment puts the
+        scene, which holds its configuration, in every ``info``, and stable-baselines3's
+        ``DummyVecEnv`` deep-copies the infos at every step: copying the whole nested
+        configuration each time cost more than the step itself."""
+        return self
+
     def player(self, agent: str) -> PlayerConfig:
         """The :class:`PlayerConfig` of ``"ego"`` or ``"opponent"``."""
         if agent not in AGENTS:

@@ -94,7 +94,9 @@ def own_terms(
     in_zone = np.empty(xc.shape, dtype=np.bool_)
     f = np.ascontiguousarray
     fn = _compiled if compiled else _own_terms
-    D = np.broadcast_to(np.asarray(D, dtype=np.float64), xc.shape)
+    D = np.asarray(D, dtype=np.float64)
+    if D.shape != xc.shape:
+        D = np.broadcast_to(D, xc.shape)
     fn(f(xc), f(yc), f(thc), f(D), float(d), float(length), float(width), float(lane_width),
        float(R), ROUTE_CODE[route], lane_max, off_max, in_zone)  # fmt: skip
     return lane_max, off_max, in_zone

@@ -83,10 +83,13 @@ class PlayerPayoff:
     def at(self, i: int, j: int) -> dict[str, float]:
         """Every term of pair (i, j) as Python scalars."""
         out: dict[str, float] = {}
-        for f in fields(self):
-            val = getattr(self, f.name)[i, j]
-            out[f.name] = bool(val) if f.name == "infeasible" else float(val)
+        for name in _PLAYER_TERMS:
+            val = getattr(self, name)[i, j]
+            out[name] = bool(val) if name == "infeasible" else float(val)
         return out
+
+
+_PLAYER_TERMS = tuple(f.name for f in fields(PlayerPayoff))
 
 
 @dataclass(frozen=True)

@@ -41,6 +41,13 @@ class Scene:
     opponent: VehicleState
     time: float = 0.0
 
+    def __copy__(self) -> Scene:
+        return self
+
+    def __deepcopy__(self, memo: dict) -> Scene:
+        """A scene is an immutable value: copies are the object itself (as the config's)."""
+        return self
+
     def vehicle(self, agent: str) -> VehicleState:
         if agent not in AGENTS:
             raise ValueError(f"unknown agent {agent!r}; expected one of {AGENTS}")

@@ -89,9 +89,15 @@ class Track:
     # ------------------------------------------------------------------ filling
 
     def start(self, scene: Scene) -> None:
-        """Record the vehicle's pose at the scene's instant as grid point 0."""
+        """Start an episode (the track may be reused): the vehicle's pose at the scene's
+        instant is grid point 0."""
         st = scene.vehicle(self.agent)
         road = self.cfg.road
+        self.n = 0
+        self.entered = self.cleared = self.inside = False
+        self.feasible = True
+        self.max_abs_kappa = 0.0
+        self.stop_skipped = False
         if st.s <= 0.0 and st.waypoints is None:
             # the straight approach, in closed form: canonical (l/2, R + s, pi/2)
             xc = np.array([0.5 * road.lane_width])
@@ -152,18 +158,6 @@ class Track:
             self.max_abs_kappa = float(paths.max_abs_kappa[0])
         self._update_zone(lo, hi)
 
-    def set_all(self, traj: Trajectory) -> None:
-        """Replace the track by a whole one-row trajectory (one-shot mode)."""
-        n = traj.t.shape[0]
-        for k in _FIELDS:
-            self._data[k][:n] = getattr(traj, k)[0]
-        self.n = n
-        self.entered = self.cleared = self.inside = False
-        self.stop_skipped = bool(traj.stop_skipped[0])
-        if traj.s[0, -1] >= 0.0:
-            self._commit_path(traj)
-        self._update_zone(0, n)
-
     def _commit_path(self, traj: Trajectory) -> None:
         self.feasible = bool(traj.feasible[0])
         self.max_abs_kappa = float(traj.max_abs_kappa[0])
@@ -196,17 +190,29 @@ class Track:
         i = self.n - 1
         return box_corners(d["xc"][i], d["yc"][i], d["thetac"][i], v.length, v.width)
 
-    def trajectory(self, n: int | None = None) -> Trajectory:
-        """The executed prefix of ``n`` points (default: all) as a one-row Trajectory."""
+    def trajectory(self, n: int | None = None, path: PathBatch | None = None) -> Trajectory:
+        """The executed prefix of ``n`` points (default: all) as a one-row Trajectory.
+
+        Args:
+            n: number of points.
+            path: the one-row path of a whole-horizon rollout (one-shot mode): its
+                ``feasible`` and ``max_abs_kappa`` are reported, as
+                :func:`gtp_env.rollout.rollout` does, instead of the driven ones
+                (module docstring).
+        """
         n = self.n if n is None else n
         dt = self.cfg.time.dt
-        cols = {k: self._data[k][:n].copy()[None, :] for k in _FIELDS}
+        buf = self._buf[:, :n].copy()
+        cols = {k: buf[i : i + 1] for i, k in enumerate(_FIELDS)}
         a = np.zeros((1, n))
         if n > 1:
             a[:, :-1] = np.diff(cols["v"], axis=1) / dt
+        if path is None:
+            feasible, kappa = np.array([self.feasible]), np.array([self.max_abs_kappa])
+        else:
+            feasible, kappa = path.feasible.copy(), path.max_abs_kappa.copy()
         return Trajectory(
-            t=np.arange(n) * dt, a=a, feasible=np.array([self.feasible]),
-            max_abs_kappa=np.array([self.max_abs_kappa]),
+            t=np.arange(n) * dt, a=a, feasible=feasible, max_abs_kappa=kappa,
             stop_skipped=np.array([self.stop_skipped]), route=self.player.route,
             approach=self.player.approach, vehicle=self.vehicle, **cols,
         )  # fmt: skip

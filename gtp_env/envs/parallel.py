@@ -29,7 +29,7 @@ from gtp_env.envs.viewer import PATH_AHEAD, PATH_STEP, Window, render_frame
 from gtp_env.frames import to_world
 from gtp_env.paths import PathBatch, build_path, build_paths
 from gtp_env.payoff import Payoffs, payoff_matrix
-from gtp_env.scene import Scene, VehicleState, evaluate, initial_scene
+from gtp_env.scene import Scene, VehicleState, initial_scene
 from gtp_env.strategy import STRATEGY_DIM, agent_bounds, nominal_strategy
 
 MODES = ("one_shot", "receding")
@@ -262,6 +262,7 @@ class UnprotectedLeftTurnParallelEnv(ParallelEnv):
         self._window: Window | None = None
         self._paths: dict[tuple, Any] = {}
         self._gtc_buf = np.empty(self.decision_steps)
+        self._tracks: dict[str, Track] | None = None
         self._nominal_waypoints = {a: nominal_strategy(self.cfg, a, 0.0)[:4] for a in AGENTS}
 
     @staticmethod
@@ -342,7 +343,8 @@ class UnprotectedLeftTurnParallelEnv(ParallelEnv):
             scene = dataclasses.replace(scene, time=0.0)  # the episode clock starts at 0
         self.agents = self.possible_agents[:]
         self._scene = scene
-        self._tracks = {a: Track(self.cfg, a, self.n_steps + 1) for a in AGENTS}
+        if self._tracks is None:
+            self._tracks = {a: Track(self.cfg, a, self.n_steps + 1) for a in AGENTS}
         for a in AGENTS:
             self._tracks[a].start(scene)
         self._steps = 0
@@ -455,16 +457,22 @@ class UnprotectedLeftTurnParallelEnv(ParallelEnv):
         return strategy, warnings
 
     def _step_one_shot(self, strategies: dict[str, np.ndarray]) -> bool:
-        scene = self._scene
-        payoffs, ego, opp = evaluate(scene, strategies["ego"][None], strategies["opponent"][None])
-        for a, traj in (("ego", ego), ("opponent", opp)):
-            self._tracks[a].set_all(traj)
+        """The static game: both strategies rolled out over the whole horizon and their
+        payoffs, exactly :func:`gtp_env.scene.evaluate` of the two strategies."""
+        k = self.n_steps
+        trajectories = {}
+        for a in AGENTS:
+            tr, path = self._tracks[a], self._path(a, strategies[a])
+            skipped = tr.extend(path, strategies[a][4], strategies[a][5], k)
+            tr.keep(k, skipped, path if tr._buf[0, k] >= 0.0 else None)
+            trajectories[a] = tr.trajectory(path=path)
+        payoffs = payoff_matrix(trajectories["ego"], trajectories["opponent"], self.cfg)
         self._strategies = dict(strategies)
         self._payoffs = payoffs
-        self._steps = self.n_steps
+        self._steps = k
         self._decisions = 1
         self._collision = bool(payoffs.collision[0, 0])
-        self._scene = self._advance(strategies, ego.t.shape[0] - 1)
+        self._scene = self._advance(strategies, k)
         self._gtc = self._gtc_now()
         return True
 

@@ -85,3 +85,19 @@ def test_unknown_scenario_lists_the_known_ones():
 
 def test_config_error_is_a_value_error():
     assert issubclass(ConfigError, ValueError)
+
+
+def test_configs_and_scenes_are_immutable_values_under_copy():
+    """Copies of a configuration or a scene are the object itself (they are immutable
+    values): stable-baselines3's DummyVecEnv deep-copies every info, which holds the scene."""
+    import copy
+
+    from gtp_env.scene import initial_scene
+
+    cfg = load_scenario("default")
+    scene = initial_scene(cfg, 0)
+    assert copy.deepcopy(cfg) is cfg and copy.copy(cfg) is cfg
+    assert copy.deepcopy(scene) is scene
+    info = {"state": scene, "gtc": 1.0}
+    clone = copy.deepcopy(info)
+    assert clone == info and clone is not info and clone["state"] is scene
