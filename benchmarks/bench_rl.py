@@ -77,7 +77,7 @@ def main() -> None:
                              **{k: s[k] for k in ("steps_per_s", "env_time_share", "learn_time_s",
                                                   "num_timesteps", "torch_threads")}})  # fmt: skip
                 print(f"{short:10s} PPO {vec:8s} 2 envs: {s['steps_per_s']:8.0f} steps/s, "
-                      f"env {100 * s['env_time_share']:.0f}% of the wall time "
+                      f"env {100 * s['env_time_share']:.1f}% of the wall time "
                       f"({s['num_timesteps']} steps in {s['learn_time_s']} s)")  # fmt: skip
     print(f"load average after: {os.getloadavg()}")
     if args.json:

@@ -48,11 +48,20 @@ def _nanmax(a, b):
     return a if a >= b else b
 
 
-def _assemble(
-    route, wp, status, raw, n_arcs, th1, th2, th3, x1, y1, approach_length, exit_length,
-    jtol, max_ratio, sentinel, gl_u, gl_w2,
-    seg_start, x0, y0, theta0, kappa0, dk, length, feasible, max_abs_kappa, curve_end,
-):  # fmt: skip
+def _assemble(route, wp, status, raw, consts, gl_u, gl_w2, seg, feasible, kappa_end):
+    """``consts``: n_arcs, theta1, theta2, theta3, x1, y1, approach_length, exit_length,
+    junction tolerance, loop length ratio, kappa sentinel (:data:`ASSEMBLE_CONSTS`).
+    Writes ``seg`` (7, N, K): seg_start, x0, y0, theta0, kappa0, dk, length; ``feasible``
+    (N,); ``kappa_end`` (2, N): max_abs_kappa, curve_end."""
+    n_arcs = int(consts[0])
+    th1, th2, th3, x1, y1 = consts[1], consts[2], consts[3], consts[4], consts[5]
+    approach_length, exit_length = consts[6], consts[7]
+    jtol, max_ratio, sentinel = consts[8], consts[9], consts[10]
+    seg_start, x0, y0, theta0, kappa0, dk, length = (
+        seg[0], seg[1], seg[2], seg[3], seg[4], seg[5], seg[6]
+    )  # fmt: skip
+    max_abs_kappa = kappa_end[0]
+    curve_end = kappa_end[1]
     n = wp.shape[0]
     n_q = gl_u.shape[0]
     half_pi = 0.5 * math.pi
@@ -180,6 +189,11 @@ def _assemble(
         kappa0[i, last] = 0.0
         dk[i, last] = 0.0
         length[i, last] = exit_length
+
+
+ASSEMBLE_CONSTS = ("n_arcs", "theta1", "theta2", "theta3", "x1", "y1", "approach_length",
+                   "exit_length", "junction_tol", "max_length_ratio", "kappa_sentinel")  # fmt: skip
+"""The entries of :func:`assemble`'s ``consts`` array, in order."""
 
 
 def _sample(

@@ -298,6 +298,13 @@ class PathBatch:
     def __len__(self) -> int:
         return int(self.seg_start.shape[0])
 
+    @functools.cached_property
+    def packed(self) -> np.ndarray:
+        """``(7, N, K)``: seg_start, x0, y0, theta0, kappa0, dk, length stacked (for the
+        compiled kernels: one argument instead of seven)."""
+        return np.stack([self.seg_start, self.x0, self.y0, self.theta0, self.kappa0, self.dk,
+                         self.length])  # fmt: skip
+
     @property
     def n_segments(self) -> int:
         """K, the number of segments per path."""
@@ -619,19 +626,19 @@ def _assemble_compiled(route, wp, status, raw, lane_width, R, approach_length, e
     n = wp.shape[0]
     n_arcs = _N_ARCS[route]
     th1, th2, th3 = _HEADINGS[route]
-    k = n_arcs + 2
-    seg = [np.empty((n, k)) for _ in range(7)]
+    consts = np.array([
+        n_arcs, th1, th2, th3, lane_width / 2.0, R, approach_length, exit_length, JUNCTION_TOL,
+        MAX_LENGTH_RATIO, KAPPA_SENTINEL,
+    ], dtype=np.float64)  # fmt: skip
+    seg = np.empty((7, n, n_arcs + 2))
     feasible = np.empty(n, dtype=np.bool_)
-    max_abs_kappa = np.empty(n)
-    curve_end = np.empty(n)
-    path_kernel.assemble(
-        path_kernel.ROUTE_CODES[route], wp, status, raw, n_arcs, th1, th2, th3,
-        lane_width / 2.0, R, float(approach_length), float(exit_length), JUNCTION_TOL,
-        MAX_LENGTH_RATIO, KAPPA_SENTINEL, _GL_U, _GL_W2, *seg, feasible, max_abs_kappa,
-        curve_end,
-    )  # fmt: skip
-    return PathBatch(
+    kappa_end = np.empty((2, n))
+    path_kernel.assemble(path_kernel.ROUTE_CODES[route], wp, status, raw, consts, _GL_U, _GL_W2,
+                         seg, feasible, kappa_end)  # fmt: skip
+    batch = PathBatch(
         seg_start=seg[0], x0=seg[1], y0=seg[2], theta0=seg[3], kappa0=seg[4], dk=seg[5],
-        length=seg[6], feasible=feasible, max_abs_kappa=max_abs_kappa, curve_end=curve_end,
-        s_end=curve_end + float(exit_length),
+        length=seg[6], feasible=feasible, max_abs_kappa=kappa_end[0], curve_end=kappa_end[1],
+        s_end=kappa_end[1] + float(exit_length),
     )  # fmt: skip
+    batch.__dict__["packed"] = seg  # the cached_property, filled: the fields are its rows
+    return batch

@@ -133,6 +133,7 @@ def _speed_plan(
             v = v_new
 
 
+_grid_size_py = _grid_size
 if numba is not None:
     _grid_size = numba.njit(cache=True, inline="always")(_grid_size)
     _compiled = numba.njit(cache=True, nogil=True)(_speed_plan)
@@ -150,7 +151,7 @@ def lookahead(v0: float, v_c: float, a_max: float, b_plan: float, dt: float, n_s
     route shares: the curve does not change them (the receding environment skips
     fitting curves that far from the line).
     """
-    _, n_grid = _grid_size(max(v0, v_c), a_max, b_plan, dt, n_steps, ds)
+    _, n_grid = _grid_size_py(max(v0, v_c), a_max, b_plan, dt, n_steps, ds)
     return (n_grid + 1) * ds
 
 

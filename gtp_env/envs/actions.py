@@ -31,7 +31,8 @@ def continuous_strategy(
     Args:
         action: array-like of shape (6,): normalized (x2, y2, x3, y3, v_c, tau).
         agent: the agent's name (for messages).
-        low, high: the agent's strategy box (strategy units), shape (6,) each.
+        low, high: the agent's strategy box (strategy units), shape (6,) each (arrays or
+            lists of floats).
 
     Returns:
         ``(strategy (6,) float64, clipped)`` where ``clipped`` tells whether the
@@ -41,7 +42,9 @@ def continuous_strategy(
         ValueError: not numeric, wrong shape, NaN or infinite entries.
     """
     try:
-        a = np.asarray(action, dtype=np.float64)
+        a = action if isinstance(action, np.ndarray) else np.asarray(action, dtype=np.float64)
+        if a.dtype.kind != "f":
+            a = a.astype(np.float64)
     except (TypeError, ValueError) as err:
         raise ValueError(
             f"action of {agent!r} must be a numeric array of shape ({STRATEGY_DIM},), got {action!r}"
@@ -53,18 +56,25 @@ def continuous_strategy(
         )
     # six numbers: plain Python is cheaper than numpy here (this runs at every step)
     values = a.tolist()
-    for j, v in enumerate(values):
-        if not math.isfinite(v):
-            raise ValueError(
-                f"action of {agent!r} must be finite, got {v} at index {j} ({STRATEGY_FIELDS[j]})"
-            )
-    clipped = any(v > 1.0 or v < -1.0 for v in values)
-    out = []
-    for v, lo, hi in zip(values, low.tolist(), high.tolist(), strict=True):
-        v = min(max(v, -1.0), 1.0)
-        s = lo + 0.5 * (v + 1.0) * (hi - lo)  # gtp_env.strategy.action_to_strategy
-        out.append(min(max(s, lo), hi))
-    return np.array(out), clipped
+    if not math.isfinite(sum(values)):  # some entry is NaN or infinite (or they overflow)
+        for j, v in enumerate(values):
+            if not math.isfinite(v):
+                raise ValueError(
+                    f"action of {agent!r} must be finite, got {v} at index {j} "
+                    f"({STRATEGY_FIELDS[j]})"
+                )
+    clipped = max(values) > 1.0 or min(values) < -1.0
+    if clipped:
+        values = [min(max(v, -1.0), 1.0) for v in values]
+    # gtp_env.strategy.action_to_strategy, then clipped into the box (round-off)
+    return np.array([
+        min(max(lo + 0.5 * (v + 1.0) * (hi - lo), lo), hi)
+        for v, lo, hi in zip(values, _floats(low), _floats(high))  # noqa: B905 (6 each)
+    ]), clipped  # fmt: skip
+
+
+def _floats(values: Any) -> list[float]:
+    return values.tolist() if isinstance(values, np.ndarray) else values
 
 
 def discrete_index(action: Any, agent: str, n: int) -> int:

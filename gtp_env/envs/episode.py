@@ -58,24 +58,11 @@ class Track:
         road, dt = cfg.road, cfg.time.dt
         v = self.vehicle
         cx, cy = intersection_centre(road.lane_width, road.R)
-        # the arguments of kernels.advance after the strategy, fixed for the episode
-        self._plan_args = (
-            v.a_max,
-            v.b_max,
-            BRAKE_MARGIN * v.b_max,
-            v.a_lat_max,
-            dt,
-        )
-        self._sample_args = (
-            DS, stop_position(v), STOP_REACH, GL_U, GL_W2,
-            APPROACH_ANGLE[self.player.approach], cx, cy,
-        )  # fmt: skip
-        self.entered = False
-        self.cleared = False
-        self.inside = False
-        self.feasible = True
-        self.max_abs_kappa = 0.0
-        self.stop_skipped = False
+        # kernels.advance's parameters, fixed for the episode
+        self._params = np.array([
+            v.a_max, v.b_max, BRAKE_MARGIN * v.b_max, v.a_lat_max, dt, DS, stop_position(v),
+            STOP_REACH, APPROACH_ANGLE[self.player.approach], cx, cy,
+        ])  # fmt: skip
 
     def __getstate__(self) -> dict[str, Any]:
         state = self.__dict__.copy()
@@ -126,13 +113,8 @@ class Track:
         :mod:`gtp_env.envs.kernels`). Returns whether a wait asked for could no
         longer be made (stop skipped).
         """
-        n = self.n
-        p = paths
-        return bool(kernels.advance(
-            p.seg_start, p.x0, p.y0, p.theta0, p.kappa0, p.dk, p.length, p.s_end,
-            self._buf[0, n - 1 : n], self._buf[1, n - 1 : n], np.array([v_c]), np.array([tau]),
-            *self._plan_args, k, *self._sample_args, self._buf, n,
-        ))  # fmt: skip
+        return bool(kernels.advance(paths.packed, paths.s_end, float(v_c), float(tau), k,
+                                    self._params, GL_U, GL_W2, self._buf, self.n))  # fmt: skip
 
     def lookahead(self, v_c: float, k: int) -> float:
         """How far ahead of the last point a ``k``-step rollout at cruise speed ``v_c``

@@ -13,7 +13,8 @@ from the environment, already checked); tests hold them equal:
 - :func:`zone_scan`: conflict-zone status (a corner in the intersection box,
   DESIGN.md section 2) over executed points, and the distance of the nearest
   corner to the box at the last one;
-- :func:`observation`: the 16 entries of :mod:`gtp_env.envs.observation`.
+- :func:`observation`: the 16 entries of :mod:`gtp_env.envs.observation`
+  (:func:`observation_pair`: both agents' at once, from the track buffers).
 
 Track buffer rows (:data:`ROWS`): ``s, v, x, y, theta, xc, yc, thetac, kappa``.
 """
@@ -38,30 +39,41 @@ _plan = speed_plan._compiled
 _sample = path_kernel.sample
 
 
-def _advance(
-    seg_start, x0, y0, theta0, kappa0, dk, length, s_end, s0, v0, v_c, tau,
-    a_max, b_max, b_plan, a_lat, dt, k, ds, s_stop, stop_reach, gl_u, gl_w2, phi, cx, cy,
-    buf, n0,
-):  # fmt: skip
-    """Roll one vehicle (one-row path arrays) ``k`` steps on from (s0, v0) (arrays (1,));
-    write the points 1..k into ``buf[:, n0 : n0 + k]``; return stop_skipped."""
+def _advance(seg, s_end, v_c, tau, k, params, gl_u, gl_w2, buf, n0):
+    """Roll one vehicle ``k`` steps on from its point ``n0 - 1`` of ``buf``; write the
+    points 1..k into ``buf[:, n0 : n0 + k]``; return stop_skipped.
+
+    ``seg`` (7, 1, K): the one-row path's segment arrays (``PathBatch.packed``),
+    ``s_end`` (1,); ``v_c`` [m/s], ``tau`` [s]; ``params``: a_max, b_max, b_plan,
+    a_lat, dt, ds, s_stop, stop_reach, phi, cx, cy (:data:`ADVANCE_PARAMS`).
+    """
     s_out = np.empty((1, k + 1))
     v_out = np.empty((1, k + 1))
     skipped = np.zeros(1, dtype=np.bool_)
+    a_max, b_max, b_plan, a_lat, dt, ds, s_stop, stop_reach, phi, cx, cy = (
+        params[0], params[1], params[2], params[3], params[4], params[5], params[6],
+        params[7], params[8], params[9], params[10],
+    )  # fmt: skip
     _plan(
-        seg_start, kappa0, dk, length, s0, v0, v_c, tau, a_max, b_max, b_plan, a_lat, dt, k,
-        ds, s_stop, stop_reach, s_out, v_out, skipped,
+        seg[0], seg[4], seg[5], seg[6], buf[0, n0 - 1 : n0], buf[1, n0 - 1 : n0],
+        np.array([v_c]), np.array([tau]), a_max, b_max, b_plan, a_lat, dt, k, ds, s_stop,
+        stop_reach, s_out, v_out, skipped,
     )  # fmt: skip
     hi = n0 + k
     _sample(
-        seg_start, x0, y0, theta0, kappa0, dk, s_end, s_out[:, 1:], gl_u, gl_w2, phi, cx, cy,
-        buf[5:6, n0:hi], buf[6:7, n0:hi], buf[7:8, n0:hi], buf[8:9, n0:hi],
+        seg[0], seg[1], seg[2], seg[3], seg[4], seg[5], s_end, s_out[:, 1:], gl_u, gl_w2,
+        phi, cx, cy, buf[5:6, n0:hi], buf[6:7, n0:hi], buf[7:8, n0:hi], buf[8:9, n0:hi],
         buf[2:3, n0:hi], buf[3:4, n0:hi], buf[4:5, n0:hi],
     )  # fmt: skip
     for i in range(k):
         buf[0, n0 + i] = s_out[0, i + 1]
         buf[1, n0 + i] = v_out[0, i + 1]
     return skipped[0]
+
+
+ADVANCE_PARAMS = ("a_max", "b_max", "b_plan", "a_lat", "dt", "ds", "s_stop", "stop_reach",
+                  "phi", "cx", "cy")  # fmt: skip
+"""The entries of :func:`advance`'s ``params`` array, in order."""
 
 
 def _gtc_pose(xa, ya, ca, sa, hla, hwa, xb, yb, cb, sb, hlb, hwb):
@@ -133,13 +145,29 @@ def _observation(
         out[j] = min(max(np.float32(raw[j]), low[j]), high[j])
 
 
+def _observation_pair(buf_a, ia, za, ca, la, buf_b, ib, zb, cb, lb, R, P, v_max, t_frac, low,
+                      high, out):  # fmt: skip
+    """Both observations, ``out[0]`` of vehicle a and ``out[1]`` of b, from the points
+    ``ia`` / ``ib`` of their track buffers, signed zone distances ``za`` / ``zb``,
+    committed flags ``ca`` / ``cb`` and lengths ``la`` / ``lb``."""
+    for own in range(2):
+        bo, io, zo, co, lo_ = (buf_a, ia, za, ca, la) if own == 0 else (buf_b, ib, zb, cb, lb)
+        bt, it, zt = (buf_b, ib, zb) if own == 0 else (buf_a, ia, za)
+        _observation(
+            bo[5, io], bo[6, io], bo[7, io], bo[2, io], bo[3, io], bo[4, io], bo[1, io],
+            bo[0, io], lo_, zo, co, bt[2, it], bt[3, it], bt[4, it], bt[1, it], zt, R, P,
+            v_max, t_frac, low, high, out[own],
+        )  # fmt: skip
+
+
 if numba is not None:
     _gtc_pose = numba.njit(cache=True, inline="always")(_gtc_pose)
     advance = numba.njit(cache=True, nogil=True)(_advance)
     gtc_pose = _gtc_pose
     first_contact = numba.njit(cache=True, nogil=True)(_first_contact)
     zone_scan = numba.njit(cache=True, nogil=True)(_zone_scan)
-    observation = numba.njit(cache=True, nogil=True)(_observation)
+    _observation = observation = numba.njit(cache=True, nogil=True)(_observation)
+    observation_pair = numba.njit(cache=True, nogil=True)(_observation_pair)
 else:  # pragma: no cover
     advance, gtc_pose, first_contact = _advance, _gtc_pose, _first_contact
-    zone_scan, observation = _zone_scan, _observation
+    zone_scan, observation, observation_pair = _zone_scan, _observation, _observation_pair

@@ -24,7 +24,13 @@ from gtp_env.envs import kernels
 from gtp_env.envs.actions import ACTION_TYPES, continuous_strategy, discrete_index
 from gtp_env.envs.episode import Track, payoff_terms
 from gtp_env.envs.lattice import build_lattice
-from gtp_env.envs.observation import VehicleView, build_observation, observation_space
+from gtp_env.envs.observation import (
+    OBS_DIM,
+    OBS_HIGH,
+    OBS_LOW,
+    POSITION_SCALE,
+    observation_space,
+)
 from gtp_env.envs.viewer import PATH_AHEAD, PATH_STEP, Window, render_frame
 from gtp_env.frames import to_world
 from gtp_env.paths import PathBatch, build_path, build_paths
@@ -241,6 +247,7 @@ class UnprotectedLeftTurnParallelEnv(ParallelEnv):
         self.agents: list[str] = []
         self.action_types = self._action_types(action_type)
         self._bounds = {a: agent_bounds(self.cfg, a) for a in AGENTS}
+        self._bound_lists = {a: (lo.tolist(), hi.tolist()) for a, (lo, hi) in self._bounds.items()}
         self._lattices = {a: build_lattice(self.cfg, a, lattice) for a in AGENTS}
         for lat in self._lattices.values():
             lat.setflags(write=False)
@@ -443,7 +450,7 @@ class UnprotectedLeftTurnParallelEnv(ParallelEnv):
             k = discrete_index(action, agent, len(self._lattices[agent]))
             strategy = self._lattices[agent][k].copy()
         else:
-            low, high = self._bounds[agent]
+            low, high = self._bound_lists[agent]
             strategy, clipped = continuous_strategy(action, agent, low, high)
             if clipped and not self._warned[agent]:
                 self._warned[agent] = True
@@ -572,27 +579,22 @@ class UnprotectedLeftTurnParallelEnv(ParallelEnv):
             o.last("x"), o.last("y"), math.cos(to), math.sin(to), 0.5 * vo.length, 0.5 * vo.width,
         ))  # fmt: skip
 
-    def _view(self, agent: str) -> VehicleView:
+    def _signed_zone_distance(self, agent: str) -> float:
+        """Distance to the conflict zone as observed (gtp_env.envs.observation) [m]."""
         tr = self._tracks[agent]
-        dist = tr.zone_distance
-        if tr.inside:
-            dist = 0.0
-        elif tr.cleared:
-            dist = -dist
-        s, v, x, y, theta, xc, yc, thetac, _ = tr.point()
-        return VehicleView(
-            xc=xc, yc=yc, thetac=thetac, x=x, y=y, theta=theta, v=v, s=s,
-            length=tr.vehicle.length, committed=self._scene.vehicle(agent).waypoints is not None,
-            zone_distance=dist,
-        )  # fmt: skip
+        return 0.0 if tr.inside else -tr.zone_distance if tr.cleared else tr.zone_distance
 
     def _observations(self) -> dict[str, np.ndarray]:
-        views = {a: self._view(a) for a in AGENTS}
-        t = self._scene.time
-        return {
-            "ego": build_observation(views["ego"], views["opponent"], self.cfg, t),
-            "opponent": build_observation(views["opponent"], views["ego"], self.cfg, t),
-        }
+        e, o = self._tracks["ego"], self._tracks["opponent"]
+        scene, cfg = self._scene, self.cfg
+        out = np.empty((2, OBS_DIM), dtype=np.float32)
+        kernels.observation_pair(
+            e._buf, e.n - 1, self._signed_zone_distance("ego"), scene.ego.waypoints is not None,
+            e.vehicle.length, o._buf, o.n - 1, self._signed_zone_distance("opponent"),
+            scene.opponent.waypoints is not None, o.vehicle.length, cfg.road.R, POSITION_SCALE,
+            cfg.safety.v_max, scene.time / cfg.time.horizon, OBS_LOW, OBS_HIGH, out,
+        )  # fmt: skip
+        return {"ego": out[0], "opponent": out[1]}
 
     def _info(self, agent: str, warnings: list[str]) -> dict[str, Any]:
         info: dict[str, Any] = {
