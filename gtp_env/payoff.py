@@ -128,7 +128,8 @@ class Payoffs:
 
 def efficiency(traj: Trajectory, v_max: float) -> np.ndarray:
     """I_eff of eq. 6, ``|V_max - mean_t v(t)| / V_max``, shape (N,)."""
-    return np.abs(v_max - traj.v.mean(axis=1)) / v_max
+    # np.add.reduce / T is what v.mean(axis=1) computes, minus its Python overhead
+    return np.abs(v_max - np.add.reduce(traj.v, axis=1) / traj.v.shape[1]) / v_max
 
 
 def _own(traj: Trajectory, cfg: ScenarioConfig) -> dict[str, np.ndarray]:
@@ -145,17 +146,28 @@ def _own(traj: Trajectory, cfg: ScenarioConfig) -> dict[str, np.ndarray]:
             traj.xc, traj.yc, traj.thetac, D, float(d), veh.length, veh.width,
             road.lane_width, road.R, traj.route,
         )  # fmt: skip
+        # the per-trajectory vectors of the assembly, stacked for one spread (N,) -> (N, M)
+        rows = np.empty((5, len(traj)))
+        rows[0] = lane
+        np.maximum(rows[0], 0.0, out=rows[0])
+        rows[1] = off
+        rows[1] /= cfg.payoff.off_road_scale
+        rows[2] = traj.max_abs_kappa / veh.kappa_max - 1.0
+        np.maximum(rows[2], 0.0, out=rows[2])
+        rows[3] = ~traj.feasible
+        rows[4] = efficiency(traj, safety.v_max)
         hit = {
-            "lane_boundary": np.maximum(lane, 0.0),
-            "off_road": off / cfg.payoff.off_road_scale,
-            "curvature_excess": np.maximum(traj.max_abs_kappa / veh.kappa_max - 1.0, 0.0),
+            "rows": rows,
+            "lane_boundary": rows[0],
+            "off_road": rows[1],
+            "curvature_excess": rows[2],
             "infeasible": ~traj.feasible,
             "in_zone": in_zone,
             "D": D,
             "d": d,
             "cos": np.cos(traj.theta),
             "sin": np.sin(traj.theta),
-            "i_eff": efficiency(traj, safety.v_max),
+            "i_eff": rows[4],
         }
         traj.cache[key] = hit
     return hit
@@ -311,28 +323,24 @@ def _pair_terms_numpy(
 
 def _player_payoff(
     own: dict[str, np.ndarray],
-    i_eff: np.ndarray,
     i_safe: np.ndarray,
     zone: np.ndarray,
     cfg: ScenarioConfig,
     axis: int,
 ) -> PlayerPayoff:
     """Assemble one player's (N, M) terms; ``axis`` 0 for the ego's rows, 1 for the opponent's."""
-    shape = i_safe.shape
-
-    def spread(v: np.ndarray) -> np.ndarray:
-        """(N,) or (M,) -> (N, M) along the player's axis."""
-        if axis == 0:
-            return np.repeat(v[:, None], shape[1], axis=1)
-        return np.repeat(v[None, :], shape[0], axis=0)
-
+    n, m = i_safe.shape
+    rows = own["rows"]  # lane_boundary, off_road, curvature_excess, infeasible, I_eff
+    if axis == 0:
+        spread = np.repeat(rows[:, :, None], m, axis=2)  # (5, N, M)
+    else:
+        spread = np.repeat(rows[:, None, :], n, axis=1)
+    lane, off, curv, eff = spread[0], spread[1], spread[2], spread[4]
+    infeasible = spread[3] > 0.5
     pay = cfg.payoff
-    lane, off = spread(own["lane_boundary"]), spread(own["off_road"])
-    curv, infeasible = spread(own["curvature_excess"]), spread(own["infeasible"])
     C = np.maximum(np.maximum(zone, lane), np.maximum(off, curv))
-    C = np.where(infeasible, np.maximum(C, pay.infeasible_violation), C)
+    C[infeasible] = np.maximum(C[infeasible], pay.infeasible_violation)
     penalty = pay.penalty_lambda * np.maximum(C, 0.0)  # eq. 16
-    eff = spread(i_eff)
     f = pay.w_safe * i_safe + pay.w_eff * eff  # eq. 13
     return PlayerPayoff(
         Q=f + penalty, f=f, penalty=penalty, C=C, I_safe=i_safe, I_eff=eff,
@@ -375,8 +383,8 @@ def payoff_matrix(
     min_gtc, arg, zone_e, zone_o, collision = _pair_terms(ego, opp, cfg, kernel)
     i_safe = np.exp(-min_gtc / cfg.safety.g_crit)  # eq. 9, worst instant of the interaction
     own_e, own_o = _own(ego, cfg), _own(opp, cfg)
-    ego_pay = _player_payoff(own_e, own_e["i_eff"], i_safe, zone_e, cfg, axis=0)
-    opp_pay = _player_payoff(own_o, own_o["i_eff"], i_safe, zone_o, cfg, axis=1)
+    ego_pay = _player_payoff(own_e, i_safe, zone_e, cfg, axis=0)
+    opp_pay = _player_payoff(own_o, i_safe, zone_o, cfg, axis=1)
     return Payoffs(
         ego=ego_pay, opponent=opp_pay, min_gtc=min_gtc,
         t_min_gtc=np.where(min_gtc < NO_INTERACTION_GTC, ego.t[arg], np.nan),

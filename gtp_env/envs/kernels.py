@@ -111,15 +111,17 @@ def _zone_scan(buf, lo, hi, hl, hw, lw, R, entered, cleared):
         c, s = math.cos(th), math.sin(th)
         inside = False
         dist = math.inf
+        last = i == hi - 1
         for sl in (1.0, -1.0):
             for sw in (-1.0, 1.0):
                 px = x + sl * hl * c - sw * hw * s
                 py = y + sl * hl * s + sw * hw * c
                 if -lw <= px <= lw and R <= py <= R + 2.0 * lw:
                     inside = True
-                ddx = max(abs(px) - lw, 0.0)
-                ddy = max(max(R - py, py - (R + 2.0 * lw)), 0.0)
-                dist = min(dist, math.hypot(ddx, ddy))
+                if last:  # the distance is reported for the last point only
+                    ddx = max(abs(px) - lw, 0.0)
+                    ddy = max(max(R - py, py - (R + 2.0 * lw)), 0.0)
+                    dist = min(dist, math.hypot(ddx, ddy))
         if inside:
             entered = True
         elif entered:
