@@ -49,6 +49,8 @@ def main() -> None:
     se = action_to_strategy(rng.uniform(-1, 1, (n, 6)), *agent_bounds(cfg, "ego"))
     so = action_to_strategy(rng.uniform(-1, 1, (n, 6)), *agent_bounds(cfg, "opponent"))
 
+    rollout_agent(scene, "ego", se[:2])  # load the compiled kernels (once per process)
+    rollout_agent(scene, "opponent", so[:2])
     t0 = time.perf_counter()
     ego = rollout_agent(scene, "ego", se)
     opp = rollout_agent(scene, "opponent", so)

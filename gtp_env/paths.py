@@ -319,10 +319,10 @@ class PathBatch:
 
     # -- evaluation ------------------------------------------------------------------
 
-    def _locate(self, s) -> tuple[np.ndarray, np.ndarray]:
-        """Flat segment index and local arc length ``sigma`` for each query."""
-        n, k = self.seg_start.shape
-        s = np.asarray(s, dtype=float)
+    def _queries(self, s) -> np.ndarray:
+        """Arc-length queries as a finite (N, T) float64 array (a (T,) row is shared)."""
+        n = self.seg_start.shape[0]
+        s = np.asarray(s, dtype=np.float64)
         if s.ndim == 0:
             s = s[None]
         if s.ndim == 1:
@@ -331,6 +331,12 @@ class PathBatch:
             raise ValueError(f"s must have shape (T,) or (N, T) with N = {n}, got {s.shape}")
         if not np.isfinite(s).all():
             raise ValueError("s must be finite")
+        return s
+
+    def _locate(self, s) -> tuple[np.ndarray, np.ndarray]:
+        """Flat segment index and local arc length ``sigma`` for each query."""
+        n, k = self.seg_start.shape
+        s = self._queries(s)
         # [choice] s outside the path is clamped onto it (L1 and L3 are long enough).
         s = np.clip(s, self.seg_start[:, :1], self.s_end[:, None])
         idx = np.zeros(s.shape, dtype=np.intp)
@@ -403,16 +409,7 @@ class PathBatch:
         Returns:
             ``xc, yc, thetac, kappa, x, y, theta``, each ``(N, T)`` [m, m, rad, 1/m, m, m, rad].
         """
-        n = self.seg_start.shape[0]
-        s = np.asarray(s, dtype=np.float64)
-        if s.ndim == 0:
-            s = s[None]
-        if s.ndim == 1:
-            s = np.broadcast_to(s, (n, s.shape[0]))
-        elif s.ndim != 2 or s.shape[0] != n:
-            raise ValueError(f"s must have shape (T,) or (N, T) with N = {n}, got {s.shape}")
-        if not np.isfinite(s).all():
-            raise ValueError("s must be finite")
+        s = self._queries(s)
         out = [np.empty(s.shape) for _ in range(7)]
         path_kernel.sample(
             self.seg_start, self.x0, self.y0, self.theta0, self.kappa0, self.dk, self.s_end,
