@@ -146,14 +146,24 @@ class Equilibrium:
 
 
 class _Game:
-    """Payoff evaluations of one scene, counted, with the players' boxes."""
+    """Payoff evaluations of one scene, counted and memoized, with the players' boxes.
+
+    The searches of a solve revisit strategies (the confirming round of the
+    alternating best responses repeats the previous search, pattern moves come back,
+    moves clipped at the box collapse onto the centre): about half the candidates of a
+    default-scene solve are a strategy already evaluated against the same trajectory
+    of the other player. Their payoffs are looked up, not recomputed; a row's payoff
+    does not depend on the batch it is computed in, so the answer is unchanged.
+    """
 
     def __init__(self, scene: Scene, deadline: float | None) -> None:
         self.scene = scene
         self.cfg = scene.config
         self.bounds = {a: agent_bounds(self.cfg, a) for a in AGENTS}
         self.evaluations = 0
+        """Strategies evaluated (memo hits included)."""
         self.deadline = deadline
+        self._memo: dict[tuple[str, bytes], dict[bytes, float]] = {}
 
     def out_of_time(self) -> bool:
         return self.deadline is not None and time.perf_counter() >= self.deadline
@@ -169,7 +179,21 @@ class _Game:
 
     def payoffs_against(self, agent: str, strategies: np.ndarray, other: Trajectory) -> np.ndarray:
         """Q of ``agent``'s strategies (N, 6) against the other's one trajectory, shape (N,)."""
-        return self.payoffs_of(agent, self.rollout(agent, strategies), other)
+        strategies = np.ascontiguousarray(np.atleast_2d(strategies), dtype=np.float64)
+        memo = self._memo.setdefault((agent, _trajectory_key(other)), {})
+        keys = [row.tobytes() for row in strategies]
+        q = np.array([memo.get(k, np.nan) for k in keys])
+        todo = np.flatnonzero(np.isnan(q))
+        if todo.size:
+            fresh, first = np.unique(strategies[todo], axis=0, return_index=True)
+            q_new = self.payoffs_of(agent, self.rollout(agent, fresh), other)
+            for i, qi in zip(todo[first], q_new, strict=True):
+                memo[keys[i]] = float(qi)
+            q[todo] = [memo[keys[i]] for i in todo]
+            self.evaluations += len(strategies) - len(fresh)
+        else:
+            self.evaluations += len(strategies)
+        return q
 
     def payoffs_of(self, agent: str, own: Trajectory, other: Trajectory) -> np.ndarray:
         """Q of ``agent``'s rolled-out trajectories (N) against the other's one, shape (N,)."""
@@ -177,6 +201,17 @@ class _Game:
         if agent == "ego":
             return payoff_matrix(own, other, self.cfg).ego.Q[:, 0]
         return payoff_matrix(other, own, self.cfg).opponent.Q[0, :]
+
+
+def _trajectory_key(traj: Trajectory) -> bytes:
+    """What the other player's one-row trajectory contributes to a payoff: its poses and
+    speeds, as bytes (cached on the trajectory)."""
+    key = traj.cache.get("memo_key")
+    if key is None:
+        key = traj.cache["memo_key"] = b"".join(
+            np.ascontiguousarray(a).tobytes() for a in (traj.x, traj.y, traj.theta, traj.v)
+        )
+    return key
 
 
 def _compass_moves() -> np.ndarray:
