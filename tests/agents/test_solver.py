@@ -176,3 +176,28 @@ def test_bad_solver_settings_raise():
         solve(initial_scene(load_scenario("default"), 0), mode="exact")
     with pytest.raises(ValueError, match="budget_ms must be positive"):
         solve(initial_scene(load_scenario("default"), 0), budget_ms=-5)
+
+
+def test_memoized_payoffs_equal_fresh_evaluations():
+    """The solver's payoff memo returns what a fresh evaluation returns, for repeated
+    strategies, duplicates inside one batch, and another trajectory of the other player."""
+    from agents.gtp_solver import _Game
+    from gtp_env.strategy import action_to_strategy, agent_bounds
+
+    cfg = load_scenario("default")
+    scene = initial_scene(cfg, 3)
+    rng = np.random.default_rng(0)
+    low, high = agent_bounds(cfg, "ego")
+    batch = action_to_strategy(rng.uniform(-1, 1, (12, 6)), low, high)
+    batch = np.concatenate([batch, batch[:4]])  # duplicates inside the batch
+    game = _Game(scene, None)
+    waiting = scene.nominal("opponent")
+    waiting[5] = 2.0
+    opponents = [scene.nominal("opponent"), waiting]
+    for so in opponents + opponents:  # the second pass is served from the memo
+        q = game.payoffs_against("ego", batch, game.rollout("opponent", so))
+        fresh = evaluate(scene, batch, so[None])[0].ego.Q[:, 0]
+        np.testing.assert_array_equal(q, fresh)
+    assert game.evaluations == 4 * len(batch)
+    # one memo per trajectory of the other player, one entry per distinct strategy
+    assert sorted(len(m) for m in game._memo.values()) == [12, 12]
