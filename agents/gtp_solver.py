@@ -185,12 +185,15 @@ class _Game:
         q = np.array([memo.get(k, np.nan) for k in keys])
         todo = np.flatnonzero(np.isnan(q))
         if todo.size:
-            fresh, first = np.unique(strategies[todo], axis=0, return_index=True)
-            q_new = self.payoffs_of(agent, self.rollout(agent, fresh), other)
-            for i, qi in zip(todo[first], q_new, strict=True):
-                memo[keys[i]] = float(qi)
+            first: dict[bytes, int] = {}  # distinct strategies, by first occurrence
+            for i in todo.tolist():
+                first.setdefault(keys[i], i)
+            rows = list(first.values())
+            q_new = self.payoffs_of(agent, self.rollout(agent, strategies[rows]), other)
+            for i, qi in zip(rows, q_new.tolist(), strict=True):
+                memo[keys[i]] = qi
             q[todo] = [memo[keys[i]] for i in todo]
-            self.evaluations += len(strategies) - len(fresh)
+            self.evaluations += len(strategies) - len(rows)
         else:
             self.evaluations += len(strategies)
         return q
