@@ -35,6 +35,7 @@ the budget ends. Strategies are 6-vectors (x2, y2, x3, y3, v_c, tau), see
 
 from __future__ import annotations
 
+import itertools
 import time
 from dataclasses import dataclass, field
 from typing import Any
@@ -218,14 +219,21 @@ def _trajectory_key(traj: Trajectory) -> bytes:
 
 
 def _compass_moves() -> np.ndarray:
+    """Unit moves of the pattern search (times the step and ``STEP_SCALE``), (48, 6).
+
+    Every coordinate +-1, the speed fields v_c and tau also +-2; the waypoint diagonals (y2, y3), (x2, x3), (x2, y2), (x3, y3);
+    and the three-waypoint diagonals (x2, y2, x3) and (x2, y2, y3): the curvature limit
+    leaves the best waypoints of a free left turn in valleys that run across three
+    coordinates at once (with them, 23 of the first 25 default scenes certify
+    J <= 1e-3 against 20 with +-2 waypoint moves in their place).
+    """
     eye = np.eye(6)
-    moves = [eye, -eye, 2 * eye, -2 * eye]
-    for i, j in ((1, 3), (0, 2), (0, 1), (2, 3)):  # (y2, y3), (x2, x3), (x2, y2), (x3, y3)
-        for si in (1.0, -1.0):
-            for sj in (1.0, -1.0):
-                d = np.zeros(6)
-                d[i], d[j] = si, sj
-                moves.append(d[None, :])
+    moves = [eye, -eye, 2 * eye[4:], -2 * eye[4:]]  # and +-2 in v_c and tau
+    for dims in ((1, 3), (0, 2), (0, 1), (2, 3), (0, 1, 2), (0, 1, 3)):
+        for signs in itertools.product((1.0, -1.0), repeat=len(dims)):
+            d = np.zeros(6)
+            d[list(dims)] = signs
+            moves.append(d[None, :])
     return np.concatenate(moves)
 
 
@@ -249,8 +257,8 @@ def local_best_response(
     """Batched pattern search for ``agent``'s best response (eqs. 3.a/3.b).
 
     Hooke-Jeeves in the strategy's own units (metres, m/s, s): each iteration tries
-    every coordinate move (+-1 and +-2 steps), the metric waypoint diagonals (the
-    curvature limit leaves narrow diagonal valleys in (y2, y3) and (x2, x3)) and
+    every coordinate move, the waypoint diagonals of two and three coordinates (the
+    curvature limit leaves narrow diagonal valleys, see :func:`_compass_moves`) and
     pattern moves along the last improvement; the step halves on failure.
 
     Args:
@@ -275,6 +283,15 @@ def local_best_response(
     hop = x0.copy()
     hop[5] = 0.0 if x0[5] > 0.0 else min(high[5], 0.3)
     cand = [x0, hop]
+    if n_starts == 1:
+        # one search only (warm starts): both sides of the wait at a few cruise speeds,
+        # since leaving a stop may pay only together with a slower cruise, two moves a
+        # local search does not make at once
+        for base in (x0, hop):
+            for v in np.linspace(low[4], high[4], 5):
+                c = base.copy()
+                c[4] = v
+                cand.append(c)
     if game.scene.vehicle(agent).waypoints is None:  # waypoints still free: try the fast ones
         for wp in good_waypoints(game.scene, agent):
             for base in (x0, hop):
