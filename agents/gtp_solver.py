@@ -479,13 +479,18 @@ def _refine(
 def _solve_fast(game: _Game, cfg: SolverConfig, warm: Equilibrium | None) -> dict[str, Any]:
     """Pool game, then refinement of the ranked candidates until one converges.
 
-    Warm-started, it first refines the previous equilibrium alone, locally (no pool,
-    one search start, ``warm_step``); only if that does not converge does it solve cold.
+    Warm-started, it first refines the previous equilibrium alone (one search start,
+    ``warm_step``, the pools tried first so that a better basin is still seen); only if
+    that does not converge does it solve cold.
     """
     info: dict[str, Any] = {}
+    pools = {}
+    for agent in AGENTS:
+        strategies = _pool(game, agent, cfg)
+        pools[agent] = (strategies, game.rollout(agent, strategies))
     if warm is not None:
         se, so, gaps, rounds = _refine(
-            game, cfg, warm.ego, warm.opponent, cfg.warm_step, None, iters=cfg.warm_iters,
+            game, cfg, warm.ego, warm.opponent, cfg.warm_step, pools, iters=cfg.warm_iters,
             n_starts=1,
         )  # fmt: skip
         J = float(sum(gaps.values()))
@@ -493,10 +498,6 @@ def _solve_fast(game: _Game, cfg: SolverConfig, warm: Equilibrium | None) -> dic
             return {"ego": se, "opponent": so, "gaps": gaps, "J": J, "iterations": rounds,
                     "info": {"warm": True}}  # fmt: skip
         info["warm_fallback"] = True
-    pools = {}
-    for agent in AGENTS:
-        strategies = _pool(game, agent, cfg)
-        pools[agent] = (strategies, game.rollout(agent, strategies))
     starts = _pool_equilibria(game, cfg, pools)
     info["pool_J"] = [round(j, 6) for _, _, j in starts[:3]]
     best = None
