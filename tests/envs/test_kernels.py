@@ -70,3 +70,36 @@ def test_zone_scan_equals_corners_in_box(seed):
         assert cleared == bool((~occupied[first:hi]).any())
         assert inside == bool(occupied[hi - 1])
         assert dist == pytest.approx(zone_distance(corners[hi - 1], LW, R), abs=1e-12)
+
+
+def test_env_observations_equal_build_observation():
+    """The environment's one-call observations (kernels.observation_pair) equal
+    gtp_env.envs.observation.build_observation of each agent's view, along episodes."""
+    import gtp_env
+    from gtp_env.envs.observation import VehicleView, build_observation
+
+    env = gtp_env.parallel_env()
+    rng = np.random.default_rng(4)
+    for episode in range(4):
+        obs, _ = env.reset(seed=episode)
+        while True:
+            views = {}
+            for a in ("ego", "opponent"):
+                tr = env._tracks[a]
+                s, v, x, y, th, xc, yc, thc, _ = tr.point()
+                views[a] = VehicleView(
+                    xc=xc, yc=yc, thetac=thc, x=x, y=y, theta=th, v=v, s=s,
+                    length=tr.vehicle.length,
+                    committed=env.state().vehicle(a).waypoints is not None,
+                    zone_distance=env._signed_zone_distance(a),
+                )  # fmt: skip
+            t = env.state().time
+            np.testing.assert_array_equal(
+                obs["ego"], build_observation(views["ego"], views["opponent"], env.cfg, t)
+            )
+            np.testing.assert_array_equal(
+                obs["opponent"], build_observation(views["opponent"], views["ego"], env.cfg, t)
+            )
+            if not env.agents:
+                break
+            obs, *_ = env.step({a: rng.uniform(-1, 1, 6) for a in env.agents})
