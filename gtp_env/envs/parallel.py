@@ -458,7 +458,7 @@ class UnprotectedLeftTurnParallelEnv(ParallelEnv):
                     f"action of {agent!r} {np.asarray(action).tolist()} clipped to [-1, 1] "
                     "(reported once per episode)"
                 )
-        wp = self._scene.vehicle(agent).waypoints
+        wp = getattr(self._scene, agent).waypoints
         if wp is not None:
             strategy[:4] = wp
         return strategy, warnings

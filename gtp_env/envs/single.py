@@ -36,20 +36,18 @@ class ScenarioNominalPolicy:
     def act(self, observation: np.ndarray, info: dict[str, Any]) -> np.ndarray:
         agent, scene = info["agent"], info["state"]
         st = scene.vehicle(agent)
-        if st.waypoints is not None:  # committed: the general map
-            low, high = agent_bounds(scene.config, agent)
-            action = strategy_to_action(scene.nominal(agent), low, high)
-            return np.clip(action, -1.0, 1.0).astype(np.float32)
-        if scene.config is not self._config:
+        if scene.config is not self._config or len(self._cache) > 64:
             self._config, self._cache = scene.config, {}
-        hit = self._cache.get(agent)
+        key = (agent, st.waypoints)
+        hit = self._cache.get(key)
         if hit is None:
-            # the action of the nominal strategy; only its speed entry depends on the scene
+            # the action of the nominal strategy (committed waypoints, if any); only its
+            # speed entry depends on the scene
             low, high = agent_bounds(scene.config, agent)
             base = np.clip(strategy_to_action(scene.nominal(agent), low, high), -1.0, 1.0)
             box = scene.config.box(agent)
-            hit = self._cache[agent] = (base.astype(np.float32), box.v_c.low, box.v_c.high,
-                                        float(low[4]), float(high[4]))  # fmt: skip
+            hit = self._cache[key] = (base.astype(np.float32), box.v_c.low, box.v_c.high,
+                                      float(low[4]), float(high[4]))  # fmt: skip
         base, v_lo, v_hi, low4, high4 = hit
         action = base.copy()
         v = min(max(st.v, v_lo), v_hi)  # gtp_env.strategy.nominal_strategy
