@@ -252,6 +252,3 @@ if numba is not None:
 else:  # pragma: no cover
     assemble = _assemble
     sample = _sample
-
-plain_assemble = _assemble
-"""The uncompiled :func:`assemble` (same code, plain Python), for tests."""

@@ -41,7 +41,6 @@ exact SAT and ellipse kernels then run only on the instants that can matter.
 
 from __future__ import annotations
 
-import math
 import os
 from dataclasses import dataclass, fields
 
@@ -350,15 +349,9 @@ def _player_payoff(
 
 
 def _same_grid(a: np.ndarray, b: np.ndarray) -> bool:
-    """Whether two uniform time grids (``arange(T) * dt``) are the same: T, dt and the end."""
-    if a is b:
-        return True
-    if a.shape != b.shape:
-        return False
-    return a.shape[0] < 2 or (
-        math.isclose(a[1], b[1], rel_tol=1e-9, abs_tol=1e-12)
-        and math.isclose(a[-1], b[-1], rel_tol=1e-9, abs_tol=1e-12)
-    )
+    """Whether two time grids are the same (rollouts share one array per grid:
+    :func:`gtp_env.rollout.time_grid`, so the comparison is usually free)."""
+    return a is b or (a.shape == b.shape and bool(np.allclose(a, b)))
 
 
 def payoff_matrix(

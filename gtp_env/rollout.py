@@ -8,6 +8,7 @@ the reached arc lengths, in the vehicle's canonical frame and in the world.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field
 
@@ -74,6 +75,15 @@ _BATCH_FIELDS = ("s", "v", "a", "x", "y", "theta", "xc", "yc", "thetac", "kappa"
                  "max_abs_kappa", "stop_skipped")  # fmt: skip
 
 
+@functools.lru_cache(maxsize=512)
+def time_grid(n_points: int, dt: float) -> np.ndarray:
+    """The time grid ``t_i = i dt`` of ``n_points`` instants [s], one shared read-only array
+    per ``(n_points, dt)``: trajectories on the same grid hold the same object."""
+    t = np.arange(n_points) * dt
+    t.setflags(write=False)
+    return t
+
+
 STOP_MARGIN = 0.5
 """Gap kept between the front bumper of a stopped vehicle and the stop line [m]."""
 
@@ -136,7 +146,7 @@ def rollout(
         xc, yc, thc, kappa = paths.sample(s_out, compiled=False)
         x, y, th = to_world(xc, yc, thc, approach, lane_width, R)
     return Trajectory(
-        t=np.arange(T) * dt, s=s_out, v=v_out, a=a_out, x=x, y=y, theta=th, xc=xc, yc=yc,
+        t=time_grid(T, dt), s=s_out, v=v_out, a=a_out, x=x, y=y, theta=th, xc=xc, yc=yc,
         thetac=thc, kappa=kappa, feasible=np.asarray(paths.feasible, dtype=bool).copy(),
         max_abs_kappa=np.asarray(paths.max_abs_kappa, dtype=np.float64).copy(),
         stop_skipped=stop_skipped, route=route, approach=approach, vehicle=vehicle,

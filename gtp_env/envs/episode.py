@@ -29,7 +29,7 @@ from gtp_env.geometry import box_corners
 from gtp_env.path_kernel import GL_U, GL_W2
 from gtp_env.paths import PathBatch
 from gtp_env.payoff import Payoffs
-from gtp_env.rollout import BRAKE_MARGIN, DS, STOP_REACH, Trajectory, stop_position
+from gtp_env.rollout import BRAKE_MARGIN, DS, STOP_REACH, Trajectory, stop_position, time_grid
 from gtp_env.scene import Scene, rollout_agent
 from gtp_env.speed_plan import lookahead
 
@@ -136,13 +136,13 @@ class Track:
         self.n = hi
         self.stop_skipped |= stop_skipped
         if paths is not None:
-            self.feasible = bool(paths.feasible[0])
-            self.max_abs_kappa = float(paths.max_abs_kappa[0])
+            self._commit_path(paths)
         self._update_zone(lo, hi)
 
-    def _commit_path(self, traj: Trajectory) -> None:
-        self.feasible = bool(traj.feasible[0])
-        self.max_abs_kappa = float(traj.max_abs_kappa[0])
+    def _commit_path(self, driven: Trajectory | PathBatch) -> None:
+        """Take the path-level terms of the one-row path (or its rollout) now driven."""
+        self.feasible = bool(driven.feasible[0])
+        self.max_abs_kappa = float(driven.max_abs_kappa[0])
 
     def _update_zone(self, lo: int, hi: int) -> None:
         """Conflict-zone status over points ``lo .. hi - 1`` (DESIGN.md section 2)."""
@@ -194,7 +194,7 @@ class Track:
         else:
             feasible, kappa = path.feasible.copy(), path.max_abs_kappa.copy()
         return Trajectory(
-            t=np.arange(n) * dt, a=a, feasible=feasible, max_abs_kappa=kappa,
+            t=time_grid(n, dt), a=a, feasible=feasible, max_abs_kappa=kappa,
             stop_skipped=np.array([self.stop_skipped]), route=self.player.route,
             approach=self.player.approach, vehicle=self.vehicle, **cols,
         )  # fmt: skip
