@@ -17,7 +17,6 @@ drove the straight approach only: ``feasible = True``, ``max_abs_kappa = 0``.
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
 import numpy as np
@@ -25,10 +24,11 @@ import numpy as np
 from gtp_env.config import ScenarioConfig
 from gtp_env.envs import kernels
 from gtp_env.frames import APPROACH_ANGLE, intersection_centre, to_world
-from gtp_env.geometry import box_corners
+from gtp_env.geometry import box_corners, rear_semi_axis
+from gtp_env.own_terms_kernel import ROUTE_CODE
 from gtp_env.path_kernel import GL_U, GL_W2
 from gtp_env.paths import PathBatch
-from gtp_env.payoff import Payoffs
+from gtp_env.payoff import NO_INTERACTION_GTC
 from gtp_env.rollout import BRAKE_MARGIN, DS, STOP_REACH, Trajectory, stop_position, time_grid
 from gtp_env.scene import Scene, rollout_agent
 from gtp_env.speed_plan import lookahead
@@ -200,13 +200,104 @@ class Track:
         )  # fmt: skip
 
 
-def payoff_terms(payoffs: Payoffs, agent: str) -> dict[str, Any]:
-    """``payoffs.terms(agent, 0, 0)`` with NaN (``t_min_gtc`` without interaction) as None.
+class PayoffTerms(dict):
+    """A read-only dict of one agent's payoff terms (``info["payoff_terms"]``).
 
-    Infos must compare equal to themselves (PettingZoo's and Gymnasium's
-    determinism checks compare them with ``==``), which NaN never does.
+    **[choice]** ``copy`` and ``deepcopy`` return the object itself, as for
+    :class:`gtp_env.scene.Scene`: it cannot change, and stable-baselines3's
+    ``DummyVecEnv`` deep-copies every info at every step (a fifth of a one-shot
+    step's time). ``dict(terms)`` makes a mutable copy.
     """
-    return {
-        k: None if isinstance(v, float) and math.isnan(v) else v
-        for k, v in payoffs.terms(agent, 0, 0).items()
-    }
+
+    def _read_only(self, *args: Any, **kwargs: Any) -> None:
+        raise TypeError("payoff terms are read-only; dict(terms) makes a mutable copy")
+
+    __setitem__ = __delitem__ = __ior__ = _read_only
+    update = pop = popitem = setdefault = clear = _read_only
+
+    def __copy__(self) -> PayoffTerms:
+        return self
+
+    def __deepcopy__(self, memo: dict) -> PayoffTerms:
+        return self
+
+    def __reduce__(self) -> tuple:
+        return (PayoffTerms, (dict(self),))
+
+
+class PairPayoff:
+    """Every payoff term of the pair of tracks executed so far (eqs. 6-16).
+
+    The same numbers as :func:`gtp_env.payoff.payoff_matrix` of the two tracks'
+    :meth:`Track.trajectory` (a test holds them equal), from the track buffers
+    in one compiled call (:func:`gtp_env.envs.kernels.pair_payoff`): the
+    environment pays it at every one-shot step, and at every receding step
+    with ``step_payoff``.
+
+    Args:
+        cfg: the scenario.
+    """
+
+    def __init__(self, cfg: ScenarioConfig) -> None:
+        safety, road, pay = cfg.safety, cfg.road, cfg.payoff
+        rows = []
+        for agent in ("ego", "opponent"):
+            player = cfg.player(agent)
+            v = player.vehicle
+            values = {
+                "length": v.length, "width": v.width, "kappa_max": v.kappa_max,
+                "route": ROUTE_CODE[player.route], "ttc": safety.ttc, "d_safe": safety.d_safe,
+                "v_max": safety.v_max, "lane_width": road.lane_width, "R": road.R,
+                "off_road_scale": pay.off_road_scale,
+                "rear": rear_semi_axis(v.length, safety.d_safe),
+            }  # fmt: skip
+            rows.append([values[k] for k in kernels.PLAYER_PARAMS])
+        self._player = np.array(rows, dtype=np.float64)
+        shared = {
+            "g_crit": safety.g_crit, "w_safe": pay.w_safe, "w_eff": pay.w_eff,
+            "penalty_lambda": pay.penalty_lambda, "infeasible_violation": pay.infeasible_violation,
+            "no_interaction": NO_INTERACTION_GTC,
+        }  # fmt: skip
+        self._shared = np.array([shared[k] for k in kernels.SHARED_PARAMS], dtype=np.float64)
+        self._dt = cfg.time.dt
+        self._path_terms = np.empty((2, 2))
+        self._out = np.empty((2, len(kernels.PAIR_PAYOFF_TERMS)))
+
+    def terms(
+        self, ego: Track, opponent: Track, paths: tuple[PathBatch, PathBatch] | None = None
+    ) -> dict[str, PayoffTerms]:
+        """Each agent's terms, as ``Payoffs.terms(agent)`` of the executed pair.
+
+        Args:
+            ego, opponent: the tracks (the shorter one's points count).
+            paths: the one-row paths of whole-horizon rollouts (one-shot mode): their
+                ``feasible`` and ``max_abs_kappa`` count, as in :meth:`Track.trajectory`.
+
+        Returns:
+            ``{agent: terms}`` with Python scalars; ``t_min_gtc`` is None (not NaN) when
+            the vehicles never interact: infos must compare equal to themselves
+            (PettingZoo's and Gymnasium's determinism checks compare them with ``==``).
+        """
+        pt = self._path_terms
+        for p, tr in enumerate((ego, opponent)):
+            path = None if paths is None else paths[p]
+            if path is None:
+                pt[p, 0], pt[p, 1] = float(tr.feasible), tr.max_abs_kappa
+            else:
+                pt[p, 0], pt[p, 1] = float(path.feasible[0]), float(path.max_abs_kappa[0])
+        out = self._out
+        kernels.pair_payoff(ego._buf, opponent._buf, min(ego.n, opponent.n), pt, self._player,
+                            self._shared, out)  # fmt: skip
+        result = {}
+        for agent, row in zip(("ego", "opponent"), out.tolist(), strict=True):
+            terms = dict(zip(_TERM_NAMES, row[:12], strict=True))
+            terms["infeasible"] = row[10] > 0.5
+            interacting = row[11] < NO_INTERACTION_GTC
+            terms["t_min_gtc"] = row[12] * self._dt if interacting else None
+            terms["collision"] = row[13] > 0.5
+            result[agent] = PayoffTerms(terms)
+        return result
+
+
+_TERM_NAMES = kernels.PAIR_PAYOFF_TERMS[:12]
+"""Payoff terms read as floats (infeasible, t_min_gtc, collision are set after)."""

@@ -14,7 +14,11 @@ from the environment, already checked); tests hold them equal:
   DESIGN.md section 2) over executed points, and the distance of the nearest
   corner to the box at the last one;
 - :func:`observation`: the 16 entries of :mod:`gtp_env.envs.observation`
-  (:func:`observation_pair`: both agents' at once, from the track buffers).
+  (:func:`observation_pair`: both agents' at once, from the track buffers);
+- :func:`pair_payoff`: every payoff term of the executed pair (eqs. 6-16), as
+  :func:`gtp_env.payoff.payoff_matrix` of the two one-row trajectories, from
+  the track buffers (its own-trajectory and pair passes are the compiled
+  kernels of :mod:`gtp_env.own_terms_kernel` and :mod:`gtp_env.pair_kernel`).
 
 Track buffer rows (:data:`ROWS`): ``s, v, x, y, theta, xc, yc, thetac, kappa``.
 """
@@ -25,7 +29,7 @@ import math
 
 import numpy as np
 
-from gtp_env import path_kernel, speed_plan
+from gtp_env import own_terms_kernel, pair_kernel, path_kernel, speed_plan
 
 try:
     import numba
@@ -37,6 +41,24 @@ ROWS = ("s", "v", "x", "y", "theta", "xc", "yc", "thetac", "kappa")
 
 _plan = speed_plan._compiled
 _sample = path_kernel.sample
+_own_terms = own_terms_kernel._compiled
+_pair_terms = pair_kernel._compiled
+
+PLAYER_PARAMS = (
+    "length", "width", "kappa_max", "route", "ttc", "d_safe", "v_max", "lane_width", "R",
+    "off_road_scale", "rear",
+)  # fmt: skip
+"""Per-player entries of :func:`pair_payoff`'s ``player`` rows (route: ``ROUTE_CODE``)."""
+SHARED_PARAMS = ("g_crit", "w_safe", "w_eff", "penalty_lambda", "infeasible_violation",
+                 "no_interaction")  # fmt: skip
+"""Entries of :func:`pair_payoff`'s ``shared`` array."""
+PAIR_PAYOFF_TERMS = (
+    "Q", "f", "penalty", "C", "I_safe", "I_eff", "safety_zone", "lane_boundary", "off_road",
+    "curvature_excess", "infeasible", "min_gtc", "arg_min_gtc", "collision",
+)  # fmt: skip
+"""Columns of :func:`pair_payoff`'s output rows: the player's terms (as
+:class:`gtp_env.payoff.PlayerPayoff`), then the shared min GTC [m], the grid index
+of its first instant and the collision flag (1.0 or 0.0)."""
 
 
 def _advance(seg, s_end, v_c, tau, k, params, gl_u, gl_w2, buf, n0):
@@ -162,7 +184,114 @@ def _observation_pair(buf_a, ia, za, ca, la, buf_b, ib, zb, cb, lb, R, P, v_max,
         )  # fmt: skip
 
 
+def _block_sum(a, lo, n):
+    """``a[lo : lo + n].sum()`` for ``n <= 128``, in numpy's order (8 running sums)."""
+    if n < 8:
+        res = 0.0
+        for i in range(lo, lo + n):
+            res += a[i]
+        return res
+    r = a[lo : lo + 8].copy()
+    i = 8
+    while i < n - (n % 8):
+        for j in range(8):
+            r[j] += a[lo + i + j]
+        i += 8
+    res = ((r[0] + r[1]) + (r[2] + r[3])) + ((r[4] + r[5]) + (r[6] + r[7]))
+    for j in range(i, n):
+        res += a[lo + j]
+    return res
+
+
+def _pairwise_sum(a, n):
+    """``a[:n].sum()`` in numpy's pairwise order (blocks of at most 128 elements, halves
+    above), so that it equals ``np.add.reduce`` to the last bit. Iterative: numba's
+    cache does not hold recursive functions."""
+    if n <= 128:
+        return _block_sum(a, 0, n)
+    # post-order walk of numpy's split tree; a node is (lo, n, its halves are summed)
+    nodes = np.empty((64, 3), dtype=np.int64)
+    sums = np.empty(64)
+    top, n_sums = 1, 0
+    nodes[0, 0], nodes[0, 1], nodes[0, 2] = 0, n, 0
+    while top > 0:
+        top -= 1
+        lo, m, merge = nodes[top, 0], nodes[top, 1], nodes[top, 2]
+        if merge:
+            n_sums -= 1
+            sums[n_sums - 1] += sums[n_sums]
+        elif m <= 128:
+            sums[n_sums] = _block_sum(a, lo, m)
+            n_sums += 1
+        else:
+            half = m // 2
+            half -= half % 8
+            nodes[top, 0], nodes[top, 1], nodes[top, 2] = lo, m, 1
+            nodes[top + 1, 0], nodes[top + 1, 1], nodes[top + 1, 2] = lo + half, m - half, 0
+            nodes[top + 2, 0], nodes[top + 2, 1], nodes[top + 2, 2] = lo, half, 0
+            top += 3
+    return sums[0]
+
+
+def _pair_payoff(buf_e, buf_o, n, path_terms, player, shared, out):
+    """Both players' payoff terms of the first ``n`` points of two track buffers.
+
+    ``path_terms`` (2, 2): each player's ``feasible`` (1.0 / 0.0) and
+    ``max_abs_kappa`` [1/m]; ``player`` (2, :data:`PLAYER_PARAMS`), ``shared``
+    (:data:`SHARED_PARAMS`); ``out`` (2, :data:`PAIR_PAYOFF_TERMS`), row 0 the ego's.
+    """
+    D = np.empty((2, 1, n))
+    cos = np.empty((2, 1, n))
+    sin = np.empty((2, 1, n))
+    in_zone = np.empty((2, 1, n), dtype=np.bool_)
+    lane, off = np.empty(1), np.empty(1)
+    own = np.empty((2, 4))  # lane_boundary, off_road, curvature_excess, I_eff
+    for p in range(2):
+        buf, pr = (buf_e, player[0]) if p == 0 else (buf_o, player[1])
+        for k in range(n):
+            D[p, 0, k] = pr[4] * buf[1, k] + 0.5 * pr[0]  # eq. 12
+            cos[p, 0, k] = math.cos(buf[4, k])
+            sin[p, 0, k] = math.sin(buf[4, k])
+        v_mean = _pairwise_sum(buf[1], n) / n
+        _own_terms(buf[5:6, :n], buf[6:7, :n], buf[7:8, :n], D[p], 0.5 * pr[1] + pr[5], pr[0],
+                   pr[1], pr[7], pr[8], int(pr[3]), lane, off, in_zone[p])  # fmt: skip
+        own[p, 0] = max(lane[0], 0.0)
+        own[p, 1] = off[0] / pr[9]
+        own[p, 2] = max(path_terms[p, 1] / pr[2] - 1.0, 0.0)
+        own[p, 3] = abs(pr[6] - v_mean) / pr[6]  # eq. 6
+    pe, po = player[0], player[1]
+    r_e, r_o = 0.5 * math.hypot(pe[0], pe[1]), 0.5 * math.hypot(po[0], po[1])
+    lb_r = min(0.5 * max(pe[0], pe[1]) + r_o, 0.5 * max(po[0], po[1]) + r_e)
+    min_gtc, arg = np.empty((1, 1)), np.empty((1, 1), dtype=np.int64)
+    zone_e, zone_o = np.empty((1, 1)), np.empty((1, 1))
+    collision = np.empty((1, 1), dtype=np.bool_)
+    _pair_terms(
+        buf_e[2:3, :n], buf_e[3:4, :n], cos[0], sin[0], D[0], in_zone[0],
+        buf_o[2:3, :n], buf_o[3:4, :n], cos[1], sin[1], D[1], in_zone[1],
+        pe[0], pe[1], po[0], po[1], 0.5 * pe[1] + pe[5], 0.5 * po[1] + po[5], pe[10], po[10],
+        r_e, r_o, lb_r, shared[5], min_gtc, arg, zone_e, zone_o, collision,
+    )  # fmt: skip
+    i_safe = math.exp(-min_gtc[0, 0] / shared[0])  # eq. 9
+    for p in range(2):
+        zone = zone_e[0, 0] if p == 0 else zone_o[0, 0]
+        C = max(max(zone, own[p, 0]), max(own[p, 1], own[p, 2]))
+        infeasible = path_terms[p, 0] < 0.5
+        if infeasible:
+            C = max(C, shared[4])
+        penalty = shared[3] * max(C, 0.0)  # eq. 16
+        f = shared[1] * i_safe + shared[2] * own[p, 3]  # eq. 13
+        row = out[p]
+        row[0], row[1], row[2], row[3] = f + penalty, f, penalty, C  # eq. 15
+        row[4], row[5], row[6] = i_safe, own[p, 3], zone
+        row[7], row[8], row[9] = own[p, 0], own[p, 1], own[p, 2]
+        row[10] = 1.0 if infeasible else 0.0
+        row[11], row[12] = min_gtc[0, 0], arg[0, 0]
+        row[13] = 1.0 if collision[0, 0] else 0.0
+
+
 if numba is not None:
+    _block_sum = numba.njit(cache=True, inline="always")(_block_sum)
+    _pairwise_sum = numba.njit(cache=True)(_pairwise_sum)
     _gtc_pose = numba.njit(cache=True, inline="always")(_gtc_pose)
     advance = numba.njit(cache=True, nogil=True)(_advance)
     gtc_pose = _gtc_pose
@@ -170,6 +299,8 @@ if numba is not None:
     zone_scan = numba.njit(cache=True, nogil=True)(_zone_scan)
     _observation = observation = numba.njit(cache=True, nogil=True)(_observation)
     observation_pair = numba.njit(cache=True, nogil=True)(_observation_pair)
+    pair_payoff = numba.njit(cache=True, nogil=True)(_pair_payoff)
 else:  # pragma: no cover
+    pair_payoff = _pair_payoff
     advance, gtc_pose, first_contact = _advance, _gtc_pose, _first_contact
     zone_scan, observation, observation_pair = _zone_scan, _observation, _observation_pair

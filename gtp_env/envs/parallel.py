@@ -22,7 +22,7 @@ from pettingzoo import ParallelEnv
 from gtp_env.config import AGENTS, load_scenario
 from gtp_env.envs import kernels
 from gtp_env.envs.actions import ACTION_TYPES, continuous_strategy, discrete_index
-from gtp_env.envs.episode import Track, payoff_terms
+from gtp_env.envs.episode import PairPayoff, PayoffTerms, Track
 from gtp_env.envs.lattice import build_lattice
 from gtp_env.envs.observation import (
     OBS_DIM,
@@ -34,7 +34,6 @@ from gtp_env.envs.observation import (
 from gtp_env.envs.viewer import PATH_AHEAD, PATH_STEP, Window, render_frame
 from gtp_env.frames import to_world
 from gtp_env.paths import PathBatch, build_path, build_paths
-from gtp_env.payoff import Payoffs, payoff_matrix
 from gtp_env.scene import Scene, VehicleState, initial_scene
 from gtp_env.strategy import STRATEGY_DIM, agent_bounds, nominal_strategy
 
@@ -270,6 +269,7 @@ class UnprotectedLeftTurnParallelEnv(ParallelEnv):
         self._paths: dict[tuple, Any] = {}
         self._gtc_buf = np.empty(self.decision_steps)
         self._tracks: dict[str, Track] | None = None
+        self._pair_payoff = PairPayoff(self.cfg)
         self._nominal_waypoints = {a: nominal_strategy(self.cfg, a, 0.0)[:4] for a in AGENTS}
 
     @staticmethod
@@ -361,10 +361,10 @@ class UnprotectedLeftTurnParallelEnv(ParallelEnv):
         self._strategies: dict[str, np.ndarray | None] = dict.fromkeys(AGENTS)
         self._warned = dict.fromkeys(AGENTS, False)
         self._q_prev = dict.fromkeys(AGENTS, 0.0)
-        self._payoffs: Payoffs | None = None
+        self._terms: dict[str, PayoffTerms] | None = None
         self._outcome: str | None = None
         if self.step_payoff and self.mode == "receding":
-            self._payoffs = self._executed_payoffs()
+            self._terms = self._pair_payoff.terms(self._tracks["ego"], self._tracks["opponent"])
         obs = self._observations()
         infos = {a: self._info(a, []) for a in AGENTS}
         if self.render_mode == "human":
@@ -467,18 +467,17 @@ class UnprotectedLeftTurnParallelEnv(ParallelEnv):
         """The static game: both strategies rolled out over the whole horizon and their
         payoffs, exactly :func:`gtp_env.scene.evaluate` of the two strategies."""
         k = self.n_steps
-        trajectories = {}
+        paths = []
         for a in AGENTS:
             tr, path = self._tracks[a], self._path(a, strategies[a])
             skipped = tr.extend(path, strategies[a][4], strategies[a][5], k)
             tr.keep(k, skipped, path if tr._buf[0, k] >= 0.0 else None)
-            trajectories[a] = tr.trajectory(path=path)
-        payoffs = payoff_matrix(trajectories["ego"], trajectories["opponent"], self.cfg)
+            paths.append(path)
+        self._terms = self._pair_payoff.terms(self._tracks["ego"], self._tracks["opponent"], paths)
         self._strategies = dict(strategies)
-        self._payoffs = payoffs
         self._steps = k
         self._decisions = 1
-        self._collision = bool(payoffs.collision[0, 0])
+        self._collision = self._terms["ego"]["collision"]
         self._scene = self._advance(strategies, k)
         self._gtc = self._gtc_now()
         return True
@@ -516,7 +515,7 @@ class UnprotectedLeftTurnParallelEnv(ParallelEnv):
         self._decisions += 1
         self._scene = self._advance(strategies, n_new)
         if self.step_payoff:
-            self._payoffs = self._executed_payoffs()
+            self._terms = self._pair_payoff.terms(tracks["ego"], tracks["opponent"])
         return self._collision or all(tracks[a].cleared for a in AGENTS)
 
     def _path(self, agent: str, strategy: np.ndarray) -> PathBatch:
@@ -545,27 +544,21 @@ class UnprotectedLeftTurnParallelEnv(ParallelEnv):
             states[a] = VehicleState(s=s, v=tr.last("v"), waypoints=wp)
         return Scene(config=self.cfg, time=self._steps * self.cfg.time.dt, **states)
 
-    def _executed_payoffs(self) -> Payoffs:
-        """Payoffs of the executed trajectories so far (eqs. 6-16)."""
-        return payoff_matrix(
-            self._tracks["ego"].trajectory(), self._tracks["opponent"].trajectory(), self.cfg
-        )
-
     def _rewards(self, over: bool) -> dict[str, float]:
         if self.mode == "one_shot":
-            return {a: -float(self._payoffs.player(a).Q[0, 0]) for a in AGENTS}
+            return {a: -self._terms[a]["Q"] for a in AGENTS}
         if self.reward_type == "dense":
             out = {}
             for a in AGENTS:
-                q = float(self._payoffs.player(a).Q[0, 0])
+                q = self._terms[a]["Q"]
                 out[a] = -(q - self._q_prev[a])
                 self._q_prev[a] = q
             return out
         if not over:
             return dict.fromkeys(AGENTS, 0.0)
         if not self.step_payoff:
-            self._payoffs = self._executed_payoffs()
-        return {a: -float(self._payoffs.player(a).Q[0, 0]) for a in AGENTS}
+            self._terms = self._pair_payoff.terms(self._tracks["ego"], self._tracks["opponent"])
+        return {a: -self._terms[a]["Q"] for a in AGENTS}
 
     # ------------------------------------------------------------------ observations, infos
 
@@ -606,8 +599,8 @@ class UnprotectedLeftTurnParallelEnv(ParallelEnv):
         strategy = self._strategies[agent]
         if strategy is not None:
             info["strategy"] = strategy.tolist()
-        if self._payoffs is not None:
-            info["payoff_terms"] = payoff_terms(self._payoffs, agent)
+        if self._terms is not None:
+            info["payoff_terms"] = self._terms[agent]  # read-only (PayoffTerms)
         if self._outcome is not None:
             info["outcome"] = self._outcome
         if warnings:

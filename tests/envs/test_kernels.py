@@ -103,3 +103,70 @@ def test_env_observations_equal_build_observation():
             if not env.agents:
                 break
             obs, *_ = env.step({a: rng.uniform(-1, 1, 6) for a in env.agents})
+
+
+def test_pairwise_sum_equals_numpy_to_the_last_bit():
+    rng = np.random.default_rng(5)
+    for n in [1, 7, 8, 9, 127, 128, 129, 241, 1000, 2049]:
+        a = rng.uniform(0.0, 20.0, n) ** 3
+        assert kernels._pairwise_sum(a, n) == np.add.reduce(a[None, :], axis=1)[0]
+
+
+@pytest.mark.parametrize("mode", ["one_shot", "receding"])
+def test_pair_payoff_equals_payoff_matrix_of_the_executed_trajectories(mode):
+    """Every info term of the env equals payoff_matrix of the tracks' trajectories,
+    exactly: nominal play (collisions) and random actions (curvature violations)."""
+    from gtp_env.envs.parallel import UnprotectedLeftTurnParallelEnv
+    from gtp_env.envs.single import ScenarioNominalPolicy
+    from gtp_env.payoff import payoff_matrix
+
+    env = UnprotectedLeftTurnParallelEnv(mode=mode)
+    nominal = ScenarioNominalPolicy()
+    rng = np.random.default_rng(11)
+    seen = set()
+    for ep in range(30):
+        obs, infos = env.reset(seed=ep)
+        while env.agents:
+            if ep % 2:
+                acts = {a: nominal.act(obs[a], infos[a]) for a in env.agents}
+            else:
+                scale = 1.0 if ep % 4 == 0 else 0.05
+                acts = {a: (rng.uniform(-1, 1, 6) * scale).astype(np.float32) for a in env.agents}
+            obs, _, _, _, infos = env.step(acts)
+        if mode == "one_shot":  # the whole-horizon paths' terms count (Track.trajectory)
+            paths = {a: env._path(a, np.array(infos[a]["strategy"])) for a in infos}
+            traj = {a: env._tracks[a].trajectory(path=paths[a]) for a in infos}
+        else:
+            traj = env.trajectories()
+        ref = payoff_matrix(traj["ego"], traj["opponent"], env.cfg)
+        for a in ("ego", "opponent"):
+            want = ref.terms(a)
+            if math.isnan(want["t_min_gtc"]):
+                want["t_min_gtc"] = None
+            assert infos[a]["payoff_terms"] == want
+            seen.add((want["collision"], want["t_min_gtc"] is None, want["penalty"] > 0))
+    assert len(seen) >= 3  # collisions, no interaction, violations: all exercised
+
+
+def test_payoff_terms_in_infos_are_read_only_and_copy_free():
+    """DummyVecEnv deep-copies infos at every step: the terms are returned as they are,
+    cannot be changed in place, and pickle (SubprocVecEnv) to an equal dict."""
+    import copy
+    import pickle
+
+    from gtp_env.envs.parallel import UnprotectedLeftTurnParallelEnv
+
+    env = UnprotectedLeftTurnParallelEnv(mode="one_shot")
+    env.reset(seed=0)
+    _, _, _, _, infos = env.step({a: np.zeros(6, dtype=np.float32) for a in env.agents})
+    terms = infos["ego"]["payoff_terms"]
+    assert copy.deepcopy(infos)["ego"]["payoff_terms"] is terms
+    with pytest.raises(TypeError, match="read-only"):
+        terms["Q"] = 0.0
+    with pytest.raises(TypeError, match="read-only"):
+        terms.update(Q=0.0)
+    clone = pickle.loads(pickle.dumps(terms))
+    assert clone == terms and type(clone) is type(terms)
+    mutable = dict(terms)
+    mutable["Q"] = -1.0
+    assert terms["Q"] != -1.0
