@@ -86,20 +86,17 @@ class Track:
         self.max_abs_kappa = 0.0
         self.stop_skipped = False
         if st.s <= 0.0 and st.waypoints is None:
-            # the straight approach, in closed form: canonical (l/2, R + s, pi/2)
-            xc = np.array([0.5 * road.lane_width])
-            yc = np.array([road.R + st.s])
-            thc = np.array([0.5 * np.pi])
+            # the straight approach, in closed form: canonical (l/2, R + s, pi/2); scalars
+            # through to_world (the same arithmetic as on arrays)
+            xc, yc, thc = 0.5 * road.lane_width, road.R + st.s, 0.5 * np.pi
             x, y, th = to_world(xc, yc, thc, self.player.approach, road.lane_width, road.R)
-            point = {"s": [st.s], "v": [st.v], "x": x, "y": y, "theta": th, "xc": xc, "yc": yc,
-                     "thetac": thc, "kappa": [0.0]}  # fmt: skip
+            self._buf[:, 0] = (st.s, st.v, x, y, th, xc, yc, thc, 0.0)
         else:
             tr = rollout_agent(scene, self.agent, scene.nominal(self.agent), n_steps=0)
-            point = {k: getattr(tr, k)[0, :1] for k in _FIELDS}
+            for i, k in enumerate(_FIELDS):
+                self._buf[i, 0] = getattr(tr, k)[0, 0]
             if st.waypoints is not None:
                 self._commit_path(tr)
-        for k in _FIELDS:
-            self._data[k][0] = np.asarray(point[k], dtype=np.float64)[0]
         self.n = 1
         self._update_zone(0, 1)
 
@@ -254,10 +251,10 @@ class PairPayoff:
             rows.append([values[k] for k in kernels.PLAYER_PARAMS])
         self._player = np.array(rows, dtype=np.float64)
         shared = {
-            "g_crit": safety.g_crit, "w_safe": pay.w_safe, "w_eff": pay.w_eff,
             "penalty_lambda": pay.penalty_lambda, "infeasible_violation": pay.infeasible_violation,
             "no_interaction": NO_INTERACTION_GTC,
         }  # fmt: skip
+        self._g_crit, self._w_safe, self._w_eff = safety.g_crit, pay.w_safe, pay.w_eff
         self._shared = np.array([shared[k] for k in kernels.SHARED_PARAMS], dtype=np.float64)
         self._dt = cfg.time.dt
         self._path_terms = np.empty((2, 2))
@@ -285,11 +282,22 @@ class PairPayoff:
                 pt[p, 0], pt[p, 1] = float(tr.feasible), tr.max_abs_kappa
             else:
                 pt[p, 0], pt[p, 1] = float(path.feasible[0]), float(path.max_abs_kappa[0])
+        return self.of_buffers(ego._buf, opponent._buf, min(ego.n, opponent.n), pt)
+
+    def of_buffers(
+        self, buf_e: np.ndarray, buf_o: np.ndarray, n: int, path_terms: np.ndarray
+    ) -> dict[str, PayoffTerms]:
+        """:meth:`terms` of the first ``n`` points of two track buffers (rows
+        :data:`gtp_env.envs.kernels.ROWS`), with each player's path-level terms
+        ``path_terms`` (2, 2): ``feasible`` (1.0 / 0.0) and ``max_abs_kappa`` [1/m]."""
         out = self._out
-        kernels.pair_payoff(ego._buf, opponent._buf, min(ego.n, opponent.n), pt, self._player,
-                            self._shared, out)  # fmt: skip
+        kernels.pair_payoff(buf_e, buf_o, n, path_terms, self._player, self._shared, out)
+        # eq. 9 with numpy's exp on an array, as payoff_matrix: the same bits
+        i_safe = float(np.exp(-out[:1, 11] / self._g_crit)[0])
         result = {}
         for agent, row in zip(("ego", "opponent"), out.tolist(), strict=True):
+            f = self._w_safe * i_safe + self._w_eff * row[5]  # eq. 13
+            row[0], row[1], row[4] = f + row[2], f, i_safe  # eq. 15
             terms = dict(zip(_TERM_NAMES, row[:12], strict=True))
             terms["infeasible"] = row[10] > 0.5
             interacting = row[11] < NO_INTERACTION_GTC

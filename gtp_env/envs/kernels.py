@@ -49,15 +49,15 @@ PLAYER_PARAMS = (
     "off_road_scale", "rear",
 )  # fmt: skip
 """Per-player entries of :func:`pair_payoff`'s ``player`` rows (route: ``ROUTE_CODE``)."""
-SHARED_PARAMS = ("g_crit", "w_safe", "w_eff", "penalty_lambda", "infeasible_violation",
-                 "no_interaction")  # fmt: skip
+SHARED_PARAMS = ("penalty_lambda", "infeasible_violation", "no_interaction")
 """Entries of :func:`pair_payoff`'s ``shared`` array."""
 PAIR_PAYOFF_TERMS = (
     "Q", "f", "penalty", "C", "I_safe", "I_eff", "safety_zone", "lane_boundary", "off_road",
     "curvature_excess", "infeasible", "min_gtc", "arg_min_gtc", "collision",
 )  # fmt: skip
 """Columns of :func:`pair_payoff`'s output rows: the player's terms (as
-:class:`gtp_env.payoff.PlayerPayoff`), then the shared min GTC [m], the grid index
+:class:`gtp_env.payoff.PlayerPayoff`; ``Q``, ``f`` and ``I_safe`` are NaN, for the
+caller to complete with numpy's ``exp``), then the shared min GTC [m], the grid index
 of its first instant and the collision flag (1.0 or 0.0)."""
 
 
@@ -269,20 +269,20 @@ def _pair_payoff(buf_e, buf_o, n, path_terms, player, shared, out):
         buf_e[2:3, :n], buf_e[3:4, :n], cos[0], sin[0], D[0], in_zone[0],
         buf_o[2:3, :n], buf_o[3:4, :n], cos[1], sin[1], D[1], in_zone[1],
         pe[0], pe[1], po[0], po[1], 0.5 * pe[1] + pe[5], 0.5 * po[1] + po[5], pe[10], po[10],
-        r_e, r_o, lb_r, shared[5], min_gtc, arg, zone_e, zone_o, collision,
+        r_e, r_o, lb_r, shared[2], min_gtc, arg, zone_e, zone_o, collision,
     )  # fmt: skip
-    i_safe = math.exp(-min_gtc[0, 0] / shared[0])  # eq. 9
     for p in range(2):
         zone = zone_e[0, 0] if p == 0 else zone_o[0, 0]
         C = max(max(zone, own[p, 0]), max(own[p, 1], own[p, 2]))
         infeasible = path_terms[p, 0] < 0.5
         if infeasible:
-            C = max(C, shared[4])
-        penalty = shared[3] * max(C, 0.0)  # eq. 16
-        f = shared[1] * i_safe + shared[2] * own[p, 3]  # eq. 13
+            C = max(C, shared[1])
+        penalty = shared[0] * max(C, 0.0)  # eq. 16
         row = out[p]
-        row[0], row[1], row[2], row[3] = f + penalty, f, penalty, C  # eq. 15
-        row[4], row[5], row[6] = i_safe, own[p, 3], zone
+        # Q, f and I_safe (eqs. 15, 13, 9) are left to the caller: numpy's exp, which
+        # payoff_matrix uses, and the libm exp compiled here may differ in the last bit
+        row[0], row[1], row[2], row[3] = math.nan, math.nan, penalty, C
+        row[4], row[5], row[6] = math.nan, own[p, 3], zone
         row[7], row[8], row[9] = own[p, 0], own[p, 1], own[p, 2]
         row[10] = 1.0 if infeasible else 0.0
         row[11], row[12] = min_gtc[0, 0], arg[0, 0]

@@ -124,7 +124,7 @@ def test_pair_payoff_equals_payoff_matrix_of_the_executed_trajectories(mode):
     nominal = ScenarioNominalPolicy()
     rng = np.random.default_rng(11)
     seen = set()
-    for ep in range(30):
+    for ep in range(200 if mode == "one_shot" else 40):  # one-shot: many near misses
         obs, infos = env.reset(seed=ep)
         while env.agents:
             if ep % 2:
@@ -144,8 +144,10 @@ def test_pair_payoff_equals_payoff_matrix_of_the_executed_trajectories(mode):
             if math.isnan(want["t_min_gtc"]):
                 want["t_min_gtc"] = None
             assert infos[a]["payoff_terms"] == want
-            seen.add((want["collision"], want["t_min_gtc"] is None, want["penalty"] > 0))
-    assert len(seen) >= 3  # collisions, no interaction, violations: all exercised
+            seen.add((want["collision"], want["t_min_gtc"] is None, 0 < want["I_safe"] < 1,
+                      want["penalty"] > 0))  # fmt: skip
+    assert len(seen) >= 4  # collisions, near misses, no interaction, violations: exercised
+    assert any(near and not hit for hit, _, near, _ in seen)
 
 
 def test_payoff_terms_in_infos_are_read_only_and_copy_free():
