@@ -5,7 +5,8 @@ executed step of one vehicle (arc length, speed, world and canonical pose,
 curvature), its conflict-zone status (entered, cleared) and the waypoints it
 has committed to. :meth:`Track.trajectory` turns the executed prefix into a
 :class:`gtp_env.rollout.Trajectory` of one row, so the payoff of what was
-actually driven is :func:`gtp_env.payoff.payoff_matrix` of two tracks.
+actually driven is :func:`gtp_env.payoff.payoff_matrix` of two tracks;
+:class:`PairPayoff` computes the same terms straight from the two track buffers.
 
 Path-level terms of the executed trajectory **[choice]**: once the vehicle has
 entered its curve it is committed to that curve, so ``feasible`` and

@@ -155,8 +155,10 @@ class UnprotectedLeftTurnParallelEnv(ParallelEnv):
     `"payoff_terms"` (every term of `Payoffs.terms(agent)`: `Q`, `f`, `penalty`,
     `C`, `I_safe`, `I_eff`, `safety_zone`, `lane_boundary`, `off_road`,
     `curvature_excess`, `infeasible`, `min_gtc`, `t_min_gtc` (None when the vehicles
-    never share the conflict zone), `collision`; of the executed prefix so far; present at every step with `reward="dense"` or
-    `step_payoff=True`, else in the last step only), at the end `"outcome"`
+    never share the conflict zone), `collision`; of the executed prefix so far; a
+    read-only dict, `gtp_env.envs.episode.PayoffTerms`; present at every step with
+    `reward="dense"` or `step_payoff=True`, else in the last step only), at the end
+    `"outcome"`
     (`"collision"`, `"cleared"` or `"timeout"`), and once per episode
     `"warnings"` (a list of messages, e.g. a clipped action).
 
