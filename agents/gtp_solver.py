@@ -231,23 +231,25 @@ def _compass_moves(route: str) -> np.ndarray:
 
     Every route: each coordinate +-1, and the speed fields v_c and tau also +-2 (16).
     A straight route's best waypoints are its lane centre, which coordinate moves reach.
-    A left turn adds the waypoint diagonals (y2, y3), (x2, x3), (x2, y2), (x3, y3), the
-    three-waypoint diagonals (x2, y2, x3) and (x2, y2, y3), and the (y2, x3) moves
-    (+-1/2, +-1) and (+-1/4, +-1) (56 in all): the curvature limit leaves the best
-    waypoints of a free left turn in narrow valleys across several coordinates, one of
-    which lowers p2 by a quarter to a half of what it moves p3 outwards (the misses of
-    the 2026-12-15 solver; :func:`local_best_response`). A right turn, whose curve
-    depends on p3 only, adds the (x3, y3) diagonals.
+    A left turn adds the waypoint diagonals (y2, y3), (x2, x3), (x2, y2), (x3, y3) and
+    the (y2, x3) moves (+-1/2, +-1) and (+-1/4, +-1) (40 in all): the curvature limit
+    leaves the best waypoints of a free left turn in narrow valleys across several
+    coordinates, one of which lowers p2 by a quarter to a half of what it moves p3
+    outwards (the misses of the 2026-12-15 solver). A right turn, whose curve depends
+    on p3 only, adds the (x3, y3) diagonals.
 
-    On the 100 scenes 0-99 of ``benchmarks/bench_solver.py``'s draw, 96% of the fast
-    solves certify J <= 1e-3 with these moves, against 91% with all 48 turning moves
-    on both routes (on the scenes 50-99, held out when the ratios were chosen: 94%
-    against 88%).
+    Fast solves certifying J <= 1e-3 (certificate budget 2048), with these moves
+    against the 2026-12-15 moves (48 on both routes, three-waypoint diagonals
+    included): 96% against 91% on the scenes 0-99 of ``benchmarks/bench_solver.py``'s
+    draw, and 94% against 88% on the scenes 50-99, held out when the ratios were
+    chosen. The three-waypoint diagonals (x2, y2, x3), (x2, y2, y3), which those misses
+    had called for, are redundant next to the valley moves: without them the solves
+    are 22-27% faster with the same misses on the 200 scenes 0-199.
     """
     eye = np.eye(6)
     moves = [eye, -eye, 2 * eye[4:], -2 * eye[4:]]  # and +-2 in v_c and tau
     diagonals = {"straight": (), "right": ((2, 3),),
-                 "left": ((1, 3), (0, 2), (0, 1), (2, 3), (0, 1, 2), (0, 1, 3))}[route]  # fmt: skip
+                 "left": ((1, 3), (0, 2), (0, 1), (2, 3))}[route]  # fmt: skip
     for dims in diagonals:
         for signs in itertools.product((1.0, -1.0), repeat=len(dims)):
             d = np.zeros(6)
@@ -283,8 +285,8 @@ def local_best_response(
 
     Hooke-Jeeves in the strategy's own units (metres, m/s, s): each iteration tries
     the route's moves (:data:`MOVES`: every coordinate; on a left turn also waypoint
-    diagonals, since the curvature limit leaves narrow valleys across several
-    coordinates, see :func:`_compass_moves`) and pattern moves along the last
+    diagonals and valley moves, since the curvature limit leaves narrow valleys across
+    several coordinates, see :func:`_compass_moves`) and pattern moves along the last
     improvement; the step halves on failure.
 
     Args:
