@@ -8,7 +8,9 @@ For --scenes seeded scenes drawn from the default scenario's ranges, in one run:
 - warm-started receding re-solves: both players execute 0.5 s of the fast
   equilibrium, then the solver re-solves the new scene from it.
 
-Pin to one core: ``taskset -c 0 python benchmarks/bench_solver.py``.
+Pin to one core: ``taskset -c 0 python benchmarks/bench_solver.py``. ``--first-scene 100
+--scenes 100 --reference-scenes 0`` checks the fast and warm solves on scenes no choice
+of the solver was made on.
 """
 
 from __future__ import annotations
@@ -45,6 +47,8 @@ def pct(x, q):
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--scenes", type=int, default=50)
+    parser.add_argument("--first-scene", type=int, default=0,
+                        help="seed of the first scene (others: held-out checks, e.g. 100)")  # fmt: skip
     parser.add_argument("--reference-scenes", type=int, default=None,
                         help="scenes also solved by the reference mode (default: all)")  # fmt: skip
     parser.add_argument("--budget", type=int, default=2048, help="certificate samples per player")
@@ -55,7 +59,8 @@ def main() -> None:
     n_ref = args.scenes if args.reference_scenes is None else args.reference_scenes
     solve(initial_scene(cfg, 0))  # compile the kernels outside the timings
     rows = []
-    for seed in tqdm(range(args.scenes), desc="scenes"):
+    for k, seed in enumerate(tqdm(range(args.first_scene, args.first_scene + args.scenes),
+                                  desc="scenes")):  # fmt: skip
         scene = initial_scene(cfg, seed)
         row = {"seed": seed}
         fast = solve(scene)
@@ -66,7 +71,7 @@ def main() -> None:
         warm = solve(nxt, warm_start=fast)
         row["warm_s"] = warm.wall_time
         row["warm_J"] = equilibrium_gap(nxt, warm.ego, warm.opponent, budget=args.budget).J
-        if seed < n_ref:
+        if k < n_ref:
             ref = solve(scene, mode="reference", seed=seed)
             row["ref_s"] = ref.wall_time
             row["ref_J"] = equilibrium_gap(scene, ref.ego, ref.opponent, budget=args.budget).J
@@ -76,7 +81,8 @@ def main() -> None:
         return [r[k] for r in rows if k in r]
 
     print(f"machine: {platform.machine()}, {os.cpu_count()} cores, affinity "
-          f"{len(os.sched_getaffinity(0))} core(s); {args.scenes} scenes of 'default'; "
+          f"{len(os.sched_getaffinity(0))} core(s); {args.scenes} scenes of 'default' from seed "
+          f"{args.first_scene}; "
           f"certificate budget {args.budget}")  # fmt: skip
     print(f"{'':12s}{'median ms':>10s}{'p95 ms':>10s}{'J med':>10s}{'J p95':>10s}{'J<=1e-3':>9s}")
     for name, t, J in (("fast", "fast_s", "fast_J"), ("warm", "warm_s", "warm_J"),
