@@ -277,7 +277,7 @@ def local_best_response(
     *,
     iters: int,
     step: float,
-    min_step: float = 2e-2,
+    min_step: float = SolverConfig.search_min_step,
     pool: tuple[np.ndarray, Trajectory] | None = None,
     n_starts: int = 2,
 ) -> tuple[np.ndarray, float, float]:

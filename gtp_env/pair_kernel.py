@@ -114,10 +114,19 @@ def _pair_kernel(
             collision[i, j] = hit
 
 
+def pair_radii(le: float, we: float, lo: float, wo: float) -> tuple[float, float, float]:
+    """Circumradii of both boxes [m] and the GTC bound's offset ``lb_r`` [m] (module
+    docstring), the kernel's last three size arguments."""
+    r_e, r_o = 0.5 * math.hypot(le, we), 0.5 * math.hypot(lo, wo)
+    return r_e, r_o, min(0.5 * max(le, we) + r_o, 0.5 * max(lo, wo) + r_e)
+
+
 if AVAILABLE:
     _compiled = numba.njit(cache=True, fastmath=False, nogil=True)(_pair_kernel)
+    pair_radii_compiled = numba.njit(cache=True, inline="always")(pair_radii)
 else:  # pragma: no cover
     _compiled = None
+    pair_radii_compiled = pair_radii
 
 
 def pair_terms_compiled(
@@ -139,8 +148,7 @@ def pair_terms_compiled(
     is empty [m].
     """
     n, m = xe.shape[0], xo.shape[0]
-    r_e, r_o = 0.5 * math.hypot(le, we), 0.5 * math.hypot(lo, wo)
-    lb_r = min(0.5 * max(le, we) + r_o, 0.5 * max(lo, wo) + r_e)
+    r_e, r_o, lb_r = pair_radii(le, we, lo, wo)
     out = (np.empty((n, m)), np.empty((n, m), dtype=np.int64), np.empty((n, m)),
            np.empty((n, m)), np.empty((n, m), dtype=np.bool_))  # fmt: skip
     f = np.ascontiguousarray

@@ -283,16 +283,9 @@ class PairPayoff:
                 pt[p, 0], pt[p, 1] = float(tr.feasible), tr.max_abs_kappa
             else:
                 pt[p, 0], pt[p, 1] = float(path.feasible[0]), float(path.max_abs_kappa[0])
-        return self.of_buffers(ego._buf, opponent._buf, min(ego.n, opponent.n), pt)
-
-    def of_buffers(
-        self, buf_e: np.ndarray, buf_o: np.ndarray, n: int, path_terms: np.ndarray
-    ) -> dict[str, PayoffTerms]:
-        """:meth:`terms` of the first ``n`` points of two track buffers (rows
-        :data:`gtp_env.envs.kernels.ROWS`), with each player's path-level terms
-        ``path_terms`` (2, 2): ``feasible`` (1.0 / 0.0) and ``max_abs_kappa`` [1/m]."""
         out = self._out
-        kernels.pair_payoff(buf_e, buf_o, n, path_terms, self._player, self._shared, out)
+        kernels.pair_payoff(ego._buf, opponent._buf, min(ego.n, opponent.n), pt, self._player,
+                            self._shared, out)  # fmt: skip
         # eq. 9 with numpy's exp on an array, as payoff_matrix: the same bits
         i_safe = float(np.exp(-out[:1, 11] / self._g_crit)[0])
         result = {}

@@ -43,6 +43,7 @@ _plan = speed_plan._compiled
 _sample = path_kernel.sample
 _own_terms = own_terms_kernel._compiled
 _pair_terms = pair_kernel._compiled
+_pair_radii = pair_kernel.pair_radii_compiled
 
 PLAYER_PARAMS = (
     "length", "width", "kappa_max", "route", "ttc", "d_safe", "v_max", "lane_width", "R",
@@ -260,8 +261,7 @@ def _pair_payoff(buf_e, buf_o, n, path_terms, player, shared, out):
         own[p, 2] = max(path_terms[p, 1] / pr[2] - 1.0, 0.0)
         own[p, 3] = abs(pr[6] - v_mean) / pr[6]  # eq. 6
     pe, po = player[0], player[1]
-    r_e, r_o = 0.5 * math.hypot(pe[0], pe[1]), 0.5 * math.hypot(po[0], po[1])
-    lb_r = min(0.5 * max(pe[0], pe[1]) + r_o, 0.5 * max(po[0], po[1]) + r_e)
+    r_e, r_o, lb_r = _pair_radii(pe[0], pe[1], po[0], po[1])
     min_gtc, arg = np.empty((1, 1)), np.empty((1, 1), dtype=np.int64)
     zone_e, zone_o = np.empty((1, 1)), np.empty((1, 1))
     collision = np.empty((1, 1), dtype=np.bool_)
