@@ -22,8 +22,9 @@ strategy space. Two modes:
      never on the seed, so two agents solving the same game independently
      pick the same equilibrium (who yields to whom).
   3. *Refinement*: alternating best responses from the selected pool pair,
-     each a batched compass-and-direction search over the full 6-D strategy
-     (waypoints included), until neither player improves by more than ``tol``.
+     each a batched pattern search over the full 6-D strategy (waypoints
+     included) from three starts raced through the coarse steps, until neither
+     player improves by more than ``tol``.
   Warm-started (receding horizon), step 1 is skipped and the refinement starts
   from the last equilibrium. Fast mode uses fixed search directions: it is
   deterministic and seed-independent.
@@ -84,6 +85,14 @@ class SolverConfig:
     search_min_step: float = 0.02
     """Step factor at which a local search stops (5 mm in waypoints, 1 cm/s in v_c) [-].
     Against 0.01: 14% faster fast solves, the same certified J on 96 of 100 scenes."""
+    search_starts: int = 3
+    """Starts a cold best-response search runs side by side: the best candidate that does not
+    stop, the best that stops, and the best on other waypoints than those two (1-3)."""
+    race_step: float = 0.25
+    """Step factor below which a search follows its best start only [-]. The starts race
+    through the coarse steps, the winner alone goes down to ``search_min_step``. Three starts
+    raced to 0.25 against two run to the end: certified J <= 1e-3 on 96% against 93% of the
+    held-out scenes 100-199 (99% against 96% on scenes 0-99), 15-20% slower."""
     warm_step: float = 0.5
     """Initial step factor when warm-started (receding horizon) [-]."""
     warm_iters: int = 8
@@ -109,6 +118,13 @@ class SolverConfig:
             raise ValueError(f"mode must be 'fast' or 'reference', got {self.mode!r}")
         if self.budget_ms is not None and not self.budget_ms > 0:
             raise ValueError(f"budget_ms must be positive [ms] or None, got {self.budget_ms!r}")
+        if self.search_starts not in (1, 2, 3):
+            raise ValueError(f"search_starts must be 1, 2 or 3, got {self.search_starts!r}")
+        if not 0 <= self.race_step <= self.search_step:
+            raise ValueError(
+                f"race_step must be in [0, search_step = {self.search_step}], got "
+                f"{self.race_step!r}"
+            )
         if not 0 < self.search_min_step <= self.search_step:
             raise ValueError(
                 f"search_min_step must be in (0, search_step = {self.search_step}], got "
@@ -278,6 +294,7 @@ def local_best_response(
     iters: int,
     step: float,
     min_step: float = SolverConfig.search_min_step,
+    race_step: float = SolverConfig.race_step,
     pool: tuple[np.ndarray, Trajectory] | None = None,
     n_starts: int = 2,
 ) -> tuple[np.ndarray, float, float]:
@@ -287,7 +304,8 @@ def local_best_response(
     the route's moves (:data:`MOVES`: every coordinate; on a left turn also waypoint
     diagonals and valley moves, since the curvature limit leaves narrow valleys across
     several coordinates, see :func:`_compass_moves`) and pattern moves along the last
-    improvement; the step halves on failure.
+    improvement; the step halves on failure. Several starts are searched side by side
+    until every step is below ``race_step``; the best of them is then refined alone.
 
     Args:
         game: the scene's evaluations.
@@ -295,11 +313,13 @@ def local_best_response(
         start: its current strategy (6,).
         other: the other player's rolled-out strategy (one row).
         iters: iterations; step, min_step: initial and smallest step factor
-            (times ``STEP_SCALE``).
+            (times ``STEP_SCALE``); race_step: step factor below which only the best
+            start goes on.
         pool: ``(strategies (P, 6), their trajectories)`` tried first, so the search is
             global at the pool's resolution (it hops to another basin when one is better).
         n_starts: searches run side by side (1: the best candidate only; 2: also the best
-            of the other wait basin, stopping or not).
+            of the other wait basin, stopping or not; 3: also the best candidate on other
+            waypoints than those two).
 
     Returns:
         ``(strategy, Q, Q_start)``: the best strategy found, its payoff, and the payoff
@@ -333,12 +353,18 @@ def local_best_response(
     if pool is not None:
         cand = np.concatenate([cand, pool[0]])
         q = np.concatenate([q, game.payoffs_of(agent, pool[1], other)])
-    # two starts searched side by side: the best stopping and the best non-stopping
-    # candidate (the two basins of the wait), so a better basin is found after refinement
+    # starts searched side by side: the best stopping and the best non-stopping candidate
+    # (the two basins of the wait), so a better basin is found after refinement
     starts = []
     for mask in (cand[:, 5] <= 0.0, cand[:, 5] > 0.0):
         if mask.any():
             k = int(np.flatnonzero(mask)[np.argmin(q[mask])])
+            starts.append((cand[k].copy(), float(q[k])))
+    if n_starts >= 3:  # and the best candidate on other waypoints than those
+        used = np.stack([xs[0][:4] for xs in starts])
+        other_wp = ~np.any(np.all(cand[:, None, :4] == used[None], axis=2), axis=1)
+        if other_wp.any():
+            k = int(np.flatnonzero(other_wp)[np.argmin(q[other_wp])])
             starts.append((cand[k].copy(), float(q[k])))
     starts.sort(key=lambda xs: xs[1])
     starts = starts[:n_starts]
@@ -348,6 +374,9 @@ def local_best_response(
     last = np.zeros_like(x)
     pattern = np.array([[1.0], [2.0], [4.0]])
     for _ in range(iters):
+        if len(x) > 1 and np.all(steps <= race_step):  # the race is over: refine the winner
+            keep = int(np.argmin(fx))
+            x, fx, steps, last = (a[keep : keep + 1] for a in (x, fx, steps, last))
         live = steps >= min_step
         if game.out_of_time() or not live.any():
             break
@@ -463,7 +492,7 @@ def _pool_equilibria(
 def _refine(
     game: _Game, cfg: SolverConfig, se: np.ndarray, so: np.ndarray, step: float,
     pools: dict[str, tuple[np.ndarray, Trajectory]] | None, iters: int | None = None,
-    n_starts: int = 2,
+    n_starts: int = SolverConfig.search_starts,
 ) -> tuple[np.ndarray, np.ndarray, dict[str, float], int]:  # fmt: skip
     """Alternating best responses (opponent, then ego) until a round in which neither moves.
 
@@ -480,7 +509,8 @@ def _refine(
         other = game.rollout(OTHER[agent], strat[OTHER[agent]])
         best, q, q0 = local_best_response(
             game, agent, strat[agent], other, iters=iters or cfg.search_iters, step=step,
-            min_step=cfg.search_min_step, pool=None if pools is None else pools[agent],
+            min_step=cfg.search_min_step, race_step=cfg.race_step,
+            pool=None if pools is None else pools[agent],
             n_starts=n_starts,
         )  # fmt: skip
         return best, max(q0 - q, 0.0)
@@ -532,7 +562,9 @@ def _solve_fast(game: _Game, cfg: SolverConfig, warm: Equilibrium | None) -> dic
     info["pool_J"] = [round(j, 6) for _, _, j in starts[:3]]
     best = None
     for order, (se, so, _) in enumerate(starts[: cfg.max_candidates]):
-        se, so, gaps, rounds = _refine(game, cfg, se, so, cfg.search_step, pools)
+        se, so, gaps, rounds = _refine(
+            game, cfg, se, so, cfg.search_step, pools, n_starts=cfg.search_starts
+        )
         J = float(sum(gaps.values()))
         key = (J > cfg.tol, J, order)  # the first converged candidate in rank order wins
         if best is None or key < best[0]:
