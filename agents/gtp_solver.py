@@ -23,8 +23,9 @@ strategy space. Two modes:
      pick the same equilibrium (who yields to whom).
   3. *Refinement*: alternating best responses from the selected pool pair,
      each a batched pattern search over the full 6-D strategy (waypoints
-     included) from three starts raced through the coarse steps, until neither
-     player improves by more than ``tol``.
+     included), until neither player improves by more than ``tol``. A player's
+     first search races three starts through the coarse steps; its later ones
+     start from its last best response.
   Warm-started (receding horizon), step 1 is skipped and the refinement starts
   from the last equilibrium. Fast mode uses fixed search directions: it is
   deterministic and seed-independent.
@@ -86,13 +87,19 @@ class SolverConfig:
     """Step factor at which a local search stops (5 mm in waypoints, 1 cm/s in v_c) [-].
     Against 0.01: 14% faster fast solves, the same certified J on 96 of 100 scenes."""
     search_starts: int = 3
-    """Starts a cold best-response search runs side by side: the best candidate that does not
-    stop, the best that stops, and the best on other waypoints than those two (1-3)."""
+    """Starts a player's first best-response search of a cold solve runs side by side: the
+    best candidate that does not stop, the best that stops, and the best on other waypoints
+    than those two (1-3)."""
     race_step: float = 0.25
     """Step factor below which a search follows its best start only [-]. The starts race
-    through the coarse steps, the winner alone goes down to ``search_min_step``. Three starts
-    raced to 0.25 against two run to the end: certified J <= 1e-3 on 96% against 93% of the
-    held-out scenes 100-199 (99% against 96% on scenes 0-99), 15-20% slower."""
+    through the coarse steps, the winner alone goes down to ``search_min_step``. With
+    ``later_starts`` 1, against two starts in every search run to the end: certified
+    J <= 1e-3 on 95% against 93% of the held-out scenes 100-199 and on 99% against 96% of
+    scenes 0-99, at the same speed."""
+    later_starts: int = 1
+    """Starts of a player's later searches in the same refinement, which begin at its own
+    best response of the round before (1-3). One start: 20% faster fast solves than three,
+    certified J <= 1e-3 on 95% against 96% of scenes 100-199, 99% on scenes 0-99 for both."""
     warm_step: float = 0.5
     """Initial step factor when warm-started (receding horizon) [-]."""
     warm_iters: int = 8
@@ -118,8 +125,9 @@ class SolverConfig:
             raise ValueError(f"mode must be 'fast' or 'reference', got {self.mode!r}")
         if self.budget_ms is not None and not self.budget_ms > 0:
             raise ValueError(f"budget_ms must be positive [ms] or None, got {self.budget_ms!r}")
-        if self.search_starts not in (1, 2, 3):
-            raise ValueError(f"search_starts must be 1, 2 or 3, got {self.search_starts!r}")
+        for name in ("search_starts", "later_starts"):
+            if getattr(self, name) not in (1, 2, 3):
+                raise ValueError(f"{name} must be 1, 2 or 3, got {getattr(self, name)!r}")
         if not 0 <= self.race_step <= self.search_step:
             raise ValueError(
                 f"race_step must be in [0, search_step = {self.search_step}], got "
@@ -500,18 +508,22 @@ def _refine(
     refines locally. A player moves only when it gains more than ``tol``, so in the last
     round each gain was measured against the other's final strategy: the returned gaps
     are those of the returned pair (eq. 5). When ``max_rounds`` ends first, one more
-    round measures the gaps without moving.
+    round measures the gaps without moving. ``n_starts`` is each player's starts in its
+    first search; its later searches, from its own last best response, run
+    ``later_starts``.
     """
     strat = {"ego": se, "opponent": so}
     gaps = {"ego": np.inf, "opponent": np.inf}
+    searched = {"ego": False, "opponent": False}
 
     def best_response(agent: str) -> tuple[np.ndarray, float]:
         other = game.rollout(OTHER[agent], strat[OTHER[agent]])
+        later, searched[agent] = searched[agent], True
         best, q, q0 = local_best_response(
             game, agent, strat[agent], other, iters=iters or cfg.search_iters, step=step,
             min_step=cfg.search_min_step, race_step=cfg.race_step,
             pool=None if pools is None else pools[agent],
-            n_starts=n_starts,
+            n_starts=min(n_starts, cfg.later_starts) if later else n_starts,
         )  # fmt: skip
         return best, max(q0 - q, 0.0)
 
