@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from agents import GTPAgent, equilibrium_gap, solve
+from agents.gtp_solver import SolverConfig
 from agents.lattice_game import bimatrix, mixed_equilibria, pure_equilibria
 from gtp_env.config import load_scenario
 from gtp_env.envs.lattice import build_lattice
@@ -176,6 +177,13 @@ def test_bad_solver_settings_raise():
         solve(initial_scene(load_scenario("default"), 0), mode="exact")
     with pytest.raises(ValueError, match="budget_ms must be positive"):
         solve(initial_scene(load_scenario("default"), 0), budget_ms=-5)
+    for field, value in (("search_starts", 4), ("later_starts", 0)):
+        with pytest.raises(ValueError, match=f"{field} must be 1, 2 or 3, got {value}"):
+            SolverConfig(**{field: value})
+    with pytest.raises(ValueError, match=r"race_step must be in \[0, search_step = 1.0\], got 2"):
+        SolverConfig(race_step=2.0)
+    with pytest.raises(ValueError, match="search_min_step must be in"):
+        SolverConfig(search_min_step=0.0)
 
 
 def test_memoized_payoffs_equal_fresh_evaluations():
