@@ -25,7 +25,7 @@ strategy space. Two modes:
      each a batched pattern search over the full 6-D strategy (waypoints
      included), until neither player improves by more than ``tol``. A player's
      first search races three starts through the coarse steps; its later ones
-     start from its last best response.
+     start from its last best response with fine steps.
   Warm-started (receding horizon), step 1 is skipped and the refinement starts
   from the last equilibrium. Fast mode uses fixed search directions: it is
   deterministic and seed-independent.
@@ -100,6 +100,12 @@ class SolverConfig:
     """Starts of a player's later searches in the same refinement, which begin at its own
     best response of the round before (1-3). One start: 20% faster fast solves than three,
     certified J <= 1e-3 on 95% against 96% of scenes 100-199, 99% on scenes 0-99 for both."""
+    later_step: float = 0.03125
+    """Initial step factor of those later searches, cold or warm (at least
+    ``search_min_step``) [-]: they start at a converged search's answer, so only fine
+    moves (and the candidates' basin hops) remain.
+    Against the initial step (1.0 cold, 0.5 warm): 10-17% faster fast solves and 13-20%
+    faster warm re-solves, the same certified misses on scenes 0-199 (one warm fewer)."""
     warm_step: float = 0.5
     """Initial step factor when warm-started (receding horizon) [-]."""
     warm_iters: int = 8
@@ -132,6 +138,11 @@ class SolverConfig:
             raise ValueError(
                 f"race_step must be in [0, search_step = {self.search_step}], got "
                 f"{self.race_step!r}"
+            )
+        if not 0 < self.later_step <= self.search_step:
+            raise ValueError(
+                f"later_step must be in (0, search_step = {self.search_step}], got "
+                f"{self.later_step!r}"
             )
         if not 0 < self.search_min_step <= self.search_step:
             raise ValueError(
@@ -508,9 +519,9 @@ def _refine(
     refines locally. A player moves only when it gains more than ``tol``, so in the last
     round each gain was measured against the other's final strategy: the returned gaps
     are those of the returned pair (eq. 5). When ``max_rounds`` ends first, one more
-    round measures the gaps without moving. ``n_starts`` is each player's starts in its
-    first search; its later searches, from its own last best response, run
-    ``later_starts``.
+    round measures the gaps without moving. ``n_starts`` and ``step`` are each player's
+    starts and initial step in its first search; its later searches, from its own last
+    best response, run ``later_starts`` from ``later_step``.
     """
     strat = {"ego": se, "opponent": so}
     gaps = {"ego": np.inf, "opponent": np.inf}
@@ -520,7 +531,8 @@ def _refine(
         other = game.rollout(OTHER[agent], strat[OTHER[agent]])
         later, searched[agent] = searched[agent], True
         best, q, q0 = local_best_response(
-            game, agent, strat[agent], other, iters=iters or cfg.search_iters, step=step,
+            game, agent, strat[agent], other, iters=iters or cfg.search_iters,
+            step=min(step, max(cfg.later_step, cfg.search_min_step)) if later else step,
             min_step=cfg.search_min_step, race_step=cfg.race_step,
             pool=None if pools is None else pools[agent],
             n_starts=min(n_starts, cfg.later_starts) if later else n_starts,

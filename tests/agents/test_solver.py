@@ -182,6 +182,8 @@ def test_bad_solver_settings_raise():
             SolverConfig(**{field: value})
     with pytest.raises(ValueError, match=r"race_step must be in \[0, search_step = 1.0\], got 2"):
         SolverConfig(race_step=2.0)
+    with pytest.raises(ValueError, match=r"later_step must be in \(0, search_step = 1.0\]"):
+        SolverConfig(later_step=0.0)
     with pytest.raises(ValueError, match="search_min_step must be in"):
         SolverConfig(search_min_step=0.0)
 
