@@ -315,7 +315,7 @@ def local_best_response(
     min_step: float = SolverConfig.search_min_step,
     race_step: float = SolverConfig.race_step,
     pool: tuple[np.ndarray, Trajectory] | None = None,
-    n_starts: int = 2,
+    n_starts: int = SolverConfig.search_starts,
 ) -> tuple[np.ndarray, float, float]:
     """Batched pattern search for ``agent``'s best response (eqs. 3.a/3.b).
 
@@ -511,7 +511,7 @@ def _pool_equilibria(
 def _refine(
     game: _Game, cfg: SolverConfig, se: np.ndarray, so: np.ndarray, step: float,
     pools: dict[str, tuple[np.ndarray, Trajectory]] | None, iters: int | None = None,
-    n_starts: int = SolverConfig.search_starts,
+    n_starts: int | None = None,
 ) -> tuple[np.ndarray, np.ndarray, dict[str, float], int]:  # fmt: skip
     """Alternating best responses (opponent, then ego) until a round in which neither moves.
 
@@ -519,10 +519,11 @@ def _refine(
     refines locally. A player moves only when it gains more than ``tol``, so in the last
     round each gain was measured against the other's final strategy: the returned gaps
     are those of the returned pair (eq. 5). When ``max_rounds`` ends first, one more
-    round measures the gaps without moving. ``n_starts`` and ``step`` are each player's
-    starts and initial step in its first search; its later searches, from its own last
+    round measures the gaps without moving. ``n_starts`` (default ``search_starts``) and
+    ``step`` are each player's starts and initial step in its first search; its later searches, from its own last
     best response, run ``later_starts`` from ``later_step``.
     """
+    n_starts = n_starts or cfg.search_starts
     strat = {"ego": se, "opponent": so}
     gaps = {"ego": np.inf, "opponent": np.inf}
     searched = {"ego": False, "opponent": False}
@@ -586,9 +587,7 @@ def _solve_fast(game: _Game, cfg: SolverConfig, warm: Equilibrium | None) -> dic
     info["pool_J"] = [round(j, 6) for _, _, j in starts[:3]]
     best = None
     for order, (se, so, _) in enumerate(starts[: cfg.max_candidates]):
-        se, so, gaps, rounds = _refine(
-            game, cfg, se, so, cfg.search_step, pools, n_starts=cfg.search_starts
-        )
+        se, so, gaps, rounds = _refine(game, cfg, se, so, cfg.search_step, pools)
         J = float(sum(gaps.values()))
         key = (J > cfg.tol, J, order)  # the first converged candidate in rank order wins
         if best is None or key < best[0]:
