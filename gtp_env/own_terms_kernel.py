@@ -27,7 +27,10 @@ except ImportError:  # pragma: no cover - numba is a declared dependency
 ROUTE_CODE = {"left": 0, "straight": 1, "right": 2}
 
 
-def _own_terms(xc, yc, thc, D, d, length, width, lw, R, route, lane_max, off_max, in_zone):
+def _own_terms(
+    xc, yc, thc, D, d, length, width, lw, R, route, cphi, sphi, lane_max, off_max, in_zone,
+    cos_w, sin_w,
+):  # fmt: skip
     n, T = xc.shape
     hl, hw = 0.5 * length, 0.5 * width
     id2 = 1.0 / (d * d)
@@ -37,6 +40,9 @@ def _own_terms(xc, yc, thc, D, d, length, width, lw, R, route, lane_max, off_max
         for k in range(T):
             x, y, th = xc[i, k], yc[i, k], thc[i, k]
             c, s = math.cos(th), math.sin(th)
+            # the world heading's cosine and sine (world = canonical turned by phi)
+            cos_w[i, k] = c * cphi - s * sphi
+            sin_w[i, k] = s * cphi + c * sphi
             # -- corners: off-road distance and conflict-zone occupancy
             inside = False
             for sl in (1.0, -1.0):
@@ -80,23 +86,31 @@ else:  # pragma: no cover
 def own_terms(
     xc: np.ndarray, yc: np.ndarray, thc: np.ndarray, D: np.ndarray, d: float,
     length: float, width: float, lane_width: float, R: float, route: str,
-    compiled: bool = True,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:  # fmt: skip
+    phi: float = 0.0, compiled: bool = True,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:  # fmt: skip
     """Per-trajectory terms from canonical poses (N, T) and ellipse semi-axes.
 
+    Args:
+        phi: angle the world frame turns the canonical one by [rad]
+            (:data:`gtp_env.frames.APPROACH_ANGLE` of the vehicle's approach).
+
     Returns:
-        ``(lane_max, off_max, in_zone)``: the largest lane-boundary value over the
-        horizon (N,) (``-inf`` if no lane edge ever applies), the largest off-road
-        distance of a corner [m] (N,), and (N, T) bool, a corner in the conflict zone.
+        ``(lane_max, off_max, in_zone, cos_w, sin_w)``: the largest lane-boundary value
+        over the horizon (N,) (``-inf`` if no lane edge ever applies), the largest
+        off-road distance of a corner [m] (N,), (N, T) bool, a corner in the conflict
+        zone, and the cosine and sine of the world heading ``thetac + phi`` (N, T), by
+        the rotation of the canonical heading's (no second pair of trig calls).
     """
     n = xc.shape[0]
     lane_max, off_max = np.empty(n), np.empty(n)
     in_zone = np.empty(xc.shape, dtype=np.bool_)
+    cos_w, sin_w = np.empty(xc.shape), np.empty(xc.shape)
     f = np.ascontiguousarray
     fn = _compiled if compiled else _own_terms
     D = np.asarray(D, dtype=np.float64)
     if D.shape != xc.shape:
         D = np.broadcast_to(D, xc.shape)
     fn(f(xc), f(yc), f(thc), f(D), float(d), float(length), float(width), float(lane_width),
-       float(R), ROUTE_CODE[route], lane_max, off_max, in_zone)  # fmt: skip
-    return lane_max, off_max, in_zone
+       float(R), ROUTE_CODE[route], math.cos(phi), math.sin(phi), lane_max, off_max, in_zone,
+       cos_w, sin_w)  # fmt: skip
+    return lane_max, off_max, in_zone, cos_w, sin_w

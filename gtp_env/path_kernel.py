@@ -9,6 +9,9 @@ Two loops, plain Python compiled by numba (without numba they run as is, slowly)
 - :func:`sample` evaluates paths at arc lengths: heading and curvature in
   closed form, positions by Gauss-Legendre quadrature on clothoid arcs and in
   closed form on straight segments, optionally turned into the world frame.
+  A query a short step past the previous one on the same arc (a vehicle's next
+  instant) integrates that step alone with ``N_QUAD_STEP`` nodes, from the previous
+  position; others integrate from the segment start with ``N_QUAD`` nodes.
 
 They compute the same closed forms as the vectorized numpy code (kept as the
 reference, ``compiled=False``); tests hold both paths equal. The point is the
@@ -39,6 +42,18 @@ GL_U = (_t + 1.0) / 2.0
 """Gauss-Legendre nodes on [0, 1]."""
 GL_W2 = _w / 2.0
 """Gauss-Legendre weights on [0, 1]."""
+
+N_QUAD_STEP = 5
+"""Gauss-Legendre nodes of the short integral from the previous sample (:func:`sample`)."""
+_t, _w = np.polynomial.legendre.leggauss(N_QUAD_STEP)
+GL_STEP_U = (_t + 1.0) / 2.0
+GL_STEP_W2 = _w / 2.0
+STEP_MAX_LENGTH = 1.0
+"""Longest step from the previous sample integrated with ``N_QUAD_STEP`` nodes [m]."""
+STEP_MAX_TURN = 0.25
+"""Largest ``length * max |kappa|`` of such a step [rad]. The 5-node rule's error is of
+order ``4e-13 * length * turn^10`` (about 1e-19 m per step); the positions agree with
+the 10-node integral from the segment start to 1e-11 m (``tests/model/test_paths.py``)."""
 
 
 def _nanmax(a, b):
@@ -206,7 +221,10 @@ def _sample(
     turn = phi != 0.0
     cphi = math.cos(phi)
     sphi = math.sin(phi)
+    n_step = GL_STEP_U.shape[0]
     for i in range(n):
+        k_prev = -1  # segment, local arc length and position of the previous sample
+        sig_prev = px_prev = py_prev = 0.0
         for t in range(T):
             # [choice] s outside the path is clamped onto it (L1 and L3 are long enough)
             si = min(max(s[i, t], seg_start[i, 0]), s_end[i])
@@ -218,18 +236,33 @@ def _sample(
             th0, k0, d = theta0[i, k], kappa0[i, k], dk[i, k]
             th = th0 + sig * (k0 + 0.5 * d * sig)
             if k0 != 0.0 or d != 0.0:
-                ccos = 0.0
-                csin = 0.0
-                for q in range(n_q):
-                    u = sig * gl_u[q]
-                    a = th0 + u * (k0 + 0.5 * d * u)
-                    ccos += gl_w2[q] * math.cos(a)
-                    csin += gl_w2[q] * math.sin(a)
-                px = x0[i, k] + sig * ccos
-                py = y0[i, k] + sig * csin
+                h = sig - sig_prev
+                turn_h = h * max(abs(k0 + d * sig_prev), abs(k0 + d * sig))
+                if k == k_prev and 0.0 <= h <= STEP_MAX_LENGTH and turn_h <= STEP_MAX_TURN:
+                    # a short step on the same arc: integrate from the previous sample
+                    ccos = 0.0
+                    csin = 0.0
+                    for q in range(n_step):
+                        u = sig_prev + h * GL_STEP_U[q]
+                        a = th0 + u * (k0 + 0.5 * d * u)
+                        ccos += GL_STEP_W2[q] * math.cos(a)
+                        csin += GL_STEP_W2[q] * math.sin(a)
+                    px = px_prev + h * ccos
+                    py = py_prev + h * csin
+                else:
+                    ccos = 0.0
+                    csin = 0.0
+                    for q in range(n_q):
+                        u = sig * gl_u[q]
+                        a = th0 + u * (k0 + 0.5 * d * u)
+                        ccos += gl_w2[q] * math.cos(a)
+                        csin += gl_w2[q] * math.sin(a)
+                    px = x0[i, k] + sig * ccos
+                    py = y0[i, k] + sig * csin
             else:
                 px = x0[i, k] + sig * math.cos(th0)
                 py = y0[i, k] + sig * math.sin(th0)
+            k_prev, sig_prev, px_prev, py_prev = k, sig, px, py
             xc[i, t] = px
             yc[i, t] = py
             thc[i, t] = th

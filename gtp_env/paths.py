@@ -60,7 +60,9 @@ Sampling is vectorized numpy on the closed-form parameters of each segment
 positions integrate ``cos``/``sin`` of the heading by Gauss-Legendre
 quadrature (``N_QUAD`` nodes; about 1e-13 m on the arcs met here, exact on
 straight segments, which take the closed form directly). No per-point
-library calls.
+library calls. The compiled sampling integrates a vehicle's next instant from its
+previous one when the step is short (:mod:`gtp_env.path_kernel`), within 1e-11 m
+of this reference.
 """
 
 from __future__ import annotations
@@ -192,19 +194,18 @@ def _solver() -> G2solve3arc:
 
 
 def _g2(solver, x0, y0, th0, k0, x1, y1, th1, k1) -> tuple[int, list[float]]:
-    """One three-arc G2 fit; returns (status, 18 floats: 3 x (x0, y0, th0, k0, dk, L))."""
+    """One three-arc G2 fit; returns (status, 18 floats: 3 x (x0, y0, th0, k0, dk, L)).
+
+    The first arc starts at the given position and curvature, which the library stores
+    as given (``tests/model/test_paths.py`` checks it): those three getters are skipped.
+    Its heading is read back: the library may shift it by 2 pi or an ulp.
+    """
     try:
         status = int(solver.build(x0, y0, th0, k0, x1, y1, th1, k1))
-        out: list[float] = []
-        for arc in (solver.getS0(), solver.getSM(), solver.getS1()):
-            out += (
-                arc.XStart(),
-                arc.YStart(),
-                arc.ThetaStart(),
-                arc.KappaStart(),
-                arc.dk(),
-                arc.length(),
-            )
+        a, m, b = solver.getS0(), solver.getSM(), solver.getS1()
+        out = [x0, y0, a.ThetaStart(), k0, a.dk(), a.length(),
+               m.XStart(), m.YStart(), m.ThetaStart(), m.KappaStart(), m.dk(), m.length(),
+               b.XStart(), b.YStart(), b.ThetaStart(), b.KappaStart(), b.dk(), b.length()]  # fmt: skip
     except Exception:  # the C++ solver may throw on degenerate input: infeasible
         return -1000, [math.nan] * 18
     return status, out

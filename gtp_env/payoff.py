@@ -47,6 +47,7 @@ from dataclasses import dataclass, fields
 import numpy as np
 
 from gtp_env.config import ScenarioConfig
+from gtp_env.frames import APPROACH_ANGLE
 from gtp_env.geometry import (
     box_corners,
     ellipse_value,
@@ -141,9 +142,9 @@ def _own(traj: Trajectory, cfg: ScenarioConfig) -> dict[str, np.ndarray]:
         D = safety.ttc * traj.v
         D += 0.5 * veh.length
         d = 0.5 * veh.width + safety.d_safe
-        lane, off, in_zone = own_terms(
+        lane, off, in_zone, cos_w, sin_w = own_terms(
             traj.xc, traj.yc, traj.thetac, D, float(d), veh.length, veh.width,
-            road.lane_width, road.R, traj.route,
+            road.lane_width, road.R, traj.route, APPROACH_ANGLE[traj.approach],
         )  # fmt: skip
         # the per-trajectory vectors of the assembly, stacked for one spread (N,) -> (N, M)
         rows = np.empty((5, len(traj)))
@@ -164,8 +165,8 @@ def _own(traj: Trajectory, cfg: ScenarioConfig) -> dict[str, np.ndarray]:
             "in_zone": in_zone,
             "D": D,
             "d": d,
-            "cos": np.cos(traj.theta),
-            "sin": np.sin(traj.theta),
+            "cos": cos_w,
+            "sin": sin_w,
             "i_eff": rows[4],
         }
         traj.cache[key] = hit

@@ -12,8 +12,8 @@ Per vehicle: the speed limit on an arc-length grid (step ``ds``) from the
 curvature of its path (linear in ``s`` on each clothoid segment, so its peaks
 are on grid points or segment ends, which are added to the cell that holds
 them), capped by ``v_c``, made braking-consistent by a backward pass
-(``v(s)^2 <= v(s')^2 + 2 b (s' - s)``) and turned into a running minimum over
-one step's reach, so a step never ends above the limit; then the time loop.
+(``v(s)^2 <= v(s')^2 + 2 b (s' - s)``); then the time loop, which reads the minimum
+of the limit over one step's reach ahead of the vehicle, so a step never ends above it.
 The function is plain Python compiled by numba; without numba it runs as is
 (slowly), and tests compare both.
 """
@@ -57,8 +57,12 @@ def _speed_plan(
             s = s0[i] + g * ds
             while seg + 1 < n_seg and seg_start[i, seg + 1] <= s:
                 seg += 1
+            k0, d = kappa0[i, seg], dk[i, seg]
+            if k0 == 0.0 and d == 0.0:  # straight: a_lat / 1e-12 is far above any v_c^2
+                lim[g] = vc2
+                continue
             sig = min(max(s - seg_start[i, seg], 0.0), seg_len[i, seg])
-            kap = abs(kappa0[i, seg] + dk[i, seg] * sig)
+            kap = abs(k0 + d * sig)
             lim[g] = min(a_lat / max(kap, 1e-12), vc2)
         for k in range(n_seg):
             k_end = max(abs(kappa0[i, k]), abs(kappa0[i, k] + dk[i, k] * seg_len[i, k]))
@@ -79,21 +83,9 @@ def _speed_plan(
         if plans_stop:
             for g in range(n_grid):
                 s = s0[i] + g * ds
-                # the target sits `width` cells ahead so the running minimum lands it on s_stop
+                # the target sits `width` cells ahead, so the minimum over one step's reach
+                # lands it on s_stop
                 lim_stop[g] = min(lim[g], 2.0 * b_plan * max(s_stop + width * ds - s, 0.0))
-        # -- running minimum over one step's reach (in place, ascending order is safe)
-        for g in range(n_grid):
-            top = min(n_grid, g + width + 1)
-            m_go = lim[g]
-            for h in range(g + 1, top):
-                m_go = min(m_go, lim[h])
-            lim[g] = m_go
-            if plans_stop:
-                m_st = lim_stop[g]
-                for h in range(g + 1, top):
-                    m_st = min(m_st, lim_stop[h])
-                lim_stop[g] = m_st
-
         # -- stop feasibility at t = 0
         can_stop = s0[i] <= s_stop + stop_reach and (
             v0[i] * v0[i] / (2.0 * b_max) <= s_stop - s0[i] + stop_reach
@@ -113,12 +105,20 @@ def _speed_plan(
             if k == n_steps:
                 break
             g = min(max(int((s - s0[i]) * (1.0 / ds)), 0), n_grid - 1)
+            # the limit is the minimum over one step's reach, read where the vehicle is
+            top = min(n_grid, g + width + 1)
             if phase == WAIT:
                 limit = 0.0
             elif phase == APPROACH:
-                limit = math.sqrt(lim_stop[g])
+                m = lim_stop[g]
+                for h in range(g + 1, top):
+                    m = min(m, lim_stop[h])
+                limit = math.sqrt(m)
             else:
-                limit = math.sqrt(lim[g])
+                m = lim[g]
+                for h in range(g + 1, top):
+                    m = min(m, lim[h])
+                limit = math.sqrt(m)
             v_new = max(min(v + a_max * dt, limit), v - b_max * dt)
             v_new = max(v_new, 0.0)
             arrived = phase == APPROACH and v_new <= 1e-9 and s >= s_stop - stop_reach

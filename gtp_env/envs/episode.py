@@ -18,6 +18,7 @@ drove the straight approach only: ``feasible = True``, ``max_abs_kappa = 0``.
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
@@ -248,6 +249,8 @@ class PairPayoff:
                 "v_max": safety.v_max, "lane_width": road.lane_width, "R": road.R,
                 "off_road_scale": pay.off_road_scale,
                 "rear": rear_semi_axis(v.length, safety.d_safe),
+                "cos_phi": math.cos(APPROACH_ANGLE[player.approach]),
+                "sin_phi": math.sin(APPROACH_ANGLE[player.approach]),
             }  # fmt: skip
             rows.append([values[k] for k in kernels.PLAYER_PARAMS])
         self._player = np.array(rows, dtype=np.float64)

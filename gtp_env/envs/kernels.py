@@ -47,7 +47,7 @@ _pair_radii = pair_kernel.pair_radii_compiled
 
 PLAYER_PARAMS = (
     "length", "width", "kappa_max", "route", "ttc", "d_safe", "v_max", "lane_width", "R",
-    "off_road_scale", "rear",
+    "off_road_scale", "rear", "cos_phi", "sin_phi",
 )  # fmt: skip
 """Per-player entries of :func:`pair_payoff`'s ``player`` rows (route: ``ROUTE_CODE``)."""
 SHARED_PARAMS = ("penalty_lambda", "infeasible_violation", "no_interaction")
@@ -251,11 +251,10 @@ def _pair_payoff(buf_e, buf_o, n, path_terms, player, shared, out):
         buf, pr = (buf_e, player[0]) if p == 0 else (buf_o, player[1])
         for k in range(n):
             D[p, 0, k] = pr[4] * buf[1, k] + 0.5 * pr[0]  # eq. 12
-            cos[p, 0, k] = math.cos(buf[4, k])
-            sin[p, 0, k] = math.sin(buf[4, k])
         v_mean = _pairwise_sum(buf[1], n) / n
         _own_terms(buf[5:6, :n], buf[6:7, :n], buf[7:8, :n], D[p], 0.5 * pr[1] + pr[5], pr[0],
-                   pr[1], pr[7], pr[8], int(pr[3]), lane, off, in_zone[p])  # fmt: skip
+                   pr[1], pr[7], pr[8], int(pr[3]), pr[11], pr[12], lane, off, in_zone[p],
+                   cos[p], sin[p])  # fmt: skip
         own[p, 0] = max(lane[0], 0.0)
         own[p, 1] = off[0] / pr[9]
         own[p, 2] = max(path_terms[p, 1] / pr[2] - 1.0, 0.0)

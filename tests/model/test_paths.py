@@ -379,3 +379,40 @@ def test_compiled_build_and_sample_equal_the_numpy_reference(route):
         for a, b in zip(fast.sample(s), ref.take(np.arange(40)[rows]).sample(s, compiled=False),
                         strict=True):  # fmt: skip
             np.testing.assert_allclose(a, b, rtol=0, atol=1e-11)
+
+
+def test_library_first_arc_starts_at_the_given_position_and_curvature():
+    """pyclothoids stores the start position and curvature of a G2 fit as given:
+    paths._g2 takes them from its inputs instead of three getter calls (not the heading,
+    which the library may shift by 2 pi or an ulp)."""
+    from pyclothoids._clothoids_cpp import G2solve3arc
+
+    solver = G2solve3arc()
+    rng = np.random.default_rng(5)
+    for th0 in (math.pi / 2, 3 * math.pi / 4, math.pi / 4, 0.0):
+        for _ in range(500):
+            x0, y0, k0 = rng.uniform(-30, 30), rng.uniform(-90, 90), rng.uniform(-0.5, 0.5)
+            try:
+                solver.build(x0, y0, th0, k0, rng.uniform(-30, 30), rng.uniform(-90, 90),
+                             rng.uniform(-7, 7), rng.uniform(-0.3, 0.3))  # fmt: skip
+            except Exception:  # noqa: S112 (degenerate input: nothing stored to check)
+                continue
+            a = solver.getS0()
+            assert (a.XStart(), a.YStart(), a.KappaStart()) == (x0, y0, k0)
+
+
+@pytest.mark.parametrize("route", ROUTES)
+def test_dense_sampling_steps_from_the_previous_sample(route):
+    """On a vehicle's time series (short forward steps, stops, a step back, long jumps)
+    the compiled sampling, which integrates short steps from the previous sample, gives
+    the positions of the numpy reference (one integral from the segment start)."""
+    rng = np.random.default_rng(23)
+    lo, hi = BOXES[route]
+    wp = rng.uniform(lo, hi, (30, 4))
+    b = build_paths(route, wp)
+    assert b.feasible.any()
+    steps = rng.choice([0.0, 0.05, 0.3, 0.75, 0.99, 1.5, 4.0], size=(30, 400))
+    steps[:, 200] = -2.0  # one step back
+    s = -20.0 + np.cumsum(steps, axis=1)
+    for a, r in zip(b.sample(s), b.sample(s, compiled=False), strict=True):
+        np.testing.assert_allclose(a, r, rtol=0, atol=1e-11)

@@ -239,6 +239,7 @@ def test_unknown_kernel_raises():
 
 def test_own_terms_kernel_equals_geometry_functions():
     """The compiled lane/off-road/zone pass equals the validated geometry functions."""
+    from gtp_env.frames import APPROACH_ANGLE
     from gtp_env.geometry import lane_boundary_value, off_road_distance
     from gtp_env.own_terms_kernel import own_terms
     from gtp_env.scene import rollout_agent
@@ -251,8 +252,14 @@ def test_own_terms_kernel_equals_geometry_functions():
         s = action_to_strategy(rng.uniform(-1, 1, (12, 6)), *agent_bounds(cfg, agent))
         tr = rollout_agent(scene, agent, s)
         D = VEH.length / 2 + 2.0 * tr.v
-        lane, off, zone = own_terms(tr.xc, tr.yc, tr.thetac, D, 1.15, VEH.length, VEH.width,
-                                    CFG.road.lane_width, CFG.road.R, tr.route)  # fmt: skip
+        phi = APPROACH_ANGLE[tr.approach]
+        lane, off, zone, cos_w, sin_w = own_terms(
+            tr.xc, tr.yc, tr.thetac, D, 1.15, VEH.length, VEH.width, CFG.road.lane_width,
+            CFG.road.R, tr.route, phi,
+        )  # fmt: skip
+        # the world heading's cosine and sine, by rotation of the canonical one's
+        np.testing.assert_allclose(cos_w, np.cos(tr.theta), rtol=0, atol=1e-15)
+        np.testing.assert_allclose(sin_w, np.sin(tr.theta), rtol=0, atol=1e-15)
         ref_lane = lane_boundary_value(tr.xc, tr.yc, tr.thetac, D, 1.15, tr.route,
                                        CFG.road.lane_width, CFG.road.R).max(axis=1)  # fmt: skip
         corners = box_corners(tr.xc, tr.yc, tr.thetac, VEH.length, VEH.width)
