@@ -37,9 +37,11 @@ def _own_terms(
     for i in range(n):
         lane = -math.inf
         off = 0.0
+        th_prev, c, s = math.nan, 0.0, 0.0
         for k in range(T):
             x, y, th = xc[i, k], yc[i, k], thc[i, k]
-            c, s = math.cos(th), math.sin(th)
+            if th != th_prev:  # headings repeat on straight segments and at rest: reuse
+                th_prev, c, s = th, math.cos(th), math.sin(th)
             # the world heading's cosine and sine (world = canonical turned by phi)
             cos_w[i, k] = c * cphi - s * sphi
             sin_w[i, k] = s * cphi + c * sphi

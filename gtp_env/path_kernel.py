@@ -225,6 +225,8 @@ def _sample(
     for i in range(n):
         k_prev = -1  # segment, local arc length and position of the previous sample
         sig_prev = px_prev = py_prev = 0.0
+        th_line = math.nan  # heading of the last straight segment sampled, its cos and sin
+        c_line = s_line = 0.0
         for t in range(T):
             # [choice] s outside the path is clamped onto it (L1 and L3 are long enough)
             si = min(max(s[i, t], seg_start[i, 0]), s_end[i])
@@ -260,8 +262,10 @@ def _sample(
                     px = x0[i, k] + sig * ccos
                     py = y0[i, k] + sig * csin
             else:
-                px = x0[i, k] + sig * math.cos(th0)
-                py = y0[i, k] + sig * math.sin(th0)
+                if th0 != th_line:  # the same heading gives the same cos and sin: reuse
+                    th_line, c_line, s_line = th0, math.cos(th0), math.sin(th0)
+                px = x0[i, k] + sig * c_line
+                py = y0[i, k] + sig * s_line
             k_prev, sig_prev, px_prev, py_prev = k, sig, px, py
             xc[i, t] = px
             yc[i, t] = py

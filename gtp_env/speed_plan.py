@@ -106,20 +106,22 @@ def _speed_plan(
                 break
             g = min(max(int((s - s0[i]) * (1.0 / ds)), 0), n_grid - 1)
             # the limit is the minimum over one step's reach, read where the vehicle is
+            # (a squared speed); the square root only where it binds
             top = min(n_grid, g + width + 1)
+            v_up = v + a_max * dt
             if phase == WAIT:
-                limit = 0.0
-            elif phase == APPROACH:
-                m = lim_stop[g]
-                for h in range(g + 1, top):
-                    m = min(m, lim_stop[h])
-                limit = math.sqrt(m)
+                v_new = min(v_up, 0.0)
             else:
-                m = lim[g]
-                for h in range(g + 1, top):
-                    m = min(m, lim[h])
-                limit = math.sqrt(m)
-            v_new = max(min(v + a_max * dt, limit), v - b_max * dt)
+                if phase == APPROACH:
+                    m = lim_stop[g]
+                    for h in range(g + 1, top):
+                        m = min(m, lim_stop[h])
+                else:
+                    m = lim[g]
+                    for h in range(g + 1, top):
+                        m = min(m, lim[h])
+                v_new = v_up if v_up * v_up <= m else math.sqrt(m)
+            v_new = max(v_new, v - b_max * dt)
             v_new = max(v_new, 0.0)
             arrived = phase == APPROACH and v_new <= 1e-9 and s >= s_stop - stop_reach
             if arrived:
