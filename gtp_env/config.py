@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import pickle
 from collections.abc import Mapping
 from dataclasses import dataclass, field, fields
 from pathlib import Path
@@ -247,6 +248,16 @@ class ScenarioConfig:
         configuration each time cost more than the step itself."""
         return self
 
+    def __reduce__(self) -> tuple:
+        """**[choice]** Pickled as its plain dict, serialized once per object, and
+        unpickled through a per-process table of the configurations already seen, so the
+        ``SubprocVecEnv`` workers' infos (each holds the scene and its configuration)
+        cross the pipe in microseconds, not the ~70 us of the nested dataclasses."""
+        blob = self.__dict__.get("_pickled")
+        if blob is None:  # not a field: eq and hash ignore it
+            blob = self.__dict__["_pickled"] = pickle.dumps(self.to_dict(), protocol=4)
+        return _unpickle_config, (blob,)
+
     def player(self, agent: str) -> PlayerConfig:
         """The :class:`PlayerConfig` of ``"ego"`` or ``"opponent"``."""
         if agent not in AGENTS:
@@ -264,6 +275,24 @@ class ScenarioConfig:
     def replace(self, **overrides: Any) -> ScenarioConfig:
         """A copy with nested overrides applied and validated (as :func:`load_scenario`)."""
         return scenario_from_dict(_deep_merge(self.to_dict(), overrides))
+
+
+_UNPICKLED: dict[bytes, ScenarioConfig] = {}
+"""Configurations unpickled in this process, by their pickled dict (bounded)."""
+_UNPICKLED_MAX = 256
+
+
+def _unpickle_config(blob: bytes) -> ScenarioConfig:
+    """The configuration of :meth:`ScenarioConfig.__reduce__`'s ``blob`` (validated when
+    first seen; later copies are the same immutable object)."""
+    cfg = _UNPICKLED.get(blob)
+    if cfg is None:
+        cfg = scenario_from_dict(pickle.loads(blob))  # noqa: S301 (our own pickle's payload)
+        if len(_UNPICKLED) >= _UNPICKLED_MAX:
+            _UNPICKLED.clear()
+        _UNPICKLED[blob] = cfg
+        cfg.__dict__["_pickled"] = blob
+    return cfg
 
 
 # --------------------------------------------------------------------------- #

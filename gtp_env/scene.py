@@ -31,6 +31,9 @@ class VehicleState:
     waypoints: tuple[float, float, float, float] | None = None
     """(x2, y2, x3, y3) the vehicle is committed to once in its curve, else None [m]."""
 
+    def __reduce__(self) -> tuple:
+        return VehicleState, (self.s, self.v, self.waypoints)
+
 
 @dataclass(frozen=True)
 class Scene:
@@ -47,6 +50,11 @@ class Scene:
     def __deepcopy__(self, memo: dict) -> Scene:
         """A scene is an immutable value: copies are the object itself (as the config's)."""
         return self
+
+    def __reduce__(self) -> tuple:
+        """Pickled by its constructor's arguments (the configuration pickles compactly:
+        :meth:`gtp_env.config.ScenarioConfig.__reduce__`)."""
+        return Scene, (self.config, self.ego, self.opponent, self.time)
 
     def vehicle(self, agent: str) -> VehicleState:
         if agent not in AGENTS:

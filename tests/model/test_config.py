@@ -40,6 +40,24 @@ def test_round_trip_dict():
     assert scenario_from_dict(cfg.to_dict()) == cfg
 
 
+def test_pickle_round_trip_is_equal_and_shared():
+    """A configuration and a scene pickle to equal values (SubprocVecEnv infos, tournament
+    workers); in one process, repeated loads give one shared (immutable) object."""
+    import pickle
+
+    from gtp_env.scene import initial_scene
+
+    for name in ("default", "case2"):
+        cfg = load_scenario(name, time={"dt": 0.1})
+        blob = pickle.dumps(cfg)
+        a, b = pickle.loads(blob), pickle.loads(pickle.dumps(cfg))
+        assert a == cfg and a is b
+        assert a.time.n_steps == 120
+        scene = initial_scene(cfg, 3)
+        back = pickle.loads(pickle.dumps(scene))
+        assert back == scene and back.config is a
+
+
 def test_overrides_nested_and_dotted():
     cfg = load_scenario("default", time={"dt": 0.1})
     assert cfg.time.dt == 0.1 and cfg.time.n_steps == 120
