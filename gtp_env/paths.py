@@ -216,8 +216,9 @@ def _fit_curve(route: str, lane_width: float, R: float, wp: tuple[float, ...]) -
     """Raw library fit of ``S2`` for one rounded waypoint tuple (bounded LRU cache).
 
     Returns:
-        ``(status, params)``: the smallest solver status and a flat tuple of
-        ``n_arcs * 6`` floats ``(x0, y0, theta0, kappa0, dk, length)`` per arc.
+        ``(status, params)``: the smallest solver status and the bytes of ``n_arcs * 6``
+        float64 ``(x0, y0, theta0, kappa0, dk, length)`` per arc (a batch joins them
+        into one array at once).
     """
     th1, th2, th3 = _HEADINGS[route]
     x1, y1 = lane_width / 2.0, R
@@ -225,12 +226,12 @@ def _fit_curve(route: str, lane_width: float, R: float, wp: tuple[float, ...]) -
     if route == "right":
         x3, y3 = wp
         status, params = _g2(solver, x1, y1, th1, 0.0, x3, y3, th3, 0.0)
-        return status, tuple(params)
+        return status, np.array(params).tobytes()
     x2, y2, x3, y3 = wp
     k2 = _menger_scalar(x1, y1, x2, y2, x3, y3)
     st_a, pa = _g2(solver, x1, y1, th1, 0.0, x2, y2, th2, k2)
     st_b, pb = _g2(solver, x2, y2, th2, k2, x3, y3, th3, 0.0)
-    return min(st_a, st_b), tuple(pa + pb)
+    return min(st_a, st_b), np.array(pa + pb).tobytes()
 
 
 def fit_cache_clear() -> None:
@@ -485,12 +486,10 @@ def build_paths(
 
     # -- raw library fits (cached per rounded waypoint tuple) --------------------------
     key_cols = wp[:, 2:] if route == "right" else wp
-    status = np.empty(n, dtype=np.int64)
-    raw = np.empty((n, n_arcs * 6))
-    for i, row in enumerate(key_cols.tolist()):
-        st, params = _fit_curve(route, lane_width, R, tuple(row))
-        status[i] = st
-        raw[i] = params
+    fits = [_fit_curve(route, lane_width, R, tuple(row)) for row in key_cols.tolist()]
+    status = np.array([st for st, _ in fits], dtype=np.int64)
+    raw = np.frombuffer(bytearray(b"".join([p for _, p in fits])), dtype=np.float64)
+    raw = raw.reshape(n, n_arcs * 6)
     if compiled:
         return _assemble_compiled(route, wp, status, raw, lane_width, R, approach_length,
                                   exit_length)  # fmt: skip
@@ -614,7 +613,7 @@ def build_path(
     status, params = _fit_curve(
         route, lane_width, R, tuple(wp[2:]) if route == "right" else tuple(wp)
     )
-    raw = np.array(params).reshape(1, n_arcs * 6)
+    raw = np.frombuffer(params, dtype=np.float64).reshape(1, n_arcs * 6)
     return _assemble_compiled(route, np.array([wp]), np.array([status], dtype=np.int64), raw,
                               float(lane_width), float(R), approach_length, exit_length)  # fmt: skip
 
