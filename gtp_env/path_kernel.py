@@ -43,6 +43,13 @@ GL_U = (_t + 1.0) / 2.0
 GL_W2 = _w / 2.0
 """Gauss-Legendre weights on [0, 1]."""
 
+CHAIN_PANEL_TURN = 4.0
+"""An arc's end, where the next arc of its G2 fit starts, integrates one Gauss-Legendre
+panel per this much ``max |kappa| * length`` [rad]: 10 nodes over a panel keep the end
+within about 1e-15 m of the library's evaluation (1e-9 m on one panel at 9 rad)."""
+MAX_CHAIN_PANELS = 64
+"""Most panels of one arc's end integral."""
+
 N_QUAD_STEP = 5
 """Gauss-Legendre nodes of the short integral from the previous sample (:func:`sample`)."""
 _t, _w = np.polynomial.legendre.leggauss(N_QUAD_STEP)
@@ -80,6 +87,7 @@ def _assemble(route, wp, status, raw, consts, gl_u, gl_w2, seg, feasible, kappa_
     n = wp.shape[0]
     n_q = gl_u.shape[0]
     half_pi = 0.5 * math.pi
+    starts = np.empty((n_arcs, 4))  # each arc's start pose: x0, y0, theta0, kappa0
     for i in range(n):
         x2, y2, x3, y3 = wp[i, 0], wp[i, 1], wp[i, 2], wp[i, 3]
         finite = True
@@ -89,39 +97,53 @@ def _assemble(route, wp, status, raw, consts, gl_u, gl_w2, seg, feasible, kappa_
         for a in range(n_arcs):
             if not raw[i, 6 * a + 5] >= 0.0:
                 finite = False
-        # junction mismatch: every arc's end against the next arc's start, the last against p3
+        # junction mismatch: each G2 fit's end against the next fit's start, the last
+        # against p3 (inside a fit, an arc starts where the one before ends: chained)
         err = 0.0
         turning = 0.0
         s2_len = 0.0
         kmax = 0.0
+        ex = ey = eth = ek = 0.0
         for a in range(n_arcs):
-            ax0, ay0, ath, ak0 = (
-                raw[i, 6 * a],
-                raw[i, 6 * a + 1],
-                raw[i, 6 * a + 2],
-                raw[i, 6 * a + 3],
-            )
+            if a % 3 == 0:
+                ax0, ay0, ath, ak0 = (
+                    raw[i, 6 * a],
+                    raw[i, 6 * a + 1],
+                    raw[i, 6 * a + 2],
+                    raw[i, 6 * a + 3],
+                )
+            else:
+                ax0, ay0, ath, ak0 = ex, ey, eth, ek
+            starts[a, 0], starts[a, 1], starts[a, 2], starts[a, 3] = ax0, ay0, ath, ak0
             adk, alen = raw[i, 6 * a + 4], raw[i, 6 * a + 5]
+            # end position by composite Gauss-Legendre: one panel per CHAIN_PANEL_TURN
+            # of |kappa| * length (one panel on every arc of the strategy boxes)
+            k_big = max(abs(ak0), abs(ak0 + adk * alen))
+            turn = k_big * alen if math.isfinite(k_big * alen) else 0.0
+            panels = 1 + int(min(turn, MAX_CHAIN_PANELS * CHAIN_PANEL_TURN) / CHAIN_PANEL_TURN)
+            h = alen / panels
             cx = 0.0
             sx = 0.0
-            for q in range(n_q):
-                u = alen * gl_u[q]
-                th = ath + ak0 * u + 0.5 * adk * u * u
-                cx += gl_w2[q] * math.cos(th)
-                sx += gl_w2[q] * math.sin(th)
-            ex = ax0 + alen * cx
-            ey = ay0 + alen * sx
+            for p in range(panels):
+                for q in range(n_q):
+                    u = (p + gl_u[q]) * h
+                    th = ath + ak0 * u + 0.5 * adk * u * u
+                    cx += gl_w2[q] * math.cos(th)
+                    sx += gl_w2[q] * math.sin(th)
+            ex = ax0 + h * cx
+            ey = ay0 + h * sx
             eth = ath + ak0 * alen + 0.5 * adk * alen * alen
             ek = ak0 + adk * alen
-            if a + 1 < n_arcs:
-                b = 6 * (a + 1)
-                tx, ty, tth, tk = raw[i, b], raw[i, b + 1], raw[i, b + 2], raw[i, b + 3]
-            else:
-                tx, ty, tth, tk = x3, y3, th3, 0.0
-            err = _nanmax(err, abs(ex - tx))
-            err = _nanmax(err, abs(ey - ty))
-            err = _nanmax(err, abs(eth - tth))
-            err = _nanmax(err, abs(ek - tk))
+            if a + 1 == n_arcs or (a + 1) % 3 == 0:
+                if a + 1 < n_arcs:
+                    b = 6 * (a + 1)
+                    tx, ty, tth, tk = raw[i, b], raw[i, b + 1], raw[i, b + 2], raw[i, b + 3]
+                else:
+                    tx, ty, tth, tk = x3, y3, th3, 0.0
+                err = _nanmax(err, abs(ex - tx))
+                err = _nanmax(err, abs(ey - ty))
+                err = _nanmax(err, abs(eth - tth))
+                err = _nanmax(err, abs(ek - tk))
             # exact integral of |kappa| (linear in s on each arc)
             a0, a1 = abs(ak0), abs(ek)
             tot = a0 + a1
@@ -181,10 +203,10 @@ def _assemble(route, wp, status, raw, consts, gl_u, gl_w2, seg, feasible, kappa_
             k = a + 1
             seg_start[i, k] = acc
             if ok:
-                x0[i, k] = raw[i, 6 * a]
-                y0[i, k] = raw[i, 6 * a + 1]
-                theta0[i, k] = raw[i, 6 * a + 2]
-                kappa0[i, k] = raw[i, 6 * a + 3]
+                x0[i, k] = starts[a, 0]
+                y0[i, k] = starts[a, 1]
+                theta0[i, k] = starts[a, 2]
+                kappa0[i, k] = starts[a, 3]
                 dk[i, k] = raw[i, 6 * a + 4]
                 length[i, k] = raw[i, 6 * a + 5]
             else:

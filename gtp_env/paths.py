@@ -37,10 +37,10 @@ A strategy's waypoint part is a float array ``(N, 4) = [x2, y2, x3, y3]``
 Feasibility **[choice]**
 ------------------------
 A strategy is infeasible (``feasible = False``) when the G2 solver returns a
-negative status, any arc parameter is non-finite, a junction pose (position,
-heading, curvature) misses its target or its neighbour by more than ``1e-6``
-(heading compared without wrapping, so a curve that comes back with an extra
-``2 pi`` counts as a miss), or the curve loops: total absolute turning of
+negative status, any arc parameter is non-finite, a G2 fit's end pose (position,
+heading, curvature) misses its target (``p2`` or ``p3``) or a fit's start misses its
+given pose by more than ``1e-6`` (heading compared without wrapping, so a curve that
+comes back with an extra ``2 pi`` counts as a miss), or the curve loops: total absolute turning of
 ``S2`` above ``|theta3 - theta1| + pi``, or ``S2`` longer than three times the
 waypoint polyline (``p1-p2-p3``; ``p1-p3`` for ``"right"``). Infeasible
 strategies never raise. Their geometry is replaced by a finite fallback: the
@@ -60,7 +60,10 @@ Sampling is vectorized numpy on the closed-form parameters of each segment
 positions integrate ``cos``/``sin`` of the heading by Gauss-Legendre
 quadrature (``N_QUAD`` nodes; about 1e-13 m on the arcs met here, exact on
 straight segments, which take the closed form directly). No per-point
-library calls. The compiled sampling integrates a vehicle's next instant from its
+library calls. Within a G2 fit, each arc starts at the computed end of the one
+before (the library gives each arc's sharpness and length; its own arc starts agree
+with that chain to about 4e-10 m): position, heading and curvature are continuous by
+construction. The compiled sampling integrates a vehicle's next instant from its
 previous one when the step is short (:mod:`gtp_env.path_kernel`), within 1e-11 m
 of this reference.
 """
@@ -103,6 +106,10 @@ JUNCTION_TOL = 1e-6
 
 MAX_LENGTH_RATIO = 3.0
 """An ``S2`` longer than this many times the waypoint polyline counts as a loop."""
+
+CHAIN_REFERENCE_PANELS = 16
+"""Gauss-Legendre panels of the numpy reference's chained arc starts (the compiled
+assembly adapts them to the arc: ``path_kernel.CHAIN_PANEL_TURN``)."""
 
 _ROUND_DIGITS = 9
 """Waypoints are rounded to 1e-9 m before fitting (cache key and fit input)."""
@@ -196,16 +203,18 @@ def _solver() -> G2solve3arc:
 def _g2(solver, x0, y0, th0, k0, x1, y1, th1, k1) -> tuple[int, list[float]]:
     """One three-arc G2 fit; returns (status, 18 floats: 3 x (x0, y0, th0, k0, dk, L)).
 
-    The first arc starts at the given position and curvature, which the library stores
-    as given (``tests/model/test_paths.py`` checks it): those three getters are skipped.
-    Its heading is read back: the library may shift it by 2 pi or an ulp.
+    Only the arcs' sharpness and length and the first arc's heading are read from the
+    library: the first arc starts at the given position and curvature, which the library
+    stores as given (``tests/model/test_paths.py`` checks it; the heading it may shift by
+    2 pi or an ulp), and the start pose of the second and third arcs is the end of the arc
+    before, which the assembly computes (:data:`CHAINED_START`); their slots hold 0.
     """
     try:
         status = int(solver.build(x0, y0, th0, k0, x1, y1, th1, k1))
         a, m, b = solver.getS0(), solver.getSM(), solver.getS1()
         out = [x0, y0, a.ThetaStart(), k0, a.dk(), a.length(),
-               m.XStart(), m.YStart(), m.ThetaStart(), m.KappaStart(), m.dk(), m.length(),
-               b.XStart(), b.YStart(), b.ThetaStart(), b.KappaStart(), b.dk(), b.length()]  # fmt: skip
+               0.0, 0.0, 0.0, 0.0, m.dk(), m.length(),
+               0.0, 0.0, 0.0, 0.0, b.dk(), b.length()]  # fmt: skip
     except Exception:  # the C++ solver may throw on degenerate input: infeasible
         return -1000, [math.nan] * 18
     return status, out
@@ -242,12 +251,14 @@ def fit_cache_clear() -> None:
 # ------------------------------------------------------------------------- closed form
 
 
-def _arc_end(x0, y0, th0, k0, dk, length):
-    """Closed-form end pose of arcs (any shape, broadcast): (x, y, theta, kappa)."""
-    u = length[..., None] * _GL_U
-    th = th0[..., None] + k0[..., None] * u + 0.5 * dk[..., None] * u * u
-    x = x0 + length * (np.cos(th) @ _GL_W2)
-    y = y0 + length * (np.sin(th) @ _GL_W2)
+def _arc_end(x0, y0, th0, k0, dk, length, panels: int = 1):
+    """Closed-form end pose of arcs (any shape, broadcast): (x, y, theta, kappa); the
+    position by ``panels`` Gauss-Legendre panels of ``N_QUAD`` nodes."""
+    h = length / panels
+    u = h[..., None, None] * (np.arange(panels)[:, None] + _GL_U)  # (..., panels, nodes)
+    th = th0[..., None, None] + k0[..., None, None] * u + 0.5 * dk[..., None, None] * u * u
+    x = x0 + h * (np.cos(th) @ _GL_W2).sum(axis=-1)
+    y = y0 + h * (np.sin(th) @ _GL_W2).sum(axis=-1)
     return x, y, th0 + k0 * length + 0.5 * dk * length * length, k0 + dk * length
 
 
@@ -493,7 +504,11 @@ def build_paths(
     if compiled:
         return _assemble_compiled(route, wp, status, raw, lane_width, R, approach_length,
                                   exit_length)  # fmt: skip
-    arcs = raw.reshape(n, n_arcs, 6)
+    arcs = raw.reshape(n, n_arcs, 6).copy()
+    for a in range(1, n_arcs):
+        if a % 3:  # a chained start: the end of the arc before (see _g2)
+            end = _arc_end(*(arcs[:, a - 1, j] for j in range(6)), panels=CHAIN_REFERENCE_PANELS)
+            arcs[:, a, :4] = np.stack(end, axis=1)
     ax0, ay0, ath, ak0, adk, alen = (arcs[..., j] for j in range(6))
 
     # -- validation (vectorized) ---------------------------------------------------

@@ -181,7 +181,8 @@ def test_matches_library(route, data):
             x, y, th, k = b.sample(np.array([b.seg_start[0, j] + sig]))
             if b.seg_start[0, j] + sig >= b.seg_start[0, j + 1]:
                 continue  # zero-length arc: the next segment owns this s
-            # Quadrature positions match the library's point evaluation to 1e-9 m.
+            # Quadrature positions match the library's point evaluation to 1e-9 m (the
+            # arcs chain from p1; the library's own arc starts agree to about 4e-10 m).
             assert abs(x[0, 0] - c.X(sig)) < 1e-9
             assert abs(y[0, 0] - c.Y(sig)) < 1e-9
             assert abs(th[0, 0] - c.Theta(sig)) < 1e-9
