@@ -52,8 +52,18 @@ def _speed_plan(
         # -- curvature cap and cruise speed on the grid, as squared speeds [m^2/s^2]
         lim = np.empty(n_grid)
         vc2 = v_c[i] * v_c[i]
+        # cells from g_tail on lie on a straight last segment, two cells past the end of every
+        # curve: their limit is the cruise speed (the braking pass leaves it there too)
+        g_tail = n_grid
+        if kappa0[i, n_seg - 1] == 0.0 and dk[i, n_seg - 1] == 0.0:
+            into = (seg_start[i, n_seg - 1] - s0[i]) / ds
+            if into < n_grid:
+                g_tail = max(int(math.floor(into)) + 3, 0) if into > -3.0 else 0
+                g_tail = min(g_tail, n_grid)
+        for g in range(g_tail, n_grid):
+            lim[g] = vc2
         seg = 0
-        for g in range(n_grid):
+        for g in range(g_tail):
             s = s0[i] + g * ds
             while seg + 1 < n_seg and seg_start[i, seg + 1] <= s:
                 seg += 1
@@ -74,7 +84,9 @@ def _speed_plan(
 
         # -- braking-consistent (backward pass), then the stop profile
         w_min = math.inf
-        for g in range(n_grid - 1, -1, -1):
+        if g_tail < n_grid:  # the tail's least lim + 2 b s is at its first cell
+            w_min = vc2 + 2.0 * b_plan * (s0[i] + g_tail * ds)
+        for g in range(g_tail - 1, -1, -1):
             s = s0[i] + g * ds
             w_min = min(w_min, lim[g] + 2.0 * b_plan * s)
             lim[g] = max(w_min - 2.0 * b_plan * s, 0.0)
