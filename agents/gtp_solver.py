@@ -45,9 +45,9 @@ from typing import Any
 import numpy as np
 
 from gtp_env.config import AGENTS
-from gtp_env.payoff import payoff_matrix
-from gtp_env.rollout import Trajectory
-from gtp_env.scene import Scene, rollout_agent
+from gtp_env.payoff import payoff_lower_bound, payoff_matrix
+from gtp_env.rollout import Trajectory, trajectory_of
+from gtp_env.scene import Scene, plan_agent, rollout_agent
 from gtp_env.strategy import action_to_strategy, agent_bounds, strategy_to_action
 
 OTHER = {"ego": "opponent", "opponent": "ego"}
@@ -208,6 +208,8 @@ class _Game:
         """Strategies evaluated (memo hits included)."""
         self.deadline = deadline
         self._memo: dict[tuple[str, bytes], dict[bytes, float]] = {}
+        self._bounds: dict[str, dict[bytes, float]] = {}
+        """Per player: lower bounds of Q by strategy (they hold against any other player)."""
 
     def out_of_time(self) -> bool:
         return self.deadline is not None and time.perf_counter() >= self.deadline
@@ -221,25 +223,57 @@ class _Game:
     def rollout(self, agent: str, strategies: np.ndarray) -> Trajectory:
         return rollout_agent(self.scene, agent, np.atleast_2d(strategies))
 
-    def payoffs_against(self, agent: str, strategies: np.ndarray, other: Trajectory) -> np.ndarray:
-        """Q of ``agent``'s strategies (N, 6) against the other's one trajectory, shape (N,)."""
+    def payoffs_against(
+        self, agent: str, strategies: np.ndarray, other: Trajectory,
+        above: np.ndarray | None = None,
+    ) -> np.ndarray:  # fmt: skip
+        """Q of ``agent``'s strategies (N, 6) against the other's one trajectory, shape (N,).
+
+        ``above`` (N,): the payoff each row must get under to matter (a search's current
+        best). A row whose lower bound (:func:`gtp_env.payoff.payoff_lower_bound`, from its
+        path and speed profile) already reaches it gets that bound instead of Q, without
+        the sampling and the pair terms: then both are ``>= above``, so which move
+        improves, and by how much, is the same as with Q (the search's path is unchanged).
+        """
         strategies = np.ascontiguousarray(np.atleast_2d(strategies), dtype=np.float64)
         memo = self._memo.setdefault((agent, _trajectory_key(other)), {})
+        bounds = self._bounds.setdefault(agent, {})
         keys = [row.tobytes() for row in strategies]
         q = np.array([memo.get(k, np.nan) for k in keys])
         todo = np.flatnonzero(np.isnan(q))
-        if todo.size:
-            first: dict[bytes, int] = {}  # distinct strategies, by first occurrence
-            for i in todo.tolist():
-                first.setdefault(keys[i], i)
-            rows = list(first.values())
-            q_new = self.payoffs_of(agent, self.rollout(agent, strategies[rows]), other)
-            for i, qi in zip(rows, q_new.tolist(), strict=True):
-                memo[keys[i]] = qi
-            q[todo] = [memo[keys[i]] for i in todo]
-            self.evaluations += len(strategies) - len(rows)
-        else:
+        if above is not None and todo.size:  # bounds already known to be high enough
+            known = [i for i in todo.tolist() if bounds.get(keys[i], -np.inf) >= above[i]]
+            q[known] = [bounds[keys[i]] for i in known]
+            todo = np.flatnonzero(np.isnan(q))
+        if not todo.size:
             self.evaluations += len(strategies)
+            return q
+        first: dict[bytes, int] = {}  # distinct strategies, by first occurrence
+        need: dict[bytes, float] = {}  # the highest payoff each must be compared with
+        for i in todo.tolist():
+            first.setdefault(keys[i], i)
+            if above is not None:
+                need[keys[i]] = max(need.get(keys[i], -np.inf), above[i])
+        rows = np.array(list(first.values()))
+        profiles = plan_agent(self.scene, agent, strategies[rows])
+        if above is not None:
+            veh = self.cfg.player(agent).vehicle
+            bound = payoff_lower_bound(profiles.v, profiles.paths.max_abs_kappa,
+                                       profiles.paths.feasible, veh, self.cfg)  # fmt: skip
+            low = bound < np.array([need[keys[i]] for i in rows.tolist()])
+            for i, b in zip(rows[~low].tolist(), bound[~low].tolist(), strict=True):
+                bounds[keys[i]] = b
+            self.evaluations += int((~low).sum())
+            rows = rows[low]
+            if not low.all():
+                profiles = profiles.take(low)
+        if rows.size:
+            traj = trajectory_of(self.cfg, agent, profiles)
+            for i, qi in zip(rows.tolist(), self.payoffs_of(agent, traj, other).tolist(),
+                             strict=True):  # fmt: skip
+                memo[keys[i]] = qi
+        q[todo] = [memo[keys[i]] if keys[i] in memo else bounds[keys[i]] for i in todo.tolist()]
+        self.evaluations += len(strategies) - len(first)
         return q
 
     def payoffs_of(self, agent: str, own: Trajectory, other: Trajectory) -> np.ndarray:
@@ -405,7 +439,8 @@ def local_best_response(
             if np.any(last[i]):
                 t = np.concatenate([t, x[i] + last[i][None, :] * pattern])
             trials.append((i, np.clip(t, low, high)))
-        q = game.payoffs_against(agent, np.concatenate([t for _, t in trials]), other)
+        above = np.concatenate([np.full(len(t), fx[i]) for i, t in trials])
+        q = game.payoffs_against(agent, np.concatenate([t for _, t in trials]), other, above)
         at = 0
         for i, t in trials:
             qi = q[at : at + len(t)]

@@ -46,7 +46,7 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
-from gtp_env.config import ScenarioConfig
+from gtp_env.config import ScenarioConfig, VehicleConfig
 from gtp_env.frames import APPROACH_ANGLE
 from gtp_env.geometry import (
     box_corners,
@@ -128,8 +128,37 @@ class Payoffs:
 
 def efficiency(traj: Trajectory, v_max: float) -> np.ndarray:
     """I_eff of eq. 6, ``|V_max - mean_t v(t)| / V_max``, shape (N,)."""
+    return speed_efficiency(traj.v, v_max)
+
+
+def speed_efficiency(v: np.ndarray, v_max: float) -> np.ndarray:
+    """I_eff of eq. 6 from speed profiles ``v`` (N, T) [m/s], shape (N,)."""
     # np.add.reduce / T is what v.mean(axis=1) computes, minus its Python overhead
-    return np.abs(v_max - np.add.reduce(traj.v, axis=1) / traj.v.shape[1]) / v_max
+    return np.abs(v_max - np.add.reduce(v, axis=1) / v.shape[1]) / v_max
+
+
+def payoff_lower_bound(
+    v: np.ndarray, max_abs_kappa: np.ndarray, feasible: np.ndarray, vehicle: VehicleConfig,
+    cfg: ScenarioConfig,
+) -> np.ndarray:  # fmt: skip
+    """A lower bound of a player's Q (eq. 15) from its speed profiles and paths alone,
+    against any other player: ``w_eff I_eff + lambda * max(curvature excess, infeasible
+    violation)``, shape (N,).
+
+    Q adds the non-negative terms left out (``w_safe I_safe`` and, inside the penalty's
+    max, the safety-zone, lane and off-road violations), with the same floating-point
+    operations on the same values otherwise, so ``Q >= bound`` holds exactly (rounding is
+    monotone). The solver's searches skip sampling and pair terms for a move whose bound
+    already reaches the payoff it must beat.
+
+    Args:
+        v: speed profiles (N, T) [m/s]; max_abs_kappa: (N,) [1/m]; feasible: (N,) bool.
+        vehicle: the player's vehicle (``kappa_max``); cfg: the scenario.
+    """
+    pay = cfg.payoff
+    curv = np.maximum(max_abs_kappa / vehicle.kappa_max - 1.0, 0.0)
+    worst = np.where(feasible, curv, np.maximum(curv, pay.infeasible_violation))
+    return pay.w_eff * speed_efficiency(v, cfg.safety.v_max) + pay.penalty_lambda * worst
 
 
 def _own(traj: Trajectory, cfg: ScenarioConfig) -> dict[str, np.ndarray]:

@@ -94,6 +94,99 @@ def stop_position(vehicle: VehicleConfig) -> float:
     return -0.5 * vehicle.length - STOP_MARGIN
 
 
+@dataclass(frozen=True)
+class SpeedProfiles:
+    """The first stage of a rollout: N paths and the speed plan's arc length ``s`` [m]
+    and speed ``v`` [m/s] on them, (N, T) each, on the time grid of step ``dt`` [s]."""
+
+    paths: PathBatch
+    s: np.ndarray
+    v: np.ndarray
+    stop_skipped: np.ndarray
+    """(N,) a wait was asked but no stop was possible."""
+    dt: float
+
+    def __len__(self) -> int:
+        return self.s.shape[0]
+
+    def take(self, idx: np.ndarray) -> SpeedProfiles:
+        """Sub-batch of the given rows (integer indices or a boolean mask)."""
+        return SpeedProfiles(paths=self.paths.take(idx), s=self.s[idx], v=self.v[idx],
+                             stop_skipped=self.stop_skipped[idx], dt=self.dt)  # fmt: skip
+
+
+def plan_speeds(
+    paths: PathBatch,
+    s0: np.ndarray | float,
+    v0: np.ndarray | float,
+    v_c: np.ndarray,
+    tau: np.ndarray,
+    vehicle: VehicleConfig,
+    dt: float,
+    n_steps: int,
+    compiled: bool = True,
+) -> SpeedProfiles:
+    """The speed plan of N vehicles along their paths (the first stage of :func:`rollout`).
+
+    Args:
+        paths: N paths (canonical frame) of one route.
+        s0: initial arc length of each vehicle's centre (0 at p1, negative before) [m], () or (N,).
+        v0: initial speed [m/s], () or (N,).
+        v_c: cruise speed [m/s], (N,).
+        tau: wait at the stop line [s] (0: no stop), (N,).
+        vehicle: body and limits.
+        dt: time step [s]; n_steps: number of steps (T = n_steps + 1 points).
+        compiled: run the compiled speed plan (False: the same code in plain Python).
+    """
+    n = len(paths)
+    s0, v0, v_c, tau = (_per_row(a, n) for a in (s0, v0, v_c, tau))
+    s_out, v_out, stop_skipped = speed_plan(
+        paths.seg_start, paths.kappa0, paths.dk, paths.length, s0, v0, v_c, tau,
+        a_max=vehicle.a_max, b_max=vehicle.b_max, b_plan=BRAKE_MARGIN * vehicle.b_max,
+        a_lat=vehicle.a_lat_max, dt=dt, n_steps=n_steps, ds=DS,
+        s_stop=stop_position(vehicle), stop_reach=STOP_REACH, compiled=compiled,
+    )  # fmt: skip
+    return SpeedProfiles(paths=paths, s=s_out, v=v_out, stop_skipped=stop_skipped, dt=dt)
+
+
+def sample_profiles(
+    profiles: SpeedProfiles,
+    vehicle: VehicleConfig,
+    approach: str,
+    lane_width: float,
+    R: float,
+    route: str = "",
+    compiled: bool = True,
+) -> Trajectory:
+    """The :class:`Trajectory` of speed profiles: their paths sampled at the reached arc
+    lengths, in the canonical frame and in the world (the second stage of :func:`rollout`).
+
+    Args:
+        profiles: the speed plan's output.
+        vehicle: body and limits.
+        approach: arm the vehicle arrives on (for the world pose).
+        lane_width, R: road geometry [m].
+        route: route name recorded in the result.
+        compiled: run the compiled sampling (False: the numpy sampling).
+    """
+    paths, s_out, v_out, dt = profiles.paths, profiles.s, profiles.v, profiles.dt
+    n, T = s_out.shape
+    a_out = np.zeros((n, T))
+    a_out[:, :-1] = np.diff(v_out, axis=1) / dt
+    if compiled:
+        cx, cy = intersection_centre(lane_width, R)
+        xc, yc, thc, kappa, x, y, th = paths.sample_world(s_out, APPROACH_ANGLE[approach], cx, cy)
+    else:
+        xc, yc, thc, kappa = paths.sample(s_out, compiled=False)
+        x, y, th = to_world(xc, yc, thc, approach, lane_width, R)
+    return Trajectory(
+        t=time_grid(T, dt), s=s_out, v=v_out, a=a_out, x=x, y=y, theta=th, xc=xc, yc=yc,
+        thetac=thc, kappa=kappa, feasible=np.asarray(paths.feasible, dtype=bool).copy(),
+        max_abs_kappa=np.asarray(paths.max_abs_kappa, dtype=np.float64).copy(),
+        stop_skipped=profiles.stop_skipped, route=route, approach=approach, vehicle=vehicle,
+    )  # fmt: skip
+
+
 def rollout(
     paths: PathBatch,
     s0: np.ndarray | float,
@@ -109,7 +202,8 @@ def rollout(
     route: str = "",
     compiled: bool = True,
 ) -> Trajectory:
-    """Roll N vehicles out along their paths.
+    """Roll N vehicles out along their paths: :func:`plan_speeds`, then
+    :func:`sample_profiles`.
 
     Args:
         paths: N paths (canonical frame) of one route.
@@ -128,29 +222,8 @@ def rollout(
     Returns:
         The :class:`Trajectory`.
     """
-    n = len(paths)
-    s0, v0, v_c, tau = (_per_row(a, n) for a in (s0, v0, v_c, tau))
-    s_out, v_out, stop_skipped = speed_plan(
-        paths.seg_start, paths.kappa0, paths.dk, paths.length, s0, v0, v_c, tau,
-        a_max=vehicle.a_max, b_max=vehicle.b_max, b_plan=BRAKE_MARGIN * vehicle.b_max,
-        a_lat=vehicle.a_lat_max, dt=dt, n_steps=n_steps, ds=DS,
-        s_stop=stop_position(vehicle), stop_reach=STOP_REACH, compiled=compiled,
-    )  # fmt: skip
-    T = n_steps + 1
-    a_out = np.zeros((n, T))
-    a_out[:, :-1] = np.diff(v_out, axis=1) / dt
-    if compiled:
-        cx, cy = intersection_centre(lane_width, R)
-        xc, yc, thc, kappa, x, y, th = paths.sample_world(s_out, APPROACH_ANGLE[approach], cx, cy)
-    else:
-        xc, yc, thc, kappa = paths.sample(s_out, compiled=False)
-        x, y, th = to_world(xc, yc, thc, approach, lane_width, R)
-    return Trajectory(
-        t=time_grid(T, dt), s=s_out, v=v_out, a=a_out, x=x, y=y, theta=th, xc=xc, yc=yc,
-        thetac=thc, kappa=kappa, feasible=np.asarray(paths.feasible, dtype=bool).copy(),
-        max_abs_kappa=np.asarray(paths.max_abs_kappa, dtype=np.float64).copy(),
-        stop_skipped=stop_skipped, route=route, approach=approach, vehicle=vehicle,
-    )  # fmt: skip
+    profiles = plan_speeds(paths, s0, v0, v_c, tau, vehicle, dt, n_steps, compiled=compiled)
+    return sample_profiles(profiles, vehicle, approach, lane_width, R, route, compiled=compiled)
 
 
 def _per_row(value, n: int) -> np.ndarray:
@@ -163,6 +236,45 @@ def _per_row(value, n: int) -> np.ndarray:
     if a.shape == (n,):
         return np.ascontiguousarray(a)
     return np.ascontiguousarray(np.broadcast_to(a, (n,)))
+
+
+def plan_strategies(
+    cfg: ScenarioConfig,
+    agent: str,
+    strategies: np.ndarray,
+    s0: float | np.ndarray,
+    v0: float | np.ndarray,
+    *,
+    n_steps: int | None = None,
+    check: bool = True,
+) -> SpeedProfiles:
+    """Build the paths of ``agent``'s strategies (N, 6) and run their speed plan (the first
+    stage of :func:`rollout_strategies`; :func:`trajectory_of` is the second).
+
+    Args:
+        cfg: the scenario.
+        agent: ``"ego"`` or ``"opponent"``.
+        strategies: (N, 6) or (6,) strategies (x2, y2, x3, y3, v_c, tau), canonical frame.
+        s0: initial arc length of the centre (negative before p1) [m].
+        v0: initial speed [m/s].
+        n_steps: number of time steps (default: the scenario's horizon).
+        check: validate the strategies against the agent's box (ValueError when bad).
+    """
+    player = cfg.player(agent)
+    low, high = agent_bounds(cfg, agent)
+    s = check_strategies(strategies, low, high, name=f"{agent} strategies") if check else strategies
+    s = np.atleast_2d(s)
+    _check_state(s0, v0, cfg.safety.v_max, agent)
+    paths = build_paths(player.route, s[:, :4], cfg.road.lane_width, cfg.road.R)
+    return plan_speeds(paths, s0, v0, s[:, 4], s[:, 5], player.vehicle, cfg.time.dt,
+                       cfg.time.n_steps if n_steps is None else n_steps)  # fmt: skip
+
+
+def trajectory_of(cfg: ScenarioConfig, agent: str, profiles: SpeedProfiles) -> Trajectory:
+    """The trajectories of ``agent``'s speed profiles (:func:`sample_profiles`)."""
+    player = cfg.player(agent)
+    return sample_profiles(profiles, player.vehicle, player.approach, cfg.road.lane_width,
+                           cfg.road.R, route=player.route)  # fmt: skip
 
 
 def rollout_strategies(
@@ -186,17 +298,8 @@ def rollout_strategies(
         n_steps: number of time steps (default: the scenario's horizon).
         check: validate the strategies against the agent's box (ValueError when bad).
     """
-    player = cfg.player(agent)
-    low, high = agent_bounds(cfg, agent)
-    s = check_strategies(strategies, low, high, name=f"{agent} strategies") if check else strategies
-    s = np.atleast_2d(s)
-    _check_state(s0, v0, cfg.safety.v_max, agent)
-    paths = build_paths(player.route, s[:, :4], cfg.road.lane_width, cfg.road.R)
-    return rollout(
-        paths, s0, v0, s[:, 4], s[:, 5], player.vehicle, cfg.time.dt,
-        cfg.time.n_steps if n_steps is None else n_steps, player.approach,
-        cfg.road.lane_width, cfg.road.R, route=player.route,
-    )  # fmt: skip
+    profiles = plan_strategies(cfg, agent, strategies, s0, v0, n_steps=n_steps, check=check)
+    return trajectory_of(cfg, agent, profiles)
 
 
 def _check_state(s0: float | np.ndarray, v0: float | np.ndarray, v_max: float, agent: str) -> None:

@@ -16,7 +16,7 @@ import numpy as np
 
 from gtp_env.config import AGENTS, ScenarioConfig
 from gtp_env.payoff import Payoffs, payoff_matrix
-from gtp_env.rollout import Trajectory, rollout_strategies
+from gtp_env.rollout import SpeedProfiles, Trajectory, plan_strategies, rollout_strategies
 from gtp_env.strategy import agent_bounds, check_strategies, nominal_strategy
 
 
@@ -101,6 +101,15 @@ def rollout_agent(
     st = scene.vehicle(agent)
     s = committed(scene, agent, strategies)
     return rollout_strategies(scene.config, agent, s, st.s, st.v, n_steps=n_steps, check=False)
+
+
+def plan_agent(scene: Scene, agent: str, strategies: np.ndarray) -> SpeedProfiles:
+    """The paths and speed profiles of ``agent``'s strategies (N, 6) from the scene: the
+    first stage of :func:`rollout_agent` (``trajectory_of(scene.config, agent, plan)``
+    completes it to the same trajectories)."""
+    st = scene.vehicle(agent)
+    s = committed(scene, agent, strategies)
+    return plan_strategies(scene.config, agent, s, st.s, st.v, check=False)
 
 
 def evaluate(

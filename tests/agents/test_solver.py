@@ -211,3 +211,35 @@ def test_memoized_payoffs_equal_fresh_evaluations():
     assert game.evaluations == 4 * len(batch)
     # one memo per trajectory of the other player, one entry per distinct strategy
     assert sorted(len(m) for m in game._memo.values()) == [12, 12]
+
+
+def test_pruned_payoffs_keep_the_search_exact():
+    """Given the payoff each row must beat, a row whose lower bound reaches it may get the
+    bound instead of Q: every answer is Q, or a value in [threshold, Q]; duplicates with
+    different thresholds, a bound reused from an earlier call, and a threshold the bound
+    misses all give what the search needs. Exactly the rows that improve get their Q."""
+    from agents.gtp_solver import MOVES, STEP_SCALE, _Game
+    from gtp_env.strategy import agent_bounds
+
+    cfg = load_scenario("default")
+    scene = initial_scene(cfg, 5)
+    rng = np.random.default_rng(2)
+    low, high = agent_bounds(cfg, "ego")
+    eq = solve(scene)
+    batch = np.clip(eq.ego + 0.5 * STEP_SCALE * MOVES["left"], low, high)  # a search's moves
+    batch = np.concatenate([batch, batch[:6]])  # duplicates, each with its own threshold
+    other_s = eq.opponent
+    exact = evaluate(scene, batch, other_s[None])[0].ego.Q[:, 0]
+    game = _Game(scene, None)
+    other = game.rollout("opponent", other_s)
+    pruned_any = False
+    for quantile in (0.2, 0.6, 0.05):  # the later calls reuse the bounds of the first
+        above = np.quantile(exact, quantile) + rng.uniform(-0.05, 0.05, len(batch))
+        q = game.payoffs_against("ego", batch, other, above)
+        exact_rows = q == exact
+        assert np.all(exact_rows | ((q >= above) & (q <= exact)))
+        assert np.all(exact_rows[exact < above])  # every row that could improve is exact
+        pruned_any |= not exact_rows.all()
+    assert pruned_any
+    # without thresholds: Q for every row (the bounds are never served as payoffs)
+    np.testing.assert_array_equal(game.payoffs_against("ego", batch, other), exact)

@@ -283,3 +283,28 @@ def test_safety_zone_reaches_ahead_only():
     along, lat, rear = VEH.length / 2 + 0.05, VEH.width / 2, VEH.length / 2 + 0.2
     expected = 1 - along**2 / rear**2 - lat**2 / 1.15**2
     assert payoff_matrix(ego, close, CFG).ego.safety_zone[0, 0] == pytest.approx(max(expected, 0))
+
+
+def test_payoff_lower_bound_never_exceeds_q():
+    """payoff_lower_bound (speed profiles and paths only) is at most Q for any opponent,
+    collisions, curvature violations and infeasible paths included; where neither the
+    safety zone, the lane nor the road edge is violated, it misses only w_safe I_safe."""
+    from gtp_env.payoff import payoff_lower_bound
+
+    rng = np.random.default_rng(8)
+    quiet_pairs = 0
+    for seed in range(6):
+        scene = initial_scene(CFG, seed)
+        ego = action_to_strategy(rng.uniform(-1, 1, (40, 6)), *agent_bounds(CFG, "ego"))
+        opp = action_to_strategy(rng.uniform(-1, 1, (8, 6)), *agent_bounds(CFG, "opponent"))
+        pay, te, to = evaluate(scene, ego, opp)
+        for agent, tr, p in (("ego", te, pay.ego), ("opponent", to, pay.opponent)):
+            bound = payoff_lower_bound(tr.v, tr.max_abs_kappa, tr.feasible,
+                                       CFG.player(agent).vehicle, CFG)  # fmt: skip
+            bound = bound[:, None] if agent == "ego" else bound[None, :]
+            assert np.all(p.Q >= bound)
+            quiet = (p.safety_zone == 0) & (p.lane_boundary == 0) & (p.off_road == 0)
+            gap = (p.Q - bound)[quiet] - CFG.payoff.w_safe * p.I_safe[quiet]
+            np.testing.assert_allclose(gap, 0.0, atol=1e-12)
+            quiet_pairs += int(quiet.sum())
+    assert quiet_pairs > 50

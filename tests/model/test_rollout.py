@@ -165,3 +165,19 @@ def test_compiled_speed_plan_equals_plain_python():
     np.testing.assert_array_equal(a.s, b.s)
     np.testing.assert_array_equal(a.v, b.v)
     np.testing.assert_array_equal(a.stop_skipped, b.stop_skipped)
+
+
+def test_speed_profiles_then_sampling_equal_the_rollout_row_by_row():
+    """The solver's two stages (speed plan, then sampling of the rows it keeps) give the
+    rollout's trajectories of those rows, bit for bit."""
+    from gtp_env.rollout import plan_strategies, rollout_strategies, trajectory_of
+
+    rng = np.random.default_rng(12)
+    s = _random_strategies(rng, 9)
+    full = rollout_strategies(CFG, "ego", s, -30.0, 8.0)
+    profiles = plan_strategies(CFG, "ego", s, -30.0, 8.0)
+    keep = np.array([True, False, True, True, False, False, True, False, True])
+    part = trajectory_of(CFG, "ego", profiles.take(keep))
+    for name in ("s", "v", "a", "x", "y", "theta", "xc", "yc", "thetac", "kappa", "feasible",
+                 "max_abs_kappa", "stop_skipped"):  # fmt: skip
+        np.testing.assert_array_equal(getattr(part, name), getattr(full, name)[keep], name)
