@@ -255,7 +255,7 @@ class _Game:
             if above is not None:
                 need[keys[i]] = max(need.get(keys[i], -np.inf), above[i])
         rows = np.array(list(first.values()))
-        profiles = plan_agent(self.scene, agent, strategies[rows])
+        profiles = plan_agent(self.scene, agent, strategies[rows], check=False)  # in the box
         if above is not None:
             veh = self.cfg.player(agent).vehicle
             bound = payoff_lower_bound(profiles.v, profiles.paths.max_abs_kappa,

@@ -72,6 +72,7 @@ from __future__ import annotations
 
 import functools
 import math
+import struct
 import threading
 from dataclasses import dataclass
 
@@ -127,6 +128,8 @@ _HEADINGS = {
     "right": (_HALF_PI, math.pi / 4.0, 0.0),
 }
 _N_ARCS = {"left": 6, "straight": 6, "right": 3}
+_PACK_ARCS = {n: struct.Struct(f"{6 * n}d") for n in (3, 6)}
+"""Native float64 layout of n arcs' parameters (what np.frombuffer reads back)."""
 
 _local = threading.local()
 
@@ -235,12 +238,12 @@ def _fit_curve(route: str, lane_width: float, R: float, wp: tuple[float, ...]) -
     if route == "right":
         x3, y3 = wp
         status, params = _g2(solver, x1, y1, th1, 0.0, x3, y3, th3, 0.0)
-        return status, np.array(params).tobytes()
+        return status, _PACK_ARCS[3].pack(*params)
     x2, y2, x3, y3 = wp
     k2 = _menger_scalar(x1, y1, x2, y2, x3, y3)
     st_a, pa = _g2(solver, x1, y1, th1, 0.0, x2, y2, th2, k2)
     st_b, pb = _g2(solver, x2, y2, th2, k2, x3, y3, th3, 0.0)
-    return min(st_a, st_b), np.array(pa + pb).tobytes()
+    return min(st_a, st_b), _PACK_ARCS[6].pack(*pa, *pb)
 
 
 def fit_cache_clear() -> None:

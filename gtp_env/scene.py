@@ -83,10 +83,17 @@ def initial_scene(cfg: ScenarioConfig, rng: np.random.Generator | int | None = N
     return Scene(config=cfg, **states)
 
 
-def committed(scene: Scene, agent: str, strategies: np.ndarray) -> np.ndarray:
-    """Validated strategies (N, 6) with the waypoints replaced by the committed ones, if any."""
-    low, high = agent_bounds(scene.config, agent)
-    s = check_strategies(strategies, low, high, name=f"{agent} strategies")
+def committed(scene: Scene, agent: str, strategies: np.ndarray, check: bool = True) -> np.ndarray:
+    """Validated strategies (N, 6) with the waypoints replaced by the committed ones, if any.
+
+    ``check=False`` skips the validation, for strategies known to lie in the agent's box
+    (the solver's, which it clips there): a float64 array of shape (N, 6) is expected.
+    """
+    if check:
+        low, high = agent_bounds(scene.config, agent)
+        s = check_strategies(strategies, low, high, name=f"{agent} strategies")
+    else:
+        s = np.atleast_2d(strategies)
     wp = scene.vehicle(agent).waypoints
     if wp is not None:
         s = s.copy()
@@ -103,12 +110,14 @@ def rollout_agent(
     return rollout_strategies(scene.config, agent, s, st.s, st.v, n_steps=n_steps, check=False)
 
 
-def plan_agent(scene: Scene, agent: str, strategies: np.ndarray) -> SpeedProfiles:
+def plan_agent(
+    scene: Scene, agent: str, strategies: np.ndarray, check: bool = True
+) -> SpeedProfiles:
     """The paths and speed profiles of ``agent``'s strategies (N, 6) from the scene: the
     first stage of :func:`rollout_agent` (``trajectory_of(scene.config, agent, plan)``
-    completes it to the same trajectories)."""
+    completes it to the same trajectories). ``check``: as :func:`committed`."""
     st = scene.vehicle(agent)
-    s = committed(scene, agent, strategies)
+    s = committed(scene, agent, strategies, check)
     return plan_strategies(scene.config, agent, s, st.s, st.v, check=False)
 
 
