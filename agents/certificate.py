@@ -10,6 +10,11 @@ a large seeded uniform sample of the strategy box plus a grid over the speed
 plan (cruise speed x wait) on the given and the nominal waypoints, then
 coordinate descent (halving steps) from the best few starts. A small J means
 neither player can gain by deviating alone, as far as this search can tell.
+
+Strategies whose lower bound of Q (:func:`gtp_env.payoff.payoff_lower_bound`, from
+the path and the speed plan alone) shows they cannot be among the best samples, or
+cannot improve a descent, skip the rest of their evaluation; the search's answer is
+the same as with every Q computed.
 """
 
 from __future__ import annotations
@@ -19,8 +24,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from gtp_env.config import AGENTS
-from gtp_env.payoff import payoff_matrix
-from gtp_env.scene import Scene, rollout_agent
+from gtp_env.payoff import payoff_lower_bound, payoff_matrix
+from gtp_env.rollout import SpeedProfiles, trajectory_of
+from gtp_env.scene import Scene, plan_agent, rollout_agent
 from gtp_env.strategy import action_to_strategy, agent_bounds, strategy_to_action
 
 _OTHER = {"ego": "opponent", "opponent": "ego"}
@@ -54,6 +60,7 @@ def best_response_search(
     descent_iters: int = 24,
     seed: int = 0,
     include: np.ndarray | None = None,
+    prune: bool = True,
 ) -> tuple[np.ndarray, float, int]:
     """Best response of ``agent`` to the other's strategy, by sampling then coordinate descent.
 
@@ -66,22 +73,62 @@ def best_response_search(
         descent_iters: halving rounds of the descent.
         seed: seed of the sampling.
         include: strategies (K, 6) always evaluated (e.g. the one being certified).
+        prune: skip the sampling and pair terms of strategies whose lower bound of Q
+            rules them out (the same answer; False computes every Q).
 
     Returns:
         ``(strategy, Q, evaluations)``.
     """
     cfg = scene.config
     low, high = agent_bounds(cfg, agent)
+    vehicle = cfg.player(agent).vehicle
     other = rollout_agent(scene, _OTHER[agent], np.atleast_2d(other_strategy))
     count = 0
 
-    def q_of(strategies: np.ndarray) -> np.ndarray:
-        nonlocal count
-        own = rollout_agent(scene, agent, strategies)
-        count += len(own)
+    def exact(profiles: SpeedProfiles) -> np.ndarray:
+        own = trajectory_of(cfg, agent, profiles)
         if agent == "ego":
             return payoff_matrix(own, other, cfg).ego.Q[:, 0]
         return payoff_matrix(other, own, cfg).opponent.Q[0, :]
+
+    def lower_bound(profiles: SpeedProfiles) -> np.ndarray:
+        paths = profiles.paths
+        return payoff_lower_bound(profiles.v, paths.max_abs_kappa, paths.feasible, vehicle, cfg)
+
+    def q_of(strategies: np.ndarray, above: np.ndarray | None = None) -> np.ndarray:
+        """Q of each strategy; with ``above``, a row whose lower bound of Q reaches its
+        entry gets that bound instead (>= above, so no comparison with it changes)."""
+        nonlocal count
+        profiles = plan_agent(scene, agent, strategies)
+        count += len(profiles)
+        if above is None or not prune:
+            return exact(profiles)
+        q = lower_bound(profiles)
+        keep = q < above
+        if keep.any():
+            q[keep] = exact(profiles.take(keep))
+        return q
+
+    def smallest(strategies: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
+        """Payoffs, exact wherever they can be among the k smallest (NaN elsewhere), and
+        those k rows in stable order of Q: rows are evaluated in order of their lower
+        bound until the k-th smallest Q found lies under every remaining bound."""
+        nonlocal count
+        profiles = plan_agent(scene, agent, strategies)
+        count += len(profiles)
+        bound = lower_bound(profiles)
+        order = np.argsort(bound, kind="stable")
+        q = np.full(len(strategies), np.nan)
+        chunk = 256 if prune else len(order)
+        for lo in range(0, len(order), chunk):
+            rows = order[lo : lo + chunk]
+            q[rows] = exact(profiles.take(rows))
+            done = np.sort(q[~np.isnan(q)])
+            rest = order[lo + chunk :]
+            if len(done) >= k and (not rest.size or done[k - 1] < bound[rest[0]]):
+                break
+        ranked = np.argsort(np.where(np.isnan(q), np.inf, q), kind="stable")
+        return q, ranked[:k]
 
     rng = np.random.default_rng(seed)
     cand = [action_to_strategy(rng.uniform(-1, 1, (budget, 6)), low, high)]
@@ -97,10 +144,10 @@ def best_response_search(
     if include is not None:
         cand.append(np.atleast_2d(include))
     cand = np.concatenate(cand)
-    q = q_of(cand)
-    top = cand[np.argsort(q, kind="stable")[:starts]]
-    best_q = float(q.min())
-    best = cand[int(np.argmin(q))]
+    q, ranked = smallest(cand, starts)
+    top = cand[ranked]
+    best_q = float(q[ranked[0]])
+    best = cand[ranked[0]]
 
     # coordinate descent on the normalized cube from each start, all starts batched
     x = strategy_to_action(top, low, high)
@@ -109,7 +156,8 @@ def best_response_search(
     eye = np.concatenate([np.eye(6), -np.eye(6)])
     for _ in range(descent_iters):
         trial = np.clip(x[:, None, :] + step[:, None, None] * eye[None], -1, 1)  # (S, 12, 6)
-        qt = q_of(action_to_strategy(trial.reshape(-1, 6), low, high)).reshape(len(x), 12)
+        qt = q_of(action_to_strategy(trial.reshape(-1, 6), low, high),
+                  np.repeat(fx, 12)).reshape(len(x), 12)  # fmt: skip
         k = qt.argmin(axis=1)
         gain = qt[np.arange(len(x)), k] < fx - 1e-12
         x[gain] = trial[np.arange(len(x)), k][gain]

@@ -243,3 +243,22 @@ def test_pruned_payoffs_keep_the_search_exact():
     assert pruned_any
     # without thresholds: Q for every row (the bounds are never served as payoffs)
     np.testing.assert_array_equal(game.payoffs_against("ego", batch, other), exact)
+
+
+@pytest.mark.parametrize("agent", ["ego", "opponent"])
+def test_certificate_search_prunes_without_changing_its_answer(agent):
+    """The certificate's best-response search skips strategies its lower bound rules out;
+    its answer, payoff and evaluation count are those of the search computing every Q."""
+    from agents.certificate import best_response_search
+
+    cfg = load_scenario("default")
+    for seed in (1, 4):
+        scene = initial_scene(cfg, seed)
+        eq = solve(scene)
+        other = eq.opponent if agent == "ego" else eq.ego
+        mine = eq.ego if agent == "ego" else eq.opponent
+        kw = dict(budget=512, seed=seed, include=mine[None, :])
+        fast = best_response_search(scene, agent, other, **kw)
+        full = best_response_search(scene, agent, other, prune=False, **kw)
+        np.testing.assert_array_equal(fast[0], full[0])
+        assert fast[1:] == full[1:]
