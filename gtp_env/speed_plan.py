@@ -46,11 +46,21 @@ def _speed_plan(
     s_out, v_out, skipped,
 ):  # fmt: skip
     n, n_seg = seg_start.shape
+    widths = np.empty(n, dtype=np.int64)
+    n_grids = np.empty(n, dtype=np.int64)
     for i in range(n):
-        width, n_grid = _grid_size(max(v0[i], v_c[i]), a_max, b_plan, dt, n_steps, ds)
+        widths[i], n_grids[i] = _grid_size(max(v0[i], v_c[i]), a_max, b_plan, dt, n_steps, ds)
+    size = 0
+    for i in range(n):
+        size = max(size, n_grids[i])
+    lims = np.empty((n, size))
+    lims_stop = np.empty((n, size))
+    phases = np.empty(n, dtype=np.int64)
+    for i in range(n):
+        width, n_grid = widths[i], n_grids[i]
 
         # -- curvature cap and cruise speed on the grid, as squared speeds [m^2/s^2]
-        lim = np.empty(n_grid)
+        lim = lims[i]
         vc2 = v_c[i] * v_c[i]
         # cells from g_tail on lie on a straight last segment, two cells past the end of every
         # curve: their limit is the cruise speed (the braking pass leaves it there too)
@@ -90,9 +100,8 @@ def _speed_plan(
             s = s0[i] + g * ds
             w_min = min(w_min, lim[g] + 2.0 * b_plan * s)
             lim[g] = max(w_min - 2.0 * b_plan * s, 0.0)
-        plans_stop = tau[i] > 0
-        lim_stop = np.empty(n_grid if plans_stop else 0)
-        if plans_stop:
+        if tau[i] > 0:
+            lim_stop = lims_stop[i]
             for g in range(n_grid):
                 s = s0[i] + g * ds
                 # the target sits `width` cells ahead, so the minimum over one step's reach
@@ -102,36 +111,38 @@ def _speed_plan(
         can_stop = s0[i] <= s_stop + stop_reach and (
             v0[i] * v0[i] / (2.0 * b_max) <= s_stop - s0[i] + stop_reach
         )
-        phase = GO
+        phases[i] = GO
         if tau[i] > 0:
             if can_stop:
-                phase = APPROACH
+                phases[i] = APPROACH
             else:
                 skipped[i] = True
-        wait_left = tau[i]
 
-        # -- time loop
-        s, v = s0[i], v0[i]
-        for k in range(n_steps + 1):
-            s_out[i, k], v_out[i, k] = s, v
-            if k == n_steps:
-                break
+    # -- time loop, all vehicles in step: their chains are independent, so the CPU
+    # overlaps them (one vehicle at a time waits on each step's latency)
+    wait_left = tau.copy()
+    for i in range(n):
+        s_out[i, 0], v_out[i, 0] = s0[i], v0[i]
+    for k in range(n_steps):
+        for i in range(n):
+            s, v, phase = s_out[i, k], v_out[i, k], phases[i]
+            n_grid = n_grids[i]
             g = min(max(int((s - s0[i]) * (1.0 / ds)), 0), n_grid - 1)
             # the limit is the minimum over one step's reach, read where the vehicle is
             # (a squared speed); the square root only where it binds
-            top = min(n_grid, g + width + 1)
+            top = min(n_grid, g + widths[i] + 1)
             v_up = v + a_max * dt
             if phase == WAIT:
                 v_new = min(v_up, 0.0)
             else:
                 if phase == APPROACH:
-                    m = lim_stop[g]
+                    m = lims_stop[i, g]
                     for h in range(g + 1, top):
-                        m = min(m, lim_stop[h])
+                        m = min(m, lims_stop[i, h])
                 else:
-                    m = lim[g]
+                    m = lims[i, g]
                     for h in range(g + 1, top):
-                        m = min(m, lim[h])
+                        m = min(m, lims[i, h])
                 v_new = v_up if v_up * v_up <= m else math.sqrt(m)
             v_new = max(v_new, v - b_max * dt)
             v_new = max(v_new, 0.0)
@@ -140,11 +151,12 @@ def _speed_plan(
                 v_new = 0.0
                 phase = WAIT
             elif phase == WAIT:
-                wait_left -= dt
-            if phase == WAIT and wait_left <= 1e-9:
+                wait_left[i] -= dt
+            if phase == WAIT and wait_left[i] <= 1e-9:
                 phase = GO
-            s = s + 0.5 * (v + v_new) * dt
-            v = v_new
+            phases[i] = phase
+            s_out[i, k + 1] = s + 0.5 * (v + v_new) * dt
+            v_out[i, k + 1] = v_new
 
 
 _grid_size_py = _grid_size
