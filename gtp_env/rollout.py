@@ -202,26 +202,10 @@ def rollout(
     route: str = "",
     compiled: bool = True,
 ) -> Trajectory:
-    """Roll N vehicles out along their paths: :func:`plan_speeds`, then
-    :func:`sample_profiles`.
-
-    Args:
-        paths: N paths (canonical frame) of one route.
-        s0: initial arc length of each vehicle's centre (0 at p1, negative before) [m], () or (N,).
-        v0: initial speed [m/s], () or (N,).
-        v_c: cruise speed [m/s], (N,).
-        tau: wait at the stop line [s] (0: no stop), (N,).
-        vehicle: body and limits.
-        dt: time step [s]; n_steps: number of steps (T = n_steps + 1 points).
-        approach: arm the vehicle arrives on (for the world pose).
-        lane_width, R: road geometry [m].
-        route: route name recorded in the result.
-        compiled: run the compiled speed plan and path sampling (False: the same speed
-            plan in plain Python and the numpy sampling).
-
-    Returns:
-        The :class:`Trajectory`.
-    """
+    """Roll N vehicles out along their paths: :func:`plan_speeds` (``paths`` to
+    ``n_steps``), then :func:`sample_profiles` (``approach`` to ``route``); ``compiled``
+    runs the compiled speed plan and path sampling (False: the same speed plan in plain
+    Python and the numpy sampling). Returns the :class:`Trajectory`."""
     profiles = plan_speeds(paths, s0, v0, v_c, tau, vehicle, dt, n_steps, compiled=compiled)
     return sample_profiles(profiles, vehicle, approach, lane_width, R, route, compiled=compiled)
 
@@ -287,17 +271,8 @@ def rollout_strategies(
     n_steps: int | None = None,
     check: bool = True,
 ) -> Trajectory:
-    """Build the paths of ``agent``'s strategies (N, 6) and roll them out.
-
-    Args:
-        cfg: the scenario.
-        agent: ``"ego"`` or ``"opponent"``.
-        strategies: (N, 6) or (6,) strategies (x2, y2, x3, y3, v_c, tau), canonical frame.
-        s0: initial arc length of the centre (negative before p1) [m].
-        v0: initial speed [m/s].
-        n_steps: number of time steps (default: the scenario's horizon).
-        check: validate the strategies against the agent's box (ValueError when bad).
-    """
+    """Build the paths of ``agent``'s strategies (N, 6) and roll them out:
+    :func:`plan_strategies` (the same arguments), then :func:`trajectory_of`."""
     profiles = plan_strategies(cfg, agent, strategies, s0, v0, n_steps=n_steps, check=check)
     return trajectory_of(cfg, agent, profiles)
 
