@@ -348,7 +348,7 @@ def local_best_response(
     step: float,
     min_step: float = SolverConfig.search_min_step,
     race_step: float = SolverConfig.race_step,
-    pool: tuple[np.ndarray, Trajectory] | None = None,
+    pool: tuple[np.ndarray, Trajectory | None] | None = None,
     n_starts: int = SolverConfig.search_starts,
 ) -> tuple[np.ndarray, float, float]:
     """Batched pattern search for ``agent``'s best response (eqs. 3.a/3.b).
@@ -368,8 +368,9 @@ def local_best_response(
         iters: iterations; step, min_step: initial and smallest step factor
             (times ``STEP_SCALE``); race_step: step factor below which only the best
             start goes on.
-        pool: ``(strategies (P, 6), their trajectories)`` tried first, so the search is
-            global at the pool's resolution (it hops to another basin when one is better).
+        pool: ``(strategies (P, 6), their trajectories or None)`` tried first, so the
+            search is global at the pool's resolution (it hops to another basin when one
+            is better); without trajectories they are rolled out as needed.
         n_starts: searches run side by side (1: the best candidate only; 2: also the best
             of the other wait basin, stopping or not; 3: also the best candidate on other
             waypoints than those two).
@@ -404,8 +405,17 @@ def local_best_response(
     q = game.payoffs_against(agent, cand, other)
     q_start = float(q[0])
     if pool is not None:
-        cand = np.concatenate([cand, pool[0]])
-        q = np.concatenate([q, game.payoffs_of(agent, pool[1], other)])
+        strategies, trajectories = pool
+        if trajectories is None:  # not rolled out (warm starts): evaluated as needed
+            # with one start only the best candidate matters: a pool strategy that cannot
+            # get under the best so far may keep its lower bound (never selected)
+            above = np.nextafter(q.min(), np.inf) if n_starts == 1 else np.inf
+            q_pool = game.payoffs_against(agent, strategies, other,
+                                          np.full(len(strategies), above))  # fmt: skip
+        else:
+            q_pool = game.payoffs_of(agent, trajectories, other)
+        cand = np.concatenate([cand, strategies])
+        q = np.concatenate([q, q_pool])
     # starts searched side by side: the best stopping and the best non-stopping candidate
     # (the two basins of the wait), so a better basin is found after refinement
     starts = []
@@ -545,7 +555,7 @@ def _pool_equilibria(
 
 def _refine(
     game: _Game, cfg: SolverConfig, se: np.ndarray, so: np.ndarray, step: float,
-    pools: dict[str, tuple[np.ndarray, Trajectory]] | None, iters: int | None = None,
+    pools: dict[str, tuple[np.ndarray, Trajectory | None]] | None, iters: int | None = None,
     n_starts: int | None = None,
 ) -> tuple[np.ndarray, np.ndarray, dict[str, float], int]:  # fmt: skip
     """Alternating best responses (opponent, then ego) until a round in which neither moves.
@@ -604,20 +614,18 @@ def _solve_fast(game: _Game, cfg: SolverConfig, warm: Equilibrium | None) -> dic
     that does not converge does it solve cold.
     """
     info: dict[str, Any] = {}
-    pools = {}
-    for agent in AGENTS:
-        strategies = _pool(game, agent, cfg)
-        pools[agent] = (strategies, game.rollout(agent, strategies))
-    if warm is not None:
+    strategies = {agent: _pool(game, agent, cfg) for agent in AGENTS}
+    if warm is not None:  # the pools are tried in each search, rolled out as needed
         se, so, gaps, rounds = _refine(
-            game, cfg, warm.ego, warm.opponent, cfg.warm_step, pools, iters=cfg.warm_iters,
-            n_starts=1,
+            game, cfg, warm.ego, warm.opponent, cfg.warm_step,
+            {a: (strategies[a], None) for a in AGENTS}, iters=cfg.warm_iters, n_starts=1,
         )  # fmt: skip
         J = float(sum(gaps.values()))
         if J <= cfg.tol or game.out_of_time():
             return {"ego": se, "opponent": so, "gaps": gaps, "J": J, "iterations": rounds,
                     "info": {"warm": True}}  # fmt: skip
         info["warm_fallback"] = True
+    pools = {a: (strategies[a], game.rollout(a, strategies[a])) for a in AGENTS}
     starts = _pool_equilibria(game, cfg, pools)
     info["pool_J"] = [round(j, 6) for _, _, j in starts[:3]]
     best = None
