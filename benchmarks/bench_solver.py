@@ -6,7 +6,11 @@ For --scenes seeded scenes drawn from the default scenario's ranges, in one run:
   (median and 95th percentile) and J of their answers as certified by
   :func:`agents.equilibrium_gap` (an independent best-response search);
 - warm-started receding re-solves: both players execute 0.5 s of the fast
-  equilibrium, then the solver re-solves the new scene from it.
+  equilibrium, then the solver re-solves the new scene from it;
+- ``--receding-episodes N``: the same re-solves in play, ``GTPAgent`` against
+  ``GTPAgent`` in the receding environment (a decision every 0.5 s, no budget): wall
+  time of each agent's first solve of an episode (cold) and of every later one (warm
+  started from its last equilibrium; cold fallbacks included).
 
 Pin to one core: ``taskset -c 0 python benchmarks/bench_solver.py``. ``--first-scene 100
 --scenes 100 --reference-scenes 0`` checks the fast and warm solves on scenes no choice
@@ -53,6 +57,8 @@ def main() -> None:
                         help="scenes also solved by the reference mode (default: all)")  # fmt: skip
     parser.add_argument("--budget", type=int, default=2048, help="certificate samples per player")
     parser.add_argument("--out", default=None, help="write the raw results as JSON here")
+    parser.add_argument("--receding-episodes", type=int, default=10,
+                        help="GTP vs GTP receding episodes timed in play (0: skip)")  # fmt: skip
     args = parser.parse_args()
 
     cfg = load_scenario("default")
@@ -98,9 +104,38 @@ def main() -> None:
         better = np.mean([r["fast_J"] <= r["ref_J"] + 1e-9 for r in both])
         print(f"reference / fast median time: {ratio:.0f}x; fast J <= reference J on {better:.0%} "
               f"of {len(both)} scenes")  # fmt: skip
+    if args.receding_episodes:
+        cold, warm = receding_play(args.receding_episodes, args.first_scene)
+        print(f"in play, {args.receding_episodes} GTP vs GTP receding episodes from seed "
+              f"{args.first_scene}: cold first solves median {1e3 * np.median(cold):.1f} ms "
+              f"(n={len(cold)}); warm re-solves median {1e3 * np.median(warm):.1f} ms, p95 "
+              f"{1e3 * pct(warm, 95):.1f} ms (n={len(warm)})")  # fmt: skip
     if args.out:
         with open(args.out, "w") as fh:
             json.dump(rows, fh, indent=1)
+
+
+def receding_play(episodes: int, first_seed: int) -> tuple[list[float], list[float]]:
+    """Wall times [s] of the cold first solves and of the warm re-solves of GTPAgent
+    against GTPAgent over receding episodes of the default scenario."""
+    import gtp_env
+    from agents import GTPAgent
+
+    env = gtp_env.parallel_env(mode="receding")
+    players = {a: GTPAgent() for a in ("ego", "opponent")}
+    cold, warm = [], []
+    for seed in tqdm(range(first_seed, first_seed + episodes), desc="receding episodes"):
+        obs, infos = env.reset(seed=seed)
+        for p in players.values():
+            p.reset(seed=seed)
+        while env.agents:
+            actions = {}
+            for name in env.agents:
+                first = players[name].last_equilibrium is None
+                actions[name] = players[name].act(obs[name], infos[name])
+                (cold if first else warm).append(players[name].last_equilibrium.wall_time)
+            obs, _, _, _, infos = env.step(actions)
+    return cold, warm
 
 
 if __name__ == "__main__":
