@@ -3,9 +3,10 @@
 Two loops, plain Python compiled by numba (without numba they run as is, slowly):
 
 - :func:`assemble` turns the raw three-arc G2 fits of N strategies (pyclothoids'
-  arcs ``x0, y0, theta0, kappa0, dk, length``) into the segments of
-  ``L1 (+) S2 (+) L3``, with the feasibility checks and the fallback geometry
-  of the :mod:`gtp_env.paths` module docstring;
+  arcs: each fit's start pose, each arc's ``dk`` and ``length``) into the segments of
+  ``L1 (+) S2 (+) L3``, each arc of a fit starting at the end of the one before,
+  with the feasibility checks and the fallback geometry of the :mod:`gtp_env.paths`
+  module docstring;
 - :func:`sample` evaluates paths at arc lengths: heading and curvature in
   closed form, positions by Gauss-Legendre quadrature on clothoid arcs and in
   closed form on straight segments, optionally turned into the world frame.

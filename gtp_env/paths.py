@@ -210,7 +210,8 @@ def _g2(solver, x0, y0, th0, k0, x1, y1, th1, k1) -> tuple[int, list[float]]:
     library: the first arc starts at the given position and curvature, which the library
     stores as given (``tests/model/test_paths.py`` checks it; the heading it may shift by
     2 pi or an ulp), and the start pose of the second and third arcs is the end of the arc
-    before, which the assembly computes (:data:`CHAINED_START`); their slots hold 0.
+    before, which the assembly computes (:func:`gtp_env.path_kernel.assemble`); their
+    slots hold 0.
     """
     try:
         status = int(solver.build(x0, y0, th0, k0, x1, y1, th1, k1))
