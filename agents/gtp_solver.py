@@ -565,8 +565,8 @@ def _refine(
     round each gain was measured against the other's final strategy: the returned gaps
     are those of the returned pair (eq. 5). When ``max_rounds`` ends first, one more
     round measures the gaps without moving. ``n_starts`` (default ``search_starts``) and
-    ``step`` are each player's starts and initial step in its first search; its later searches, from its own last
-    best response, run ``later_starts`` from ``later_step``.
+    ``step`` are each player's starts and initial step in its first search; its later
+    searches, from its own last best response, run ``later_starts`` from ``later_step``.
     """
     n_starts = n_starts or cfg.search_starts
     strat = {"ego": se, "opponent": so}

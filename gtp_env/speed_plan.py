@@ -100,23 +100,22 @@ def _speed_plan(
             s = s0[i] + g * ds
             w_min = min(w_min, lim[g] + 2.0 * b_plan * s)
             lim[g] = max(w_min - 2.0 * b_plan * s, 0.0)
-        if tau[i] > 0:
-            lim_stop = lims_stop[i]
-            for g in range(n_grid):
-                s = s0[i] + g * ds
-                # the target sits `width` cells ahead, so the minimum over one step's reach
-                # lands it on s_stop
-                lim_stop[g] = min(lim[g], 2.0 * b_plan * max(s_stop + width * ds - s, 0.0))
-        # -- stop feasibility at t = 0
-        can_stop = s0[i] <= s_stop + stop_reach and (
-            v0[i] * v0[i] / (2.0 * b_max) <= s_stop - s0[i] + stop_reach
-        )
+        # -- a planned stop: skipped if it cannot be made from t = 0, else its profile
         phases[i] = GO
         if tau[i] > 0:
-            if can_stop:
-                phases[i] = APPROACH
-            else:
+            can_stop = s0[i] <= s_stop + stop_reach and (
+                v0[i] * v0[i] / (2.0 * b_max) <= s_stop - s0[i] + stop_reach
+            )
+            if not can_stop:
                 skipped[i] = True
+            else:
+                phases[i] = APPROACH
+                lim_stop = lims_stop[i]
+                for g in range(n_grid):
+                    s = s0[i] + g * ds
+                    # the target sits `width` cells ahead, so the minimum over one step's
+                    # reach lands it on s_stop
+                    lim_stop[g] = min(lim[g], 2.0 * b_plan * max(s_stop + width * ds - s, 0.0))
 
     # -- time loop, all vehicles in step: their chains are independent, so the CPU
     # overlaps them (one vehicle at a time waits on each step's latency)
