@@ -9,6 +9,9 @@
   deterministic agent's one-shot decision (the ``gtp`` opponent solves once
   per scene, and the table is computed once, on both cores).
 - :class:`ScenePool`: resets drawn from a fixed list of scene seeds.
+- :class:`PeriodicFlushMonitor`: SB3's ``Monitor`` writing its CSV to disk at most
+  once a second (a one-shot episode is one step: a flush per step was a fifth of
+  the wrappers' cost).
 - :class:`VecEnvTimer`: wall time the learner spends waiting on the
   environment, and :class:`TqdmCallback`: a plain-tqdm progress bar (SB3's own
   needs ``rich``).
@@ -29,6 +32,7 @@ import gymnasium
 import numpy as np
 import yaml
 from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.monitor import Monitor
 from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper
 
 import gtp_env
@@ -219,9 +223,8 @@ class ScenePool(gymnasium.Wrapper):
         self._rng = np.random.default_rng()
         self._next = 0
 
-    def reset(
-        self, *, seed: int | None = None, options: dict[str, Any] | None = None
-    ) -> tuple[Any, dict[str, Any]]:
+    def next_seed(self, seed: int | None = None) -> int:
+        """The scene seed of the next reset (``seed`` reseeds the draw, as ``reset(seed=)``)."""
         if seed is not None:
             self._rng = np.random.default_rng(seed)
             self._next = 0
@@ -230,7 +233,51 @@ class ScenePool(gymnasium.Wrapper):
             self._next += 1
         else:
             s = self.seeds[int(self._rng.integers(len(self.seeds)))]
-        return self.env.reset(seed=s, options=options)
+        return s
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[Any, dict[str, Any]]:
+        return self.env.reset(seed=self.next_seed(seed), options=options)
+
+
+class _PeriodicFlush:
+    """A Monitor results writer that flushes at most every ``seconds`` (and on close)."""
+
+    def __init__(self, writer: Any, seconds: float) -> None:
+        self._writer, self._seconds = writer, seconds
+        self._flushed = time.monotonic()
+
+    def write_row(self, epinfo: dict[str, float]) -> None:
+        self._writer.logger.writerow(epinfo)
+        now = time.monotonic()
+        if now - self._flushed >= self._seconds:
+            self._writer.file_handler.flush()
+            self._flushed = now
+
+    def close(self) -> None:
+        self._writer.close()  # closing flushes
+
+
+def periodic_flush(writer: Any, seconds: float = 1.0) -> _PeriodicFlush:
+    """SB3's Monitor ``ResultsWriter`` flushing at most every ``seconds`` [s] and on close."""
+    return _PeriodicFlush(writer, seconds)
+
+
+class PeriodicFlushMonitor(Monitor):
+    """``stable_baselines3.common.monitor.Monitor`` whose CSV (when it has one) reaches
+    the disk at most once every ``flush_seconds`` [s] and on ``close``.
+
+    SB3's writer flushes after every episode: with one-step one-shot episodes that
+    was a system call per environment step. The rows, their format and
+    ``load_results`` are SB3's; a crash loses at most the last ``flush_seconds``.
+    """
+
+    def __init__(self, env: gymnasium.Env, filename: str | None = None,
+                 flush_seconds: float = 1.0, **kwargs: Any) -> None:  # fmt: skip
+        super().__init__(env, filename, **kwargs)
+        if self.results_writer is not None:
+            self.results_writer = periodic_flush(self.results_writer, flush_seconds)
 
 
 class RoleIndicator(gymnasium.ObservationWrapper):
@@ -448,17 +495,23 @@ class VecEnvTimer(VecEnvWrapper):
 
     Measured in the learner's process around ``reset`` and ``step_async`` +
     ``step_wait``: with ``SubprocVecEnv`` it is the time blocked on the workers.
+    ``first_reset_time`` is the first ``reset`` alone (it loads the compiled
+    kernels, a one-time cost of a few tenths of a second, also in ``env_time``).
     """
 
     def __init__(self, venv: VecEnv) -> None:
         super().__init__(venv)
         self.env_time = 0.0
         self.env_steps = 0
+        self.first_reset_time: float | None = None
 
     def reset(self) -> Any:
         t0 = time.perf_counter()
         obs = self.venv.reset()
-        self.env_time += time.perf_counter() - t0
+        dt = time.perf_counter() - t0
+        self.env_time += dt
+        if self.first_reset_time is None:
+            self.first_reset_time = dt
         return obs
 
     def step_async(self, actions: np.ndarray) -> None:

@@ -63,6 +63,30 @@ EVAL_SEED0 = 1_000_000_007
 # --------------------------------------------------------------------------- #
 
 
+VEC_ENVS = ("flat", "dummy", "subproc")
+"""The vectorized-env classes of ``train(vec_env=...)``."""
+
+
+def _make_base_env(
+    env_id: str, opponent: Any, env_kwargs: Mapping[str, Any], cache: Mapping[str, Any] | None
+):
+    """The unwrapped single-agent environment against ``opponent`` (a spec dict or an agent)."""
+    import gtp_env
+    from baselines.common import CachedAgent, make_opponent
+    from gtp_env.envs.single import UnprotectedLeftTurnEnv
+
+    opp = (
+        make_opponent(opponent["name"], opponent.get("kwargs"))
+        if isinstance(opponent, dict)
+        else opponent
+    )
+    if cache is not None and not isinstance(opp, str):
+        opp = CachedAgent(opp, cache)
+    # the class itself rather than gymnasium.make: make deep-copies its kwargs into the spec,
+    # which a live policy object (self-play evaluation) cannot be
+    return UnprotectedLeftTurnEnv(**gtp_env.ENV_IDS[env_id], opponent=opp, **env_kwargs)
+
+
 def _make_single_env(
     env_id: str,
     opponent: Any,
@@ -77,26 +101,14 @@ def _make_single_env(
 ):
     """One single-agent environment: make -> ScenePool -> Monitor (raw -Q) -> LogPayoff."""
     import gymnasium
-    from stable_baselines3.common.monitor import Monitor
 
-    import gtp_env
-    from baselines.common import CachedAgent, LogPayoff, RoleIndicator, ScenePool, make_opponent
-    from gtp_env.envs.single import UnprotectedLeftTurnEnv
+    from baselines.common import LogPayoff, PeriodicFlushMonitor, RoleIndicator, ScenePool
 
-    opp = (
-        make_opponent(opponent["name"], opponent.get("kwargs"))
-        if isinstance(opponent, dict)
-        else opponent
-    )
-    if cache is not None and not isinstance(opp, str):
-        opp = CachedAgent(opp, cache)
-    # the class itself rather than gymnasium.make: make deep-copies its kwargs into the spec,
-    # which a live policy object (self-play evaluation) cannot be
-    env = UnprotectedLeftTurnEnv(**gtp_env.ENV_IDS[env_id], opponent=opp, **env_kwargs)
+    env = _make_base_env(env_id, opponent, env_kwargs, cache)
     env = gymnasium.wrappers.OrderEnforcing(env)
     if seeds is not None:
         env = ScenePool(env, seeds, cycle=cycle)
-    env = Monitor(env, monitor_file)
+    env = PeriodicFlushMonitor(env, monitor_file)
     if reward_transform == "log1p":
         env = LogPayoff(env)
     elif reward_transform not in (None, "none"):
@@ -264,7 +276,9 @@ def train(
         resume: a checkpoint (``.zip``) to continue from.
         n_envs: environments in parallel (None: the config's ``n_envs``, 2 by default).
         progress: show progress bars.
-        vec_env: ``"dummy"`` or ``"subproc"`` (None: the config's ``vec_env``).
+        vec_env: ``"flat"`` (:class:`baselines.flat_vec_env.FlatVecEnv`: the same
+            transitions as ``"dummy"``, faster), ``"dummy"`` or ``"subproc"`` (None: the
+            config's ``vec_env``; self-play has its own).
         command: the command line to record (None: ``sys.argv``).
 
     Returns:
@@ -305,8 +319,8 @@ def train(
     timesteps = int(timesteps if timesteps is not None else train_hp.get("n_timesteps", 10_000))
     n_envs = int(n_envs if n_envs is not None else train_hp.get("n_envs", 2))
     vec_env = vec_env or train_hp.get("vec_env", "dummy")
-    if vec_env not in ("dummy", "subproc"):
-        raise ValueError(f"vec_env must be 'dummy' or 'subproc', got {vec_env!r}")
+    if vec_env not in VEC_ENVS:
+        raise ValueError(f"vec_env must be one of {list(VEC_ENVS)}, got {vec_env!r}")
     reward_transform = train_hp.get("reward_transform")
     env_kwargs = dict(train_hp.get("env_kwargs") or {})
     opp_kwargs = dict(train_hp.get("opponent_kwargs") or {})
@@ -378,7 +392,18 @@ def train(
             )  # fmt: skip
             for i in range(n_envs)
         ]
-        venv = SubprocVecEnv(fns) if vec_env == "subproc" and n_envs > 1 else DummyVecEnv(fns)
+        if vec_env == "flat":
+            from baselines.flat_vec_env import FlatVecEnv
+
+            venv = FlatVecEnv(
+                [_make_base_env(env_id, opponent_spec, env_kwargs, cache) for _ in range(n_envs)],
+                scene_seeds=train_seeds, reward_transform=reward_transform,
+                monitor_files=[str(run_dir / "monitor" / str(i)) for i in range(n_envs)],
+            )  # fmt: skip
+        elif vec_env == "subproc" and n_envs > 1:
+            venv = SubprocVecEnv(fns)
+        else:
+            venv = DummyVecEnv(fns)
     venv = VecEnvTimer(venv)
     venv.seed(seed)
 
@@ -441,6 +466,7 @@ def train(
 
     # ---------------------------------------------------------------- summary
     steps = int(model.num_timesteps) - start_steps
+    first_reset = venv.first_reset_time or 0.0
     summary = {
         "run_dir": str(run_dir), "num_timesteps": int(model.num_timesteps), "steps_this_run": steps,
         "learn_time_s": round(learn_time, 2), "precompute_time_s": round(precompute_time, 2),
@@ -448,6 +474,11 @@ def train(
         "steps_per_s": round(steps / learn_time, 1) if learn_time > 0 else None,
         "env_time_s": round(venv.env_time, 2),
         "env_time_share": round(venv.env_time / learn_time, 4) if learn_time > 0 else None,
+        # the first reset loads the compiled kernels (a one-time cost); the steady share
+        # leaves it out of both the env time and the wall time
+        "env_first_reset_s": round(first_reset, 3),
+        "env_time_share_steady": (round((venv.env_time - first_reset) / (learn_time - first_reset), 4)
+                                  if learn_time > first_reset else None),
         "n_envs": n_envs, "vec_env": "selfplay" if selfplay else vec_env,
         "torch_threads": torch.get_num_threads(), "cpu_count": os.cpu_count(),
         "cpu": platform.processor() or platform.machine(), "versions": _versions(),
@@ -539,9 +570,9 @@ def build_parser(prog: str = "gtp-udrive train") -> argparse.ArgumentParser:
     )
     p.add_argument(
         "--vec-env",
-        choices=("dummy", "subproc"),
+        choices=VEC_ENVS,
         default=None,
-        help="vectorized env class (default: config)",
+        help="vectorized env class: flat (in-process, no per-env wrappers), dummy or subproc (default: config)",
     )
     p.add_argument("--no-progress", dest="progress", action="store_false", help="no progress bar")
     return p  # fmt: skip

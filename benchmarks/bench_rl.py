@@ -1,7 +1,8 @@
 """Benchmark: PPO training throughput on the GTP-UDrive envs, and the share of time in the env.
 
 For each environment (one-shot, receding; opponent ``nominal``) and each
-vectorized-env class (``DummyVecEnv``, ``SubprocVecEnv``, 2 envs), trains PPO
+vectorized-env class (``flat``: :class:`baselines.flat_vec_env.FlatVecEnv`, the
+default; ``DummyVecEnv``; ``SubprocVecEnv``; 2 envs), trains PPO
 with the shipped hyper-parameters (``configs/baselines/ppo.yml``, no evaluation
 and no checkpoints) for ``--steps`` environment steps through
 :func:`baselines.train.train`, and reports
@@ -9,6 +10,8 @@ and no checkpoints) for ``--steps`` environment steps through
 - environment steps per second of ``model.learn`` (rollouts and updates),
 - the share of that wall time the learner waits on the vectorized env
   (:class:`baselines.common.VecEnvTimer`: ``reset`` + ``step_async`` + ``step_wait``),
+  and the steady share without the first reset (it loads the compiled kernels, a
+  one-time cost of about 0.3-0.6 s, left out of both the env time and the wall time),
 - the bare env speed (one env, random actions, no learner) for reference.
 
 ``--torch-threads`` sets torch's intra-op threads of the learner. Numbers are
@@ -61,7 +64,7 @@ def main() -> None:
     p.add_argument("--steps", type=int, default=8192, help="PPO steps per configuration")
     p.add_argument("--torch-threads", type=int, default=1)
     p.add_argument("--envs", default="oneshot,receding", help="short env names")
-    p.add_argument("--vec", default="dummy,subproc")
+    p.add_argument("--vec", default="flat,dummy,subproc")
     p.add_argument("--json", default=None, help="write the results here")
     args = p.parse_args()
     print(f"cpus: {os.cpu_count()}  load average: {os.getloadavg()}")
@@ -74,10 +77,12 @@ def main() -> None:
             for vec in args.vec.split(","):
                 s = ppo_speed(env_id, vec, args.steps, args.torch_threads, Path(tmp))
                 rows.append({"env": short, "vec_env": vec, "bare_env_steps_per_s": round(bare, 1),
-                             **{k: s[k] for k in ("steps_per_s", "env_time_share", "learn_time_s",
+                             **{k: s[k] for k in ("steps_per_s", "env_time_share", "env_time_share_steady",
+                                                  "env_first_reset_s", "learn_time_s",
                                                   "num_timesteps", "torch_threads")}})  # fmt: skip
                 print(f"{short:10s} PPO {vec:8s} 2 envs: {s['steps_per_s']:8.0f} steps/s, "
-                      f"env {100 * s['env_time_share']:.1f}% of the wall time "
+                      f"env {100 * s['env_time_share']:.1f}% of the wall time, "
+                      f"{100 * s['env_time_share_steady']:.1f}% steady "
                       f"({s['num_timesteps']} steps in {s['learn_time_s']} s)")  # fmt: skip
     print(f"load average after: {os.getloadavg()}")
     if args.json:

@@ -4,7 +4,9 @@ default:
   policy_kwargs: {net_arch: [64, 64]}
   n_timesteps: 30000
   n_envs: 2
-  vec_env: dummy
+  # in-process, without the per-env wrapper stack: the same transitions as dummy, faster
+  # (benchmarks/bench_rl.py); SubprocVecEnv is slower here (a pipe round trip per step)
+  vec_env: flat
   torch_threads: 1
   reward_transform: log1p
   eval_freq: 2000

@@ -12,7 +12,9 @@ default:
   log_std_init_per_dim: [-3.0, -3.0, -2.0, -2.0, -1.0, -1.0]
   n_timesteps: 30000
   n_envs: 2
-  vec_env: dummy            # measured (benchmarks/bench_rl.py): SubprocVecEnv is slower here (a pipe round trip per step)
+  # in-process, without the per-env wrapper stack: the same transitions as dummy, faster
+  # (benchmarks/bench_rl.py); SubprocVecEnv is slower here (a pipe round trip per step)
+  vec_env: flat
   torch_threads: 1
   reward_transform: log1p   # -Q -> -log(1 + Q): monotone, keeps the optimal policy
   eval_freq: 2000           # environment steps between evaluations

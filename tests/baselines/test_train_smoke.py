@@ -22,7 +22,7 @@ TINY = {
     "default": {
         "policy_kwargs": {"net_arch": [16, 16]},
         "n_envs": 2,
-        "vec_env": "dummy",
+        "vec_env": "flat",
         "reward_transform": "log1p",
         "eval_freq": 100,
         "n_eval_episodes": 2,
