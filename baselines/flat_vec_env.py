@@ -66,9 +66,7 @@ class FlatVecEnv(VecEnv):
         if reward_transform not in (None, "none", "log1p"):
             raise ValueError(f"reward_transform must be 'log1p' or None, got {reward_transform!r}")
         if monitor_files is not None and len(monitor_files) != len(envs):
-            raise ValueError(
-                f"monitor_files has {len(monitor_files)} paths for {len(envs)} envs"
-            )
+            raise ValueError(f"monitor_files has {len(monitor_files)} paths for {len(envs)} envs")
         self.envs = list(envs)
         env = self.envs[0]
         super().__init__(len(self.envs), env.observation_space, env.action_space)
@@ -166,16 +164,19 @@ class FlatVecEnv(VecEnv):
 
     def env_method(self, method_name: str, *method_args: Any, indices: VecEnvIndices = None,
                    **method_kwargs: Any) -> list[Any]:  # fmt: skip
-        return [getattr(e, method_name)(*method_args, **method_kwargs) for e in self._targets(indices)]
+        return [
+            getattr(e, method_name)(*method_args, **method_kwargs) for e in self._targets(indices)
+        ]
 
     def env_is_wrapped(self, wrapper_class: type[gymnasium.Wrapper],
                        indices: VecEnvIndices = None) -> list[bool]:  # fmt: skip
         # the built-in Monitor and LogPayoff count as wrappers
-        built_in = issubclass(PeriodicFlushMonitor, wrapper_class) or (
-            self._log1p and issubclass(LogPayoff, wrapper_class)
-        ) or (self._pools is not None and issubclass(ScenePool, wrapper_class))
+        built_in = (
+            issubclass(PeriodicFlushMonitor, wrapper_class)
+            or (self._log1p and issubclass(LogPayoff, wrapper_class))
+            or (self._pools is not None and issubclass(ScenePool, wrapper_class))
+        )
         return [built_in or isinstance(e, wrapper_class) for e in self._targets(indices)]
 
     def get_images(self) -> Sequence[np.ndarray | None]:
         return [e.render() for e in self.envs]
-
