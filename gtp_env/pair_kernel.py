@@ -13,6 +13,13 @@ over (ego, opponent, instant) with two cheap exits per instant:
 - ellipses: a vertex can only be inside the ellipse when the centres are closer
   than the semi-major axis plus the other box's circumradius.
 
+Before its instants, a block of ``BLOCK`` instants is skipped whole when none of them
+can pass one of these tests: the gap between the bounding boxes of the two vehicles'
+centres over the block bounds their distance from below, the block's largest
+semi-major axis each ellipse's reach from above. Rounding is monotone, so both bounds
+hold in floating point: a skipped instant is one the tests would have passed over, and
+the terms are the same. A pool game skips about 88% of its blocks.
+
 It computes the same closed forms as :func:`gtp_env.geometry.gap_to_collision_poses`
 and :func:`gtp_env.geometry.ellipse_value`; a test holds both paths equal.
 """
@@ -30,6 +37,31 @@ except ImportError:  # pragma: no cover - numba is a declared dependency
 
 AVAILABLE = numba is not None
 
+BLOCK = 16
+"""Instants per block of the block test (module docstring)."""
+
+
+def _block_bounds(x, y, D, zone, r_other, block, out):
+    """Per row and block of ``block`` instants, into ``out`` (N, blocks, 6): the bounding
+    box of the centres (x low, x high, y low, y high) [m], the squared reach of the row's
+    ellipse ``(max D + r_other)^2`` [m^2], and 1.0 if the vehicle occupies the conflict
+    zone at some instant of the block, else 0.0."""
+    n, T = x.shape
+    for i in range(n):
+        for b in range(out.shape[1]):
+            x_lo, x_hi, y_lo, y_hi = math.inf, -math.inf, math.inf, -math.inf
+            d_max = -math.inf
+            in_zone = False
+            for k in range(b * block, min(T, (b + 1) * block)):
+                x_lo, x_hi = min(x_lo, x[i, k]), max(x_hi, x[i, k])
+                y_lo, y_hi = min(y_lo, y[i, k]), max(y_hi, y[i, k])
+                d_max = max(d_max, D[i, k])
+                in_zone = in_zone or zone[i, k]
+            reach = d_max + r_other
+            out[i, b, 0], out[i, b, 1], out[i, b, 2], out[i, b, 3] = x_lo, x_hi, y_lo, y_hi
+            out[i, b, 4] = reach * reach
+            out[i, b, 5] = 1.0 if in_zone else 0.0
+
 
 def _pair_kernel(
     xe, ye, ce, se, De, ze_in, xo, yo, co, so, Do, zo_in,
@@ -39,6 +71,11 @@ def _pair_kernel(
     n, T = xe.shape
     m = xo.shape[0]
     hle, hwe, hlo, hwo = 0.5 * le, 0.5 * we, 0.5 * lo, 0.5 * wo
+    n_blocks = (T + BLOCK - 1) // BLOCK
+    box_e = np.empty((n, n_blocks, 6))
+    box_o = np.empty((m, n_blocks, 6))
+    _block_bounds(xe, ye, De, ze_in, r_o, BLOCK, box_e)
+    _block_bounds(xo, yo, Do, zo_in, r_e, BLOCK, box_o)
     for i in range(n):
         for j in range(m):
             best = no_interaction
@@ -49,64 +86,77 @@ def _pair_kernel(
             touch2 = (r_e + r_o) * (r_e + r_o)
             ze = 0.0
             zo = 0.0
-            for k in range(T):
-                dx = xo[j, k] - xe[i, k]
-                dy = yo[j, k] - ye[i, k]
-                d2 = dx * dx + dy * dy
-                cei, sei, coj, soj = ce[i, k], se[i, k], co[j, k], so[j, k]
-                C = cei * coj + sei * soj  # cos(theta_o - theta_e)
-                S = soj * cei - coj * sei  # sin(theta_o - theta_e)
-                ac, as_ = abs(C), abs(S)
-                # centre offset in the ego frame (a along, b across) and the opponent frame
-                a = cei * dx + sei * dy
-                b = -sei * dx + cei * dy
-                interacting = ze_in[i, k] and zo_in[j, k]
-                if (interacting and d2 < thr2) or (not hit and d2 < touch2):
-                    # SAT gaps on the four face normals (eqs. 7-8)
-                    g1 = abs(a) - hle - (hlo * ac + hwo * as_)
-                    g2 = abs(b) - hwe - (hlo * as_ + hwo * ac)
-                    g3 = abs(coj * dx + soj * dy) - hlo - (hle * ac + hwe * as_)
-                    g4 = abs(-soj * dx + coj * dy) - hwo - (hle * as_ + hwe * ac)
-                    g = max(max(g1, g2), max(max(g3, g4), 0.0))
-                    if g <= 0.0:
-                        hit = True
-                    if interacting and g < best:
-                        best = g
-                        best_k = k
-                        t = best + lb_r
-                        thr2 = 2.0 * t * t
-                # ego's ellipse against the opponent's vertices (eqs. 11-12)
-                D = De[i, k]
-                reach = D + r_o
-                if d2 < reach * reach:
-                    iD2 = 1.0 / (D * D)
-                    iR2 = 1.0 / (re_e * re_e)
-                    id2 = 1.0 / (de * de)
-                    for sl in (-1.0, 1.0):
-                        for sw in (-1.0, 1.0):
-                            u = a + sl * hlo * C - sw * hwo * S
-                            w = b + sl * hlo * S + sw * hwo * C
-                            val = 1.0 - u * u * (iD2 if u >= 0.0 else iR2) - w * w * id2
-                            if val > ze:
-                                ze = val
-                # opponent's ellipse against the ego's vertices
-                D = Do[j, k]
-                reach = D + r_e
-                if d2 < reach * reach:
-                    iD2 = 1.0 / (D * D)
-                    iR2 = 1.0 / (re_o * re_o)
-                    id2 = 1.0 / (do * do)
-                    # ego centre seen from the opponent: -(dx, dy) in the opponent frame
-                    a2 = -(coj * dx + soj * dy)
-                    b2 = -(-soj * dx + coj * dy)
-                    for sl in (-1.0, 1.0):
-                        for sw in (-1.0, 1.0):
-                            # ego vertex offsets in the opponent frame: angle -(theta_o - theta_e)
-                            u = a2 + sl * hle * C + sw * hwe * S
-                            w = b2 - sl * hle * S + sw * hwe * C
-                            val = 1.0 - u * u * (iD2 if u >= 0.0 else iR2) - w * w * id2
-                            if val > zo:
-                                zo = val
+            for kb in range(n_blocks):
+                # squared gap of the bounding boxes: at most d2 at each instant of the block
+                # (indexed in place: a view of the block rows here costs more than it saves)
+                gx = max(box_o[j, kb, 0] - box_e[i, kb, 1], box_e[i, kb, 0] - box_o[j, kb, 1])
+                gy = max(box_o[j, kb, 2] - box_e[i, kb, 3], box_e[i, kb, 2] - box_o[j, kb, 3])
+                gx, gy = max(gx, 0.0), max(gy, 0.0)
+                gap2 = gx * gx + gy * gy
+                if not (
+                    gap2 < box_e[i, kb, 4] or gap2 < box_o[j, kb, 4]
+                    or (not hit and gap2 < touch2)
+                    or (box_e[i, kb, 5] > 0.0 and box_o[j, kb, 5] > 0.0 and gap2 < thr2)
+                ):  # fmt: skip
+                    continue  # no instant of the block can pass a test below
+                for k in range(kb * BLOCK, min(T, (kb + 1) * BLOCK)):
+                    dx = xo[j, k] - xe[i, k]
+                    dy = yo[j, k] - ye[i, k]
+                    d2 = dx * dx + dy * dy
+                    cei, sei, coj, soj = ce[i, k], se[i, k], co[j, k], so[j, k]
+                    C = cei * coj + sei * soj  # cos(theta_o - theta_e)
+                    S = soj * cei - coj * sei  # sin(theta_o - theta_e)
+                    ac, as_ = abs(C), abs(S)
+                    # centre offset in the ego frame (a along, b across) and the opponent frame
+                    a = cei * dx + sei * dy
+                    b = -sei * dx + cei * dy
+                    interacting = ze_in[i, k] and zo_in[j, k]
+                    if (interacting and d2 < thr2) or (not hit and d2 < touch2):
+                        # SAT gaps on the four face normals (eqs. 7-8)
+                        g1 = abs(a) - hle - (hlo * ac + hwo * as_)
+                        g2 = abs(b) - hwe - (hlo * as_ + hwo * ac)
+                        g3 = abs(coj * dx + soj * dy) - hlo - (hle * ac + hwe * as_)
+                        g4 = abs(-soj * dx + coj * dy) - hwo - (hle * as_ + hwe * ac)
+                        g = max(max(g1, g2), max(max(g3, g4), 0.0))
+                        if g <= 0.0:
+                            hit = True
+                        if interacting and g < best:
+                            best = g
+                            best_k = k
+                            t = best + lb_r
+                            thr2 = 2.0 * t * t
+                    # ego's ellipse against the opponent's vertices (eqs. 11-12)
+                    D = De[i, k]
+                    reach = D + r_o
+                    if d2 < reach * reach:
+                        iD2 = 1.0 / (D * D)
+                        iR2 = 1.0 / (re_e * re_e)
+                        id2 = 1.0 / (de * de)
+                        for sl in (-1.0, 1.0):
+                            for sw in (-1.0, 1.0):
+                                u = a + sl * hlo * C - sw * hwo * S
+                                w = b + sl * hlo * S + sw * hwo * C
+                                val = 1.0 - u * u * (iD2 if u >= 0.0 else iR2) - w * w * id2
+                                if val > ze:
+                                    ze = val
+                    # opponent's ellipse against the ego's vertices
+                    D = Do[j, k]
+                    reach = D + r_e
+                    if d2 < reach * reach:
+                        iD2 = 1.0 / (D * D)
+                        iR2 = 1.0 / (re_o * re_o)
+                        id2 = 1.0 / (do * do)
+                        # ego centre seen from the opponent: -(dx, dy) in the opponent frame
+                        a2 = -(coj * dx + soj * dy)
+                        b2 = -(-soj * dx + coj * dy)
+                        for sl in (-1.0, 1.0):
+                            for sw in (-1.0, 1.0):
+                                # ego vertex offsets in the opponent frame (angle theta_e - theta_o)
+                                u = a2 + sl * hle * C + sw * hwe * S
+                                w = b2 - sl * hle * S + sw * hwe * C
+                                val = 1.0 - u * u * (iD2 if u >= 0.0 else iR2) - w * w * id2
+                                if val > zo:
+                                    zo = val
             min_gtc[i, j] = best
             arg_gtc[i, j] = best_k
             zone_e[i, j] = ze
@@ -122,6 +172,7 @@ def pair_radii(le: float, we: float, lo: float, wo: float) -> tuple[float, float
 
 
 if AVAILABLE:
+    _block_bounds = numba.njit(cache=True, nogil=True, inline="always")(_block_bounds)
     _compiled = numba.njit(cache=True, fastmath=False, nogil=True)(_pair_kernel)
     pair_radii_compiled = numba.njit(cache=True, inline="always")(pair_radii)
 else:  # pragma: no cover

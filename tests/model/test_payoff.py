@@ -230,6 +230,31 @@ def test_compiled_kernel_equals_numpy_path(seed):
                                    atol=1e-9)  # fmt: skip
 
 
+@pytest.mark.parametrize("seed", [0, 3])
+def test_pair_kernel_block_skip_is_exact(seed, monkeypatch):
+    """The compiled pair kernel, which skips the blocks of instants its bounds rule out,
+    gives bit for bit the terms of the same loop run over every instant (plain Python)."""
+    from gtp_env import pair_kernel
+
+    scene, se, so = _random_scene_batches(seed, 6, 5)
+    calls = []
+    compiled = pair_kernel._compiled
+    monkeypatch.setattr(pair_kernel, "_compiled", lambda *a: (calls.append(a), compiled(*a)))
+    evaluate(scene, se, so)
+    (args,) = calls
+    inputs, fast = args[:24], args[24:]
+
+    def no_bounds(x, y, D, zone, r_other, block, out):  # every block is looped over
+        out[:] = (-np.inf, np.inf, -np.inf, np.inf, np.inf, 1.0)
+
+    monkeypatch.setattr(pair_kernel, "_block_bounds", no_bounds)
+    slow = tuple(np.empty_like(a) for a in fast)
+    pair_kernel._pair_kernel(*inputs, *slow)
+    for a, b in zip(fast, slow, strict=True):
+        np.testing.assert_array_equal(a, b)
+    assert fast[2].shape == (6, 5)
+
+
 def test_unknown_kernel_raises():
     scene = initial_scene(CFG, 0)
     _, ego, opp = evaluate(scene, scene.nominal("ego"), scene.nominal("opponent"))
