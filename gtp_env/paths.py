@@ -77,7 +77,7 @@ import threading
 from dataclasses import dataclass
 
 import numpy as np
-from pyclothoids._clothoids_cpp import G2solve3arc
+from pyclothoids._clothoids_cpp import ClothoidCurve, G2solve3arc
 
 from gtp_env import path_kernel
 
@@ -196,15 +196,23 @@ def _menger_scalar(x1, y1, x2, y2, x3, y3) -> float:
 # ----------------------------------------------------------------------------- fitting
 
 
-def _solver() -> G2solve3arc:
+_ARC_DK, _ARC_LENGTH, _ARC_THETA0 = ClothoidCurve.dk, ClothoidCurve.length, ClothoidCurve.ThetaStart
+"""The arc getters :func:`_g2` reads, unbound (no attribute lookup per arc)."""
+_NAN_ARCS = (math.nan,) * 18
+
+
+def _solver() -> tuple:
+    """This thread's G2 solver, as its methods ``(build, getS0, getSM, getS1)`` bound once."""
     s = getattr(_local, "solver", None)
     if s is None:
-        s = _local.solver = G2solve3arc()
+        g = G2solve3arc()
+        s = _local.solver = (g.build, g.getS0, g.getSM, g.getS1)
     return s
 
 
-def _g2(solver, x0, y0, th0, k0, x1, y1, th1, k1) -> tuple[int, list[float]]:
-    """One three-arc G2 fit; returns (status, 18 floats: 3 x (x0, y0, th0, k0, dk, L)).
+def _g2(solver, x0, y0, th0, k0, x1, y1, th1, k1) -> tuple[int, tuple[float, ...]]:
+    """One three-arc G2 fit with :func:`_solver`'s methods; returns (status, 18 floats:
+    3 x (x0, y0, th0, k0, dk, L)).
 
     Only the arcs' sharpness and length and the first arc's heading are read from the
     library: the first arc starts at the given position and curvature, which the library
@@ -213,15 +221,16 @@ def _g2(solver, x0, y0, th0, k0, x1, y1, th1, k1) -> tuple[int, list[float]]:
     before, which the assembly computes (:func:`gtp_env.path_kernel.assemble`); their
     slots hold 0.
     """
+    build, get_s0, get_sm, get_s1 = solver
+    dk, length = _ARC_DK, _ARC_LENGTH
     try:
-        status = int(solver.build(x0, y0, th0, k0, x1, y1, th1, k1))
-        a, m, b = solver.getS0(), solver.getSM(), solver.getS1()
-        out = [x0, y0, a.ThetaStart(), k0, a.dk(), a.length(),
-               0.0, 0.0, 0.0, 0.0, m.dk(), m.length(),
-               0.0, 0.0, 0.0, 0.0, b.dk(), b.length()]  # fmt: skip
+        status = int(build(x0, y0, th0, k0, x1, y1, th1, k1))
+        a, m, b = get_s0(), get_sm(), get_s1()
+        return status, (x0, y0, _ARC_THETA0(a), k0, dk(a), length(a),
+                        0.0, 0.0, 0.0, 0.0, dk(m), length(m),
+                        0.0, 0.0, 0.0, 0.0, dk(b), length(b))  # fmt: skip
     except Exception:  # the C++ solver may throw on degenerate input: infeasible
-        return -1000, [math.nan] * 18
-    return status, out
+        return -1000, _NAN_ARCS
 
 
 @functools.lru_cache(maxsize=_CACHE_SIZE)
