@@ -45,7 +45,7 @@ from typing import Any
 import numpy as np
 
 from gtp_env.config import AGENTS
-from gtp_env.payoff import payoff_lower_bound, payoff_matrix
+from gtp_env.payoff import payoff_against, payoff_lower_bound, payoff_matrix
 from gtp_env.rollout import Trajectory, trajectory_of
 from gtp_env.scene import Scene, plan_agent, rollout_agent
 from gtp_env.strategy import action_to_strategy, agent_bounds, strategy_to_action
@@ -279,9 +279,7 @@ class _Game:
     def payoffs_of(self, agent: str, own: Trajectory, other: Trajectory) -> np.ndarray:
         """Q of ``agent``'s rolled-out trajectories (N) against the other's one, shape (N,)."""
         self.evaluations += len(own)
-        if agent == "ego":
-            return payoff_matrix(own, other, self.cfg).ego.Q[:, 0]
-        return payoff_matrix(other, own, self.cfg).opponent.Q[0, :]
+        return payoff_against(agent, own, other, self.cfg)
 
 
 def _trajectory_key(traj: Trajectory) -> bytes:

@@ -1,6 +1,7 @@
 """Both players' payoffs for N ego strategies against M opponent strategies (eqs. 6-16).
 
-:func:`payoff_matrix` is the one function the environment and the solver call.
+:func:`payoff_matrix` is the one function the environment and the solver call
+(the solver's searches call :func:`payoff_against`, its values for one player only).
 It takes two batches of rolled-out trajectories and returns every term of each
 player's payoff as named (N, M) arrays:
 
@@ -350,14 +351,15 @@ def _pair_terms_numpy(
 # --------------------------------------------------------------------------- #
 
 
-def _player_payoff(
+def _player_terms(
     own: dict[str, np.ndarray],
     i_safe: np.ndarray,
     zone: np.ndarray,
     cfg: ScenarioConfig,
     axis: int,
-) -> PlayerPayoff:
-    """Assemble one player's (N, M) terms; ``axis`` 0 for the ego's rows, 1 for the opponent's."""
+) -> tuple[np.ndarray, ...]:
+    """One player's (N, M) terms ``lane, off, curv, eff, infeasible, C, penalty, f``
+    (eqs. 13, 16); ``axis`` 0 for the ego's rows, 1 for the opponent's."""
     n, m = i_safe.shape
     rows = own["rows"]  # lane_boundary, off_road, curvature_excess, infeasible, I_eff
     if axis == 0:
@@ -371,6 +373,18 @@ def _player_payoff(
     C[infeasible] = np.maximum(C[infeasible], pay.infeasible_violation)
     penalty = pay.penalty_lambda * np.maximum(C, 0.0)  # eq. 16
     f = pay.w_safe * i_safe + pay.w_eff * eff  # eq. 13
+    return lane, off, curv, eff, infeasible, C, penalty, f
+
+
+def _player_payoff(
+    own: dict[str, np.ndarray],
+    i_safe: np.ndarray,
+    zone: np.ndarray,
+    cfg: ScenarioConfig,
+    axis: int,
+) -> PlayerPayoff:
+    """Assemble one player's (N, M) terms; ``axis`` 0 for the ego's rows, 1 for the opponent's."""
+    lane, off, curv, eff, infeasible, C, penalty, f = _player_terms(own, i_safe, zone, cfg, axis)
     return PlayerPayoff(
         Q=f + penalty, f=f, penalty=penalty, C=C, I_safe=i_safe, I_eff=eff,
         safety_zone=zone, lane_boundary=lane, off_road=off, curvature_excess=curv,
@@ -382,6 +396,31 @@ def _same_grid(a: np.ndarray, b: np.ndarray) -> bool:
     """Whether two time grids are the same (rollouts share one array per grid:
     :func:`gtp_env.rollout.time_grid`, so the comparison is usually free)."""
     return a is b or (a.shape == b.shape and bool(np.allclose(a, b)))
+
+
+def _check_grids(ego: Trajectory, opp: Trajectory) -> None:
+    if not _same_grid(ego.t, opp.t):
+        raise ValueError(
+            f"ego and opponent trajectories must share one time grid, got {ego.t.shape[0]} and "
+            f"{opp.t.shape[0]} instants"
+        )
+
+
+def payoff_against(
+    agent: str, own: Trajectory, other: Trajectory, cfg: ScenarioConfig
+) -> np.ndarray:
+    """Q (eq. 15) of ``agent``'s N trajectories against the other player's one, shape (N,):
+    the values of ``payoff_matrix(...).player(agent).Q`` (the same operations on the same
+    arrays), without the other player's terms (the solver's searches need only these)."""
+    ego, opp = (own, other) if agent == "ego" else (other, own)
+    _check_grids(ego, opp)
+    min_gtc, _, zone_e, zone_o, _ = _pair_terms(ego, opp, cfg)
+    i_safe = np.exp(-min_gtc / cfg.safety.g_crit)  # eq. 9
+    if agent == "ego":
+        *_, penalty, f = _player_terms(_own(ego, cfg), i_safe, zone_e, cfg, axis=0)
+        return (f + penalty)[:, 0]
+    *_, penalty, f = _player_terms(_own(opp, cfg), i_safe, zone_o, cfg, axis=1)
+    return (f + penalty)[0, :]
 
 
 def payoff_matrix(
@@ -398,11 +437,7 @@ def payoff_matrix(
     Returns:
         :class:`Payoffs` with (N, M) arrays.
     """
-    if not _same_grid(ego.t, opp.t):
-        raise ValueError(
-            f"ego and opponent trajectories must share one time grid, got {ego.t.shape[0]} and "
-            f"{opp.t.shape[0]} instants"
-        )
+    _check_grids(ego, opp)
     min_gtc, arg, zone_e, zone_o, collision = _pair_terms(ego, opp, cfg, kernel)
     i_safe = np.exp(-min_gtc / cfg.safety.g_crit)  # eq. 9, worst instant of the interaction
     own_e, own_o = _own(ego, cfg), _own(opp, cfg)

@@ -255,6 +255,24 @@ def test_pair_kernel_block_skip_is_exact(seed, monkeypatch):
     assert fast[2].shape == (6, 5)
 
 
+@pytest.mark.parametrize("seed", [0, 4])
+def test_payoff_against_equals_the_matrix_column(seed):
+    """One player's Q against the other's one trajectory is the payoff matrix's, bit for bit."""
+    from gtp_env.payoff import payoff_against
+    from gtp_env.scene import rollout_agent
+
+    scene, se, so = _random_scene_batches(seed, 8, 8)
+    ego, opp = rollout_agent(scene, "ego", se), rollout_agent(scene, "opponent", so)
+    for j in (0, 5):
+        one = opp.take(slice(j, j + 1))
+        np.testing.assert_array_equal(payoff_against("ego", ego, one, CFG),
+                                      payoff_matrix(ego, one, CFG).ego.Q[:, 0])  # fmt: skip
+    for i in (1, 6):
+        one = ego.take(slice(i, i + 1))
+        np.testing.assert_array_equal(payoff_against("opponent", opp, one, CFG),
+                                      payoff_matrix(one, opp, CFG).opponent.Q[0, :])  # fmt: skip
+
+
 def test_unknown_kernel_raises():
     scene = initial_scene(CFG, 0)
     _, ego, opp = evaluate(scene, scene.nominal("ego"), scene.nominal("opponent"))
