@@ -38,6 +38,7 @@ the budget ends. Strategies are 6-vectors (x2, y2, x3, y3, v_c, tau), see
 from __future__ import annotations
 
 import itertools
+import math
 import time
 from dataclasses import dataclass, field
 from typing import Any
@@ -238,25 +239,27 @@ class _Game:
         strategies = np.ascontiguousarray(np.atleast_2d(strategies), dtype=np.float64)
         memo = self._memo.setdefault((agent, _trajectory_key(other)), {})
         bounds = self._bounds.setdefault(agent, {})
-        keys = [row.tobytes() for row in strategies]
-        q = np.array([memo.get(k, np.nan) for k in keys])
-        todo = np.flatnonzero(np.isnan(q))
-        if above is not None and todo.size:  # bounds already known to be high enough
-            known = [i for i in todo.tolist() if bounds.get(keys[i], -np.inf) >= above[i]]
-            q[known] = [bounds[keys[i]] for i in known]
-            todo = np.flatnonzero(np.isnan(q))
-        if not todo.size:
+        raw, width = strategies.tobytes(), 8 * strategies.shape[1]
+        keys = [raw[k : k + width] for k in range(0, len(raw), width)]  # each row's bytes
+        q = [memo.get(k, math.nan) for k in keys]  # Python floats: no per-element numpy
+        bars = None if above is None else np.asarray(above, dtype=np.float64).tolist()
+        if bars is not None:  # bounds already known to be high enough
+            for i, k in enumerate(keys):
+                if q[i] != q[i] and bounds.get(k, -math.inf) >= bars[i]:
+                    q[i] = bounds[k]
+        todo = [i for i, qi in enumerate(q) if qi != qi]  # NaN: not known yet
+        if not todo:
             self.evaluations += len(strategies)
-            return q
+            return np.array(q, dtype=np.float64)
         first: dict[bytes, int] = {}  # distinct strategies, by first occurrence
         need: dict[bytes, float] = {}  # the highest payoff each must be compared with
-        for i in todo.tolist():
+        for i in todo:
             first.setdefault(keys[i], i)
-            if above is not None:
-                need[keys[i]] = max(need.get(keys[i], -np.inf), above[i])
+            if bars is not None:
+                need[keys[i]] = max(need.get(keys[i], -math.inf), bars[i])
         rows = np.array(list(first.values()))
         profiles = plan_agent(self.scene, agent, strategies[rows], check=False)  # in the box
-        if above is not None:
+        if bars is not None:
             veh = self.cfg.player(agent).vehicle
             bound = payoff_lower_bound(profiles.v, profiles.paths.max_abs_kappa,
                                        profiles.paths.feasible, veh, self.cfg)  # fmt: skip
@@ -272,9 +275,10 @@ class _Game:
             for i, qi in zip(rows.tolist(), self.payoffs_of(agent, traj, other).tolist(),
                              strict=True):  # fmt: skip
                 memo[keys[i]] = qi
-        q[todo] = [memo[keys[i]] if keys[i] in memo else bounds[keys[i]] for i in todo.tolist()]
+        for i in todo:
+            q[i] = memo[keys[i]] if keys[i] in memo else bounds[keys[i]]
         self.evaluations += len(strategies) - len(first)
-        return q
+        return np.array(q, dtype=np.float64)
 
     def payoffs_of(self, agent: str, own: Trajectory, other: Trajectory) -> np.ndarray:
         """Q of ``agent``'s rolled-out trajectories (N) against the other's one, shape (N,)."""
