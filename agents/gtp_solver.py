@@ -211,6 +211,9 @@ class _Game:
         self._memo: dict[tuple[str, bytes], dict[bytes, float]] = {}
         self._bounds: dict[str, dict[bytes, float]] = {}
         """Per player: lower bounds of Q by strategy (they hold against any other player)."""
+        self._rollouts: dict[tuple[str, bytes], Trajectory] = {}
+        """One-strategy rollouts by player and strategy: each best response rolls the other
+        player out, who often has not moved since (and the answer is rolled out again)."""
 
     def out_of_time(self) -> bool:
         return self.deadline is not None and time.perf_counter() >= self.deadline
@@ -222,7 +225,14 @@ class _Game:
         return strategy_to_action(strategy, *self.bounds[agent])
 
     def rollout(self, agent: str, strategies: np.ndarray) -> Trajectory:
-        return rollout_agent(self.scene, agent, np.atleast_2d(strategies))
+        strategies = np.atleast_2d(strategies)
+        if len(strategies) != 1:
+            return rollout_agent(self.scene, agent, strategies)
+        key = (agent, np.ascontiguousarray(strategies, dtype=np.float64).tobytes())
+        hit = self._rollouts.get(key)
+        if hit is None:
+            hit = self._rollouts[key] = rollout_agent(self.scene, agent, strategies)
+        return hit
 
     def payoffs_against(
         self, agent: str, strategies: np.ndarray, other: Trajectory,

@@ -213,6 +213,28 @@ def test_memoized_payoffs_equal_fresh_evaluations():
     assert sorted(len(m) for m in game._memo.values()) == [12, 12]
 
 
+def test_game_rollouts_of_one_strategy_are_kept():
+    """The solver rolls a strategy out once per solve: a repeat is the same trajectory,
+    equal to a fresh rollout field by field; batches are rolled out each time."""
+    from dataclasses import fields
+
+    from agents.gtp_solver import _Game
+    from gtp_env.scene import rollout_agent
+
+    scene = initial_scene(load_scenario("default"), 2)
+    game = _Game(scene, None)
+    s = scene.nominal("ego")
+    first = game.rollout("ego", s)
+    assert game.rollout("ego", s.copy()) is first
+    assert game.rollout("opponent", scene.nominal("opponent")) is not first
+    fresh = rollout_agent(scene, "ego", s[None])
+    for f in fields(fresh):
+        if isinstance(getattr(fresh, f.name), np.ndarray):
+            np.testing.assert_array_equal(getattr(first, f.name), getattr(fresh, f.name))
+    pair = np.stack([s, s])
+    assert game.rollout("ego", pair) is not game.rollout("ego", pair)
+
+
 def test_pruned_payoffs_keep_the_search_exact():
     """Given the payoff each row must beat, a row whose lower bound reaches it may get the
     bound instead of Q: every answer is Q, or a value in [threshold, Q]; duplicates with
