@@ -449,7 +449,7 @@ def local_best_response(
     last = np.zeros_like(x)
     pattern = np.array([[1.0], [2.0], [4.0]])
     for _ in range(iters):
-        if len(x) > 1 and np.all(steps <= race_step):  # the race is over: refine the winner
+        if len(x) > 1 and (steps <= race_step).all():  # the race is over: refine the winner
             keep = int(np.argmin(fx))
             x, fx, steps, last = (a[keep : keep + 1] for a in (x, fx, steps, last))
         live = steps >= min_step
@@ -458,16 +458,16 @@ def local_best_response(
         trials = []
         for i in np.flatnonzero(live):
             t = x[i][None, :] + steps[i] * STEP_SCALE * moves
-            if np.any(last[i]):
+            if last[i].any():
                 t = np.concatenate([t, x[i] + last[i][None, :] * pattern])
-            trials.append((i, np.clip(t, low, high)))
+            trials.append((i, t.clip(low, high)))  # (the methods: less call overhead)
         above = np.concatenate([np.full(len(t), fx[i]) for i, t in trials])
         q = game.payoffs_against(agent, np.concatenate([t for _, t in trials]), other, above)
         at = 0
         for i, t in trials:
             qi = q[at : at + len(t)]
             at += len(t)
-            k = int(np.argmin(qi))
+            k = int(qi.argmin())
             if qi[k] < fx[i] - 1e-12:
                 last[i] = t[k] - x[i]
                 x[i], fx[i] = t[k], float(qi[k])
