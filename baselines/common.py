@@ -200,6 +200,14 @@ class LogPayoff(gymnasium.Wrapper):
         return obs, log_payoff(reward), terminated, truncated, info
 
 
+def uses_log1p(reward_transform: str | None) -> bool:
+    """Whether ``reward_transform`` (``"log1p"``, ``None`` or ``"none"``) asks for
+    :func:`log_payoff`; ValueError for anything else."""
+    if reward_transform not in (None, "none", "log1p"):
+        raise ValueError(f"reward_transform must be 'log1p' or None, got {reward_transform!r}")
+    return reward_transform == "log1p"
+
+
 def log_payoff(reward: float) -> float:
     """``-sign(-r) log(1 + |r|)``: ``-log(1 + Q)`` for a reward ``r = -Q <= 0``."""
     return float(np.sign(reward) * np.log1p(abs(reward)))
@@ -241,10 +249,11 @@ class ScenePool(gymnasium.Wrapper):
         return self.env.reset(seed=self.next_seed(seed), options=options)
 
 
-class _PeriodicFlush:
-    """A Monitor results writer that flushes at most every ``seconds`` (and on close)."""
+class PeriodicFlushWriter:
+    """SB3's Monitor ``ResultsWriter`` (wrapped) flushing at most every ``seconds`` [s]
+    and on close."""
 
-    def __init__(self, writer: Any, seconds: float) -> None:
+    def __init__(self, writer: Any, seconds: float = 1.0) -> None:
         self._writer, self._seconds = writer, seconds
         self._flushed = time.monotonic()
 
@@ -257,11 +266,6 @@ class _PeriodicFlush:
 
     def close(self) -> None:
         self._writer.close()  # closing flushes
-
-
-def periodic_flush(writer: Any, seconds: float = 1.0) -> _PeriodicFlush:
-    """SB3's Monitor ``ResultsWriter`` flushing at most every ``seconds`` [s] and on close."""
-    return _PeriodicFlush(writer, seconds)
 
 
 class PeriodicFlushMonitor(Monitor):
@@ -277,7 +281,7 @@ class PeriodicFlushMonitor(Monitor):
                  flush_seconds: float = 1.0, **kwargs: Any) -> None:  # fmt: skip
         super().__init__(env, filename, **kwargs)
         if self.results_writer is not None:
-            self.results_writer = periodic_flush(self.results_writer, flush_seconds)
+            self.results_writer = PeriodicFlushWriter(self.results_writer, flush_seconds)
 
 
 class RoleIndicator(gymnasium.ObservationWrapper):

@@ -36,7 +36,14 @@ import numpy as np
 from stable_baselines3.common.monitor import ResultsWriter
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices
 
-from baselines.common import LogPayoff, PeriodicFlushMonitor, ScenePool, log_payoff, periodic_flush
+from baselines.common import (
+    LogPayoff,
+    PeriodicFlushMonitor,
+    PeriodicFlushWriter,
+    ScenePool,
+    log_payoff,
+    uses_log1p,
+)
 
 
 class FlatVecEnv(VecEnv):
@@ -63,15 +70,13 @@ class FlatVecEnv(VecEnv):
             raise ValueError("FlatVecEnv needs at least one env")
         if len({id(e) for e in envs}) != len(envs):
             raise ValueError("FlatVecEnv needs a distinct env object per slot")
-        if reward_transform not in (None, "none", "log1p"):
-            raise ValueError(f"reward_transform must be 'log1p' or None, got {reward_transform!r}")
         if monitor_files is not None and len(monitor_files) != len(envs):
             raise ValueError(f"monitor_files has {len(monitor_files)} paths for {len(envs)} envs")
         self.envs = list(envs)
         env = self.envs[0]
         super().__init__(len(self.envs), env.observation_space, env.action_space)
         self.metadata = env.metadata
-        self._log1p = reward_transform == "log1p"
+        self._log1p = uses_log1p(reward_transform)
         # ScenePool's draw, one per env (the wrapper's own code: ScenePool.next_seed)
         self._pools = (
             [ScenePool(e, scene_seeds) for e in self.envs] if scene_seeds is not None else None
@@ -83,11 +88,9 @@ class FlatVecEnv(VecEnv):
             spec = getattr(e, "spec", None)
             header = {"t_start": self._t_start, "env_id": str(spec and spec.id)}
             self._writers.append(
-                None if path is None else periodic_flush(ResultsWriter(path, header=header))
+                None if path is None else PeriodicFlushWriter(ResultsWriter(path, header=header))
             )
-        self._rewards: list[list[float]] = [[] for _ in self.envs]
-        self.episode_returns: list[list[float]] = [[] for _ in self.envs]
-        """Raw episode returns per env, as ``Monitor.get_episode_rewards``."""
+        self._rewards: list[list[float]] = [[] for _ in self.envs]  # this episode's, per env
         self._obs = np.zeros((self.num_envs, *env.observation_space.shape),
                              dtype=env.observation_space.dtype)  # fmt: skip
         self._actions: np.ndarray | None = None
@@ -127,7 +130,6 @@ class FlatVecEnv(VecEnv):
                 ep_rew = sum(rewards)
                 ep_info = {"r": round(ep_rew, 6), "l": len(rewards),
                            "t": round(time.time() - self._t_start, 6)}  # fmt: skip
-                self.episode_returns[i].append(ep_rew)
                 if self._writers[i] is not None:
                     self._writers[i].write_row(ep_info)
                 info["episode"] = ep_info

@@ -102,17 +102,21 @@ def _make_single_env(
     """One single-agent environment: make -> ScenePool -> Monitor (raw -Q) -> LogPayoff."""
     import gymnasium
 
-    from baselines.common import LogPayoff, PeriodicFlushMonitor, RoleIndicator, ScenePool
+    from baselines.common import (
+        LogPayoff,
+        PeriodicFlushMonitor,
+        RoleIndicator,
+        ScenePool,
+        uses_log1p,
+    )
 
     env = _make_base_env(env_id, opponent, env_kwargs, cache)
     env = gymnasium.wrappers.OrderEnforcing(env)
     if seeds is not None:
         env = ScenePool(env, seeds, cycle=cycle)
     env = PeriodicFlushMonitor(env, monitor_file)
-    if reward_transform == "log1p":
+    if uses_log1p(reward_transform):
         env = LogPayoff(env)
-    elif reward_transform not in (None, "none"):
-        raise ValueError(f"reward_transform must be 'log1p' or None, got {reward_transform!r}")
     if role_indicator:
         env = RoleIndicator(env, "ego")
     return env
@@ -379,6 +383,14 @@ def train(
         from baselines.selfplay import make_selfplay_venv
 
         venv = make_selfplay_venv(env_id, n_envs, env_kwargs, reward_transform)
+    elif vec_env == "flat":
+        from baselines.flat_vec_env import FlatVecEnv
+
+        venv = FlatVecEnv(
+            [_make_base_env(env_id, opponent_spec, env_kwargs, cache) for _ in range(n_envs)],
+            scene_seeds=train_seeds, reward_transform=reward_transform,
+            monitor_files=[str(run_dir / "monitor" / str(i)) for i in range(n_envs)],
+        )  # fmt: skip
     else:
         fns = [
             _EnvFactory(
@@ -392,18 +404,7 @@ def train(
             )  # fmt: skip
             for i in range(n_envs)
         ]
-        if vec_env == "flat":
-            from baselines.flat_vec_env import FlatVecEnv
-
-            venv = FlatVecEnv(
-                [_make_base_env(env_id, opponent_spec, env_kwargs, cache) for _ in range(n_envs)],
-                scene_seeds=train_seeds, reward_transform=reward_transform,
-                monitor_files=[str(run_dir / "monitor" / str(i)) for i in range(n_envs)],
-            )  # fmt: skip
-        elif vec_env == "subproc" and n_envs > 1:
-            venv = SubprocVecEnv(fns)
-        else:
-            venv = DummyVecEnv(fns)
+        venv = SubprocVecEnv(fns) if vec_env == "subproc" and n_envs > 1 else DummyVecEnv(fns)
     venv = VecEnvTimer(venv)
     venv.seed(seed)
 
