@@ -34,7 +34,7 @@ from stable_baselines3.common.vec_env import VecEnv
 
 import gtp_env
 from agents.sb3_agent import ROLE_INDICATOR
-from baselines.common import log_payoff, with_role_space
+from baselines.common import log_payoff, uses_log1p, with_role_space
 
 AGENTS = ("ego", "opponent")
 
@@ -44,15 +44,17 @@ class SelfPlayVecEnv(VecEnv):
 
     Args:
         env_fns: factories of :class:`gtp_env.envs.parallel.UnprotectedLeftTurnParallelEnv`.
-        reward_transform: ``None`` or ``"log1p"`` (:func:`baselines.common.log_payoff`).
+        reward_transform: ``None``, ``"none"`` or ``"log1p"`` (:func:`baselines.common.log_payoff`).
 
     Raises:
-        ValueError: the two agents' action spaces differ (one policy cannot drive both).
+        ValueError: the two agents' action spaces differ (one policy cannot drive both), or
+            an unknown ``reward_transform``.
     """
 
     def __init__(
         self, env_fns: Sequence[Callable[[], Any]], reward_transform: str | None = None
     ) -> None:
+        self._log1p = uses_log1p(reward_transform)  # before building envs: fail fast
         self.envs = [fn() for fn in env_fns]
         par = self.envs[0]
         if par.action_space("ego") != par.action_space("opponent"):
@@ -108,7 +110,7 @@ class SelfPlayVecEnv(VecEnv):
             for k, a in enumerate(AGENTS):
                 j = 2 * i + k
                 raw = float(rew[a])
-                rewards[j] = log_payoff(raw) if self.reward_transform == "log1p" else raw
+                rewards[j] = log_payoff(raw) if self._log1p else raw
                 self._returns[j] += raw
                 self._lengths[j] += 1
                 info = dict(inf[a])

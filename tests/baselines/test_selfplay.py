@@ -1,0 +1,30 @@
+"""Self-play VecEnv (baselines.selfplay): both agents' slots, and its reward transform."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from baselines.common import log_payoff
+from baselines.selfplay import make_selfplay_venv
+
+ONE_SHOT = "gtp_env/UnprotectedLeftTurnOneShot-v0"
+
+
+def test_unknown_reward_transform_is_refused():
+    with pytest.raises(ValueError, match="reward_transform.*'log1P'"):
+        make_selfplay_venv(ONE_SHOT, 1, {}, "log1P")
+
+
+@pytest.mark.parametrize("transform", [None, "none", "log1p"])
+def test_rewards_are_the_transformed_raw_payoffs(transform):
+    venv = make_selfplay_venv(ONE_SHOT, 2, {}, transform)
+    venv.seed(3)
+    venv.reset()
+    rng = np.random.default_rng(0)
+    _, rewards, dones, infos = venv.step(rng.uniform(-1, 1, (venv.num_envs, 6)).astype(np.float32))
+    raw = np.array([info["raw_reward"] for info in infos])
+    assert dones.all() and np.all(raw <= 0.0)
+    expected = [log_payoff(r) for r in raw] if transform == "log1p" else raw
+    np.testing.assert_array_equal(rewards, np.asarray(expected, dtype=np.float32))
+    venv.close()
