@@ -290,17 +290,16 @@ class PairPayoff:
         kernels.pair_payoff(ego._buf, opponent._buf, min(ego.n, opponent.n), pt, self._player,
                             self._shared, out)  # fmt: skip
         # eq. 9 with numpy's exp on an array, as payoff_matrix: the same bits
-        i_safe = float(np.exp(-out[:1, 11] / self._g_crit)[0])
+        i_safe = float(np.exp(-out[0, 11] / self._g_crit))
         result = {}
         for agent, row in zip(("ego", "opponent"), out.tolist(), strict=True):
             f = self._w_safe * i_safe + self._w_eff * row[5]  # eq. 13
             row[0], row[1], row[4] = f + row[2], f, i_safe  # eq. 15
-            terms = dict(zip(_TERM_NAMES, row[:12], strict=True))
-            terms["infeasible"] = row[10] > 0.5
             interacting = row[11] < NO_INTERACTION_GTC
-            terms["t_min_gtc"] = row[12] * self._dt if interacting else None
-            terms["collision"] = row[13] > 0.5
-            result[agent] = PayoffTerms(terms)
+            result[agent] = PayoffTerms(
+                zip(_TERM_NAMES, row[:12], strict=True), infeasible=row[10] > 0.5,
+                t_min_gtc=row[12] * self._dt if interacting else None, collision=row[13] > 0.5,
+            )  # fmt: skip
         return result
 
 

@@ -130,6 +130,8 @@ def _zone_scan(buf, lo, hi, hl, hw, lw, R, entered, cleared):
     inside = False
     dist = 0.0
     for i in range(lo, hi):
+        if cleared and i < hi - 1:
+            continue  # entered and cleared stay set: only the last point is still read
         x, y, th = buf[5, i], buf[6, i], buf[7, i]
         c, s = math.cos(th), math.sin(th)
         inside = False
