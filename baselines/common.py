@@ -184,7 +184,8 @@ def split_hyperparams(hp: Mapping[str, Any]) -> tuple[dict[str, Any], dict[str, 
 class LogPayoff(gymnasium.Wrapper):
     """Reward ``-Q -> -log(1 + Q)``: a monotone map of the payoff (``Q >= 0``, eq. 15).
 
-    Rewards span ``[-3000, 0]`` (the penalty ``lambda max(C, 0)`` with lambda = 1e3)
+    Rewards span about ``[-1e4, 0]`` (the penalty ``lambda max(C, 0)`` with lambda = 1e3;
+    an infeasible path has C = 10)
     while the interesting differences are a few hundredths (``I_safe``,
     ``I_eff``). The log keeps both visible to a value function. With a
     deterministic opponent the one-shot game is a contextual bandit and the

@@ -28,7 +28,7 @@ environment, versions).
 DQN, when saved next to it) and continues the step count
 (``reset_num_timesteps=False``) up to ``--timesteps`` in total, in a new run folder.
 
-Opponent ``gtp`` (an equilibrium solve per decision, ~0.3 s): in one-shot mode
+Opponent ``gtp`` (an equilibrium solve per decision, about 45 ms): in one-shot mode
 with ``scene_pool: N`` in the config, training starts from N fixed scenes whose
 GTP decisions are solved once, on both cores, before training
 (:func:`baselines.common.precompute_actions`); exact, since the one-shot
@@ -282,7 +282,7 @@ def train(
         progress: show progress bars.
         vec_env: ``"flat"`` (:class:`baselines.flat_vec_env.FlatVecEnv`: the same
             transitions as ``"dummy"``, faster), ``"dummy"`` or ``"subproc"`` (None: the
-            config's ``vec_env``; self-play has its own).
+            config's ``vec_env``, ``"flat"`` if it has none; self-play has its own).
         command: the command line to record (None: ``sys.argv``).
 
     Returns:
@@ -322,7 +322,7 @@ def train(
     train_hp, algo_kwargs = split_hyperparams(hp)
     timesteps = int(timesteps if timesteps is not None else train_hp.get("n_timesteps", 10_000))
     n_envs = int(n_envs if n_envs is not None else train_hp.get("n_envs", 2))
-    vec_env = vec_env or train_hp.get("vec_env", "dummy")
+    vec_env = vec_env or train_hp.get("vec_env", "flat")
     if vec_env not in VEC_ENVS:
         raise ValueError(f"vec_env must be one of {list(VEC_ENVS)}, got {vec_env!r}")
     reward_transform = train_hp.get("reward_transform")
@@ -573,7 +573,8 @@ def build_parser(prog: str = "gtp-udrive train") -> argparse.ArgumentParser:
         "--vec-env",
         choices=VEC_ENVS,
         default=None,
-        help="vectorized env class: flat (in-process, no per-env wrappers), dummy or subproc (default: config)",
+        help="vectorized env class: flat (in-process, no per-env wrappers), dummy or subproc "
+        "(default: the config's, else flat)",
     )
     p.add_argument("--no-progress", dest="progress", action="store_false", help="no progress bar")
     return p  # fmt: skip

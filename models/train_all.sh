@@ -3,7 +3,9 @@
 #
 #   bash models/train_all.sh            # from the repository root; ~40 min on 2 cores
 #
-# Two lanes run side by side (one core each: DummyVecEnv, one torch thread). Each run
+# Two lanes run side by side, one core each (one torch thread; the configs' vec_env:
+# DummyVecEnv when the shipped models were trained, FlatVecEnv since, the same
+# transitions). Each run
 # folder is runs/shipped/<run>/ (see baselines/train.py). models/<name>.zip is the
 # run's best_model.zip (self-play runs: model.zip), and models/<name>/ keeps its
 # config.yml, args.yml, command.txt, summary.json (wall time, steps/s) and evaluation

@@ -1,7 +1,9 @@
 # Default scenario: the unprotected left turn with randomized initial conditions.
 # Every key is listed with its default; other scenario files only change a few.
 # Waypoint boxes are in each vehicle's canonical frame (it approaches from the south),
-# x [m], y measured from the stop line [m] (canonical y - R).
+# x [m], y measured from the stop line [m] (canonical y - R); v_c the cruise speed [m/s],
+# tau the wait at the stop line [s] (0: no stop); nominal the lane-centre waypoints
+# (x2, y2, x3, y3) [m] of the nominal strategy.
 name: default
 description: >
   Ego (autonomous) turns left from the south arm; the oncoming opponent (human) drives
@@ -18,7 +20,7 @@ payoff:
   w_safe: 0.5          # w1 (eq. 13)
   w_eff: 0.5           # w2 (eq. 13)
   penalty_lambda: 1000.0   # lambda (eq. 16, Table I)
-  infeasible_violation: 10.0
+  infeasible_violation: 10.0   # C of a path the G2 fit cannot make [-] (eq. 16)
   off_road_scale: 1.0  # [m]
 time:
   dt: 0.05             # [s]
@@ -29,6 +31,7 @@ ego:
   route: left
   distance: [40.0, 90.0]   # centre before p1 [m], sampled
   speed: [6.0, 13.0]       # [m/s], sampled
+  # length, width [m] (Table I), kappa_max [1/m], a_max, b_max, a_lat_max [m/s^2]
   vehicle: {length: 3.9, width: 1.9, kappa_max: 0.3, a_max: 2.0, b_max: 4.0, a_lat_max: 3.0}
 opponent:
   approach: north
