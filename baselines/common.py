@@ -148,8 +148,13 @@ def load_hyperparams(
         where = "<mapping>"
     else:
         where = str(config)
-        with open(config) as fh:
-            data = yaml.safe_load(fh) or {}
+        try:
+            with open(config, encoding="utf-8") as fh:
+                data = yaml.safe_load(fh) or {}
+        except (yaml.YAMLError, UnicodeDecodeError, IsADirectoryError) as err:
+            raise ValueError(
+                f"{where}: not a readable YAML file of hyper-parameters ({err})"
+            ) from err
     if not isinstance(data, Mapping):
         raise ValueError(
             f"{where}: must map env ids to hyper-parameters, got {type(data).__name__}"

@@ -39,11 +39,14 @@ solver a small per-decision budget (``opponent_kwargs: {budget_ms: ...}``).
 from __future__ import annotations
 
 import argparse
+import contextlib
 import hashlib
+import inspect
 import json
 import os
 import platform
 import shlex
+import shutil
 import sys
 import time
 from collections.abc import Mapping
@@ -53,7 +56,10 @@ from typing import Any
 import numpy as np
 import yaml
 
-ALGOS = ("ppo", "sac", "dqn", "a2c", "td3")
+ALGOS = ("ppo", "sac", "dqn")
+"""The algorithms with a config in ``configs/baselines/`` (and smoke-tested)."""
+ACTION_TYPES = {"ppo": ("continuous", "discrete"), "sac": ("continuous",), "dqn": ("discrete",)}
+"""The action types each algorithm supports (stable-baselines3)."""
 EVAL_SEED0 = 1_000_000_007
 """First scene seed of the evaluation episodes (disjoint from training seeds in practice)."""
 
@@ -80,11 +86,14 @@ def _make_base_env(
         if isinstance(opponent, dict)
         else opponent
     )
+    kwargs = dict(env_kwargs)
+    # a discrete policy (a DQN model) answers with a lattice index
+    kwargs.setdefault("opponent_action_type", getattr(opp, "action_type", "continuous"))
     if cache is not None and not isinstance(opp, str):
         opp = CachedAgent(opp, cache)
     # the class itself rather than gymnasium.make: make deep-copies its kwargs into the spec,
     # which a live policy object (self-play evaluation) cannot be
-    return UnprotectedLeftTurnEnv(**gtp_env.ENV_IDS[env_id], opponent=opp, **env_kwargs)
+    return UnprotectedLeftTurnEnv(**gtp_env.ENV_IDS[env_id], opponent=opp, **kwargs)
 
 
 def _make_single_env(
@@ -268,7 +277,7 @@ def train(
     """Train one baseline and return its run folder (contents: module docstring).
 
     Args:
-        algo: ``"ppo"``, ``"sac"``, ``"dqn"`` (also ``"a2c"``, ``"td3"``).
+        algo: ``"ppo"``, ``"sac"`` (continuous actions) or ``"dqn"`` (discrete).
         env_id: Gymnasium id or short name (``oneshot``, ``receding``, ``discrete``,
             ``oneshot_discrete``).
         opponent: a registered agent name, an opponent-role model ``.zip``, or ``"self"``.
@@ -289,7 +298,11 @@ def train(
         The run folder.
 
     Raises:
-        ValueError: unknown algorithm / environment / opponent, or nothing left to train.
+        ValueError: a bad argument or config value (checked before the run folder is made;
+            a failure while setting up the run removes the folder), or nothing left to train.
+        FileNotFoundError: ``config`` or ``resume`` does not exist.
+        KeyboardInterrupt: after saving ``model.zip`` and ``summary.json`` (``"interrupted":
+            true``) of the steps learnt so far.
     """
     import stable_baselines3
     import torch
@@ -304,191 +317,285 @@ def train(
         env_mode,
         env_short,
         load_hyperparams,
+        make_opponent,
         opponent_key,
         precompute_actions,
         resolve_env_id,
         split_hyperparams,
+        uses_log1p,
     )
 
     t_start = time.perf_counter()
     # ---------------------------------------------------------------- arguments, config
-    algo = algo.lower()
+    algo = str(algo).lower()
     if algo not in ALGOS:
-        raise ValueError(f"unknown algo {algo!r}; expected one of {ALGOS}")
+        raise ValueError(f"unknown algo {algo!r}; expected one of {list(ALGOS)}")
     env_id = resolve_env_id(env_id)
     opp_name = str(opponent)
     selfplay = opp_name == "self"
+    if config is not None and not isinstance(config, Mapping) and not Path(config).is_file():
+        raise FileNotFoundError(
+            f"--config {config}: no such file (a YAML file of hyper-parameters)"
+        )
     hp = load_hyperparams(algo, env_id, opp_name, config)
     train_hp, algo_kwargs = split_hyperparams(hp)
-    timesteps = int(timesteps if timesteps is not None else train_hp.get("n_timesteps", 10_000))
-    n_envs = int(n_envs if n_envs is not None else train_hp.get("n_envs", 2))
+    timesteps = _count(
+        "--timesteps (n_timesteps)",
+        timesteps if timesteps is not None else train_hp.get("n_timesteps", 10_000),
+    )
+    seed = _count("--seed", seed, low=0, high=2**32 - 1)
+    n_envs = _count(
+        "--n-envs (n_envs)", n_envs if n_envs is not None else train_hp.get("n_envs", 2)
+    )
     vec_env = vec_env or train_hp.get("vec_env", "flat")
     if vec_env not in VEC_ENVS:
         raise ValueError(f"vec_env must be one of {list(VEC_ENVS)}, got {vec_env!r}")
     reward_transform = train_hp.get("reward_transform")
-    env_kwargs = dict(train_hp.get("env_kwargs") or {})
-    opp_kwargs = dict(train_hp.get("opponent_kwargs") or {})
+    uses_log1p(reward_transform)  # ValueError for an unknown transform
+    env_kwargs = _mapping("env_kwargs", train_hp.get("env_kwargs"))
+    opp_kwargs = _mapping("opponent_kwargs", train_hp.get("opponent_kwargs"))
     pool_size = train_hp.get("scene_pool")
-    n_eval = int(train_hp.get("n_eval_episodes", 20))
-    eval_freq = int(train_hp.get("eval_freq", max(timesteps // 10, 1)))
-    save_freq = int(train_hp.get("save_freq", max(timesteps // 5, 1)))
-    torch.set_num_threads(int(train_hp.get("torch_threads", 1)))
+    if pool_size is not None:
+        pool_size = _count("scene_pool", pool_size)
+    n_eval = _count("n_eval_episodes", train_hp.get("n_eval_episodes", 20))
+    eval_freq = _count("eval_freq", train_hp.get("eval_freq", max(timesteps // 10, 1)))
+    save_freq = _count("save_freq", train_hp.get("save_freq", max(timesteps // 5, 1)))
+    torch_threads = _count("torch_threads", train_hp.get("torch_threads", 1))
     mode = env_mode(env_id)
+    cls = getattr(stable_baselines3, algo.upper())
+    _check_algo(algo, cls, env_id, algo_kwargs, train_hp.get("policy", "MlpPolicy"))
+    if resume:
+        _check_resume(resume, algo)
+    if not selfplay:
+        make_opponent(opp_name, opp_kwargs)  # a bad name, model path or kwargs fail here
+    if Path(out_dir).exists() and not Path(out_dir).is_dir():
+        raise ValueError(f"--out {out_dir} is a file; expected a folder for the run folders")
+    torch.set_num_threads(torch_threads)
 
     name = f"{algo}_{env_short(env_id)}_vs_{opponent_key(opp_name)}_seed{seed}"
     run_dir = _run_dir(Path(out_dir), name)
-    args = {"algo": algo, "env_id": env_id, "opponent": opp_name, "timesteps": timesteps,
-            "seed": int(seed), "out_dir": str(out_dir), "config": None if isinstance(config, Mapping)
-            else (str(config) if config else None), "resume": str(resume) if resume else None,
-            "n_envs": n_envs, "vec_env": vec_env, "progress": bool(progress)}  # fmt: skip
-    args["reproduce"] = reproduce_command(args)
-    args["cwd"] = os.getcwd()
-    _write_yaml(run_dir / "args.yml", args)
-    _write_yaml(run_dir / "config.yml", {env_id: {**hp, "n_timesteps": timesteps, "n_envs": n_envs,
-                                                  "vec_env": vec_env}})  # fmt: skip
-    command = command or shlex.join([sys.executable, *sys.argv])
-    (run_dir / "command.txt").write_text(f"# cwd: {os.getcwd()}\n{command}\n")
-    (run_dir / "monitor").mkdir()
-    set_random_seed(seed)
+    try:
+        args = {"algo": algo, "env_id": env_id, "opponent": opp_name, "timesteps": timesteps,
+                "seed": int(seed), "out_dir": str(out_dir), "config": None if isinstance(config, Mapping)
+                else (str(config) if config else None), "resume": str(resume) if resume else None,
+                "n_envs": n_envs, "vec_env": vec_env, "progress": bool(progress)}  # fmt: skip
+        args["reproduce"] = reproduce_command(args)
+        args["cwd"] = os.getcwd()
+        _write_yaml(run_dir / "args.yml", args)
+        _write_yaml(run_dir / "config.yml", {env_id: {**hp, "n_timesteps": timesteps, "n_envs": n_envs,
+                                                      "vec_env": vec_env}})  # fmt: skip
+        command = command or shlex.join([sys.executable, *sys.argv])
+        (run_dir / "command.txt").write_text(f"# cwd: {os.getcwd()}\n{command}\n")
+        (run_dir / "monitor").mkdir()
+        set_random_seed(seed)
 
-    # ---------------------------------------------------------------- opponent and scenes
-    rng = np.random.default_rng(seed)
-    train_seeds = (
-        None if pool_size is None else [int(s) for s in rng.integers(0, 2**31 - 1, int(pool_size))]
-    )
-    eval_seeds = list(range(EVAL_SEED0, EVAL_SEED0 + n_eval))
-    cache = None
-    opponent_spec: dict[str, Any] = {"name": opp_name, "kwargs": opp_kwargs}
-    cacheable = (not selfplay and mode == "one_shot" and opp_name == "gtp"
-                 and opp_kwargs.get("budget_ms") is None and train_seeds is not None)  # fmt: skip
-    if cacheable:
-        # a table shared by the runs of one output folder: keys are exact (role, scene), so a
-        # hit is always the same decision (delete the folder's .cache/ when the solver changes)
-        digest = hashlib.sha1(json.dumps([env_id, env_kwargs, opp_kwargs], sort_keys=True)
-                              .encode()).hexdigest()[:12]  # fmt: skip
-        shared = Path(out_dir) / ".cache" / f"{opp_name}_{mode}_{digest}.json"
-        cache = CachedAgent.load_table(shared) if shared.exists() else {}
-        t0 = time.perf_counter()
-        new = precompute_actions(opp_name, env_id, train_seeds + eval_seeds, agent_kwargs=opp_kwargs,
-                                 env_kwargs=env_kwargs, processes=max(n_envs, 1),
-                                 progress=progress, known=cache, save_to=shared)  # fmt: skip
-        precompute_time = time.perf_counter() - t0
-        cache.update(new)
-        CachedAgent(None, cache).save(run_dir / "opponent_cache.json")
-    else:
-        precompute_time = 0.0
-
-    # ---------------------------------------------------------------- vectorized envs
-    if selfplay:
-        from baselines.selfplay import make_selfplay_venv
-
-        venv = make_selfplay_venv(env_id, n_envs, env_kwargs, reward_transform)
-    elif vec_env == "flat":
-        from baselines.flat_vec_env import FlatVecEnv
-
-        venv = FlatVecEnv(
-            [_make_base_env(env_id, opponent_spec, env_kwargs, cache) for _ in range(n_envs)],
-            scene_seeds=train_seeds, reward_transform=reward_transform,
-            monitor_files=[str(run_dir / "monitor" / str(i)) for i in range(n_envs)],
-        )  # fmt: skip
-    else:
-        fns = [
-            _EnvFactory(
-                env_id=env_id,
-                opponent=opponent_spec,
-                env_kwargs=env_kwargs,
-                seeds=train_seeds,
-                reward_transform=reward_transform,
-                monitor_file=str(run_dir / "monitor" / str(i)),
-                cache=cache,
-            )  # fmt: skip
-            for i in range(n_envs)
-        ]
-        venv = SubprocVecEnv(fns) if vec_env == "subproc" and n_envs > 1 else DummyVecEnv(fns)
-    venv = VecEnvTimer(venv)
-    venv.seed(seed)
-
-    # ---------------------------------------------------------------- model
-    cls = getattr(stable_baselines3, algo.upper())
-    tb_dir = str(run_dir / "tb")
-    if resume:
-        model = cls.load(resume, env=venv, device="cpu", tensorboard_log=tb_dir)
-        buf = (
-            Path(resume)
-            .with_name(Path(resume).name.replace("rl_model_", "rl_model_replay_buffer_"))
-            .with_suffix(".pkl")
+        # ---------------------------------------------------------------- opponent and scenes
+        rng = np.random.default_rng(seed)
+        train_seeds = (
+            None
+            if pool_size is None
+            else [int(s) for s in rng.integers(0, 2**31 - 1, int(pool_size))]
         )
-        if hasattr(model, "load_replay_buffer") and buf.exists():
-            model.load_replay_buffer(buf)
-        if timesteps <= model.num_timesteps:
-            raise ValueError(
-                f"--timesteps {timesteps} is the total step count and the checkpoint is already "
-                f"at {model.num_timesteps}: nothing left to train"
+        eval_seeds = list(range(EVAL_SEED0, EVAL_SEED0 + n_eval))
+        cache = None
+        opponent_spec: dict[str, Any] = {"name": opp_name, "kwargs": opp_kwargs}
+        cacheable = (not selfplay and mode == "one_shot" and opp_name == "gtp"
+                     and opp_kwargs.get("budget_ms") is None and train_seeds is not None)  # fmt: skip
+        if cacheable:
+            # a table shared by the runs of one output folder: keys are exact (role, scene), so a
+            # hit is always the same decision (delete the folder's .cache/ when the solver changes)
+            digest = hashlib.sha1(json.dumps([env_id, env_kwargs, opp_kwargs], sort_keys=True)
+                                  .encode()).hexdigest()[:12]  # fmt: skip
+            shared = Path(out_dir) / ".cache" / f"{opp_name}_{mode}_{digest}.json"
+            cache = CachedAgent.load_table(shared) if shared.exists() else {}
+            t0 = time.perf_counter()
+            new = precompute_actions(opp_name, env_id, train_seeds + eval_seeds, agent_kwargs=opp_kwargs,
+                                     env_kwargs=env_kwargs, processes=max(n_envs, 1),
+                                     progress=progress, known=cache, save_to=shared)  # fmt: skip
+            precompute_time = time.perf_counter() - t0
+            cache.update(new)
+            CachedAgent(None, cache).save(run_dir / "opponent_cache.json")
+        else:
+            precompute_time = 0.0
+
+        # ---------------------------------------------------------------- vectorized envs
+        if selfplay:
+            from baselines.selfplay import make_selfplay_venv
+
+            venv = make_selfplay_venv(env_id, n_envs, env_kwargs, reward_transform)
+        elif vec_env == "flat":
+            from baselines.flat_vec_env import FlatVecEnv
+
+            venv = FlatVecEnv(
+                [_make_base_env(env_id, opponent_spec, env_kwargs, cache) for _ in range(n_envs)],
+                scene_seeds=train_seeds, reward_transform=reward_transform,
+                monitor_files=[str(run_dir / "monitor" / str(i)) for i in range(n_envs)],
+            )  # fmt: skip
+        else:
+            fns = [
+                _EnvFactory(
+                    env_id=env_id,
+                    opponent=opponent_spec,
+                    env_kwargs=env_kwargs,
+                    seeds=train_seeds,
+                    reward_transform=reward_transform,
+                    monitor_file=str(run_dir / "monitor" / str(i)),
+                    cache=cache,
+                )  # fmt: skip
+                for i in range(n_envs)
+            ]
+            venv = SubprocVecEnv(fns) if vec_env == "subproc" and n_envs > 1 else DummyVecEnv(fns)
+        venv = VecEnvTimer(venv)
+        venv.seed(seed)
+
+        # ---------------------------------------------------------------- model
+        tb_dir = str(run_dir / "tb")
+        if resume:
+            model = cls.load(resume, env=venv, device="cpu", tensorboard_log=tb_dir)
+            buf = (
+                Path(resume)
+                .with_name(Path(resume).name.replace("rl_model_", "rl_model_replay_buffer_"))
+                .with_suffix(".pkl")
             )
-    else:
-        policy = train_hp.get("policy", "MlpPolicy")
-        model = cls(policy, venv, seed=seed, device="cpu", tensorboard_log=tb_dir, verbose=0,
-                    **algo_kwargs)  # fmt: skip
-        if train_hp.get("log_std_init_per_dim") is not None:
-            _init_log_std(model, train_hp["log_std_init_per_dim"])
-    start_steps = int(model.num_timesteps)
+            if hasattr(model, "load_replay_buffer") and buf.exists():
+                model.load_replay_buffer(buf)
+            if timesteps <= model.num_timesteps:
+                raise ValueError(
+                    f"--timesteps {timesteps} is the total step count and the checkpoint is already "
+                    f"at {model.num_timesteps}: nothing left to train"
+                )
+        else:
+            policy = train_hp.get("policy", "MlpPolicy")
+            model = cls(policy, venv, seed=seed, device="cpu", tensorboard_log=tb_dir, verbose=0,
+                        **algo_kwargs)  # fmt: skip
+            if train_hp.get("log_std_init_per_dim") is not None:
+                _init_log_std(model, train_hp["log_std_init_per_dim"])
+        start_steps = int(model.num_timesteps)
 
-    # ---------------------------------------------------------------- evaluation env
-    eval_opponent: Any = opponent_spec
-    if selfplay:
-        from baselines.selfplay import LivePolicy
+        # ---------------------------------------------------------------- evaluation env
+        eval_opponent: Any = opponent_spec
+        if selfplay:
+            from baselines.selfplay import LivePolicy
 
-        eval_opponent = LivePolicy(model)
-    eval_fn = _EnvFactory(env_id=env_id, opponent=eval_opponent, env_kwargs=env_kwargs,
-                          seeds=eval_seeds, cycle=True, cache=cache,
-                          monitor_file=str(run_dir / "monitor" / "eval"),
-                          role_indicator=selfplay)  # fmt: skip
-    eval_env = VecEnvTimer(DummyVecEnv([eval_fn]))  # same wrapper type as training: no SB3 warning
-    title = f"{algo.upper()} {env_short(env_id)} vs {opponent_key(opp_name)}, seed {seed}"
-    callbacks = [
-        EvalCallback(eval_env, n_eval_episodes=n_eval, eval_freq=max(eval_freq // venv.num_envs, 1),
-                     log_path=str(run_dir), best_model_save_path=str(run_dir), deterministic=True,
-                     verbose=0, callback_after_eval=_plot_callback(run_dir, title)),
-        CheckpointCallback(max(save_freq // venv.num_envs, 1), str(run_dir / "checkpoints"),
-                           name_prefix="rl_model",
-                           save_replay_buffer=hasattr(model, "replay_buffer")),
-    ]  # fmt: skip
-    if progress:
-        callbacks.append(TqdmCallback(desc=name))
+            eval_opponent = LivePolicy(model)
+        eval_fn = _EnvFactory(env_id=env_id, opponent=eval_opponent, env_kwargs=env_kwargs,
+                              seeds=eval_seeds, cycle=True, cache=cache,
+                              monitor_file=str(run_dir / "monitor" / "eval"),
+                              role_indicator=selfplay)  # fmt: skip
+        # the same wrapper type as training: no SB3 warning
+        eval_env = VecEnvTimer(DummyVecEnv([eval_fn]))
+        title = f"{algo.upper()} {env_short(env_id)} vs {opponent_key(opp_name)}, seed {seed}"
+        callbacks = [
+            EvalCallback(eval_env, n_eval_episodes=n_eval, eval_freq=max(eval_freq // venv.num_envs, 1),
+                         log_path=str(run_dir), best_model_save_path=str(run_dir), deterministic=True,
+                         verbose=0, callback_after_eval=_plot_callback(run_dir, title)),
+            CheckpointCallback(max(save_freq // venv.num_envs, 1), str(run_dir / "checkpoints"),
+                               name_prefix="rl_model",
+                               save_replay_buffer=hasattr(model, "replay_buffer")),
+        ]  # fmt: skip
+        if progress:
+            callbacks.append(TqdmCallback(desc=name))
 
-    # ---------------------------------------------------------------- learn
-    t0 = time.perf_counter()
-    model.learn(total_timesteps=timesteps - start_steps, callback=callbacks,
-                reset_num_timesteps=not resume, tb_log_name=algo.upper())  # fmt: skip
-    learn_time = time.perf_counter() - t0
-    model.save(run_dir / "model.zip")
-    if (run_dir / "evaluations.npz").exists():
-        plot_evaluations(run_dir / "evaluations.npz", run_dir / "evaluations.png", title)
+        # ---------------------------------------------------------------- learn
+        t0 = time.perf_counter()
+        interrupted = False
+        try:
+            model.learn(total_timesteps=timesteps - start_steps, callback=callbacks,
+                        reset_num_timesteps=not resume, tb_log_name=algo.upper())  # fmt: skip
+        except KeyboardInterrupt:  # keep what was learnt: model.zip and summary.json
+            interrupted = True
+        learn_time = time.perf_counter() - t0
+        model.save(run_dir / "model.zip")
+        if (run_dir / "evaluations.npz").exists():
+            plot_evaluations(run_dir / "evaluations.npz", run_dir / "evaluations.png", title)
 
-    # ---------------------------------------------------------------- summary
-    steps = int(model.num_timesteps) - start_steps
-    first_reset = venv.first_reset_time or 0.0
-    summary = {
-        "run_dir": str(run_dir), "num_timesteps": int(model.num_timesteps), "steps_this_run": steps,
-        "learn_time_s": round(learn_time, 2), "precompute_time_s": round(precompute_time, 2),
-        "total_time_s": round(time.perf_counter() - t_start, 2),
-        "steps_per_s": round(steps / learn_time, 1) if learn_time > 0 else None,
-        "env_time_s": round(venv.env_time, 2),
-        "env_time_share": round(venv.env_time / learn_time, 4) if learn_time > 0 else None,
-        # the first reset loads the compiled kernels (a one-time cost); the steady share
-        # leaves it out of both the env time and the wall time
-        "env_first_reset_s": round(first_reset, 3),
-        "env_time_share_steady": (round((venv.env_time - first_reset) / (learn_time - first_reset), 4)
-                                  if learn_time > first_reset else None),
-        "n_envs": n_envs, "vec_env": "selfplay" if selfplay else vec_env,
-        "torch_threads": torch.get_num_threads(), "cpu_count": os.cpu_count(),
-        "cpu": platform.processor() or platform.machine(), "versions": _versions(),
-        "resumed_from": str(resume) if resume else None, "start_timesteps": start_steps,
-    }  # fmt: skip
-    _write_json(run_dir / "summary.json", summary)
-    venv.close()
-    eval_env.close()
-    return run_dir
+        # ---------------------------------------------------------------- summary
+        steps = int(model.num_timesteps) - start_steps
+        first_reset = venv.first_reset_time or 0.0
+        summary = {
+            "run_dir": str(run_dir), "num_timesteps": int(model.num_timesteps), "steps_this_run": steps,
+            "learn_time_s": round(learn_time, 2), "precompute_time_s": round(precompute_time, 2),
+            "total_time_s": round(time.perf_counter() - t_start, 2),
+            "steps_per_s": round(steps / learn_time, 1) if learn_time > 0 else None,
+            "env_time_s": round(venv.env_time, 2),
+            "env_time_share": round(venv.env_time / learn_time, 4) if learn_time > 0 else None,
+            # the first reset loads the compiled kernels (a one-time cost); the steady share
+            # leaves it out of both the env time and the wall time
+            "env_first_reset_s": round(first_reset, 3),
+            "env_time_share_steady": (round((venv.env_time - first_reset) / (learn_time - first_reset), 4)
+                                      if learn_time > first_reset else None),
+            "n_envs": n_envs, "vec_env": "selfplay" if selfplay else vec_env,
+            "torch_threads": torch.get_num_threads(), "cpu_count": os.cpu_count(),
+            "cpu": platform.processor() or platform.machine(), "versions": _versions(),
+            "resumed_from": str(resume) if resume else None, "start_timesteps": start_steps,
+            "interrupted": interrupted,
+        }  # fmt: skip
+        _write_json(run_dir / "summary.json", summary)
+        with contextlib.suppress(Exception) if interrupted else contextlib.nullcontext():
+            venv.close()  # (workers of SubprocVecEnv got the interrupt too)
+            eval_env.close()
+        if interrupted:
+            raise KeyboardInterrupt
+        return run_dir
+    except BaseException:
+        if not (run_dir / "model.zip").exists():  # nothing learnt: leave no half-made run folder
+            shutil.rmtree(run_dir, ignore_errors=True)
+        raise
+
+
+def _count(name: str, value: Any, low: int = 1, high: int | None = None) -> int:
+    """``value`` as an int in ``[low, high]``; ValueError naming ``name`` otherwise."""
+    ok = isinstance(value, int | np.integer) and not isinstance(value, bool)
+    if isinstance(value, float) and value.is_integer():
+        ok, value = True, int(value)
+    if not ok or value < low or (high is not None and value > high):
+        bound = f">= {low}" if high is None else f"in [{low}, {high}]"
+        raise ValueError(f"{name} must be an integer {bound}, got {value!r}")
+    return int(value)
+
+
+def _mapping(name: str, value: Any) -> dict[str, Any]:
+    """A config entry that must be a mapping (None: empty)."""
+    if value is None:
+        return {}
+    if not isinstance(value, Mapping):
+        raise ValueError(f"{name} must be a mapping of keyword arguments, got {value!r}")
+    return dict(value)
+
+
+def _check_algo(algo: str, cls: type, env_id: str, algo_kwargs: Mapping[str, Any],
+                policy: Any) -> None:  # fmt: skip
+    """The algorithm fits the env's actions, and every other config key is one of its
+    keyword arguments (a typo would otherwise reach stable-baselines3 as a TypeError)."""
+    from baselines.common import TRAIN_KEYS, env_action_type
+
+    kind = env_action_type(env_id)
+    if kind not in ACTION_TYPES[algo]:
+        fits = [a for a, kinds in ACTION_TYPES.items() if kind in kinds]
+        raise ValueError(
+            f"{algo} does not support the {kind} actions of {env_id}; use one of {fits}"
+        )
+    params = inspect.signature(cls.__init__).parameters
+    unknown = sorted(set(algo_kwargs) - set(params) - {"self"})
+    if unknown:
+        raise ValueError(
+            f"unknown config key(s) {unknown} for {algo}: neither training keys "
+            f"{list(TRAIN_KEYS)} nor arguments of stable_baselines3.{cls.__name__}"
+        )
+    if not isinstance(policy, str):
+        raise ValueError(f"policy must be a policy name such as 'MlpPolicy', got {policy!r}")
+
+
+def _check_resume(resume: str | os.PathLike, algo: str) -> None:
+    """``resume`` is a checkpoint file saved by ``algo``."""
+    from agents.sb3_agent import detect_algo
+
+    path = Path(resume)
+    if not path.is_file():
+        raise FileNotFoundError(f"--resume {resume}: no such checkpoint file (.zip)")
+    saved_by = detect_algo(path)  # ValueError: not a stable-baselines3 model file
+    if saved_by.lower() != algo:
+        raise ValueError(f"--resume {resume} was saved by {saved_by}, not {algo.upper()}")
 
 
 def _init_log_std(model: Any, values: Any) -> None:
