@@ -63,6 +63,8 @@ class SB3Agent:
 
     Raises:
         FileNotFoundError: ``path`` does not exist.
+        ValueError: not a stable-baselines3 model, ``algo`` unknown or not the one that
+            saved it, ``deterministic`` not a bool.
     """
 
     def __init__(
@@ -73,12 +75,21 @@ class SB3Agent:
         device: str = "cpu",
     ) -> None:
         import stable_baselines3
+        from stable_baselines3.common.base_class import BaseAlgorithm
 
         self.path = Path(path)
         if not self.path.is_file():
             raise FileNotFoundError(f"SB3 model file not found: {self.path}")
-        self.algo = (algo or detect_algo(self.path)).upper()
-        cls = getattr(stable_baselines3, self.algo)
+        if not isinstance(deterministic, bool | np.bool_):
+            raise ValueError(f"deterministic must be True or False, got {deterministic!r}")
+        saved_by = detect_algo(self.path)
+        self.algo = saved_by if algo is None else str(algo).upper()
+        cls = getattr(stable_baselines3, self.algo, None)
+        if not (isinstance(cls, type) and issubclass(cls, BaseAlgorithm)):
+            raise ValueError(f"algo must name a stable-baselines3 algorithm, got {algo!r}")
+        # ActorCriticPolicy is read as PPO, and A2C saves it too
+        if self.algo != saved_by and {self.algo, saved_by} != {"A2C", "PPO"}:
+            raise ValueError(f"{self.path} was saved by {saved_by}, not {self.algo}")
         self.model = cls.load(self.path, device=device)
         self.deterministic = bool(deterministic)
         self.observation_space = self.model.observation_space
@@ -101,6 +112,11 @@ class SB3Agent:
         obs = np.asarray(observation, dtype=np.float32)
         if self.role_indicator:
             role = (info or {}).get("agent", "ego")
+            if role not in ROLE_INDICATOR:
+                raise ValueError(
+                    f"info['agent'] must be one of {list(ROLE_INDICATOR)} for a self-play "
+                    f"model, got {role!r}"
+                )
             obs = np.concatenate([obs, np.asarray(ROLE_INDICATOR[role], np.float32)])
         action, _ = self.model.predict(obs, deterministic=self.deterministic)
         if self.discrete:

@@ -8,6 +8,7 @@ Registered (from :mod:`gtp_env`) as ``gtp_env/UnprotectedLeftTurn-v0``
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from typing import Any
 
 import gymnasium
@@ -60,6 +61,12 @@ def resolve_policy(policy: Any) -> Any:
     """``"nominal"``, a registered agent name (``gtp_env.registry``) or an agent object."""
     if isinstance(policy, str):
         return ScenarioNominalPolicy() if policy == "nominal" else make_agent(policy)
+    if isinstance(policy, Mapping):
+        raise ValueError(
+            f"opponent names the opponent's policy, got the mapping {dict(policy)!r}; to "
+            "override the opponent's scenario entry pass scenario={'opponent': {...}} or a "
+            "dotted key, e.g. **{'opponent.speed': [5.0, 8.0]}"
+        )
     if not (callable(getattr(policy, "act", None)) and callable(getattr(policy, "reset", None))):
         raise ValueError(
             "opponent must be 'nominal', a registered agent name or an object with "
@@ -144,7 +151,7 @@ class UnprotectedLeftTurnEnv(gymnasium.Env):
     | `opponent` | `"nominal"` | `"nominal"` (the scene's nominal strategy), a registered agent name or an agent object |
     | `action_type` | `"continuous"` | the ego's: `"continuous"` or `"discrete"` |
     | `opponent_action_type` | `"continuous"` | what the opponent policy returns |
-    | `**kwargs` | | passed on to the parallel environment (`reward`, `lattice`, `step_payoff`, `render_size`, scenario overrides) |
+    | `**kwargs` | | passed on to the parallel environment (`reward`, `lattice`, `step_payoff`, `render_size`, scenario overrides; `opponent` is the policy here, so the opponent's scenario entry is overridden with a dotted key, `**{"opponent.speed": [5.0, 8.0]}`, or `scenario=`) |
 
     ## Version History
 

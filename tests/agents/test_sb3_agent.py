@@ -160,3 +160,21 @@ def test_shipped_model_beats_random_against_its_training_opponent(path):
     gtp = GTPAgent(budget_ms=20) if "_receding_" in path.name else CachedAgent(GTPAgent())
     agent = SB3Agent(path)
     assert _mean_payoff(path, agent, gtp) < _mean_payoff(path, _random_for(path), gtp)
+
+
+def test_bad_arguments_name_the_value(tiny_models):
+    with pytest.raises(ValueError, match=r"sac.zip was saved by SAC, not PPO"):
+        SB3Agent(tiny_models["SAC"], algo="ppo")
+    with pytest.raises(
+        ValueError, match=r"algo must name a stable-baselines3 algorithm, got 'foo'"
+    ):
+        SB3Agent(tiny_models["PPO"], algo="foo")
+    with pytest.raises(ValueError, match=r"deterministic must be True or False, got 'no'"):
+        SB3Agent(tiny_models["PPO"], deterministic="no")
+    assert SB3Agent(tiny_models["PPO"], algo="a2c").algo == "A2C"  # the same saved policy
+
+
+def test_a_selfplay_model_needs_a_known_role():
+    agent = SB3Agent(REPO / "models" / "ppo_oneshot_selfplay.zip")
+    with pytest.raises(ValueError, match=r"info\['agent'\] must be one of .* got 'bob'"):
+        agent.act(np.zeros(16, np.float32), {"agent": "bob"})
