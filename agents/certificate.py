@@ -20,6 +20,7 @@ the same as with every Q computed.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -50,6 +51,11 @@ class Certificate:
     """Strategies evaluated."""
 
 
+def _check_count(name: str, value: Any, low: int = 1) -> None:
+    if not (isinstance(value, int | np.integer) and not isinstance(value, bool)) or value < low:
+        raise ValueError(f"{name} must be an integer >= {low}, got {value!r}")
+
+
 def best_response_search(
     scene: Scene,
     agent: str,
@@ -78,7 +84,16 @@ def best_response_search(
 
     Returns:
         ``(strategy, Q, evaluations)``.
+
+    Raises:
+        ValueError: ``budget``, ``starts`` or ``descent_iters`` not an integer >= 1
+            (``budget`` >= 0 with ``include``), or an unknown ``agent``.
     """
+    if agent not in AGENTS:
+        raise ValueError(f"agent must be one of {list(AGENTS)}, got {agent!r}")
+    _check_count("budget", budget, 0 if include is not None else 1)
+    _check_count("starts", starts)
+    _check_count("descent_iters", descent_iters, 0)
     cfg = scene.config
     low, high = agent_bounds(cfg, agent)
     vehicle = cfg.player(agent).vehicle
@@ -191,7 +206,12 @@ def equilibrium_gap(
 
     Returns:
         The :class:`Certificate`.
+
+    Raises:
+        ValueError: ``budget`` or ``starts`` not an integer >= 1.
     """
+    _check_count("budget", budget)
+    _check_count("starts", starts)
     pair = {
         "ego": np.asarray(ego_strategy, float),
         "opponent": np.asarray(opponent_strategy, float),

@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 
 from agents.base import role_and_scene
-from agents.gtp_solver import Equilibrium, SolverConfig, solve
+from agents.gtp_solver import Equilibrium, SolverConfig, check_lattice, solve
 from gtp_env.strategy import agent_bounds, strategy_to_action
 
 
@@ -42,7 +42,9 @@ class GTPAgent:
     ) -> None:
         self.config = SolverConfig(mode=mode, budget_ms=budget_ms, **solver)
         self.warm_start = warm_start
-        self.lattice = None if lattice is None else np.asarray(lattice, dtype=np.float64)
+        self.lattice = None
+        if lattice is not None:  # the same check as a solve's lattice (one agent's part)
+            self.lattice = check_lattice({"ego": lattice, "opponent": lattice})["ego"]
         self.last_equilibrium: Equilibrium | None = None
         self._last_time: float | None = None
 

@@ -37,9 +37,11 @@ the budget ends. Strategies are 6-vectors (x2, y2, x3, y3, v_c, tau), see
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import math
 import time
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -57,6 +59,17 @@ OTHER = {"ego": "opponent", "opponent": "ego"}
 # --------------------------------------------------------------------------- #
 # Configuration and result
 # --------------------------------------------------------------------------- #
+
+
+_COUNT_FIELDS = ("pool_speeds", "max_rounds", "max_candidates", "search_iters", "warm_iters",
+                 "swarm", "iters", "inner_swarm", "inner_iters")  # fmt: skip
+"""Fields of :class:`SolverConfig` that count something (integers >= 1)."""
+_REAL_FIELDS = ("tol", "search_step", "warm_step", "inertia", "c_personal", "c_social")
+"""Fields of :class:`SolverConfig` that are finite numbers >= 0."""
+
+
+def _is_real(x: Any) -> bool:
+    return isinstance(x, int | float | np.integer | np.floating) and not isinstance(x, bool)
 
 
 @dataclass(frozen=True)
@@ -130,8 +143,27 @@ class SolverConfig:
     def __post_init__(self) -> None:
         if self.mode not in ("fast", "reference"):
             raise ValueError(f"mode must be 'fast' or 'reference', got {self.mode!r}")
-        if self.budget_ms is not None and not self.budget_ms > 0:
+        if self.budget_ms is not None and not (_is_real(self.budget_ms) and self.budget_ms > 0):
             raise ValueError(f"budget_ms must be positive [ms] or None, got {self.budget_ms!r}")
+        for name in _COUNT_FIELDS:
+            value = getattr(self, name)
+            if (
+                not (isinstance(value, int | np.integer) and not isinstance(value, bool))
+                or value < 1
+            ):
+                raise ValueError(f"{name} must be an integer >= 1, got {value!r}")
+        if not (isinstance(self.seed, int | np.integer) and 0 <= self.seed < 2**63):
+            raise ValueError(f"seed must be a non-negative integer, got {self.seed!r}")
+        for name in _REAL_FIELDS:
+            value = getattr(self, name)
+            if not (_is_real(value) and math.isfinite(value) and value >= 0):
+                raise ValueError(f"{name} must be a finite number >= 0, got {value!r}")
+        waits = self.pool_waits
+        if not (isinstance(waits, tuple | list) and waits
+                and all(_is_real(w) and math.isfinite(w) and w >= 0 for w in waits)):  # fmt: skip
+            raise ValueError(
+                f"pool_waits must be a non-empty list of waits >= 0 [s], got {waits!r}"
+            )
         for name in ("search_starts", "later_starts"):
             if getattr(self, name) not in (1, 2, 3):
                 raise ValueError(f"{name} must be 1, 2 or 3, got {getattr(self, name)!r}")
@@ -738,6 +770,29 @@ def _label(terms: dict[str, dict[str, float]], se: np.ndarray, so: np.ndarray) -
     return "ego yields" if se[4] - 2.0 * se[5] < so[4] - 2.0 * so[5] else "opponent yields"
 
 
+def check_lattice(lattice: Any) -> dict[str, np.ndarray]:
+    """``{"ego": (K, 6), "opponent": (L, 6)}`` finite strategies (K, L >= 1), as float arrays.
+
+    Raises:
+        ValueError: not such a mapping.
+    """
+    if not isinstance(lattice, Mapping) or set(lattice) != set(AGENTS):
+        raise ValueError(f"lattice must map {list(AGENTS)} to (K, 6) strategies, got {lattice!r}")
+    out = {}
+    for agent in AGENTS:
+        try:
+            s = np.atleast_2d(np.asarray(lattice[agent], dtype=np.float64))
+        except (TypeError, ValueError) as err:
+            raise ValueError(f"lattice[{agent!r}] must be numeric (K, 6) strategies") from err
+        if s.ndim != 2 or s.shape[1] != 6 or s.shape[0] < 1 or not np.isfinite(s).all():
+            raise ValueError(
+                f"lattice[{agent!r}] must be finite strategies of shape (K, 6) with K >= 1, "
+                f"got shape {s.shape}"
+            )
+        out[agent] = s
+    return out
+
+
 def _solve_lattice(
     game: _Game, cfg: SolverConfig, lattice: dict[str, np.ndarray]
 ) -> dict[str, Any]:
@@ -770,7 +825,19 @@ def solve(
     Returns:
         The :class:`Equilibrium`.
     """
+    if not isinstance(scene, Scene):
+        raise ValueError(f"scene must be a gtp_env.scene.Scene (env.state()), got {scene!r}")
+    if config is not None and not isinstance(config, SolverConfig):
+        raise ValueError(f"config must be a SolverConfig or None, got {config!r}")
+    if warm_start is not None and not isinstance(warm_start, Equilibrium):
+        raise ValueError(f"warm_start must be an Equilibrium (a previous solve) or None, "
+                         f"got {warm_start!r}")  # fmt: skip
+    unknown = sorted(set(overrides) - {f.name for f in dataclasses.fields(SolverConfig)})
+    if unknown:
+        raise ValueError(f"unknown solver setting(s) {unknown}; see agents.SolverConfig")
     cfg = SolverConfig(**{**(config.__dict__ if config else {}), **overrides})
+    if lattice is not None:
+        lattice = check_lattice(lattice)
     t0 = time.perf_counter()
     deadline = None if cfg.budget_ms is None else t0 + cfg.budget_ms / 1e3
     game = _Game(scene, deadline)
