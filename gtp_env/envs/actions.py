@@ -42,13 +42,19 @@ def continuous_strategy(
         ValueError: not numeric, wrong shape, NaN or infinite entries.
     """
     try:
-        a = action if isinstance(action, np.ndarray) else np.asarray(action, dtype=np.float64)
-        if a.dtype.kind != "f":
-            a = a.astype(np.float64)
-    except (TypeError, ValueError) as err:
+        a = action if isinstance(action, np.ndarray) else np.asarray(action)
+    except (TypeError, ValueError) as err:  # e.g. ragged nesting
         raise ValueError(
             f"action of {agent!r} must be a numeric array of shape ({STRATEGY_DIM},), got {action!r}"
         ) from err
+    if a.dtype.kind != "f":
+        # integers are numbers; strings, bools, complex numbers and objects (None) are not
+        if a.dtype.kind not in "iu":
+            raise ValueError(
+                f"action of {agent!r} must be a real numeric array of shape ({STRATEGY_DIM},), "
+                f"got {action!r} (dtype {a.dtype})"
+            )
+        a = a.astype(np.float64)
     if a.shape != (STRATEGY_DIM,):
         raise ValueError(
             f"action of {agent!r} must have shape ({STRATEGY_DIM},) "

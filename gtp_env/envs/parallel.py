@@ -342,6 +342,10 @@ class UnprotectedLeftTurnParallelEnv(ParallelEnv):
         Returns:
             ``(observations, infos)`` per agent.
         """
+        if options is not None and not isinstance(options, Mapping):
+            raise ValueError(
+                f"options must be a dict (e.g. {{'scene': Scene}}) or None, got {options!r}"
+            )
         if seed is not None or self._np_random is None:
             self._np_random, self._np_random_seed = seeding.np_random(seed)
         scene = (options or {}).get("scene")

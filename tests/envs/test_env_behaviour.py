@@ -232,14 +232,34 @@ def test_observation_layout_matches_the_scene():
         np.zeros(7),
         "go",
         None,
+        ["0"] * 6,
+        np.ones(6, dtype=bool),
+        np.zeros(6, dtype=complex),
+        [0, 0, 0, 0, 0, None],
     ],
-    ids=["nan", "inf", "short", "2d", "long", "string", "none"],
+    ids=[
+        "nan",
+        "inf",
+        "short",
+        "2d",
+        "long",
+        "string",
+        "none",
+        "digit-strings",
+        "bools",
+        "complex",
+        "object",
+    ],
 )
 def test_bad_continuous_actions_raise(bad):
     env = gtp_env.parallel_env()
     env.reset(seed=0)
     with pytest.raises(ValueError, match="action of 'ego'"):
         env.step({"ego": bad, "opponent": np.zeros(6)})
+    # integers are numbers
+    env.reset(seed=0)
+    env.step({"ego": [0, 0, 0, 0, 1, -1], "opponent": np.zeros(6, dtype=np.int32)})
+    env.reset(seed=0)
     # the environment is unharmed: a legal step still works
     env.step({"ego": np.zeros(6), "opponent": np.zeros(6)})
 
@@ -859,3 +879,9 @@ def test_reset_options_scene_is_validated():
         env.reset(options={"scene": past})
     obs, infos = env.reset(options={"scene": scene})
     assert infos["ego"]["state"] == scene
+
+
+def test_reset_options_must_be_a_dict():
+    env = gtp_env.parallel_env()
+    with pytest.raises(ValueError, match=r"options must be a dict .* got \[1\]"):
+        env.reset(seed=0, options=[1])
