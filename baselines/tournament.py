@@ -33,7 +33,9 @@ deterministic ``gtp`` agent and best responses to the same opponent strategy
 are computed once per scene and reused across pairs (exact, see
 :class:`baselines.common.CachedAgent`).
 
-Outputs in ``--out`` (all written atomically): ``results.csv`` (one row per
+Every argument and agent is checked (agents built once) before anything is played.
+Outputs in ``--out`` (written only once every episode was played, each
+atomically): ``results.csv`` (one row per
 pair, each metric's mean over seeds and its 95% CI half-width),
 ``results.md`` (the same as a Markdown table), ``episodes.csv`` (every
 episode), ``heatmap_<metric>.png`` (ego x opponent, per metric),
@@ -50,6 +52,7 @@ import io
 import json
 import math
 import multiprocessing
+import numbers
 import os
 import shlex
 import sys
@@ -115,14 +118,25 @@ def resolve_agent(text: str, role: str, mode: str) -> dict[str, Any]:
                 f"{text!r} as {role} in {mode} mode needs {file}, which does not exist"
             )
         return {"label": text, "kind": "model", "path": str(file)}
-    from gtp_env.registry import registered_agents
-
-    if text in registered_agents():
+    if text == "sb3":
+        raise ValueError(
+            "agent 'sb3' needs a model file: give the model as path/to/model.zip or "
+            "label=path/to/model.zip (or a shipped model name)"
+        )
+    names = _registered_names()
+    if text in names:
         return {"label": text, "kind": "registered", "name": text}
     raise ValueError(
-        f"unknown agent {text!r}: expected a registered agent {registered_agents()}, a shipped "
+        f"unknown agent {text!r}: expected a registered agent {names}, a shipped "
         f"model {sorted(MODEL_ALIASES)}, a .zip path, or label=path.zip"
     )
+
+
+def _registered_names() -> list[str]:
+    """Registered agents buildable by name alone (``sb3`` needs a path: models go by path)."""
+    from gtp_env.registry import registered_agents
+
+    return [n for n in registered_agents() if n != "sb3"]
 
 
 def _build_agent(spec: Mapping[str, Any], mode: str, gtp_kwargs: Mapping[str, Any]) -> Any:
@@ -142,6 +156,30 @@ def _build_agent(spec: Mapping[str, Any], mode: str, gtp_kwargs: Mapping[str, An
     return make_agent(spec["name"])
 
 
+def _build_checked(spec: Mapping[str, Any], role: str, setup: Mapping[str, Any]) -> Any:
+    """:func:`_build_agent`, its error re-raised naming the role and the agent.
+
+    Raises:
+        FileNotFoundError: a model file does not exist.
+        ValueError: any other reason the agent cannot be built (bad file, bad option).
+    """
+    what = f"{role} agent {spec['label']!r}"
+    expected = "; expected a stable-baselines3 model file (.zip)" if spec["kind"] == "model" else ""
+    try:
+        return _build_agent(spec, setup["mode"], setup["gtp_kwargs"])
+    except FileNotFoundError as err:
+        raise FileNotFoundError(f"{what}: {err}{expected}") from err
+    except Exception as err:
+        raise ValueError(f"{what} cannot be built: {err}{expected}") from err
+
+
+def _build_all(setup: Mapping[str, Any]) -> tuple[dict[str, Any], dict[str, Any]]:
+    """Every ego and opponent agent of ``setup``, by label."""
+    egos = {s["label"]: _build_checked(s, "ego", setup) for s in setup["egos"]}
+    opps = {s["label"]: _build_checked(s, "opponent", setup) for s in setup["opponents"]}
+    return egos, opps
+
+
 def _action_type(agent: Any) -> str:
     return getattr(agent, "action_type", "continuous")
 
@@ -153,21 +191,30 @@ def _action_type(agent: Any) -> str:
 _W: dict[str, Any] = {}
 
 
-def _init_worker(setup: dict[str, Any]) -> None:
-    """Pool initializer: one torch thread, agents and environments built once per process."""
+def _setup_worker(setup: dict[str, Any]) -> None:
+    """One torch thread, agents built once per process (environments on first use)."""
+    _W.clear()
     if any(s["kind"] == "model" for s in setup["egos"] + setup["opponents"]):
         import torch  # only when a model plays: the import alone takes seconds
 
         torch.set_num_threads(1)
-    _W.clear()
     _W["setup"] = setup
-    mode = setup["mode"]
-    _W["egos"] = {s["label"]: _build_agent(s, mode, setup["gtp_kwargs"]) for s in setup["egos"]}
-    _W["opps"] = {
-        s["label"]: _build_agent(s, mode, setup["gtp_kwargs"]) for s in setup["opponents"]
-    }
+    _W["egos"], _W["opps"] = _build_all(setup)
     _W["envs"] = {}
     _W["br"] = {}
+
+
+def _init_worker(setup: dict[str, Any]) -> None:
+    """Pool initializer: :func:`_setup_worker`, its error kept for the first task to raise.
+
+    A raising initializer makes the pool restart the worker forever; a raising task
+    reaches the parent like any task error.
+    """
+    try:
+        _setup_worker(setup)
+    except Exception as err:
+        _W.clear()
+        _W["init_error"] = err
 
 
 def _env(ego_type: str, opp_type: str) -> Any:
@@ -235,6 +282,8 @@ def _scene_id(scene: Any) -> tuple:
 
 def _run_chunk(task: tuple[int, list[tuple[int, int]]]) -> list[dict[str, Any]]:
     """All pairs on a chunk of scenes: ``(seed index, [(episode index, scene seed), ...])``."""
+    if "init_error" in _W:
+        raise _W["init_error"]
     k, scenes = task
     setup = _W["setup"]
     out = []
@@ -263,11 +312,13 @@ def _run_chunk(task: tuple[int, list[tuple[int, int]]]) -> list[dict[str, Any]]:
 # --------------------------------------------------------------------------- #
 
 
-def _atomic_text(path: Path, text: str) -> None:
+def _write_files(out: Path, files: Mapping[str, bytes]) -> None:
+    """Write each ``name -> content`` into ``out`` atomically."""
     from gtp_env.video import atomic_path
 
-    with atomic_path(path) as tmp:
-        Path(tmp).write_text(text)
+    for name, data in files.items():
+        with atomic_path(out / name) as tmp:
+            Path(tmp).write_bytes(data)
 
 
 def _csv_text(rows: Sequence[Mapping[str, Any]]) -> str:
@@ -305,18 +356,25 @@ def markdown_table(
     return "\n".join(lines) + "\n"
 
 
-def _plots(
-    rows: Sequence[Mapping[str, Any]], egos: list[str], opps: list[str], out: Path
-) -> list[str]:
+def _png(fig: Any) -> bytes:
+    """``fig`` as PNG bytes (the figure is closed)."""
+    import matplotlib.pyplot as plt
+
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png")
+    plt.close(fig)
+    return buf.getvalue()
+
+
+def _plots(rows: Sequence[Mapping[str, Any]], egos: list[str], opps: list[str]) -> dict[str, bytes]:
+    """The heatmaps and the payoff scatter, rendered in memory: ``file name -> PNG``."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from gtp_env.video import atomic_path
-
     index = {(r["ego"], r["opponent"]): r for r in rows}
-    written = []
+    pngs = {}
     for m, label in METRICS.items():
         grid = np.array([[index[(e, o)][m] for o in opps] for e in egos], dtype=float)
         if np.all(np.isnan(grid)):
@@ -336,11 +394,7 @@ def _plots(
                     color="k" if bright else "w", fontsize=8)  # fmt: skip
         fig.colorbar(im, ax=ax)
         fig.tight_layout()
-        path = out / f"heatmap_{m}.png"
-        with atomic_path(path) as tmp:
-            fig.savefig(tmp)
-        plt.close(fig)
-        written.append(path.name)
+        pngs[f"heatmap_{m}.png"] = _png(fig)
     # payoff scatter: colour = ego, marker = opponent, log axes (Q > 0), 95% CI bars
     fig, ax = plt.subplots(figsize=(8, 5.5), dpi=100)
     colours = plt.get_cmap("tab10")
@@ -365,11 +419,8 @@ def _plots(
                  fontsize=9)  # fmt: skip
     ax.grid(alpha=0.3, which="both")
     fig.tight_layout()
-    with atomic_path(out / "payoff_scatter.png") as tmp:
-        fig.savefig(tmp)
-    plt.close(fig)
-    written.append("payoff_scatter.png")
-    return written
+    pngs["payoff_scatter.png"] = _png(fig)
+    return pngs
 
 
 def _nz(x: float) -> float:
@@ -379,6 +430,120 @@ def _nz(x: float) -> float:
 # --------------------------------------------------------------------------- #
 # Entry points
 # --------------------------------------------------------------------------- #
+
+
+INT_OPTIONS: dict[str, tuple[str, int]] = {
+    "episodes": ("--episodes", 1),
+    "seeds": ("--seeds", 1),
+    "workers": ("--workers", 1),
+    "br_budget": ("--br-budget", 0),
+    "base_seed": ("--base-seed", 0),
+    "chunk": ("--chunk", 1),
+}
+"""Integer arguments of :func:`run_tournament`: name -> (command-line option, minimum)."""
+
+
+def _check_int(name: str, value: Any) -> int:
+    """``value`` of argument ``name`` (:data:`INT_OPTIONS`) as an int, or a ValueError."""
+    option, minimum = INT_OPTIONS[name]
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral) or value < minimum:
+        raise ValueError(f"{option} ({name}) must be an integer >= {minimum}, got {value!r}")
+    return int(value)
+
+
+def _check_options(mode: str, gtp_budget_ms: Any, ints: Mapping[str, Any]) -> str:
+    """Validate the arguments of :func:`run_tournament`; the canonical mode name.
+
+    Raises:
+        ValueError: naming the option, the bad value and what was expected.
+    """
+    for name, value in ints.items():
+        _check_int(name, value)
+    canonical = {"oneshot": "one_shot"}.get(mode, mode)
+    if canonical not in MODES:
+        raise ValueError(f"--mode (mode) must be one of {MODES}, got {mode!r}")
+    if gtp_budget_ms is not None and not (
+        isinstance(gtp_budget_ms, numbers.Real) and 0 < gtp_budget_ms < math.inf
+    ):
+        raise ValueError(
+            "--gtp-budget-ms (gtp_budget_ms) must be a finite number > 0 [ms] "
+            f"(None: solve to convergence), got {gtp_budget_ms!r}"
+        )
+    return canonical
+
+
+def _resolve_all(names: Sequence[str], role: str, mode: str) -> list[dict[str, Any]]:
+    """The agent specs of one role (:func:`resolve_agent`), with unique labels."""
+    option = "--ego (egos)" if role == "ego" else "--opponent (opponents)"
+    if isinstance(names, str) or len(names) == 0:
+        raise ValueError(f"{option} must be a non-empty list of agent names, got {names!r}")
+    specs = [resolve_agent(n, role, mode) for n in names]
+    labels = [s["label"] for s in specs]
+    if len(set(labels)) != len(labels):
+        raise ValueError(f"duplicate {role} labels {labels}; use label=path.zip")
+    return specs
+
+
+def _check_out(out_dir: str | os.PathLike) -> Path:
+    """The output folder ``out_dir`` as a Path; a ValueError if it is an existing file."""
+    out = Path(out_dir)
+    if out.exists() and not out.is_dir():
+        raise ValueError(f"--out (out_dir) must be a folder, got {str(out)!r}: an existing file")
+    return out
+
+
+def _make_out(out: Path) -> None:
+    """Create the output folder ``out`` (before anything is played).
+
+    Raises:
+        ValueError: ``out`` cannot be created or is not writable.
+    """
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as err:
+        raise ValueError(
+            f"--out (out_dir): cannot create the folder {str(out)!r} ({err.strerror or err})"
+        ) from err
+    if not os.access(out, os.W_OK | os.X_OK):
+        raise ValueError(f"--out (out_dir): the folder {str(out)!r} is not writable")
+
+
+def _play(setup: dict[str, Any], tasks: list, workers: int, bar: Any) -> list[dict[str, Any]]:
+    """Every task's episode records: in this process (``workers == 1``; it must have run
+    :func:`_setup_worker`) or over a spawn pool of ``workers`` processes."""
+    records: list[dict[str, Any]] = []
+    if workers == 1:
+        for task in tasks:
+            res = _run_chunk(task)
+            records += res
+            bar.update(len(res))
+        return records
+    ctx = multiprocessing.get_context("spawn")
+    with ctx.Pool(workers, initializer=_init_worker, initargs=(setup,)) as pool:
+        for res in pool.imap_unordered(_run_chunk, tasks):
+            records += res
+            bar.update(len(res))
+    return records
+
+
+def _outputs(
+    records: list[dict[str, Any]], expected: int, egos: list[str], opps: list[str], header: str
+) -> tuple[list[dict[str, Any]], dict[str, bytes]]:
+    """The per-pair rows and every output file but ``tournament.json``, rendered in memory.
+
+    Raises:
+        RuntimeError: not exactly ``expected`` episodes were played (nothing is rendered).
+    """
+    if len(records) != expected or not records:
+        raise RuntimeError(f"played {len(records)} of {expected} episodes: no results written")
+    order = {pair: n for n, pair in enumerate((e, o) for e in egos for o in opps)}
+    records.sort(key=lambda r: (order[(r["ego"], r["opponent"])], r["seed"], r["episode"]))
+    rows = aggregate(records)
+    rows.sort(key=lambda r: order[(r["ego"], r["opponent"])])
+    files = {"results.csv": _csv_text(rows).encode(), "episodes.csv": _csv_text(records).encode(),
+             "results.md": (header + markdown_table(rows)).encode()}  # fmt: skip
+    files.update(_plots(rows, egos, opps))
+    return rows, files
 
 
 def run_tournament(
@@ -400,86 +565,74 @@ def run_tournament(
 ) -> dict[str, Any]:
     """Play every ego against every opponent and write the outputs (module docstring).
 
+    Every argument and agent is checked before anything is played, and the output
+    files are written only once every episode was played (each atomically).
+
     Args:
         egos, opponents: agent names (see the module docstring).
-        episodes: scenes per seed.
-        seeds: seeds (independent sets of scenes); the CIs are over these.
-        out_dir: output folder.
+        episodes: scenes per seed (>= 1).
+        seeds: seeds (independent sets of scenes, >= 1); the CIs are over these.
+        out_dir: output folder (created if needed; must not be a file).
         mode: ``"one_shot"`` or ``"receding"``.
         scenario: scenario name or YAML path.
-        workers: worker processes (1: in this process).
-        br_budget: samples of the best-response search (0: skip the gap).
-        gtp_budget_ms: per-solve budget of the ``gtp`` agent [ms] (None: to convergence).
-        base_seed: seed of the scene seeds.
-        chunk: scenes per task.
+        workers: worker processes (>= 1; 1: in this process).
+        br_budget: samples of the best-response search (>= 0; 0: skip the gap).
+        gtp_budget_ms: per-solve budget of the ``gtp`` agent [ms] (> 0; None: to convergence).
+        base_seed: seed of the scene seeds (>= 0).
+        chunk: scenes per task (>= 1).
         progress: show a progress bar.
         command: the command line to record (None: ``sys.argv``).
 
     Returns:
         ``{"rows": per-pair aggregates, "files": written file names, "wall_time_s": ...}``.
+
+    Raises:
+        ValueError: a bad argument, agent or scenario, or ``out_dir`` is a file.
+        FileNotFoundError: a model file does not exist.
     """
     from tqdm.auto import tqdm
 
+    from gtp_env.config import load_scenario
+
     t0 = time.perf_counter()
-    mode = {"oneshot": "one_shot"}.get(mode, mode)
-    if mode not in MODES:
-        raise ValueError(f"mode must be one of {MODES}, got {mode!r}")
-    if episodes < 1 or seeds < 1:
-        raise ValueError(f"episodes and seeds must be >= 1, got {episodes} and {seeds}")
-    ego_specs = [resolve_agent(e, "ego", mode) for e in egos]
-    opp_specs = [resolve_agent(o, "opponent", mode) for o in opponents]
-    for specs, what in ((ego_specs, "ego"), (opp_specs, "opponent")):
-        labels = [s["label"] for s in specs]
-        if len(set(labels)) != len(labels):
-            raise ValueError(f"duplicate {what} labels {labels}; use label=path.zip")
+    ints = {"episodes": episodes, "seeds": seeds, "workers": workers, "br_budget": br_budget,
+            "base_seed": base_seed, "chunk": chunk}  # fmt: skip
+    mode = _check_options(mode, gtp_budget_ms, ints)
+    load_scenario(scenario)  # a bad scenario fails here, not in a worker
+    ego_specs = _resolve_all(egos, "ego", mode)
+    opp_specs = _resolve_all(opponents, "opponent", mode)
+    out = _check_out(out_dir)
     gtp_kwargs = {} if gtp_budget_ms is None else {"budget_ms": float(gtp_budget_ms)}
     setup = {"egos": ego_specs, "opponents": opp_specs, "mode": mode, "scenario": scenario,
              "br_budget": int(br_budget), "gtp_kwargs": gtp_kwargs}  # fmt: skip
+    if workers == 1:
+        _setup_worker(setup)  # the agents, built (and checked) once here
+    else:
+        _build_all(setup)  # one clear error here, not one per pool worker
+    _make_out(out)
     scene_seeds = {k: np.random.SeedSequence([base_seed, k]).generate_state(episodes).tolist()
                    for k in range(seeds)}  # fmt: skip
     tasks = [(k, [(i, scene_seeds[k][i]) for i in range(j, min(j + chunk, episodes))])
              for k in range(seeds) for j in range(0, episodes, chunk)]  # fmt: skip
     n_pairs = len(ego_specs) * len(opp_specs)
     bar = tqdm(total=n_pairs * episodes * seeds, desc="tournament", unit="ep", disable=not progress)
-    records: list[dict[str, Any]] = []
-    if workers <= 1:
-        _init_worker(setup)
-        for task in tasks:
-            res = _run_chunk(task)
-            records += res
-            bar.update(len(res))
-    else:
-        ctx = multiprocessing.get_context("spawn")
-        with ctx.Pool(workers, initializer=_init_worker, initargs=(setup,)) as pool:
-            for res in pool.imap_unordered(_run_chunk, tasks):
-                records += res
-                bar.update(len(res))
+    records = _play(setup, tasks, workers, bar)
     bar.close()
 
     # ---------------------------------------------------------------- aggregate, write
-    order = {(e["label"], o["label"]): n for n, (e, o) in
-             enumerate((e, o) for e in ego_specs for o in opp_specs)}  # fmt: skip
-    records.sort(key=lambda r: (order[(r["ego"], r["opponent"])], r["seed"], r["episode"]))
-    rows = aggregate(records)
-    rows.sort(key=lambda r: order[(r["ego"], r["opponent"])])
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    _atomic_text(out / "results.csv", _csv_text(rows))
-    _atomic_text(out / "episodes.csv", _csv_text(records))
-    wall = time.perf_counter() - t0
     header = (f"Tournament: {mode} mode, scenario {scenario!r}, {episodes} episodes x {seeds} seeds "
               f"per pair; mean ± 95% CI over seeds (Student's t). Lower Q is better.\n\n")  # fmt: skip
-    _atomic_text(out / "results.md", header + markdown_table(rows))
-    files = ["results.csv", "episodes.csv", "results.md"]
-    files += _plots(rows, [s["label"] for s in ego_specs], [s["label"] for s in opp_specs], out)
+    rows, files = _outputs(records, n_pairs * episodes * seeds, [s["label"] for s in ego_specs],
+                           [s["label"] for s in opp_specs], header)  # fmt: skip
     wall = time.perf_counter() - t0
     meta = {"command": command or shlex.join([sys.executable, *sys.argv]), "cwd": os.getcwd(),
             "egos": ego_specs, "opponents": opp_specs, "episodes": episodes, "seeds": seeds,
             "mode": mode, "scenario": scenario, "workers": workers, "br_budget": br_budget,
             "gtp_budget_ms": gtp_budget_ms, "base_seed": base_seed, "chunk": chunk,
-            "wall_time_s": round(wall, 2), "files": files + ["tournament.json"],
+            "wall_time_s": round(wall, 2), "files": [*files, "tournament.json"],
             "cpu_count": os.cpu_count()}  # fmt: skip
-    _atomic_text(out / "tournament.json", json.dumps(meta, indent=2) + "\n")
+    files["tournament.json"] = (json.dumps(meta, indent=2) + "\n").encode()
+    _write_files(out, files)
     return {"rows": rows, "files": meta["files"], "wall_time_s": wall, "out_dir": str(out)}
 
 
@@ -532,7 +685,7 @@ def main(argv: list[str] | None = None) -> int:
                          mode=a.mode, scenario=a.scenario, workers=a.workers,
                          br_budget=a.br_budget, gtp_budget_ms=a.gtp_budget_ms,
                          base_seed=a.base_seed, chunk=a.chunk, progress=a.progress)  # fmt: skip
-    print((Path(res["out_dir"]) / "results.md").read_text())
+    print((Path(res["out_dir"]) / "results.md").read_text(encoding="utf-8"))
     print(f"wrote {', '.join(res['files'])} to {res['out_dir']} in {res['wall_time_s']:.1f} s")
     return 0
 
