@@ -173,6 +173,38 @@ def summarize(policy: str, rows: Sequence[Mapping[str, Any]], decisions: Sequenc
     }
 
 
+def _is_int(value: Any) -> bool:
+    return isinstance(value, (int, np.integer)) and not isinstance(value, bool)
+
+
+def check_arguments(
+    episodes: Any, seed: Any, env_config: Mapping[str, Any] | None, out: Any
+) -> None:
+    """Refuse bad numeric arguments and an unusable ``out`` before any episode runs.
+
+    Raises:
+        ValueError: naming the option, the value and what was expected.
+    """
+    if not _is_int(episodes) or episodes < 1:
+        raise ValueError(f"episodes (--episodes) must be an integer >= 1, got {episodes!r}")
+    if not _is_int(seed) or seed < 0:
+        raise ValueError(f"seed (--seed) must be an integer >= 0, got {seed!r}")
+    duration = (env_config or {}).get("duration")
+    if duration is not None and (
+        isinstance(duration, bool)
+        or not isinstance(duration, (int, float))
+        or not math.isfinite(duration)
+        or duration <= 0
+    ):
+        raise ValueError(
+            f"duration (--duration) must be a positive number of seconds, got {duration!r}"
+        )
+    if out is not None:
+        from gtp_env.outputs import check_out_dir
+
+        check_out_dir(out)
+
+
 def run_highway_eval(
     episodes: int = 100,
     seed: int = 0,
@@ -188,12 +220,13 @@ def run_highway_eval(
     """Evaluate policies on highway-env's intersection over the same seeded episodes.
 
     Args:
-        episodes: episodes per policy (seeds ``seed, ..., seed + episodes - 1``).
-        seed: first episode seed.
+        episodes: episodes per policy, >= 1 (seeds ``seed, ..., seed + episodes - 1``).
+        seed: first episode seed, >= 0.
         env_id: ``"intersection-v0"`` (meta actions) or ``"intersection-v1"`` (continuous).
         policies: names from :data:`agents.highway.POLICIES` (a comma-separated
             string is accepted).
-        out: folder for the Markdown, the CSVs and ``run.json`` (None: write nothing).
+        out: folder for the Markdown, the CSVs and ``run.json`` (None: write nothing);
+            refused up front if it exists as a file.
         progress: show a tqdm progress bar.
         route: the ego's route (``"left"``: highway-env's default destination).
         env_config: further highway-env config entries (e.g. ``{"duration": 5}``).
@@ -202,7 +235,12 @@ def run_highway_eval(
 
     Returns:
         The :class:`HighwayEvalResults` (its ``markdown()`` is the table).
+
+    Raises:
+        ValueError: a bad argument (:func:`check_arguments`, unknown policies), before
+            any episode runs.
     """
+    check_arguments(episodes, seed, env_config, out)
     from agents.highway import POLICIES, make_highway_env, make_policy
 
     names = (
@@ -211,8 +249,6 @@ def run_highway_eval(
     unknown = [p for p in names if p not in POLICIES]
     if unknown:
         raise ValueError(f"unknown policies {unknown}; expected names from {sorted(POLICIES)}")
-    if episodes < 1:
-        raise ValueError(f"episodes must be at least 1, got {episodes}")
     t0 = time.perf_counter()
     rows: list[dict[str, Any]] = []
     summary: list[dict[str, Any]] = []
@@ -332,8 +368,10 @@ def write_results(
 def build_parser(parser: argparse.ArgumentParser | None = None) -> argparse.ArgumentParser:
     """The ``highway-eval`` arguments (on ``parser`` if given, e.g. a CLI sub-command)."""
     p = parser or argparse.ArgumentParser(prog="highway-eval", description=__doc__.split("\n\n")[0])
-    p.add_argument("--episodes", type=int, default=100, help="episodes per policy (default 100)")
-    p.add_argument("--seed", type=int, default=0, help="first episode seed (default 0)")
+    p.add_argument(
+        "--episodes", type=int, default=100, help="episodes per policy, >= 1 (default 100)"
+    )
+    p.add_argument("--seed", type=int, default=0, help="first episode seed, >= 0 (default 0)")
     p.add_argument("--env", default="intersection-v0", choices=ENV_IDS, help="highway-env id")
     p.add_argument("--out", default=None, help="folder for the table, CSVs and run.json")
     p.add_argument("--policies", default=",".join(DEFAULT_POLICIES),
@@ -341,7 +379,7 @@ def build_parser(parser: argparse.ArgumentParser | None = None) -> argparse.Argu
     p.add_argument("--route", default="left", choices=("left", "straight", "right", "random"),
                    help="the ego's route (default left; random: highway-env draws it)")  # fmt: skip
     p.add_argument("--duration", type=float, default=None,
-                   help="highway-env episode duration [s] (default: the env's, 13 s)")  # fmt: skip
+                   help="highway-env episode duration [s], > 0 (default: the env's, 13 s)")  # fmt: skip
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     return p
 
@@ -367,4 +405,6 @@ def run_from_args(args: argparse.Namespace) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    from gtp_udrive.cli import run_cli  # one-line errors, as gtp-udrive
+
+    sys.exit(run_cli("python -m baselines.highway_eval", main, sys.argv[1:]))

@@ -484,14 +484,6 @@ def _resolve_all(names: Sequence[str], role: str, mode: str) -> list[dict[str, A
     return specs
 
 
-def _check_out(out_dir: str | os.PathLike) -> Path:
-    """The output folder ``out_dir`` as a Path; a ValueError if it is an existing file."""
-    out = Path(out_dir)
-    if out.exists() and not out.is_dir():
-        raise ValueError(f"--out (out_dir) must be a folder, got {str(out)!r}: an existing file")
-    return out
-
-
 def _make_out(out: Path) -> None:
     """Create the output folder ``out`` (before anything is played).
 
@@ -593,6 +585,7 @@ def run_tournament(
     from tqdm.auto import tqdm
 
     from gtp_env.config import load_scenario
+    from gtp_env.outputs import check_out_dir
 
     t0 = time.perf_counter()
     ints = {"episodes": episodes, "seeds": seeds, "workers": workers, "br_budget": br_budget,
@@ -601,7 +594,7 @@ def run_tournament(
     load_scenario(scenario)  # a bad scenario fails here, not in a worker
     ego_specs = _resolve_all(egos, "ego", mode)
     opp_specs = _resolve_all(opponents, "opponent", mode)
-    out = _check_out(out_dir)
+    out = check_out_dir(out_dir)
     gtp_kwargs = {} if gtp_budget_ms is None else {"budget_ms": float(gtp_budget_ms)}
     setup = {"egos": ego_specs, "opponents": opp_specs, "mode": mode, "scenario": scenario,
              "br_budget": int(br_budget), "gtp_kwargs": gtp_kwargs}  # fmt: skip
@@ -691,4 +684,6 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    from gtp_udrive.cli import run_cli  # one-line errors, as gtp-udrive
+
+    sys.exit(run_cli("python -m baselines.tournament", main, sys.argv[1:]))

@@ -368,8 +368,9 @@ def train(
         _check_resume(resume, algo)
     if not selfplay:
         make_opponent(opp_name, opp_kwargs)  # a bad name, model path or kwargs fail here
-    if Path(out_dir).exists() and not Path(out_dir).is_dir():
-        raise ValueError(f"--out {out_dir} is a file; expected a folder for the run folders")
+    from gtp_env.outputs import check_out_dir
+
+    check_out_dir(out_dir)
     torch.set_num_threads(torch_threads)
 
     name = f"{algo}_{env_short(env_id)}_vs_{opponent_key(opp_name)}_seed{seed}"
@@ -700,4 +701,6 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    from gtp_udrive.cli import run_cli  # one-line errors, as gtp-udrive
+
+    sys.exit(run_cli("python -m baselines.train", main, sys.argv[1:]))

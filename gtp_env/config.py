@@ -502,11 +502,62 @@ def available_scenarios() -> list[str]:
 
 
 def _read_yaml(path: Path) -> dict[str, Any]:
-    with path.open() as fh:
-        data = yaml.safe_load(fh) or {}
+    """The top-level mapping of a YAML file; a ConfigError for unreadable or malformed text."""
+    try:
+        text = path.read_text(encoding="utf-8")
+    except UnicodeDecodeError as err:
+        raise ConfigError(
+            f"scenario file {str(path)!r} is not UTF-8 text (byte {err.start}: {err.reason}); "
+            "expected a UTF-8 YAML file"
+        ) from None
+    except OSError as err:
+        raise ConfigError(f"cannot read scenario file {str(path)!r}: {err.strerror}") from None
+    try:
+        data = yaml.safe_load(text) or {}
+    except yaml.YAMLError as err:
+        raise ConfigError(
+            f"scenario file {str(path)!r} is not valid YAML{_yaml_where(err)}; "
+            "expected a YAML mapping of scenario keys"
+        ) from None
     if not isinstance(data, Mapping):
         raise ConfigError(f"{path} must hold a mapping at the top level, got {type(data).__name__}")
     return dict(data)
+
+
+def _yaml_where(err: yaml.YAMLError) -> str:
+    """`` at line L, column C: <problem>`` of a YAML error, as far as it is known."""
+    mark = getattr(err, "problem_mark", None)
+    where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
+    problem = getattr(err, "problem", None)
+    return f"{where}: {problem}" if problem else where
+
+
+def _scenario_path(text: str) -> Path:
+    """The YAML file a scenario string names: an existing file, else a shipped name.
+
+    Raises:
+        ConfigError: a folder, a missing ``.yaml`` / ``.yml`` file (with the shipped
+            name as a hint when its stem is one) or an unknown name.
+    """
+    path = Path(text)
+    if path.is_file():
+        return path
+    shipped = SCENARIO_DIR / f"{text}.yaml"
+    if path.suffix not in (".yaml", ".yml") and shipped.is_file():
+        return shipped
+    names = available_scenarios()
+    if path.is_dir():
+        raise ConfigError(f"scenario {text!r} is a folder; expected a YAML file or one of {names}")
+    if path.suffix in (".yaml", ".yml"):
+        hint = (
+            f"did you mean the shipped scenario {path.stem!r}? Give its name, without {path.suffix}"
+            if path.stem in names
+            else f"expected an existing YAML file or one of {names}"
+        )
+        raise ConfigError(f"scenario file {text!r} does not exist; {hint}")
+    raise ConfigError(
+        f"unknown scenario {text!r}; expected a path to a YAML file or one of {names}"
+    )
 
 
 def load_scenario(
@@ -526,25 +577,15 @@ def load_scenario(
         The validated, frozen :class:`ScenarioConfig`.
 
     Raises:
-        ConfigError: a ValueError naming the dotted path of the bad key and what was expected.
+        ConfigError: a ValueError naming the dotted path of the bad key and what was
+            expected, or the scenario file that is missing, a folder, not UTF-8 or not YAML.
     """
     if isinstance(scenario, ScenarioConfig):
         data = scenario.to_dict()
     elif isinstance(scenario, Mapping):
         data = dict(scenario)
     else:
-        text = str(scenario)
-        path = Path(text)
-        if path.suffix in (".yaml", ".yml") or path.exists():
-            if not path.is_file():
-                raise ConfigError(f"scenario file {text!r} does not exist")
-        else:
-            path = SCENARIO_DIR / f"{text}.yaml"
-            if not path.is_file():
-                raise ConfigError(
-                    f"unknown scenario {text!r}; expected a path to a YAML file or one of "
-                    f"{available_scenarios()}"
-                )
+        path = _scenario_path(str(scenario))
         data = _read_yaml(path)
         data.setdefault("name", path.stem)
     return scenario_from_dict(_deep_merge(data, overrides))

@@ -8,12 +8,18 @@ Commands::
     gtp-udrive train ...                 # stable-baselines3 baselines (baselines.train)
     gtp-udrive evaluate ...              # agent-vs-agent tournament (baselines.tournament)
     gtp-udrive highway-eval ...          # GTP-UDrive in highway-env (baselines.highway_eval)
+
+Bad input (a ValueError, ConfigError or missing / misplaced file) is reported as one
+line ``gtp-udrive <command>: error: <message>`` on stderr, exit status 2; set
+``GTP_UDRIVE_TRACEBACK=1`` to get the traceback instead (see :func:`run_cli`).
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import sys
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 TERMS = ("Q", "f", "penalty", "I_safe", "I_eff", "safety_zone", "lane_boundary", "off_road",
@@ -54,15 +60,23 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     return 0
 
 
+DEMO_SCENES = ("nominal", "case1", "case2")
+
+
 def cmd_demo(args: argparse.Namespace) -> int:
     """The paper's scenes: nominal (no GTP-UDrive: collision), case 1 and case 2 (GTP vs GTP)."""
-    from gtp_udrive.simulate import describe, simulate
+    from gtp_env.outputs import check_out_dir
+    from gtp_udrive.simulate import check_certify_budget, describe, simulate
 
+    # refuse bad input before printing anything
+    check_certify_budget(args.certify_budget)
+    root = check_out_dir(args.out)
+    for name in DEMO_SCENES:
+        check_out_dir(root / name)
     for name in ("nominal", "case1"):
         print(payoff_report(name))
         print()
-    root = Path(args.out)
-    for name in ("nominal", "case1", "case2"):
+    for name in DEMO_SCENES:
         summary = simulate(name, out=root / name, certify_budget=args.certify_budget)
         print(describe(summary))
         print(f"  figures: {(root / name).resolve()}/{{trajectories,gtc,speeds}}.png")
@@ -77,9 +91,26 @@ FORWARDED = {
 }
 """Commands whose arguments belong to another module's ``main(argv)``."""
 
+TRACEBACK_ENV = "GTP_UDRIVE_TRACEBACK"
+"""Set to ``1`` to re-raise errors with their traceback instead of the one-line message."""
+USER_ERRORS = (ValueError, FileNotFoundError, FileExistsError, NotADirectoryError,
+               IsADirectoryError)  # fmt: skip
+"""Errors of bad input (ConfigError is a ValueError): one line, no traceback."""
+EPILOG = (f"Bad input is reported in one line (exit status 2); set {TRACEBACK_ENV}=1 for the "
+          "full traceback.")  # fmt: skip
+SIMULATE_AGENTS = (
+    "--ego / --opponent: a registered agent (gtp, nominal, gap_acceptance, cautious, "
+    "aggressive, random), a shipped model (ppo, sac, ppo_selfplay, ...: see models/) or the "
+    "path of a stable-baselines3 model file, e.g. models/ppo_oneshot_vs_nominal.zip (a "
+    "pickle: load only files you trust)."
+)
+"""The agents ``simulate`` accepts (its ``--help`` epilog)."""
+
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="gtp-udrive", description=__doc__.split("\n\n")[0])
+    parser = argparse.ArgumentParser(
+        prog="gtp-udrive", description=__doc__.split("\n\n")[0], epilog=EPILOG
+    )
     sub = parser.add_subparsers(dest="command", required=True)
 
     p = sub.add_parser("demo", help="the paper's nominal case, case 1 and case 2, with figures")
@@ -88,13 +119,16 @@ def build_parser() -> argparse.ArgumentParser:
                    help="samples per player of the J certificate (0: skip)")  # fmt: skip
     p.set_defaults(func=cmd_demo)
 
-    p = sub.add_parser("simulate", help="play two agents in a scenario, write figures + summary")
+    p = sub.add_parser("simulate", help="play two agents in a scenario, write figures + summary",
+                       epilog=f"{SIMULATE_AGENTS} {EPILOG}")  # fmt: skip
     p.add_argument("--scenario", default="case1", help="scenario name or YAML path")
-    p.add_argument("--ego", default=None, help="ego agent name (default: the scenario's)")
-    p.add_argument("--opponent", default=None, help="opponent agent name (default: the scenario's)")
+    p.add_argument("--ego", default=None,
+                   help="ego agent: name, shipped model or path.zip (default: the scenario's)")  # fmt: skip
+    p.add_argument("--opponent", default=None,
+                   help="opponent agent: name, shipped model or path.zip (default: the scenario's)")  # fmt: skip
     p.add_argument("--out", default="out/simulate", help="output folder")
     p.add_argument("--mode", default="one_shot", choices=("one_shot", "receding"))
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--seed", type=int, default=0, help="episode seed, >= 0 (default 0)")
     p.add_argument("--certify-budget", type=int, default=1024,
                    help="samples per player of the J certificate (0: skip)")  # fmt: skip
     p.set_defaults(func=cmd_simulate)
@@ -108,15 +142,46 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _message(err: BaseException) -> str:
+    """The error's text; an OSError as ``<reason>: <file>`` without ``[Errno N]``."""
+    if isinstance(err, OSError) and err.strerror and err.filename is not None:
+        return f"{err.strerror}: {err.filename}"
+    return str(err)
+
+
+def run_cli(name: str, fn: Callable[[list[str]], int | None], argv: Sequence[str]) -> int:
+    """Run ``fn(argv)`` as the command ``name``; its exit status.
+
+    A user-input error (:data:`USER_ERRORS`) prints ``<name>: error: <message>`` and a
+    hint on stderr and gives 2; Ctrl-C prints ``<name>: interrupted`` and gives 130.
+    With ``GTP_UDRIVE_TRACEBACK=1`` both are re-raised (full traceback).
+    """
+    debug = os.environ.get(TRACEBACK_ENV) == "1"
+    try:
+        return int(fn(list(argv)) or 0)
+    except KeyboardInterrupt:
+        if debug:
+            raise
+        print(f"{name}: interrupted", file=sys.stderr)
+        return 130
+    except USER_ERRORS as err:
+        if debug:
+            raise
+        print(f"{name}: error: {_message(err)}", file=sys.stderr)
+        print(f"{name}: (set {TRACEBACK_ENV}=1 to see the traceback)", file=sys.stderr)
+        return 2
+
+
 def main(argv: list[str] | None = None) -> int:
+    """Entry point of ``gtp-udrive``; the exit status."""
     argv = list(sys.argv[1:] if argv is None else argv)
     if argv and argv[0] in FORWARDED:
         import importlib
 
         module = importlib.import_module(FORWARDED[argv[0]][0])
-        return int(module.main(argv[1:]) or 0)
+        return run_cli(f"gtp-udrive {argv[0]}", module.main, argv[1:])
     args = build_parser().parse_args(argv)
-    return args.func(args)
+    return run_cli(f"gtp-udrive {args.command}", lambda _: args.func(args), [])
 
 
 if __name__ == "__main__":

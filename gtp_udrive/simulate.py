@@ -14,6 +14,10 @@ rolled out; ``--mode receding`` re-decides every 0.5 s) and writes to ``--out``:
   played strategies, certified by :func:`agents.equilibrium_gap`; in receding mode
   the strategies of the first decision), times in seconds. Every file is written
   atomically.
+
+Agents: registered names (``gtp``, ``nominal``, ``gap_acceptance``, ...), the
+tournament's shipped models (``ppo``, ``sac``, ...) or a stable-baselines3 model
+file ``path.zip`` (:func:`make_player`). Bad arguments are refused before any work.
 """
 
 from __future__ import annotations
@@ -26,6 +30,51 @@ from typing import Any
 import numpy as np
 
 AGENTS = ("ego", "opponent")
+MODES = ("one_shot", "receding")
+
+
+def _check_count(value: Any, name: str, what: str) -> int:
+    """``value`` as an int if it is an integer >= 0, else a ValueError naming the option."""
+    option = "--" + name.replace("_", "-")
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 0:
+        raise ValueError(f"{name} ({option}) must be an integer >= 0 ({what}), got {value!r}")
+    return int(value)
+
+
+def check_seed(seed: Any) -> int:
+    """The episode seed, refused unless an integer >= 0 (gymnasium's rule)."""
+    return _check_count(seed, "seed", "the episode seed")
+
+
+def check_certify_budget(budget: Any) -> int:
+    """The J certificate's budget, refused unless an integer >= 0."""
+    return _check_count(
+        budget, "certify_budget", "samples per player of the J certificate, 0 skips it"
+    )
+
+
+def make_player(text: str, role: str, mode: str) -> Any:
+    """The agent ``text`` names for ``role``: a registered name, a shipped model or a ``.zip``
+    model file, resolved as the tournament does (:func:`baselines.tournament.resolve_agent`).
+
+    Raises:
+        ValueError: unknown name, or ``sb3`` without a model path.
+        FileNotFoundError: the model file does not exist.
+    """
+    if text.strip() == "sb3":
+        raise ValueError(
+            f"agent 'sb3' ({role}) needs a model path; give the .zip path instead, e.g. "
+            f"--{role} models/ppo_oneshot_vs_nominal.zip"
+        )
+    from baselines.tournament import resolve_agent
+    from gtp_env.registry import make_agent
+
+    spec = resolve_agent(text, role, mode)
+    if spec["kind"] == "model":
+        from agents.sb3_agent import SB3Agent
+
+        return SB3Agent(spec["path"])
+    return make_agent(spec["name"])
 
 
 def simulate(
@@ -41,29 +90,38 @@ def simulate(
 
     Args:
         scenario: scenario name or YAML path.
-        ego, opponent: agent names (registry: gtp, nominal, gap_acceptance, ...); None
-            takes the scenario's ``players``.
-        out: output folder (created).
+        ego, opponent: agents (:func:`make_player`: registered names such as gtp,
+            nominal, gap_acceptance, shipped models, ``.zip`` model paths); None takes
+            the scenario's ``players``.
+        out: output folder (created; refused up front if it exists as a file).
         mode: ``"one_shot"`` or ``"receding"``.
-        seed: episode seed (initial conditions sampled from ranges, agents seeded).
-        certify_budget: samples per player of the J certificate (0: skip J).
+        seed: episode seed, >= 0 (initial conditions sampled from ranges, agents seeded).
+        certify_budget: samples per player of the J certificate, >= 0 (0: skip J).
 
     Returns:
         The summary dict (also written to ``summary.json``).
+
+    Raises:
+        ValueError: a bad argument (ConfigError: a bad scenario), before any work.
     """
     import gtp_env
     from agents.certificate import equilibrium_gap
+    from gtp_env.config import load_scenario
     from gtp_env.metrics import episode_summary
+    from gtp_env.outputs import check_out_dir
     from gtp_env.payoff import payoff_matrix
     from gtp_env.plots import gtc_over_time, plot_gtc, plot_speeds, plot_trajectories, save_figure
-    from gtp_env.registry import make_agent
-    from gtp_env.strategy import action_to_strategy
     from gtp_env.video import atomic_path
 
-    env = gtp_env.parallel_env(scenario, mode=mode)
-    cfg = env.cfg
+    seed, certify_budget = check_seed(seed), check_certify_budget(certify_budget)
+    if mode not in MODES:
+        raise ValueError(f"mode (--mode) must be one of {MODES}, got {mode!r}")
+    out = check_out_dir(out)
+    cfg = load_scenario(scenario)
     names = {"ego": ego or cfg.players["ego"], "opponent": opponent or cfg.players["opponent"]}
-    players = {a: make_agent(names[a]) for a in AGENTS}
+    players = {a: make_player(names[a], a, mode) for a in AGENTS}
+    types = {a: getattr(players[a], "action_type", "continuous") for a in AGENTS}
+    env = gtp_env.parallel_env(cfg, mode=mode, action_type=types)
     obs, infos = env.reset(seed=seed)
     scene0 = env.state()
     for n, a in enumerate(AGENTS):
@@ -73,10 +131,9 @@ def simulate(
     decisions = 0
     while env.agents:
         actions = {a: players[a].act(obs[a], infos[a]) for a in env.agents}
-        if not first:
-            first = {a: action_to_strategy(np.clip(np.asarray(actions[a], float), -1, 1),
-                                           *env.strategy_bounds(a)) for a in AGENTS}  # fmt: skip
         obs, _, _, _, infos = env.step(actions)
+        if not first:  # the strategies applied at the first decision
+            first = {a: np.asarray(infos[a]["strategy"], dtype=float) for a in AGENTS}
         decisions += 1
     wall = time.perf_counter() - t0
     trajs = env.trajectories()
@@ -94,7 +151,6 @@ def simulate(
         "decisions": decisions, "wall_time_s": round(wall, 3),
     })  # fmt: skip
 
-    out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     t_mark = summary["t_collision"] if summary["collision"] else summary["t_min_gtc"]
     label = "t_impact" if summary["collision"] else "t_crit"

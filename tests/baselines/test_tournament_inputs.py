@@ -129,14 +129,16 @@ def test_out_is_a_file_fails_before_playing(tmp_path, no_play):
     """Was: the whole tournament ran, then FileExistsError and the results were lost."""
     file = tmp_path / "results"
     file.write_text("keep me")
-    with pytest.raises(ValueError, match=r"--out \(out_dir\) must be a folder.*results"):
+    with pytest.raises(
+        ValueError, match=r"output folder \(--out\) '.*results' exists and is not a folder"
+    ):
         run_tournament(["nominal"], ["nominal"], out_dir=file, **FAST)
     assert file.read_text() == "keep me"
 
 
 def test_out_under_a_file_fails_before_playing(tmp_path, no_play):
     (tmp_path / "file").write_text("")
-    with pytest.raises(ValueError, match="cannot create the folder"):
+    with pytest.raises(ValueError, match="cannot be created: its parent"):
         run_tournament(["nominal"], ["nominal"], out_dir=tmp_path / "file" / "sub", **FAST)
 
 

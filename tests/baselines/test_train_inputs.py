@@ -74,7 +74,9 @@ def test_malformed_config_and_wrong_checkpoint(tmp_path):
 def test_out_that_is_a_file(tmp_path):
     out = tmp_path / "file.txt"
     out.write_text("x")
-    with pytest.raises(ValueError, match=r"--out .*file.txt is a file; expected a folder"):
+    with pytest.raises(
+        ValueError, match=r"output folder \(--out\) '.*file.txt' exists and is not a folder"
+    ):
         _train(out)
 
 
