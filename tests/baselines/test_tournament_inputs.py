@@ -44,7 +44,9 @@ def old_results(tmp_path):
 def _evaluate(args: list[str], timeout: float = 60) -> subprocess.CompletedProcess:
     cmd = [sys.executable, "-m", "baselines.tournament", "--opponent", "nominal", "--episodes",
            "1", "--seeds", "1", "--br-budget", "0", "--no-progress", *args]  # fmt: skip
-    return subprocess.run(cmd, capture_output=True, text=True, cwd=REPO, timeout=timeout)
+    # the traceback's last line names the exception type (gtp_udrive.cli.run_cli)
+    env = {**os.environ, "GTP_UDRIVE_TRACEBACK": "1"}
+    return subprocess.run(cmd, capture_output=True, text=True, cwd=REPO, timeout=timeout, env=env)
 
 
 # --------------------------------------------------------------------------- 1. no hang
