@@ -36,6 +36,11 @@ APPROACHES = ("south", "north", "east", "west")
 AGENTS = ("ego", "opponent")
 MAX_DISTANCE = 200.0
 """Largest initial distance before p1 (the modelled approach is 250 m long) [m]."""
+MAX_STEPS = 100_000
+"""Largest number of time steps of the horizon (``horizon / dt``): every rollout holds them."""
+MIN_ACCELERATION = 0.1
+"""Smallest ``a_max``, ``b_max`` and ``a_lat_max`` [m/s^2] (the speed plan's grid of braking
+distances grows as 1 / b_max)."""
 
 #: Folder of the shipped scenario files (a source checkout or editable install).
 SCENARIO_DIR = Path(__file__).resolve().parent.parent / "configs" / "scenarios"
@@ -444,6 +449,10 @@ def scenario_from_dict(data: Mapping[str, Any], path: str = "scenario") -> Scena
 
 def _check_consistency(cfg: ScenarioConfig, path: str) -> None:
     t = cfg.time
+    if t.horizon / t.dt > MAX_STEPS:
+        raise ConfigError(
+            f"{path}.time: horizon / dt = {t.horizon} / {t.dt} is more than {MAX_STEPS} steps"
+        )
     if abs(t.n_steps * t.dt - t.horizon) > 1e-9 * t.horizon:
         raise ConfigError(f"{path}.time.horizon = {t.horizon} must be a multiple of dt = {t.dt}")
     k = t.decision_interval / t.dt
@@ -456,6 +465,13 @@ def _check_consistency(cfg: ScenarioConfig, path: str) -> None:
         raise ConfigError(f"{path}.payoff weights must lie in [0, 1] (eq. 13), got {w}")
     for agent in AGENTS:
         p = cfg.player(agent)
+        for key in ("a_max", "b_max", "a_lat_max"):
+            value = getattr(p.vehicle, key)
+            if value < MIN_ACCELERATION:
+                raise ConfigError(
+                    f"{path}.{agent}.vehicle.{key} = {value} must be at least "
+                    f"{MIN_ACCELERATION} [m/s^2]"
+                )
         if p.speed.high > cfg.safety.v_max:
             raise ConfigError(
                 f"{path}.{agent}.speed = [{p.speed.low}, {p.speed.high}] exceeds "

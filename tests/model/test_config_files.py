@@ -61,3 +61,10 @@ def test_an_existing_file_wins_over_a_shipped_name(tmp_path, monkeypatch):
     (tmp_path / "case1").write_text("description: mine\n")
     cfg = load_scenario("case1")
     assert cfg.description == "mine"
+
+
+def test_extreme_time_grid_and_accelerations_are_refused():
+    with pytest.raises(ConfigError, match=r"horizon / dt = 12.0 / 1e-07 is more than 100000 steps"):
+        load_scenario("default", time={"dt": 1e-7})
+    with pytest.raises(ConfigError, match=r"ego.vehicle.b_max = 1e-09 must be at least 0.1"):
+        load_scenario("default", ego={"vehicle": {"b_max": 1e-9}})
