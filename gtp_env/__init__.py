@@ -84,19 +84,20 @@ def parallel_env(
 def raw_env(
     scenario: Any = "default", mode: str = "receding", render_mode: str | None = None, **kwargs: Any
 ):
-    """The AEC environment (``parallel_to_aec_wrapper``), without the order-enforcing wrapper."""
-    from pettingzoo.utils.conversions import parallel_to_aec_wrapper
+    """The AEC environment of :func:`env` without the order-enforcing wrapper."""
+    from gtp_env.envs.aec import CheckedParallelToAEC
 
-    return parallel_to_aec_wrapper(parallel_env(scenario, mode, render_mode, **kwargs))
+    return CheckedParallelToAEC(parallel_env(scenario, mode, render_mode, **kwargs))
 
 
 def env(
     scenario: Any = "default", mode: str = "receding", render_mode: str | None = None, **kwargs: Any
 ):
-    """The AEC environment: ``pettingzoo.utils.conversions.parallel_to_aec(parallel_env(...))``."""
-    from pettingzoo.utils.conversions import parallel_to_aec
+    """The AEC environment: PettingZoo's ``parallel_to_aec(parallel_env(...))``, except that each
+    agent's action is checked on its own turn (:class:`gtp_env.envs.aec.CheckedParallelToAEC`)."""
+    from pettingzoo.utils.wrappers import OrderEnforcingWrapper
 
-    return parallel_to_aec(parallel_env(scenario, mode, render_mode, **kwargs))
+    return OrderEnforcingWrapper(raw_env(scenario, mode, render_mode, **kwargs))
 
 
 def _register_gtp_envs() -> None:

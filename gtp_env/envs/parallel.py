@@ -445,6 +445,15 @@ class UnprotectedLeftTurnParallelEnv(ParallelEnv):
             self._show(wait=True)
         return obs, rewards, terminations, truncations, infos
 
+    def check_action(self, agent: str, action: Any) -> None:
+        """Raise the ValueError :meth:`step` would raise for ``agent``'s ``action`` (no effect
+        otherwise; the AEC face checks each action on its agent's turn with it)."""
+        if self.action_types[self._check_agent(agent)] == "discrete":
+            discrete_index(action, agent, len(self._lattices[agent]))
+        else:
+            low, high = self._bound_lists[agent]
+            continuous_strategy(action, agent, low, high)
+
     def _strategy(self, agent: str, action: Any) -> tuple[np.ndarray, list[str]]:
         """The strategy (6,) of an action, committed waypoints applied, and its warnings.
 

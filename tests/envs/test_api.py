@@ -158,3 +158,16 @@ def test_spaces_are_cached_objects():
         assert env.observation_space(agent) is env.observation_space(agent)
         assert env.action_space(agent) is env.action_space(agent)
     assert np.all(env.observation_space("ego").low == env.observation_space("opponent").low)
+
+
+def test_aec_refuses_a_bad_action_on_its_own_turn():
+    """parallel_to_aec alone stored it and failed on the opponent's turn, and at every step
+    after; here the ego's turn refuses it and the ego can act again."""
+    aec = gtp_env.env(mode="one_shot")
+    aec.reset(seed=0)
+    with pytest.raises(ValueError, match="action of 'ego' must be finite"):
+        aec.step(np.full(6, np.nan))
+    assert aec.agent_selection == "ego"
+    aec.step(np.zeros(6, np.float32))
+    aec.step(np.zeros(6, np.float32))
+    assert all(aec.terminations.values())
