@@ -367,7 +367,9 @@ def write_results(
 
 def build_parser(parser: argparse.ArgumentParser | None = None) -> argparse.ArgumentParser:
     """The ``highway-eval`` arguments (on ``parser`` if given, e.g. a CLI sub-command)."""
-    p = parser or argparse.ArgumentParser(prog="highway-eval", description=__doc__.split("\n\n")[0])
+    p = parser or argparse.ArgumentParser(
+        prog="gtp-udrive highway-eval", description=__doc__.split("\n\n")[0]
+    )
     p.add_argument(
         "--episodes", type=int, default=100, help="episodes per policy, >= 1 (default 100)"
     )

@@ -656,7 +656,8 @@ def build_parser(prog: str = "gtp-udrive train") -> argparse.ArgumentParser:
         "--timesteps",
         type=int,
         default=None,
-        help="total environment steps (default: n_timesteps of the config)",
+        help="total environment steps (default: n_timesteps of the config; PPO rounds it up "
+        "to whole rollouts of n_steps x n_envs)",
     )
     p.add_argument("--seed", type=int, default=0, help="random seed")
     p.add_argument(
