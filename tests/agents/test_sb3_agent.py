@@ -70,6 +70,12 @@ def test_stochastic_mode_is_seeded(tiny_models):
     a = agent.act(obs, info)
     agent.reset(seed=3)
     np.testing.assert_array_equal(a, agent.act(obs, info))
+    # it samples: another draw, or another seed, gives another action (the mode does not)
+    assert not np.array_equal(a, agent.act(obs, info))
+    agent.reset(seed=4)
+    assert not np.array_equal(a, agent.act(obs, info))
+    mode = SB3Agent(tiny_models["PPO"]).act(obs, info)
+    assert not np.array_equal(a, mode)
 
 
 def test_errors(tmp_path):

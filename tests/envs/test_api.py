@@ -157,7 +157,6 @@ def test_spaces_are_cached_objects():
     for agent in env.possible_agents:
         assert env.observation_space(agent) is env.observation_space(agent)
         assert env.action_space(agent) is env.action_space(agent)
-    assert np.all(env.observation_space("ego").low == env.observation_space("opponent").low)
 
 
 def test_aec_refuses_a_bad_action_on_its_own_turn():

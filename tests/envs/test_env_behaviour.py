@@ -9,6 +9,7 @@ rendering glue.
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import math
 import multiprocessing
@@ -362,7 +363,7 @@ def test_terminal_reward_is_minus_q_of_the_executed_trajectories():
         final_rew, final_infos = steps[-1][1], steps[-1][4]
         for a in AGENTS:
             assert final_rew[a] == -pay.player(a).Q[0, 0]
-            assert final_infos[a]["payoff_terms"]["Q"] == -final_rew[a]
+            assert final_infos[a]["payoff_terms"]["Q"] == pay.player(a).Q[0, 0]
 
 
 def test_dense_rewards_sum_to_minus_q_and_match_terminal():
@@ -397,7 +398,7 @@ def test_one_shot_reward_is_the_static_game():
     assert rew["ego"] == -pay.ego.Q[0, 0] and rew["opponent"] == -pay.opponent.Q[0, 0]
     assert term == {"ego": True, "opponent": True} and trunc == {"ego": False, "opponent": False}
     assert env.agents == [] and env.state().time == pytest.approx(env.cfg.time.horizon)
-    assert infos["ego"]["payoff_terms"]["collision"] == infos["ego"]["collision"]
+    assert infos["ego"]["collision"] == bool(pay.collision[0, 0])
 
 
 def test_infos_are_documented_and_stable():
@@ -885,3 +886,39 @@ def test_reset_options_must_be_a_dict():
     env = gtp_env.parallel_env()
     with pytest.raises(ValueError, match=r"options must be a dict .* got \[1\]"):
         env.reset(seed=0, options=[1])
+
+
+def test_starting_states_are_drawn_from_the_scenario_ranges():
+    cfg = gtp_env.load_scenario("default")
+    env = gtp_env.parallel_env()
+    drawn = {a: [] for a in AGENTS}
+    for seed in range(300):
+        env.reset(seed=seed)
+        for a in AGENTS:
+            st = env.state().vehicle(a)
+            drawn[a].append((-st.s, st.v))
+    for a in AGENTS:
+        d, v = np.array(drawn[a]).T
+        p = cfg.player(a)
+        assert p.distance.low <= d.min() and d.max() <= p.distance.high
+        assert p.speed.low <= v.min() and v.max() <= p.speed.high
+        # uniform over the whole range: both ends come within 3% of its width
+        for x, r in ((d, p.distance), (v, p.speed)):
+            tol = 0.03 * (r.high - r.low)
+            assert x.min() - r.low < tol and r.high - x.max() < tol
+
+
+def test_reset_from_a_scene_restarts_the_clock():
+    env = gtp_env.parallel_env()
+    env.reset(seed=0)
+    late = dataclasses.replace(env.state(), time=3.0)
+    obs, _ = env.reset(options={"scene": late})
+    assert env.state().time == 0.0 and obs["ego"][15] == 0.0
+    steps = 0
+    while env.agents:
+        _, _, term, trunc, _ = env.step({a: np.zeros(6, np.float32) for a in AGENTS})
+        steps += 1
+        if term["ego"]:
+            break
+    # the whole horizon again (12 s = 24 decisions), unless both went through earlier
+    assert trunc["ego"] == (steps == 24) and steps <= 24
