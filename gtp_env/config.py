@@ -147,7 +147,12 @@ class Interval:
         return self.low == self.high
 
     def sample(self, rng: np.random.Generator) -> float:
-        return self.low if self.fixed else float(rng.uniform(self.low, self.high))
+        low, high = self.low, self.high
+        if low == high:
+            return low
+        # rng.uniform(low, high), bit for bit (numpy draws low + (high - low) * random()),
+        # at a third of its cost: it runs at every reset
+        return low + (high - low) * rng.random()
 
 
 @dataclass(frozen=True)
