@@ -80,6 +80,7 @@ import numpy as np
 from pyclothoids._clothoids_cpp import ClothoidCurve, G2solve3arc
 
 from gtp_env import path_kernel
+from gtp_env.frozen import frozen
 
 __all__ = [
     "KAPPA_SENTINEL",
@@ -646,24 +647,30 @@ def build_path(
                               float(lane_width), float(R), approach_length, exit_length)  # fmt: skip
 
 
+@functools.lru_cache(maxsize=64)
+def _assembly_consts(route, lane_width, R, approach_length, exit_length) -> np.ndarray:
+    """The ``consts`` of :func:`gtp_env.path_kernel.assemble` (cached: the environment's
+    one-row builds reuse them; the kernel only reads them)."""
+    th1, th2, th3 = _HEADINGS[route]
+    return np.array([
+        _N_ARCS[route], th1, th2, th3, lane_width / 2.0, R, approach_length, exit_length,
+        JUNCTION_TOL, MAX_LENGTH_RATIO, KAPPA_SENTINEL,
+    ], dtype=np.float64)  # fmt: skip
+
+
 def _assemble_compiled(route, wp, status, raw, lane_width, R, approach_length, exit_length):
     """The segments of :func:`build_paths` from the raw fits, by :func:`gtp_env.path_kernel.assemble`."""
     n = wp.shape[0]
-    n_arcs = _N_ARCS[route]
-    th1, th2, th3 = _HEADINGS[route]
-    consts = np.array([
-        n_arcs, th1, th2, th3, lane_width / 2.0, R, approach_length, exit_length, JUNCTION_TOL,
-        MAX_LENGTH_RATIO, KAPPA_SENTINEL,
-    ], dtype=np.float64)  # fmt: skip
-    seg = np.empty((7, n, n_arcs + 2))
+    consts = _assembly_consts(route, lane_width, R, approach_length, exit_length)
+    seg = np.empty((7, n, _N_ARCS[route] + 2))
     feasible = np.empty(n, dtype=np.bool_)
     kappa_end = np.empty((2, n))
     path_kernel.assemble(path_kernel.ROUTE_CODES[route], wp, status, raw, consts, _GL_U, _GL_W2,
                          seg, feasible, kappa_end)  # fmt: skip
-    batch = PathBatch(
-        seg_start=seg[0], x0=seg[1], y0=seg[2], theta0=seg[3], kappa0=seg[4], dk=seg[5],
-        length=seg[6], feasible=feasible, max_abs_kappa=kappa_end[0], curve_end=kappa_end[1],
-        s_end=kappa_end[1] + float(exit_length),
+    # PathBatch(...) minus its __init__ (gtp_env.frozen); "packed", the cached_property, is
+    # filled too: the fields are its rows
+    return frozen(
+        PathBatch, seg_start=seg[0], x0=seg[1], y0=seg[2], theta0=seg[3], kappa0=seg[4],
+        dk=seg[5], length=seg[6], feasible=feasible, max_abs_kappa=kappa_end[0],
+        curve_end=kappa_end[1], s_end=kappa_end[1] + float(exit_length), packed=seg,
     )  # fmt: skip
-    batch.__dict__["packed"] = seg  # the cached_property, filled: the fields are its rows
-    return batch
