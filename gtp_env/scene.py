@@ -15,6 +15,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from gtp_env.config import AGENTS, ScenarioConfig
+from gtp_env.frozen import frozen
 from gtp_env.payoff import Payoffs, payoff_matrix
 from gtp_env.rollout import SpeedProfiles, Trajectory, plan_strategies, rollout_strategies
 from gtp_env.strategy import agent_bounds, check_strategies, nominal_strategy
@@ -76,11 +77,12 @@ class Scene:
 def initial_scene(cfg: ScenarioConfig, rng: np.random.Generator | int | None = None) -> Scene:
     """Initial scene: distances and speeds fixed or sampled from the scenario's ranges."""
     rng = rng if isinstance(rng, np.random.Generator) else np.random.default_rng(rng)
-    states = {}
-    for agent in AGENTS:
-        p = cfg.player(agent)
-        states[agent] = VehicleState(s=-p.distance.sample(rng), v=p.speed.sample(rng))
-    return Scene(config=cfg, **states)
+    # the dataclasses built without their __init__ (gtp_env.frozen): this runs at every reset
+    ego, opponent = (
+        frozen(VehicleState, s=-p.distance.sample(rng), v=p.speed.sample(rng), waypoints=None)
+        for p in (cfg.ego, cfg.opponent)
+    )
+    return frozen(Scene, config=cfg, ego=ego, opponent=opponent, time=0.0)
 
 
 def committed(scene: Scene, agent: str, strategies: np.ndarray, check: bool = True) -> np.ndarray:

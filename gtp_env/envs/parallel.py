@@ -33,6 +33,7 @@ from gtp_env.envs.observation import (
 )
 from gtp_env.envs.viewer import PATH_AHEAD, PATH_STEP, Window, render_frame
 from gtp_env.frames import to_world
+from gtp_env.frozen import frozen
 from gtp_env.paths import PathBatch, build_path, build_paths
 from gtp_env.scene import Scene, VehicleState, initial_scene
 from gtp_env.strategy import STRATEGY_DIM, agent_bounds, nominal_strategy
@@ -549,15 +550,16 @@ class UnprotectedLeftTurnParallelEnv(ParallelEnv):
     def _advance(self, strategies: dict[str, np.ndarray], n_new: int) -> Scene:
         """The scene after ``n_new`` more steps (tracks already appended)."""
         scene = self._scene
-        states = {}
+        states = []
         for a in AGENTS:
-            tr, st = self._tracks[a], scene.vehicle(a)
-            s = tr.last("s")
-            wp = st.waypoints
+            s, v = self._tracks[a].point()[:2]
+            wp = getattr(scene, a).waypoints
             if wp is None and s >= 0.0:
-                wp = tuple(float(x) for x in strategies[a][:4])
-            states[a] = VehicleState(s=s, v=tr.last("v"), waypoints=wp)
-        return Scene(config=self.cfg, time=self._steps * self.cfg.time.dt, **states)
+                wp = tuple(strategies[a][:4].tolist())
+            states.append(frozen(VehicleState, s=s, v=v, waypoints=wp))
+        ego, opponent = states
+        return frozen(Scene, config=self.cfg, ego=ego, opponent=opponent,
+                      time=self._steps * self.cfg.time.dt)  # fmt: skip
 
     def _rewards(self, over: bool) -> dict[str, float]:
         if self.mode == "one_shot":
