@@ -73,10 +73,14 @@ def continuous_strategy(
     if clipped:
         values = [min(max(v, -1.0), 1.0) for v in values]
     # gtp_env.strategy.action_to_strategy, then clipped into the box (round-off)
-    return np.array([
-        min(max(lo + 0.5 * (v + 1.0) * (hi - lo), lo), hi)
-        for v, lo, hi in zip(values, _floats(low), _floats(high))  # noqa: B905 (6 each)
-    ]), clipped  # fmt: skip
+    strategy = []
+    for v, lo, hi in zip(values, _floats(low), _floats(high)):  # noqa: B905 (6 each)
+        x = lo + 0.5 * (v + 1.0) * (hi - lo)
+        # min(max(x, lo), hi) as conditionals, half the cost of the builtins' calls; the
+        # same value, as they keep x on ties (so a -0.0 stays -0.0)
+        x = lo if lo > x else x
+        strategy.append(hi if hi < x else x)
+    return np.array(strategy), clipped
 
 
 def _floats(values: Any) -> list[float]:
