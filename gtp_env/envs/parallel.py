@@ -274,6 +274,12 @@ class UnprotectedLeftTurnParallelEnv(ParallelEnv):
         self._tracks: dict[str, Track] | None = None
         self._pair_payoff = PairPayoff(self.cfg)
         self._nominal_waypoints = {a: nominal_strategy(self.cfg, a, 0.0)[:4] for a in AGENTS}
+        # build_path's route and road arguments, per agent
+        road = self.cfg.road
+        self._path_args = {a: (self.cfg.player(a).route, road.lane_width, road.R) for a in AGENTS}
+        ve, vo = self.cfg.ego.vehicle, self.cfg.opponent.vehicle
+        # the boxes' half lengths and widths (ego, then opponent) of the gap to collision
+        self._half_boxes = (0.5 * ve.length, 0.5 * ve.width, 0.5 * vo.length, 0.5 * vo.width)
 
     @staticmethod
     def _action_types(action_type: str | Mapping[str, str]) -> dict[str, str]:
@@ -513,12 +519,9 @@ class UnprotectedLeftTurnParallelEnv(ParallelEnv):
                 paths[a] = self._path(a, strategies[a])
             skipped[a] = tr.extend(paths[a], v_c, strategies[a][5], k)
         # collision check on the k new steps only (eqs. 7-8)
-        ve, vo = self.cfg.ego.vehicle, self.cfg.opponent.vehicle
         lo = tracks["ego"].n
-        hit = kernels.first_contact(
-            tracks["ego"]._buf, tracks["opponent"]._buf, lo, lo + k, 0.5 * ve.length,
-            0.5 * ve.width, 0.5 * vo.length, 0.5 * vo.width, self._gtc_buf,
-        )  # fmt: skip
+        hit = kernels.first_contact(tracks["ego"]._buf, tracks["opponent"]._buf, lo, lo + k,
+                                    *self._half_boxes, self._gtc_buf)  # fmt: skip
         n_new = k if hit < 0 else hit + 1
         self._gtc = float(self._gtc_buf[n_new - 1])
         self._collision = self._collision or hit >= 0
@@ -537,11 +540,11 @@ class UnprotectedLeftTurnParallelEnv(ParallelEnv):
     def _path(self, agent: str, strategy: np.ndarray) -> PathBatch:
         """The one-row path of the strategy's waypoints, cached per agent and waypoints
         (committed waypoints, lattices and nominal play repeat them)."""
-        player, road = self.cfg.player(agent), self.cfg.road
         key = (agent, *strategy[:4].tolist())
         paths = self._paths.get(key)
         if paths is None:
-            paths = build_path(player.route, key[1:], road.lane_width, road.R)
+            route, lane_width, R = self._path_args[agent]
+            paths = build_path(route, key[1:], lane_width, R)
             if len(self._paths) >= PATH_CACHE_SIZE:
                 self._paths.pop(next(iter(self._paths)))
             self._paths[key] = paths
@@ -581,12 +584,11 @@ class UnprotectedLeftTurnParallelEnv(ParallelEnv):
 
     def _gtc_now(self) -> float:
         """Gap to collision at the current instant [m] (eqs. 7-8)."""
-        e, o = self._tracks["ego"], self._tracks["opponent"]
-        ve, vo = self.cfg.ego.vehicle, self.cfg.opponent.vehicle
-        te, to = e.last("theta"), o.last("theta")
+        xe, ye, te = self._tracks["ego"].point()[2:5]
+        xo, yo, to = self._tracks["opponent"].point()[2:5]
+        hle, hwe, hlo, hwo = self._half_boxes
         return float(kernels.gtc_pose(
-            e.last("x"), e.last("y"), math.cos(te), math.sin(te), 0.5 * ve.length, 0.5 * ve.width,
-            o.last("x"), o.last("y"), math.cos(to), math.sin(to), 0.5 * vo.length, 0.5 * vo.width,
+            xe, ye, math.cos(te), math.sin(te), hle, hwe, xo, yo, math.cos(to), math.sin(to), hlo, hwo,
         ))  # fmt: skip
 
     def _signed_zone_distance(self, agent: str) -> float:
