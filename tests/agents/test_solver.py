@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import statistics
-
 import numpy as np
 import pytest
 
@@ -94,12 +92,44 @@ def test_reference_mode_is_seeded():
     assert np.isfinite(a.J) and a.mode == "reference"
 
 
-def test_time_budget_is_respected():
+class _Ticks:
+    """A fake ``time.perf_counter``: 0 s at its first reading, one second more at each next."""
+
+    def __init__(self) -> None:
+        self.readings = 0
+
+    def __call__(self) -> float:
+        self.readings += 1
+        return float(self.readings - 1)
+
+
+@pytest.mark.parametrize(
+    ("mode", "kw"),
+    [("fast", {}), ("reference", dict(swarm=4, iters=2, inner_swarm=4, inner_iters=2))],
+)
+def test_time_budget_is_respected(monkeypatch, mode, kw):
+    """On a clock that moves one second per reading, a budget of 5 s runs out at the
+    solver's fifth deadline check: the solve stops early (fewer evaluations than the full
+    solve), says so, and still answers a finite strategy inside each player's box. A budget
+    that never runs out changes nothing."""
+    from agents import gtp_solver
+    from gtp_env.strategy import agent_bounds
+
     scene = initial_scene(load_scenario("default"), 5)
-    solve(scene)  # compile and warm caches
-    for mode in ("fast", "reference"):
-        times = [solve(scene, mode=mode, budget_ms=200).wall_time for _ in range(3)]
-        assert statistics.median(times) <= 0.2 * 1.2, (mode, times)
+    full = solve(scene, mode=mode, **kw)
+    assert not full.info["budget_hit"]
+    monkeypatch.setattr(gtp_solver.time, "perf_counter", _Ticks())
+    eq = solve(scene, mode=mode, budget_ms=5_000.0, **kw)
+    assert eq.info["budget_hit"]
+    assert eq.evaluations < full.evaluations
+    for agent in ("ego", "opponent"):
+        low, high = agent_bounds(scene.config, agent)
+        s = eq.strategy(agent)
+        assert np.all(np.isfinite(s)) and np.all((low <= s) & (s <= high)), (agent, s)
+    roomy = solve(scene, mode=mode, budget_ms=1e9, **kw)  # 10^6 checks: never runs out
+    assert not roomy.info["budget_hit"]
+    np.testing.assert_array_equal(roomy.ego, full.ego)
+    np.testing.assert_array_equal(roomy.opponent, full.opponent)
 
 
 @pytest.mark.parametrize(
@@ -156,20 +186,79 @@ def test_pure_equilibria_enumeration_matches_nashpy_on_a_small_game():
 
 
 def test_gtp_agent_plays_its_part_and_warm_starts():
+    """Receding horizon: each agent plays its own part of the equilibrium it solved (both
+    solve the same game, so they agree on it); from the second decision on it re-solves
+    warm-started from its previous equilibrium, and each warm-started answer is certified
+    an equilibrium of the scene it was solved from, not the previous plan left as it was."""
     import gtp_env
+    from gtp_env.strategy import action_to_strategy, agent_bounds
 
     env = gtp_env.parallel_env("case2", mode="receding")
     obs, infos = env.reset(seed=0)
-    agents = {a: GTPAgent(budget_ms=300) for a in env.possible_agents}
+    agents = {a: GTPAgent() for a in env.possible_agents}
     for a in agents.values():
         a.reset(seed=0)
-    for _ in range(3):
+    for decision in range(4):
+        scene = infos["ego"]["state"]
+        assert scene.time == pytest.approx(0.5 * decision)
         actions = {a: agents[a].act(obs[a], infos[a]) for a in env.agents}
-        assert all(env.action_space(a).contains(actions[a]) for a in env.agents)
+        eqs = {a: agents[a].last_equilibrium for a in env.agents}
+        for a in env.agents:
+            assert env.action_space(a).contains(actions[a])
+            low, high = agent_bounds(scene.config, a)
+            played = action_to_strategy(actions[a].astype(float), low, high)
+            np.testing.assert_allclose(played, eqs[a].strategy(a), atol=1e-4)
+            if decision == 0:  # nothing to start from: a cold solve
+                assert not {"warm", "warm_fallback"} & set(eqs[a].info), eqs[a].info
+            else:  # warm-started, and the warm refinement's answer kept (no cold fallback)
+                assert eqs[a].info.get("warm") is True, (decision, a, eqs[a].info)
+        eq = eqs["ego"]
+        np.testing.assert_array_equal(eqs["opponent"].ego, eq.ego)
+        np.testing.assert_array_equal(eqs["opponent"].opponent, eq.opponent)
+        if decision > 0:
+            cert = equilibrium_gap(scene, eq.ego, eq.opponent)
+            assert cert.J <= 1e-3, (decision, cert.gaps)
         obs, _, _, _, infos = env.step(actions)
-    eq = agents["ego"].last_equilibrium
-    assert eq is not None and np.isfinite(eq.J)
-    assert agents["ego"]._last_time == pytest.approx(1.0)
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_gtp_agent_on_a_lattice_plays_the_nearest_row(seed):
+    """``GTPAgent(lattice=...)`` returns the index of the lattice row nearest to its
+    equilibrium strategy, distances in normalized action units (each field over its box):
+    on the environment's own lattice, and on rows where the nearest in strategy units
+    (metres, m/s, s) is another."""
+    import gtp_env
+    from gtp_env.strategy import agent_bounds
+
+    env = gtp_env.parallel_env(action_type="discrete", mode="one_shot")
+    obs, infos = env.reset(seed=seed)
+
+    def nearest(rows, s, low, high):
+        return int(np.argmin(np.sum(((rows - s) / (high - low)) ** 2, axis=1)))
+
+    for a in env.agents:
+        low, high = agent_bounds(infos[a]["state"].config, a)
+        lat = env.lattice(a)
+        agent = GTPAgent(lattice=lat)
+        k = agent.act(obs[a], infos[a])
+        assert isinstance(k, int) and env.action_space(a).contains(k)
+        assert k == nearest(lat, agent.last_equilibrium.strategy(a), low, high)
+    # rows 1 and 2 each move one field of the equilibrium strategy: the wait by 1 s (1/6
+    # of its box), the cruise speed by 1.5 m/s (1.5/13): 2 is nearer in action units, 1 in
+    # strategy units
+    low, high = agent_bounds(infos["ego"]["state"].config, "ego")
+    solver = GTPAgent()
+    solver.act(obs["ego"], infos["ego"])
+    s = solver.last_equilibrium.ego
+    wait, slower = s.copy(), s.copy()
+    wait[5] += 1.0 if s[5] + 1.0 <= high[5] else -1.0
+    slower[4] += -1.5 if s[4] - 1.5 >= low[4] else 1.5
+    rows = np.stack([low, wait, slower])
+    assert nearest(rows, s, low, high) == 2
+    assert int(np.argmin(np.linalg.norm(rows - s, axis=1))) == 1
+    agent = GTPAgent(lattice=rows)
+    assert agent.act(obs["ego"], infos["ego"]) == 2
+    np.testing.assert_array_equal(agent.last_equilibrium.ego, s)
 
 
 def test_bad_solver_settings_raise():

@@ -17,7 +17,7 @@ from baselines.metrics import METRICS, aggregate, ego_clear_time, episode_metric
 from baselines.tournament import play_episode, resolve_agent, run_tournament
 from gtp_env.config import load_scenario
 from gtp_env.rollout import Trajectory
-from gtp_env.scene import initial_scene
+from gtp_env.scene import Scene, VehicleState, evaluate, initial_scene
 from gtp_env.strategy import agent_bounds, strategy_to_action
 
 REPO = Path(__file__).resolve().parents[2]
@@ -158,9 +158,20 @@ def test_tournament_writes_every_output(tmp_path):
     # every pair played the same scenes
     scenes = {(e["ego"], e["seed"], e["episode"]): e["scene_seed"] for e in episodes}
     assert all(scenes[("nominal", s, i)] == scenes[("cautious", s, i)] for _, s, i in scenes)
-    assert all(float(e["br_gap"]) >= 0.0 for e in episodes)
+    # one-shot with a budget: every episode's gap is measured, against the opponent's play
+    # alone: where both egos met the same opponent strategy in a scene, Q_ego - br_gap (the
+    # payoff of the ego's best response) is the same for both
+    best = {}
+    for e in episodes:
+        gap = float(e["br_gap"])
+        assert math.isfinite(gap), e
+        if gap > 0.0:
+            best.setdefault((e["seed"], e["episode"]), []).append(float(e["Q_ego"]) - gap)
+    assert any(len(q) == 2 for q in best.values())
+    for q in best.values():
+        assert max(q) == pytest.approx(min(q), abs=1e-9), q
     meta = json.loads((out / "tournament.json").read_text())
-    assert meta["episodes"] == 3 and meta["seeds"] == 2 and meta["wall_time_s"] > 0
+    assert meta["episodes"] == 3 and meta["seeds"] == 2
     assert "| nominal | gap_acceptance |" in (out / "results.md").read_text()
     assert res["rows"][0]["ego"] == "nominal"
 
@@ -173,16 +184,39 @@ def test_tournament_same_results_in_one_or_two_workers(tmp_path):
         assert a["rows"][0][m] == pytest.approx(b["rows"][0][m])
 
 
-def test_best_response_gap_is_zero_for_a_best_response():
-    from agents.certificate import best_response_search
+@pytest.mark.parametrize("seed", [0, 6])
+def test_best_response_gap_against_a_brute_force_best_response(seed):
+    """An ego committed to its nominal waypoints has only its speed plan (v_c, tau) left
+    to choose: a fine lattice of speed plans (0.025 m/s apart), evaluated by brute force
+    against a fixed opponent, finds its best response to well under 1e-3 (an interior
+    cruise speed in both scenes). The lattice's best then has gap ~0, a worse plan (the
+    worst, which collides, and the median) its payoff above that best, and a payoff below
+    the best response's gives 0."""
     from baselines.tournament import best_response_gap
+    from gtp_env.envs.lattice import build_lattice
 
     cfg = load_scenario("default")
-    scene = initial_scene(cfg, 3)
-    opp = scene.nominal("opponent")
-    br, q, _ = best_response_search(scene, "ego", opp, budget=64, starts=4, descent_iters=8)
-    assert best_response_gap(scene, q, opp, budget=64) == pytest.approx(0.0, abs=1e-12)
-    assert best_response_gap(scene, q + 0.5, opp, budget=64) == pytest.approx(0.5)
+    start = initial_scene(cfg, seed)
+    wp = tuple(start.nominal("ego")[:4])
+    scene = Scene(config=cfg, ego=VehicleState(start.ego.s, start.ego.v, waypoints=wp),
+                  opponent=start.opponent, time=start.time)  # fmt: skip
+    opp = start.nominal("opponent")
+    low, high = agent_bounds(cfg, "ego")
+    spec = {"waypoints": "nominal", "v_c": np.linspace(low[4], high[4], 521).tolist(),
+            "tau": [0.0, 0.5, 1.0, 2.0, 4.0]}  # fmt: skip
+    plans = build_lattice(cfg, "ego", spec)
+    q = evaluate(scene, plans, opp[None])[0].ego.Q[:, 0]
+    best = float(q.min())
+    assert low[4] < plans[q.argmin(), 4] < high[4]  # not a corner of the box
+
+    def gap(q_ego):
+        return best_response_gap(scene, q_ego, opp, budget=64)
+
+    assert gap(best) == pytest.approx(0.0, abs=1e-3)
+    for other in (float(q.max()), float(np.median(q))):
+        assert other - best > 1e-2
+        assert gap(other) == pytest.approx(other - best, abs=1e-3)
+    assert gap(best - 0.1) == 0.0
 
 
 def test_resolve_agent_names_and_paths(tmp_path):
