@@ -735,7 +735,7 @@ def _solve_reference(game: _Game, cfg: SolverConfig) -> dict[str, Any]:
                 "ego": game.to_strategy("ego", z[:6]),
                 "opponent": game.to_strategy("opponent", z[6:]),
             }
-            gaps = {}
+            gaps, cut = {}, False
             for agent in AGENTS:
                 other = game.rollout(OTHER[agent], s[OTHER[agent]])
                 q_here = float(game.payoffs_against(agent, s[agent], other)[0])
@@ -746,8 +746,12 @@ def _solve_reference(game: _Game, cfg: SolverConfig) -> dict[str, Any]:
                 _, q_best = _pso(inner, 6, cfg.inner_swarm, cfg.inner_iters, rng, cfg, game,
                                  init=z[None, :6] if agent == "ego" else z[None, 6:])  # fmt: skip
                 gaps[agent] = max(q_here - q_best, 0.0)
+                # a search the deadline cut may not have left its start: its gap is unknown
+                cut = cut or game.out_of_time()
+            if cut:
+                gaps = dict.fromkeys(AGENTS, math.inf)
             out[n] = sum(gaps.values())
-            if out[n] < best["J"]:
+            if out[n] < best["J"] or best["z"] is None:
                 best.update(J=float(out[n]), gaps=gaps, z=z.copy())
         return out
 

@@ -373,3 +373,17 @@ def test_certificate_search_prunes_without_changing_its_answer(agent):
         full = best_response_search(scene, agent, other, prune=False, **kw)
         np.testing.assert_array_equal(fast[0], full[0])
         assert fast[1:] == full[1:]
+
+
+def test_a_reference_solve_cut_by_its_budget_does_not_claim_an_equilibrium(monkeypatch):
+    """The deadline stops the inner best-response searches at their start, where each
+    player's gap reads 0: J is unknown (inf), not 0, unless a particle was fully scored."""
+    from agents import gtp_solver
+
+    scene = initial_scene(load_scenario("default"), 5)
+    monkeypatch.setattr(gtp_solver.time, "perf_counter", _Ticks())
+    eq = solve(scene, mode="reference", budget_ms=1_000.0, swarm=4, iters=2, inner_swarm=4,
+               inner_iters=2)  # fmt: skip
+    assert eq.info["budget_hit"]
+    cert = equilibrium_gap(scene, eq.ego, eq.opponent)
+    assert eq.J == np.inf or eq.J >= 0.5 * cert.J, (eq.J, cert.J)
