@@ -111,7 +111,16 @@ class Track:
         without building a :class:`~gtp_env.rollout.Trajectory` (see
         :mod:`gtp_env.envs.kernels`). Returns whether a wait asked for could no
         longer be made (stop skipped).
+
+        Raises:
+            ValueError: the ``k`` points do not fit in the buffer (the compiled kernel
+                does not check its writes).
         """
+        if not 0 < k <= self._buf.shape[1] - self.n:
+            raise ValueError(
+                f"extend: {k} steps from point {self.n} do not fit in the track's "
+                f"{self._buf.shape[1]} points"
+            )
         return bool(kernels.advance(paths.packed, paths.s_end, float(v_c), float(tau), k,
                                     self._params, GL_U, GL_W2, self._buf, self.n))  # fmt: skip
 

@@ -7,6 +7,7 @@ import math
 import numpy as np
 import pytest
 
+import gtp_env
 from gtp_env.config import load_scenario
 from gtp_env.envs import kernels
 from gtp_env.envs.observation import zone_distance
@@ -172,3 +173,13 @@ def test_payoff_terms_in_infos_are_read_only_and_copy_free():
     mutable = dict(terms)
     mutable["Q"] = -1.0
     assert terms["Q"] != -1.0
+
+
+def test_track_extend_refuses_points_past_its_buffer():
+    env = gtp_env.parallel_env(mode="one_shot")
+    env.reset(seed=0)
+    track = env._tracks["ego"]
+    path = env._path("ego", env.state().nominal("ego"))
+    with pytest.raises(ValueError, match="do not fit in the track's 241 points"):
+        track.extend(path, 10.0, 0.0, 241)  # the start point is taken: 240 fit
+    assert track.extend(path, 10.0, 0.0, 240) is False
