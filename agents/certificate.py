@@ -20,10 +20,10 @@ the same as with every Q computed.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 
+from gtp_env.checks import check_int
 from gtp_env.config import AGENTS
 from gtp_env.payoff import payoff_lower_bound, payoff_matrix
 from gtp_env.rollout import SpeedProfiles, trajectory_of
@@ -49,11 +49,6 @@ class Certificate:
     """Payoff of that best response."""
     evaluations: int
     """Strategies evaluated."""
-
-
-def _check_count(name: str, value: Any, low: int = 1) -> None:
-    if not (isinstance(value, int | np.integer) and not isinstance(value, bool)) or value < low:
-        raise ValueError(f"{name} must be an integer >= {low}, got {value!r}")
 
 
 def best_response_search(
@@ -91,9 +86,9 @@ def best_response_search(
     """
     if agent not in AGENTS:
         raise ValueError(f"agent must be one of {list(AGENTS)}, got {agent!r}")
-    _check_count("budget", budget, 0 if include is not None else 1)
-    _check_count("starts", starts)
-    _check_count("descent_iters", descent_iters, 0)
+    check_int("budget", budget, 0 if include is not None else 1)
+    check_int("starts", starts, 1)
+    check_int("descent_iters", descent_iters, 0)
     cfg = scene.config
     low, high = agent_bounds(cfg, agent)
     vehicle = cfg.player(agent).vehicle
@@ -210,8 +205,8 @@ def equilibrium_gap(
     Raises:
         ValueError: ``budget`` or ``starts`` not an integer >= 1.
     """
-    _check_count("budget", budget)
-    _check_count("starts", starts)
+    check_int("budget", budget, 1)
+    check_int("starts", starts, 1)
     pair = {
         "ego": np.asarray(ego_strategy, float),
         "opponent": np.asarray(opponent_strategy, float),

@@ -47,6 +47,7 @@ from typing import Any
 
 import numpy as np
 
+from gtp_env.checks import check_int
 from gtp_env.config import AGENTS
 from gtp_env.payoff import payoff_against, payoff_lower_bound, payoff_matrix
 from gtp_env.rollout import Trajectory, trajectory_of
@@ -146,12 +147,7 @@ class SolverConfig:
         if self.budget_ms is not None and not (_is_real(self.budget_ms) and self.budget_ms > 0):
             raise ValueError(f"budget_ms must be positive [ms] or None, got {self.budget_ms!r}")
         for name in _COUNT_FIELDS:
-            value = getattr(self, name)
-            if (
-                not (isinstance(value, int | np.integer) and not isinstance(value, bool))
-                or value < 1
-            ):
-                raise ValueError(f"{name} must be an integer >= 1, got {value!r}")
+            check_int(name, getattr(self, name), 1)
         if not (isinstance(self.seed, int | np.integer) and 0 <= self.seed < 2**63):
             raise ValueError(f"seed must be a non-negative integer, got {self.seed!r}")
         for name in _REAL_FIELDS:

@@ -52,6 +52,24 @@ def detect_algo(path: str | os.PathLike) -> str:
     return _POLICY_MODULES[module]
 
 
+def check_saved_by(path: str | os.PathLike, algo: str, *, label: str | None = None,
+                   saved_by: str | None = None) -> None:  # fmt: skip
+    """Refuse ``algo`` unless it is the algorithm that saved ``path`` (an A2C file reads as
+    PPO: both save ``ActorCriticPolicy``).
+
+    Args:
+        label: how the message names the file (default: its path).
+        saved_by: :func:`detect_algo` of ``path``, if already read.
+
+    Raises:
+        ValueError: another algorithm saved it, or it is not a stable-baselines3 model file.
+    """
+    saved_by = saved_by or detect_algo(path)
+    algo = algo.upper()
+    if algo != saved_by and {algo, saved_by} != {"A2C", "PPO"}:
+        raise ValueError(f"{label or path} was saved by {saved_by}, not {algo}")
+
+
 class SB3Agent:
     """Plays a saved stable-baselines3 model.
 
@@ -87,9 +105,7 @@ class SB3Agent:
         cls = getattr(stable_baselines3, self.algo, None)
         if not (isinstance(cls, type) and issubclass(cls, BaseAlgorithm)):
             raise ValueError(f"algo must name a stable-baselines3 algorithm, got {algo!r}")
-        # ActorCriticPolicy is read as PPO, and A2C saves it too
-        if self.algo != saved_by and {self.algo, saved_by} != {"A2C", "PPO"}:
-            raise ValueError(f"{self.path} was saved by {saved_by}, not {self.algo}")
+        check_saved_by(self.path, self.algo, saved_by=saved_by)
         self.model = cls.load(self.path, device=device)
         self.deterministic = bool(deterministic)
         self.observation_space = self.model.observation_space

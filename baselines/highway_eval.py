@@ -173,10 +173,6 @@ def summarize(policy: str, rows: Sequence[Mapping[str, Any]], decisions: Sequenc
     }
 
 
-def _is_int(value: Any) -> bool:
-    return isinstance(value, (int, np.integer)) and not isinstance(value, bool)
-
-
 def check_arguments(
     episodes: Any, seed: Any, env_config: Mapping[str, Any] | None, out: Any
 ) -> None:
@@ -185,10 +181,10 @@ def check_arguments(
     Raises:
         ValueError: naming the option, the value and what was expected.
     """
-    if not _is_int(episodes) or episodes < 1:
-        raise ValueError(f"episodes (--episodes) must be an integer >= 1, got {episodes!r}")
-    if not _is_int(seed) or seed < 0:
-        raise ValueError(f"seed (--seed) must be an integer >= 0, got {seed!r}")
+    from gtp_env.checks import check_int
+
+    check_int("episodes (--episodes)", episodes, 1)
+    check_int("seed (--seed)", seed, 0)
     duration = (env_config or {}).get("duration")
     if duration is not None and (
         isinstance(duration, bool)
@@ -200,7 +196,7 @@ def check_arguments(
             f"duration (--duration) must be a positive number of seconds, got {duration!r}"
         )
     if out is not None:
-        from gtp_env.outputs import check_out_dir
+        from gtp_env.checks import check_out_dir
 
         check_out_dir(out)
 

@@ -445,10 +445,10 @@ INT_OPTIONS: dict[str, tuple[str, int]] = {
 
 def _check_int(name: str, value: Any) -> int:
     """``value`` of argument ``name`` (:data:`INT_OPTIONS`) as an int, or a ValueError."""
+    from gtp_env.checks import check_int
+
     option, minimum = INT_OPTIONS[name]
-    if isinstance(value, bool) or not isinstance(value, numbers.Integral) or value < minimum:
-        raise ValueError(f"{option} ({name}) must be an integer >= {minimum}, got {value!r}")
-    return int(value)
+    return check_int(f"{option} ({name})", value, minimum)
 
 
 def _check_options(mode: str, gtp_budget_ms: Any, ints: Mapping[str, Any]) -> str:
@@ -584,8 +584,8 @@ def run_tournament(
     """
     from tqdm.auto import tqdm
 
+    from gtp_env.checks import check_out_dir
     from gtp_env.config import load_scenario
-    from gtp_env.outputs import check_out_dir
 
     t0 = time.perf_counter()
     ints = {"episodes": episodes, "seeds": seeds, "workers": workers, "br_budget": br_budget,

@@ -368,7 +368,7 @@ def train(
         _check_resume(resume, algo)
     if not selfplay:
         make_opponent(opp_name, opp_kwargs)  # a bad name, model path or kwargs fail here
-    from gtp_env.outputs import check_out_dir
+    from gtp_env.checks import check_out_dir
 
     check_out_dir(out_dir)
     torch.set_num_threads(torch_threads)
@@ -545,14 +545,13 @@ def train(
 
 
 def _count(name: str, value: Any, low: int = 1, high: int | None = None) -> int:
-    """``value`` as an int in ``[low, high]``; ValueError naming ``name`` otherwise."""
-    ok = isinstance(value, int | np.integer) and not isinstance(value, bool)
+    """:func:`gtp_env.checks.check_int`, also taking an integral float (YAML reads
+    ``3.0e4`` as a float)."""
+    from gtp_env.checks import check_int
+
     if isinstance(value, float) and value.is_integer():
-        ok, value = True, int(value)
-    if not ok or value < low or (high is not None and value > high):
-        bound = f">= {low}" if high is None else f"in [{low}, {high}]"
-        raise ValueError(f"{name} must be an integer {bound}, got {value!r}")
-    return int(value)
+        value = int(value)
+    return check_int(name, value, low, high)
 
 
 def _mapping(name: str, value: Any) -> dict[str, Any]:
@@ -589,14 +588,12 @@ def _check_algo(algo: str, cls: type, env_id: str, algo_kwargs: Mapping[str, Any
 
 def _check_resume(resume: str | os.PathLike, algo: str) -> None:
     """``resume`` is a checkpoint file saved by ``algo``."""
-    from agents.sb3_agent import detect_algo
+    from agents.sb3_agent import check_saved_by
 
     path = Path(resume)
     if not path.is_file():
         raise FileNotFoundError(f"--resume {resume}: no such checkpoint file (.zip)")
-    saved_by = detect_algo(path)  # ValueError: not a stable-baselines3 model file
-    if saved_by.lower() != algo:
-        raise ValueError(f"--resume {resume} was saved by {saved_by}, not {algo.upper()}")
+    check_saved_by(path, algo, label=f"--resume {resume}")
 
 
 def _init_log_std(model: Any, values: Any) -> None:

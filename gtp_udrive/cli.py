@@ -65,7 +65,7 @@ DEMO_SCENES = ("nominal", "case1", "case2")
 
 def cmd_demo(args: argparse.Namespace) -> int:
     """The paper's scenes: nominal (no GTP-UDrive: collision), case 1 and case 2 (GTP vs GTP)."""
-    from gtp_env.outputs import check_out_dir
+    from gtp_env.checks import check_out_dir
     from gtp_udrive.simulate import check_certify_budget, describe, simulate
 
     # refuse bad input before printing anything

@@ -35,10 +35,9 @@ MODES = ("one_shot", "receding")
 
 def _check_count(value: Any, name: str, what: str) -> int:
     """``value`` as an int if it is an integer >= 0, else a ValueError naming the option."""
-    option = "--" + name.replace("_", "-")
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 0:
-        raise ValueError(f"{name} ({option}) must be an integer >= 0 ({what}), got {value!r}")
-    return int(value)
+    from gtp_env.checks import check_int
+
+    return check_int(f"{name} (--{name.replace('_', '-')})", value, 0, what=what)
 
 
 def check_seed(seed: Any) -> int:
@@ -106,9 +105,9 @@ def simulate(
     """
     import gtp_env
     from agents.certificate import equilibrium_gap
+    from gtp_env.checks import check_out_dir
     from gtp_env.config import load_scenario
     from gtp_env.metrics import episode_summary
-    from gtp_env.outputs import check_out_dir
     from gtp_env.payoff import payoff_matrix
     from gtp_env.plots import gtc_over_time, plot_gtc, plot_speeds, plot_trajectories, save_figure
     from gtp_env.video import atomic_path
