@@ -63,6 +63,23 @@ def _block_bounds(x, y, D, zone, r_other, block, out):
             out[i, b, 5] = 1.0 if in_zone else 0.0
 
 
+def _ellipse_zone(a, b, C, S, hl, hw, D, rear, d, zone):
+    """``zone``, raised to the largest ellipse term ``1 - (u / D or u / rear)^2 - (w / d)^2``
+    (eqs. 11-12) of the four vertices of the other box, whose centre is at ``(a, b)`` in
+    this ellipse's frame and whose heading is at ``(cos, sin) = (C, S)`` relative to it."""
+    iD2 = 1.0 / (D * D)
+    iR2 = 1.0 / (rear * rear)
+    id2 = 1.0 / (d * d)
+    for sl in (-1.0, 1.0):
+        for sw in (-1.0, 1.0):
+            u = a + sl * hl * C - sw * hw * S
+            w = b + sl * hl * S + sw * hw * C
+            val = 1.0 - u * u * (iD2 if u >= 0.0 else iR2) - w * w * id2
+            if val > zone:
+                zone = val
+    return zone
+
+
 def _pair_kernel(
     xe, ye, ce, se, De, ze_in, xo, yo, co, so, Do, zo_in,
     le, we, lo, wo, de, do, re_e, re_o, r_e, r_o, lb_r, no_interaction,
@@ -129,34 +146,15 @@ def _pair_kernel(
                     D = De[i, k]
                     reach = D + r_o
                     if d2 < reach * reach:
-                        iD2 = 1.0 / (D * D)
-                        iR2 = 1.0 / (re_e * re_e)
-                        id2 = 1.0 / (de * de)
-                        for sl in (-1.0, 1.0):
-                            for sw in (-1.0, 1.0):
-                                u = a + sl * hlo * C - sw * hwo * S
-                                w = b + sl * hlo * S + sw * hwo * C
-                                val = 1.0 - u * u * (iD2 if u >= 0.0 else iR2) - w * w * id2
-                                if val > ze:
-                                    ze = val
-                    # opponent's ellipse against the ego's vertices
+                        ze = _ellipse_zone(a, b, C, S, hlo, hwo, D, re_e, de, ze)
+                    # opponent's ellipse against the ego's vertices: the ego centre seen from
+                    # the opponent is -(dx, dy) in the opponent frame, at angle theta_e - theta_o
                     D = Do[j, k]
                     reach = D + r_e
                     if d2 < reach * reach:
-                        iD2 = 1.0 / (D * D)
-                        iR2 = 1.0 / (re_o * re_o)
-                        id2 = 1.0 / (do * do)
-                        # ego centre seen from the opponent: -(dx, dy) in the opponent frame
                         a2 = -(coj * dx + soj * dy)
                         b2 = -(-soj * dx + coj * dy)
-                        for sl in (-1.0, 1.0):
-                            for sw in (-1.0, 1.0):
-                                # ego vertex offsets in the opponent frame (angle theta_e - theta_o)
-                                u = a2 + sl * hle * C + sw * hwe * S
-                                w = b2 - sl * hle * S + sw * hwe * C
-                                val = 1.0 - u * u * (iD2 if u >= 0.0 else iR2) - w * w * id2
-                                if val > zo:
-                                    zo = val
+                        zo = _ellipse_zone(a2, b2, C, -S, hle, hwe, D, re_o, do, zo)
             min_gtc[i, j] = best
             arg_gtc[i, j] = best_k
             zone_e[i, j] = ze
@@ -173,6 +171,7 @@ def pair_radii(le: float, we: float, lo: float, wo: float) -> tuple[float, float
 
 if AVAILABLE:
     _block_bounds = numba.njit(cache=True, nogil=True, inline="always")(_block_bounds)
+    _ellipse_zone = numba.njit(cache=True, nogil=True, inline="always")(_ellipse_zone)
     _compiled = numba.njit(cache=True, fastmath=False, nogil=True)(_pair_kernel)
     pair_radii_compiled = numba.njit(cache=True, inline="always")(pair_radii)
 else:  # pragma: no cover
