@@ -529,6 +529,13 @@ class VecEnvTimer(VecEnvWrapper):
         self.venv.step_async(actions)
         self.env_time += time.perf_counter() - t0
 
+    def next_observations(self) -> Any:
+        """:meth:`baselines.pipeline.PipelinedVecEnv.next_observations`, timed."""
+        t0 = time.perf_counter()
+        obs = self.venv.next_observations()
+        self.env_time += time.perf_counter() - t0
+        return obs
+
     def step_wait(self) -> Any:
         t0 = time.perf_counter()
         out = self.venv.step_wait()

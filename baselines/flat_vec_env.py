@@ -27,6 +27,7 @@ terms) are immutable.
 
 from __future__ import annotations
 
+import collections
 import time
 from collections.abc import Sequence
 from typing import Any
@@ -44,6 +45,7 @@ from baselines.common import (
     log_payoff,
     uses_log1p,
 )
+from gtp_env.envs.prepared import PreparedLayout
 
 
 class FlatVecEnv(VecEnv):
@@ -65,11 +67,20 @@ class FlatVecEnv(VecEnv):
         scene_seeds: Sequence[int] | None = None,
         reward_transform: str | None = None,
         monitor_files: Sequence[str | None] | None = None,
+        preparers: Sequence[gymnasium.Env] | None = None,
     ) -> None:
         if not envs:
             raise ValueError("FlatVecEnv needs at least one env")
-        if len({id(e) for e in envs}) != len(envs):
-            raise ValueError("FlatVecEnv needs a distinct env object per slot")
+        if len({id(e) for e in [*envs, *(preparers or [])]}) != len(envs) + len(preparers or []):
+            raise ValueError("FlatVecEnv needs a distinct env object per slot (and per preparer)")
+        if preparers is not None:
+            if len(preparers) != len(envs):
+                raise ValueError(f"{len(preparers)} preparers for {len(envs)} envs; one each")
+            modes = {e.par.mode for e in [*envs, *preparers]}
+            if modes != {"one_shot"}:
+                raise ValueError(f"preparers need one-shot envs, got modes {sorted(modes)}")
+        self.preparers = None if preparers is None else list(preparers)
+        self._ahead: list[collections.deque] = [collections.deque() for _ in envs]
         if monitor_files is not None and len(monitor_files) != len(envs):
             raise ValueError(f"monitor_files has {len(monitor_files)} paths for {len(envs)} envs")
         self.envs = list(envs)
@@ -99,11 +110,47 @@ class FlatVecEnv(VecEnv):
 
     def _reset_one(self, i: int, seed: int | None) -> tuple[np.ndarray, dict[str, Any]]:
         options = self._options[i] or None
-        if self._pools is not None:
-            seed = self._pools[i].next_seed(seed)
-        obs, info = self.envs[i].reset(seed=seed, options=options)
+        if self.preparers is None:
+            if self._pools is not None:
+                seed = self._pools[i].next_seed(seed)
+            obs, info = self.envs[i].reset(seed=seed, options=options)
+        else:
+            # the next episode drawn is the oldest prepared one; a seed or options restart
+            # the draws (the queue is dropped: seeding makes the same draws again)
+            ahead = self._ahead[i]
+            if ahead and seed is None and options is None:
+                record = ahead.popleft()
+            else:
+                ahead.clear()
+                record = self._prepare(i, seed, options)
+            obs, info = self.envs[i].start_prepared(record)
         self._rewards[i] = []
         return obs, info
+
+    def _prepare(self, i: int, seed: int | None = None, options: dict | None = None) -> np.ndarray:
+        if self._pools is not None:
+            seed = self._pools[i].next_seed(seed)
+        return self.preparers[i].prepare_episode(seed=seed, options=options)
+
+    def prepare_ahead(self) -> np.ndarray:
+        """Prepare one more episode of every env (one-shot mode, with ``preparers``).
+
+        Returns:
+            The ego's reset observations of these episodes, ``(num_envs, obs_dim)``: each env's
+            episodes start in the order they were prepared (after the ones queued before).
+        """
+        if self.preparers is None:
+            raise ValueError("prepare_ahead needs FlatVecEnv(preparers=...)")
+        obs = np.empty_like(self._obs)
+        for i in range(self.num_envs):
+            record = self._prepare(i)
+            self._ahead[i].append(record)
+            obs[i] = record[PreparedLayout.EGO_OBS]
+        return obs
+
+    def queued_observations(self) -> list[list[np.ndarray]]:
+        """Per env, the reset observations of the episodes prepared and not started yet."""
+        return [[r[PreparedLayout.EGO_OBS].astype(self._obs.dtype) for r in q] for q in self._ahead]
 
     def reset(self) -> np.ndarray:
         for i in range(self.num_envs):
@@ -151,7 +198,7 @@ class FlatVecEnv(VecEnv):
             if w is not None:
                 w.close()
         self._writers = [None] * self.num_envs
-        for e in self.envs:
+        for e in [*self.envs, *(self.preparers or [])]:
             e.close()
 
     def _targets(self, indices: VecEnvIndices) -> list[gymnasium.Env]:

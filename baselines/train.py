@@ -24,6 +24,10 @@ reproduce), ``command.txt`` (the exact command line that ran), ``tb/``
 ``summary.json`` (wall time, steps per second, share of time in the
 environment, versions).
 
+One-shot PPO trains with ``vec_env: pipelined`` (:mod:`baselines.pipeline`): the
+environments run in a worker process on the second core, a step ahead of the
+learner, and give the model ``flat`` gives, bit for bit, about a third faster.
+
 ``--resume CHECKPOINT.zip`` loads the model (and its replay buffer, for SAC and
 DQN, when saved next to it) and continues the step count
 (``reset_num_timesteps=False``) up to ``--timesteps`` in total, in a new run folder.
@@ -69,8 +73,8 @@ EVAL_SEED0 = 1_000_000_007
 # --------------------------------------------------------------------------- #
 
 
-VEC_ENVS = ("flat", "dummy", "subproc")
-"""The vectorized-env classes of ``train(vec_env=...)``."""
+VEC_ENVS = ("flat", "dummy", "subproc", "pipelined")
+"""The vectorized-env classes of ``train(vec_env=...)`` (``pipelined``: PPO on one-shot envs)."""
 
 
 def _make_base_env(
@@ -129,6 +133,32 @@ def _make_single_env(
     if role_indicator:
         env = RoleIndicator(env, "ego")
     return env
+
+
+class _FlatVecEnvFactory:
+    """A picklable factory of the training :class:`~baselines.flat_vec_env.FlatVecEnv`; with
+    ``prepared``, one-shot envs with twins that prepare episodes ahead (the worker of
+    :class:`baselines.pipeline.PipelinedVecEnv`)."""
+
+    def __init__(self, *, env_id: str, opponent: Any, env_kwargs: Mapping[str, Any], n_envs: int,
+                 cache: Mapping[str, Any] | None, scene_seeds: list[int] | None,
+                 reward_transform: str | None, monitor_files: list[str],
+                 prepared: bool = False) -> None:  # fmt: skip
+        self.kwargs = dict(locals())
+        del self.kwargs["self"]
+
+    def __call__(self):
+        from baselines.flat_vec_env import FlatVecEnv
+
+        k = self.kwargs
+
+        def envs() -> list:
+            return [_make_base_env(k["env_id"], k["opponent"], k["env_kwargs"], k["cache"])
+                    for _ in range(k["n_envs"])]  # fmt: skip
+
+        return FlatVecEnv(envs(), scene_seeds=k["scene_seeds"],
+                          reward_transform=k["reward_transform"], monitor_files=k["monitor_files"],
+                          preparers=envs() if k["prepared"] else None)  # fmt: skip
 
 
 class _EnvFactory:
@@ -290,8 +320,11 @@ def train(
         n_envs: environments in parallel (None: the config's ``n_envs``, 2 by default).
         progress: show progress bars.
         vec_env: ``"flat"`` (:class:`baselines.flat_vec_env.FlatVecEnv`: the same
-            transitions as ``"dummy"``, faster), ``"dummy"`` or ``"subproc"`` (None: the
-            config's ``vec_env``, ``"flat"`` if it has none; self-play has its own).
+            transitions as ``"dummy"``, faster), ``"dummy"``, ``"subproc"`` or
+            ``"pipelined"`` (PPO on one-shot envs only: :mod:`baselines.pipeline`, the envs
+            in a worker process a step ahead, the same model as ``"flat"``; a script that
+            calls ``train`` must then guard it with ``if __name__ == "__main__":``) (None:
+            the config's ``vec_env``, ``"flat"`` if it has none; self-play has its own).
         command: the command line to record (None: ``sys.argv``).
 
     Returns:
@@ -364,6 +397,15 @@ def train(
     mode = env_mode(env_id)
     cls = getattr(stable_baselines3, algo.upper())
     _check_algo(algo, cls, env_id, algo_kwargs, train_hp.get("policy", "MlpPolicy"))
+    if vec_env == "pipelined" and not selfplay:
+        if algo != "ppo" or mode != "one_shot":
+            raise ValueError(
+                f"vec_env 'pipelined' is for PPO on one-shot envs (every step ends its episode), "
+                f"not {algo} on {env_id}; use 'flat'"
+            )
+        from baselines.pipeline import PipelinedPPO
+
+        cls = PipelinedPPO
     if resume:
         _check_resume(resume, algo)
     if not selfplay:
@@ -424,14 +466,19 @@ def train(
             from baselines.selfplay import make_selfplay_venv
 
             venv = make_selfplay_venv(env_id, n_envs, env_kwargs, reward_transform)
-        elif vec_env == "flat":
-            from baselines.flat_vec_env import FlatVecEnv
-
-            venv = FlatVecEnv(
-                [_make_base_env(env_id, opponent_spec, env_kwargs, cache) for _ in range(n_envs)],
-                scene_seeds=train_seeds, reward_transform=reward_transform,
+        elif vec_env in ("flat", "pipelined"):
+            factory = _FlatVecEnvFactory(
+                env_id=env_id, opponent=opponent_spec, env_kwargs=env_kwargs, n_envs=n_envs,
+                cache=cache, scene_seeds=train_seeds, reward_transform=reward_transform,
                 monitor_files=[str(run_dir / "monitor" / str(i)) for i in range(n_envs)],
+                prepared=vec_env == "pipelined",
             )  # fmt: skip
+            if vec_env == "flat":
+                venv = factory()
+            else:
+                from baselines.pipeline import PipelinedVecEnv
+
+                venv = PipelinedVecEnv(factory)
         else:
             fns = [
                 _EnvFactory(
@@ -679,8 +726,9 @@ def build_parser(prog: str = "gtp-udrive train") -> argparse.ArgumentParser:
         "--vec-env",
         choices=VEC_ENVS,
         default=None,
-        help="vectorized env class: flat (in-process, no per-env wrappers), dummy or subproc "
-        "(default: the config's, else flat)",
+        help="vectorized env class: flat (in-process, no per-env wrappers), dummy, subproc, or "
+        "pipelined (PPO on one-shot envs: the envs in a worker process a step ahead, the same "
+        "model as flat) (default: the config's, else flat)",
     )
     p.add_argument("--no-progress", dest="progress", action="store_false", help="no progress bar")
     return p  # fmt: skip

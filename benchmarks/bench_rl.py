@@ -2,7 +2,9 @@
 
 For each environment (one-shot, receding; opponent ``nominal``) and each
 vectorized-env class (``flat``: :class:`baselines.flat_vec_env.FlatVecEnv`, the
-default; ``DummyVecEnv``; ``SubprocVecEnv``; 2 envs), trains PPO
+receding default; ``DummyVecEnv``; ``SubprocVecEnv``; ``pipelined``:
+:class:`baselines.pipeline.PipelinedVecEnv` with ``PipelinedPPO``, the one-shot
+default, one-shot only; 2 envs), trains PPO
 with the shipped hyper-parameters (``configs/baselines/ppo.yml``, no evaluation
 and no checkpoints) for ``--steps`` environment steps through
 :func:`baselines.train.train`, and reports
@@ -64,7 +66,11 @@ def main() -> None:
     p.add_argument("--steps", type=int, default=8192, help="PPO steps per configuration")
     p.add_argument("--torch-threads", type=int, default=1)
     p.add_argument("--envs", default="oneshot,receding", help="short env names")
-    p.add_argument("--vec", default="flat,dummy,subproc")
+    p.add_argument(
+        "--vec",
+        default="flat,dummy,subproc,pipelined",
+        help="vectorized envs (pipelined: one-shot only, skipped for receding)",
+    )
     p.add_argument("--json", default=None, help="write the results here")
     args = p.parse_args()
     print(f"cpus: {os.cpu_count()}  load average: {os.getloadavg()}")
@@ -75,6 +81,8 @@ def main() -> None:
             bare = bare_env_speed(env_id)
             print(f"{short:10s} bare env (1 env, random actions): {bare:8.0f} steps/s")
             for vec in args.vec.split(","):
+                if vec == "pipelined" and short != "oneshot":
+                    continue  # episodes of one step only (baselines/pipeline.py)
                 s = ppo_speed(env_id, vec, args.steps, args.torch_threads, Path(tmp))
                 rows.append({"env": short, "vec_env": vec, "bare_env_steps_per_s": round(bare, 1),
                              **{k: s[k] for k in ("steps_per_s", "env_time_share", "env_time_share_steady",

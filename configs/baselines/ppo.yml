@@ -32,6 +32,9 @@ default:
 # one step per episode: a contextual bandit (gamma and GAE play no role)
 gtp_env/UnprotectedLeftTurnOneShot-v0:
   n_timesteps: 30000
+  # the envs in a worker process a step ahead of the learner (baselines/pipeline.py): the
+  # same model as flat, about a third faster (benchmarks/bench_rl.py)
+  vec_env: pipelined
   opponents:
     gtp:
       scene_pool: 1000      # GTP decisions pre-solved once on these scenes (exact in one-shot)
@@ -53,6 +56,7 @@ gtp_env/UnprotectedLeftTurn-v0:
 
 gtp_env/UnprotectedLeftTurnOneShotDiscrete-v0:
   n_timesteps: 30000
+  vec_env: pipelined
 
 gtp_env/UnprotectedLeftTurnDiscrete-v0:
   n_timesteps: 40000

@@ -160,6 +160,25 @@ class Track:
             self.entered, self.cleared,
         )  # fmt: skip
 
+    # ------------------------------------------------------------------ packing
+
+    def pack(self, scalars: np.ndarray, points: np.ndarray) -> None:
+        """Write the track into a prepared-episode record's views
+        (:mod:`gtp_env.envs.prepared`): ``scalars`` in the order of ``TRACK_SCALARS``,
+        the executed points into ``points[:, :n]``."""
+        scalars[:] = (self.n, self.entered, self.cleared, self.inside, self.zone_distance,
+                      self.feasible, self.max_abs_kappa, self.stop_skipped)  # fmt: skip
+        points[:, : self.n] = self._buf[:, : self.n]
+
+    def unpack(self, scalars: np.ndarray, points: np.ndarray) -> None:
+        """Become the track :meth:`pack` wrote (the inverse; the points are copied)."""
+        n, entered, cleared, inside, zone_distance, feasible, kappa, skipped = scalars.tolist()
+        self.n = int(n)
+        self._buf[:, : self.n] = points[:, : self.n]
+        self.entered, self.cleared, self.inside = entered > 0.5, cleared > 0.5, inside > 0.5
+        self.zone_distance, self.max_abs_kappa = zone_distance, kappa
+        self.feasible, self.stop_skipped = feasible > 0.5, skipped > 0.5
+
     # ------------------------------------------------------------------ reading
 
     def last(self, key: str) -> float:
@@ -274,14 +293,18 @@ class PairPayoff:
         self._out = np.empty((2, len(kernels.PAIR_PAYOFF_TERMS)))
 
     def terms(
-        self, ego: Track, opponent: Track, paths: tuple[PathBatch, PathBatch] | None = None
+        self,
+        ego: Track,
+        opponent: Track,
+        path_terms: tuple[tuple[bool, float], tuple[bool, float]] | None = None,
     ) -> dict[str, PayoffTerms]:
         """Each agent's terms, as ``Payoffs.terms(agent)`` of the executed pair.
 
         Args:
             ego, opponent: the tracks (the shorter one's points count).
-            paths: the one-row paths of whole-horizon rollouts (one-shot mode): their
-                ``feasible`` and ``max_abs_kappa`` count, as in :meth:`Track.trajectory`.
+            path_terms: ``(feasible, max_abs_kappa)`` of the one-row paths of whole-horizon
+                rollouts (one-shot mode), per agent: they count, as in
+                :meth:`Track.trajectory` (:func:`path_terms`).
 
         Returns:
             ``{agent: terms}`` with Python scalars; ``t_min_gtc`` is None (not NaN) when
@@ -290,11 +313,10 @@ class PairPayoff:
         """
         pt = self._path_terms
         for p, tr in enumerate((ego, opponent)):
-            path = None if paths is None else paths[p]
-            if path is None:
+            if path_terms is None:
                 pt[p, 0], pt[p, 1] = float(tr.feasible), tr.max_abs_kappa
             else:
-                pt[p, 0], pt[p, 1] = float(path.feasible[0]), float(path.max_abs_kappa[0])
+                pt[p, 0], pt[p, 1] = float(path_terms[p][0]), path_terms[p][1]
         out = self._out
         kernels.pair_payoff(ego._buf, opponent._buf, min(ego.n, opponent.n), pt, self._player,
                             self._shared, out)  # fmt: skip
@@ -310,6 +332,11 @@ class PairPayoff:
                 t_min_gtc=row[12] * self._dt if interacting else None, collision=row[13] > 0.5,
             )  # fmt: skip
         return result
+
+
+def path_terms(path: PathBatch) -> tuple[bool, float]:
+    """``(feasible, max_abs_kappa)`` of a one-row path, as :meth:`PairPayoff.terms` reads them."""
+    return bool(path.feasible[0]), float(path.max_abs_kappa[0])
 
 
 _TERM_NAMES = kernels.PAIR_PAYOFF_TERMS[:12]

@@ -22,7 +22,7 @@ from pettingzoo import ParallelEnv
 from gtp_env.config import AGENTS, load_scenario
 from gtp_env.envs import kernels
 from gtp_env.envs.actions import ACTION_TYPES, continuous_strategy, discrete_index
-from gtp_env.envs.episode import PairPayoff, PayoffTerms, Track
+from gtp_env.envs.episode import PairPayoff, PayoffTerms, Track, path_terms
 from gtp_env.envs.lattice import build_lattice
 from gtp_env.envs.observation import (
     OBS_DIM,
@@ -31,6 +31,7 @@ from gtp_env.envs.observation import (
     POSITION_SCALE,
     observation_space,
 )
+from gtp_env.envs.prepared import PreparedLayout
 from gtp_env.envs.viewer import PATH_AHEAD, PATH_STEP, Window, render_frame
 from gtp_env.frames import to_world
 from gtp_env.frozen import frozen
@@ -272,6 +273,8 @@ class UnprotectedLeftTurnParallelEnv(ParallelEnv):
         self._paths: dict[tuple, Any] = {}
         self._gtc_buf = np.empty(self.decision_steps)
         self._tracks: dict[str, Track] | None = None
+        self._layout: PreparedLayout | None = None
+        self._rolled_out: dict[str, tuple[bool, float]] = {}
         self._pair_payoff = PairPayoff(self.cfg)
         self._nominal_waypoints = {a: nominal_strategy(self.cfg, a, 0.0)[:4] for a in AGENTS}
         # build_path's route and road arguments, per agent
@@ -361,21 +364,11 @@ class UnprotectedLeftTurnParallelEnv(ParallelEnv):
         else:
             self._check_scene(scene)
             scene = dataclasses.replace(scene, time=0.0)  # the episode clock starts at 0
-        self.agents = self.possible_agents[:]
-        self._scene = scene
-        if self._tracks is None:
-            self._tracks = {a: Track(self.cfg, a, self.n_steps + 1) for a in AGENTS}
+        tracks = self._begin(scene)
         for a in AGENTS:
-            self._tracks[a].start(scene)
-        self._steps = 0
-        self._decisions = 0
+            tracks[a].start(scene)
         self._gtc = self._gtc_now()
         self._collision = self._gtc <= 0.0
-        self._strategies: dict[str, np.ndarray | None] = dict.fromkeys(AGENTS)
-        self._warned = dict.fromkeys(AGENTS, False)
-        self._q_prev = dict.fromkeys(AGENTS, 0.0)
-        self._terms: dict[str, PayoffTerms] | None = None
-        self._outcome: str | None = None
         if self.step_payoff and self.mode == "receding":
             self._terms = self._pair_payoff.terms(self._tracks["ego"], self._tracks["opponent"])
         obs = self._observations()
@@ -383,6 +376,100 @@ class UnprotectedLeftTurnParallelEnv(ParallelEnv):
         if self.render_mode == "human":
             self._show(wait=False)
         return obs, infos
+
+    def _begin(self, scene: Scene) -> dict[str, Track]:
+        """The episode bookkeeping a reset starts from ``scene`` (the tracks, not yet started)."""
+        self.agents = self.possible_agents[:]
+        self._scene = scene
+        if self._tracks is None:
+            self._tracks = {a: Track(self.cfg, a, self.n_steps + 1) for a in AGENTS}
+        self._steps = 0
+        self._decisions = 0
+        self._strategies: dict[str, np.ndarray | None] = dict.fromkeys(AGENTS)
+        self._warned = dict.fromkeys(AGENTS, False)
+        self._q_prev = dict.fromkeys(AGENTS, 0.0)
+        self._terms: dict[str, PayoffTerms] | None = None
+        self._outcome: str | None = None
+        self._rolled_out: dict[str, tuple[bool, float]] = {}
+        return self._tracks
+
+    # ------------------------------------------------------------------ prepared one-shot episodes
+
+    @property
+    def prepared_layout(self) -> PreparedLayout:
+        """The layout of this env's prepared-episode records (:mod:`gtp_env.envs.prepared`)."""
+        if self._layout is None:
+            self._layout = PreparedLayout(self.n_steps)
+        return self._layout
+
+    def pack_prepared(self, opponent_action: Any, ego_obs: np.ndarray) -> np.ndarray:
+        """Right after :meth:`reset` in one-shot mode: roll the opponent out on its action
+        (its half of the static game) and pack the episode into a record
+        (:mod:`gtp_env.envs.prepared`); :meth:`start_prepared` starts from it.
+
+        Args:
+            opponent_action: the opponent's action on its reset observation.
+            ego_obs: the ego's reset observation.
+
+        Raises:
+            ValueError: not one-shot mode, not right after a reset, a bad action, or a reset
+                scene with committed waypoints (``options={"scene": ...}``).
+        """
+        if self.mode != "one_shot":
+            raise ValueError(f"prepared episodes are for mode='one_shot', not {self.mode!r}")
+        if self._scene is None or self._steps or not self.agents or self._rolled_out:
+            raise ValueError("pack_prepared: call it right after reset()")
+        scene = self._scene
+        if scene.ego.waypoints is not None or scene.opponent.waypoints is not None:
+            raise ValueError("pack_prepared: the reset scene has committed waypoints")
+        lay = self.prepared_layout
+        rec = lay.empty()
+        strategy, _ = self._strategy("opponent", opponent_action)
+        rec[PreparedLayout.PATH_TERMS] = self._roll_out_one_shot("opponent", strategy)
+        rec[PreparedLayout.SCENE] = (scene.ego.s, scene.ego.v, scene.opponent.s, scene.opponent.v)
+        rec[PreparedLayout.GTC] = self._gtc
+        if self.action_types["opponent"] == "discrete":
+            rec[PreparedLayout.ACTION.start] = discrete_index(
+                opponent_action, "opponent", len(self._lattices["opponent"])
+            )
+        else:
+            rec[PreparedLayout.ACTION] = opponent_action
+        rec[PreparedLayout.EGO_OBS] = ego_obs
+        for a in AGENTS:
+            self._tracks[a].pack(lay.track_scalars(rec, a), lay.track_buffer(rec, a))
+        # the opponent's rollout is in the record: this env's episode cannot go on
+        self._scene, self.agents = None, []
+        return rec
+
+    def start_prepared(self, record: np.ndarray) -> tuple[np.ndarray, dict[str, Any], Any]:
+        """Start the episode of a :meth:`pack_prepared` record (of this env or of a twin
+        built with the same arguments): the state ``reset`` left, with the opponent
+        already rolled out on the recorded action. The generator is not drawn from.
+
+        Returns:
+            ``(ego observation, ego info, opponent action)``: the next :meth:`step` must be
+            given that action for the opponent (it is not rolled out again).
+        """
+        if self.mode != "one_shot":
+            raise ValueError(f"prepared episodes are for mode='one_shot', not {self.mode!r}")
+        lay = self.prepared_layout
+        rec = lay.check(record)
+        se, ve, so, vo = rec[PreparedLayout.SCENE].tolist()
+        scene = frozen(Scene, config=self.cfg, ego=frozen(VehicleState, s=se, v=ve, waypoints=None),
+                       opponent=frozen(VehicleState, s=so, v=vo, waypoints=None), time=0.0)  # fmt: skip
+        tracks = self._begin(scene)
+        for a in AGENTS:
+            tracks[a].unpack(lay.track_scalars(rec, a), lay.track_buffer(rec, a))
+        self._gtc = float(rec[PreparedLayout.GTC])
+        self._collision = self._gtc <= 0.0
+        feasible, kappa = rec[PreparedLayout.PATH_TERMS].tolist()
+        self._rolled_out["opponent"] = (feasible > 0.5, kappa)
+        if self.action_types["opponent"] == "discrete":
+            action: Any = int(rec[PreparedLayout.ACTION.start])
+        else:
+            action = rec[PreparedLayout.ACTION].copy()
+        obs = rec[PreparedLayout.EGO_OBS].astype(np.float32)
+        return obs, self._info("ego", []), action
 
     def _check_scene(self, scene: Any) -> None:
         if not isinstance(scene, Scene):
@@ -489,13 +576,11 @@ class UnprotectedLeftTurnParallelEnv(ParallelEnv):
         """The static game: both strategies rolled out over the whole horizon and their
         payoffs, exactly :func:`gtp_env.scene.evaluate` of the two strategies."""
         k = self.n_steps
-        paths = []
-        for a in AGENTS:
-            tr, path = self._tracks[a], self._path(a, strategies[a])
-            skipped = tr.extend(path, strategies[a][4], strategies[a][5], k)
-            tr.keep(k, skipped, path if tr._buf[0, k] >= 0.0 else None)
-            paths.append(path)
-        self._terms = self._pair_payoff.terms(self._tracks["ego"], self._tracks["opponent"], paths)
+        rolled = self._rolled_out
+        path_terms = tuple(rolled[a] if a in rolled else self._roll_out_one_shot(a, strategies[a])
+                           for a in AGENTS)  # fmt: skip
+        self._terms = self._pair_payoff.terms(self._tracks["ego"], self._tracks["opponent"],
+                                              path_terms)  # fmt: skip
         self._strategies = dict(strategies)
         self._steps = k
         self._decisions = 1
@@ -503,6 +588,15 @@ class UnprotectedLeftTurnParallelEnv(ParallelEnv):
         self._scene = self._advance(strategies, k)
         self._gtc = self._gtc_now()
         return True
+
+    def _roll_out_one_shot(self, agent: str, strategy: np.ndarray) -> tuple[bool, float]:
+        """Roll ``agent``'s track over the whole horizon on ``strategy``; returns its path's
+        ``(feasible, max_abs_kappa)`` (:func:`gtp_env.envs.episode.path_terms`)."""
+        k = self.n_steps
+        tr, path = self._tracks[agent], self._path(agent, strategy)
+        skipped = tr.extend(path, strategy[4], strategy[5], k)
+        tr.keep(k, skipped, path if tr._buf[0, k] >= 0.0 else None)
+        return path_terms(path)
 
     def _step_receding(self, strategies: dict[str, np.ndarray]) -> bool:
         scene = self._scene

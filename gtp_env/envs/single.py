@@ -185,6 +185,7 @@ class UnprotectedLeftTurnEnv(gymnasium.Env):
         self.metadata = {**type(self).metadata, "render_fps": self.par.metadata["render_fps"]}
         self._opp_obs: np.ndarray | None = None
         self._opp_info: dict[str, Any] | None = None
+        self._prepared_action: Any = None
 
     @property
     def cfg(self):
@@ -211,14 +212,46 @@ class UnprotectedLeftTurnEnv(gymnasium.Env):
         self._np_random_seed = self.par._np_random_seed
         self.opponent.reset(seed=seed)
         self._opp_obs, self._opp_info = obs["opponent"], infos["opponent"]
+        self._prepared_action = None
         return obs["ego"], infos["ego"]
+
+    def prepare_episode(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> np.ndarray:
+        """One-shot mode: reset, let the opponent act and roll it out (the part of the
+        episode that does not depend on the ego's action), and return it packed as a
+        record for :meth:`start_prepared` (:mod:`gtp_env.envs.prepared`). This env's
+        episode is then over; a twin env built with the same arguments, or this one, can
+        start from the record.
+
+        Raises:
+            ValueError: not one-shot mode (``reset`` arguments as :meth:`reset`).
+        """
+        if self.par.mode != "one_shot":
+            raise ValueError(f"prepare_episode is for one-shot mode, not {self.par.mode!r}")
+        obs, _ = self.reset(seed=seed, options=options)
+        action = self.opponent.act(self._opp_obs, self._opp_info)
+        self._opp_info = None
+        return self.par.pack_prepared(action, obs)
+
+    def start_prepared(self, record: np.ndarray) -> tuple[np.ndarray, dict[str, Any]]:
+        """Start the episode of a :meth:`prepare_episode` record, as ``reset`` returns it:
+        ``(observation, info)``; the next :meth:`step` rolls out the ego only. The
+        generators (the env's and the opponent policy's) are not drawn from: the env that
+        prepared the record drew them."""
+        obs, info, self._prepared_action = self.par.start_prepared(record)
+        self._opp_obs, self._opp_info = None, {}
+        return obs, info
 
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         if self._opp_info is None:
             raise RuntimeError("call reset() before step()")
         if not self.par.agents:
             raise RuntimeError("the episode is over; call reset() to start a new one")
-        opp_action = self.opponent.act(self._opp_obs, self._opp_info)
+        if self._prepared_action is not None:
+            opp_action, self._prepared_action = self._prepared_action, None
+        else:
+            opp_action = self.opponent.act(self._opp_obs, self._opp_info)
         obs, rewards, terms, truncs, infos = self.par.step({"ego": action, "opponent": opp_action})
         self._opp_obs, self._opp_info = obs["opponent"], infos["opponent"]
         info = infos["ego"]

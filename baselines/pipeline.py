@@ -1,0 +1,363 @@
+"""One-shot training a step ahead: the envs in a worker process, the learner not waiting on them.
+
+In one-shot mode every step ends its episode, so the observation the learner
+acts on next is the reset of the next episode, which does not depend on the
+action just taken (and the opponent's whole part of that episode does not
+either: :mod:`gtp_env.envs.prepared`). Here
+
+- :class:`PipelinedVecEnv` runs the envs in one worker process, as a
+  :class:`baselines.flat_vec_env.FlatVecEnv` with twin envs that prepare the
+  next episodes; the worker sends the reset observations of the next episodes
+  ahead (up to ``depth`` per env), then steps the actions as they come, and
+  sends the rewards, dones and infos back;
+- :class:`PipelinedPPO` collects a rollout without waiting on rewards: it sends
+  a step's actions and acts at once on the next observations (already there),
+  and at the end of the rollout reads every step's rewards, dones and infos and
+  does SB3's per-step bookkeeping (callbacks, the episode-info buffer, the
+  rollout buffer) step by step, in order.
+
+The learner and the envs then run at the same time on two cores. The
+transitions, the rollout buffer and the trained model are those of PPO on a
+``FlatVecEnv``, bit for bit (``tests/baselines/test_pipeline.py``), with one
+difference: the callbacks' ``on_step`` of a rollout run after its last step
+(an evaluation every ``eval_freq`` steps sees the same policy; a callback that
+stops training stops it at the end of the rollout).
+
+``PipelinedVecEnv`` is also a plain ``VecEnv`` (``step_async`` + ``step_wait``),
+for any algorithm, one round trip per step. The worker starts with ``spawn``
+(torch in the learner makes ``fork`` unsafe), so the factory must be picklable;
+an exception in the worker is raised in the learner with the worker's
+traceback.
+"""
+
+from __future__ import annotations
+
+import collections
+import io
+import multiprocessing as mp
+import os
+import pickle
+import traceback
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+import torch as th
+from gymnasium import spaces
+from stable_baselines3 import PPO
+from stable_baselines3.common.utils import obs_as_tensor
+from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices
+
+DEPTH = 256
+"""Episodes per env the worker prepares ahead of the learner: more than a PPO rollout's
+steps per env, so that the worker prepares the next rollout's episodes while the learner
+updates, and during the rollout only steps the actions (a record is about 35 kB)."""
+REPLY_TIMEOUT_S = 600.0
+"""Longest wait for the worker's answer before the learner gives up [s]."""
+
+
+_CONFIGS: dict[str, list[Any]] = {}
+"""The scenario configs of each live PipelinedVecEnv in the learner, by its token."""
+
+
+def _config_ref(token: str, index: int) -> Any:
+    """Unpickles a config sent by reference (:func:`_dumps`): the learner's own copy."""
+    return _CONFIGS[token][index]
+
+
+def _dumps(msg: tuple, token: str, configs: dict[int, int]) -> bytes:
+    """Pickle a message, the envs' scenario configs (in every info's scene) by reference:
+    ``configs`` maps ``id(config)`` to its index (a config is a few kB; a reference a few
+    bytes, and no Python call per pickled object, as ``persistent_id`` would make)."""
+    from gtp_env.config import ScenarioConfig
+
+    def reduce(cfg: Any) -> tuple:
+        return _config_ref, (token, configs[id(cfg)])
+
+    buf = io.BytesIO()
+    pickler = pickle.Pickler(buf, protocol=pickle.HIGHEST_PROTOCOL)
+    pickler.dispatch_table = {ScenarioConfig: reduce}
+    pickler.dump(msg)
+    return buf.getvalue()
+
+
+def _worker(conn: Any, factory: Callable[[], Any], depth: int, token: str) -> None:
+    """The worker process: builds ``factory()`` (a FlatVecEnv with preparers) and serves."""
+    try:
+        flat = factory()
+        configs = [e.cfg for e in flat.envs]
+        ids = {id(c): i for i, c in enumerate(configs)}
+
+        def send(*msg: Any) -> None:
+            conn.send_bytes(_dumps(msg, token, ids))
+
+        conn.send_bytes(pickle.dumps(("ready", flat.num_envs, flat.observation_space,
+                                      flat.action_space, flat.metadata, configs)))  # fmt: skip
+        ahead = 0  # episodes prepared beyond the current ones, per env (all envs alike)
+        started = False
+        while True:
+            if started and ahead < depth and not conn.poll():
+                send("obs", flat.prepare_ahead())
+                ahead += 1
+                continue
+            cmd, arg = conn.recv()
+            if cmd == "step":
+                if ahead < 1:  # the step's auto-reset starts the next announced episode
+                    send("obs", flat.prepare_ahead())
+                    ahead += 1
+                flat.step_async(arg)
+                obs, rewards, dones, infos = flat.step_wait()
+                if not dones.all():
+                    raise RuntimeError(
+                        "PipelinedVecEnv needs episodes of one step (one-shot mode); an "
+                        f"episode went on (dones {dones.tolist()})"
+                    )
+                ahead -= 1
+                send("result", rewards, dones, infos)
+            elif cmd == "reset":
+                obs = flat.reset()
+                queued = flat.queued_observations()
+                ahead = min(len(q) for q in queued)
+                if any(len(q) != ahead for q in queued):
+                    raise RuntimeError("PipelinedVecEnv: reset the envs alike (all seeded or none)")
+                started = True
+                send("reset", obs, [np.stack([q[k] for q in queued]) for k in range(ahead)])
+            elif cmd == "call":
+                name, args, kwargs = arg
+                send("reply", getattr(flat, name)(*args, **kwargs))
+            elif cmd == "close":
+                flat.close()
+                send("reply", None)
+                return
+            else:
+                raise RuntimeError(f"unknown command {cmd!r}")
+    except KeyboardInterrupt:
+        return
+    except BaseException:  # noqa: BLE001 (reported to the learner)
+        try:
+            conn.send_bytes(pickle.dumps(("error", traceback.format_exc())))
+        except (BrokenPipeError, EOFError, OSError):
+            pass
+
+
+class PipelinedVecEnv(VecEnv):
+    """One-shot envs stepped in a worker process, observations sent ahead (module docstring).
+
+    Args:
+        factory: a picklable callable returning a
+            :class:`~baselines.flat_vec_env.FlatVecEnv` with ``preparers``.
+        depth: episodes per env the worker prepares ahead (:data:`DEPTH`).
+    """
+
+    def __init__(self, factory: Callable[[], Any], depth: int = DEPTH) -> None:
+        if depth < 1:
+            raise ValueError(f"depth must be >= 1 episode ahead, got {depth}")
+        ctx = mp.get_context("spawn")
+        self._conn, child = ctx.Pipe()
+        self._token = f"{os.getpid()}-{id(self)}"
+        self._process = ctx.Process(target=_worker, args=(child, factory, depth, self._token),
+                                    daemon=True)  # fmt: skip
+        self._process.start()
+        child.close()
+        self._obs: collections.deque[np.ndarray] = collections.deque()  # sent ahead
+        self._results: collections.deque[tuple] = collections.deque()
+        self._pending: collections.deque[np.ndarray | None] = collections.deque()
+        self._closed = False
+        _, n, obs_space, act_space, metadata, _CONFIGS[self._token] = self._wait("ready")
+        super().__init__(n, obs_space, act_space)
+        self.metadata = metadata
+
+    # ------------------------------------------------------------------ messages
+
+    def _receive(self) -> tuple:
+        if not self._conn.poll(REPLY_TIMEOUT_S):
+            raise RuntimeError(f"PipelinedVecEnv: no answer from the worker in {REPLY_TIMEOUT_S} s")
+        try:
+            data = self._conn.recv_bytes()
+        except (EOFError, OSError) as err:
+            self._process.join(1.0)
+            self._closed = True
+            raise RuntimeError(
+                f"PipelinedVecEnv: the worker process died (exit code {self._process.exitcode}; "
+                "its error, if any, is printed above). A script that starts training must "
+                "guard it with `if __name__ == '__main__':` (the worker is started with "
+                "multiprocessing's spawn), or train with vec_env 'flat'"
+            ) from err
+        msg = pickle.loads(data)
+        if msg[0] == "error":
+            self._closed = True
+            raise RuntimeError(f"PipelinedVecEnv: the worker failed:\n{msg[1]}")
+        return msg
+
+    def _wait(self, kind: str) -> tuple:
+        """Read messages until one of ``kind``, keeping the observations and results met."""
+        while True:
+            msg = self._receive()
+            if msg[0] == kind:
+                return msg
+            if msg[0] == "obs":
+                self._obs.append(msg[1])
+            elif msg[0] == "result":
+                self._results.append(msg[1:])
+
+    def _call(self, name: str, *args: Any, **kwargs: Any) -> Any:
+        self._conn.send(("call", (name, args, kwargs)))
+        return self._wait("reply")[1]
+
+    # ------------------------------------------------------------------ VecEnv API
+
+    def reset(self) -> np.ndarray:
+        while self._pending:  # steps sent and not read: read and drop them
+            self.step_wait()
+        self._conn.send(("reset", None))
+        self._obs.clear()  # observations sent before the reset are stale
+        msg = self._wait("reset")
+        self._obs.clear()
+        self._obs.extend(msg[2])
+        self._reset_seeds()
+        self._reset_options()
+        return msg[1]
+
+    def step_async(self, actions: np.ndarray) -> None:
+        self._conn.send(("step", np.asarray(actions)))
+        self._pending.append(None)
+
+    def next_observations(self) -> np.ndarray:
+        """The observations after the last step sent (the next episodes' resets), without
+        waiting for that step's results."""
+        if not self._pending or self._pending[-1] is not None:
+            raise RuntimeError("next_observations() after step_async(), once per step")
+        while not self._obs:
+            msg = self._receive()
+            if msg[0] == "obs":
+                self._obs.append(msg[1])
+            elif msg[0] == "result":
+                self._results.append(msg[1:])
+        self._pending[-1] = obs = self._obs.popleft()
+        return obs.copy()
+
+    def step_wait(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[dict[str, Any]]]:
+        """The oldest step sent: ``(observations after it, rewards, dones, infos)``."""
+        if not self._pending:
+            raise RuntimeError("step_wait() without step_async()")
+        if self._pending[0] is None:  # its observations were not taken yet
+            while not self._obs:
+                msg = self._receive()
+                if msg[0] == "obs":
+                    self._obs.append(msg[1])
+                elif msg[0] == "result":
+                    self._results.append(msg[1:])
+            self._pending[0] = self._obs.popleft()
+        if not self._results:
+            self._results.append(self._wait("result")[1:])
+        obs = self._pending.popleft()
+        rewards, dones, infos = self._results.popleft()
+        return obs, rewards, dones, infos
+
+    def seed(self, seed: int | None = None) -> list[int | None]:
+        seeds = super().seed(seed)  # a None seed is drawn here, as in FlatVecEnv
+        self._call("seed", seeds[0])
+        return seeds
+
+    def set_options(self, options: list[dict] | dict | None = None) -> None:
+        self._call("set_options", options)
+
+    def close(self) -> None:
+        if self._closed:
+            return
+        self._closed = True
+        try:
+            self._conn.send(("close", None))
+            self._wait("reply")
+        except (RuntimeError, BrokenPipeError, OSError):
+            pass
+        self._process.join(5.0)
+        if self._process.is_alive():
+            self._process.terminate()
+        self._conn.close()
+        _CONFIGS.pop(self._token, None)
+
+    def get_attr(self, attr_name: str, indices: VecEnvIndices = None) -> list[Any]:
+        return self._call("get_attr", attr_name, indices)
+
+    def set_attr(self, attr_name: str, value: Any, indices: VecEnvIndices = None) -> None:
+        self._call("set_attr", attr_name, value, indices)
+
+    def env_method(self, method_name: str, *method_args: Any, indices: VecEnvIndices = None,
+                   **method_kwargs: Any) -> list[Any]:  # fmt: skip
+        return self._call("env_method", method_name, *method_args, indices=indices, **method_kwargs)
+
+    def env_is_wrapped(self, wrapper_class: type, indices: VecEnvIndices = None) -> list[bool]:
+        return self._call("env_is_wrapped", wrapper_class, indices)
+
+    def get_images(self) -> list[np.ndarray | None]:
+        return self._call("get_images")
+
+
+def pipelined_env(env: VecEnv) -> PipelinedVecEnv | None:
+    """The :class:`PipelinedVecEnv` under ``env``'s VecEnv wrappers, or None."""
+    while True:
+        if isinstance(env, PipelinedVecEnv):
+            return env
+        env = getattr(env, "venv", None)
+        if env is None:
+            return None
+
+
+class PipelinedPPO(PPO):
+    """PPO whose rollouts do not wait on rewards, on a :class:`PipelinedVecEnv` (module
+    docstring); on any other VecEnv it is PPO. Saved models load with ``PPO.load``."""
+
+    def collect_rollouts(self, env, callback, rollout_buffer, n_rollout_steps) -> bool:
+        if pipelined_env(env) is None:
+            return super().collect_rollouts(env, callback, rollout_buffer, n_rollout_steps)
+        assert self._last_obs is not None, "No previous observation was provided"
+        self.policy.set_training_mode(False)
+        rollout_buffer.reset()
+        if self.use_sde:
+            self.policy.reset_noise(env.num_envs)
+        callback.on_rollout_start()
+        sent = []  # (obs, actions, values, log_probs) of each step, in order
+        for n_steps in range(n_rollout_steps):
+            if self.use_sde and self.sde_sample_freq > 0 and n_steps % self.sde_sample_freq == 0:
+                self.policy.reset_noise(env.num_envs)
+            with th.no_grad():
+                actions, values, log_probs = self.policy(obs_as_tensor(self._last_obs, self.device))
+            actions = actions.cpu().numpy()
+            clipped_actions = actions
+            if isinstance(self.action_space, spaces.Box):
+                if self.policy.squash_output:
+                    clipped_actions = self.policy.unscale_action(clipped_actions)
+                else:
+                    clipped_actions = np.clip(
+                        actions, self.action_space.low, self.action_space.high
+                    )
+            env.step_async(clipped_actions)
+            sent.append((self._last_obs, actions, values, log_probs))
+            self._last_obs = env.next_observations()
+        # the results, step by step: SB3's OnPolicyAlgorithm.collect_rollouts after env.step
+        for last_obs, actions, values, log_probs in sent:
+            new_obs, rewards, dones, infos = env.step_wait()
+            self.num_timesteps += env.num_envs
+            callback.update_locals(locals())
+            if not callback.on_step():
+                return False
+            self._update_info_buffer(infos, dones)
+            if isinstance(self.action_space, spaces.Discrete):
+                actions = actions.reshape(-1, 1)
+            for idx, done in enumerate(dones):
+                if (done and infos[idx].get("terminal_observation") is not None
+                        and infos[idx].get("TimeLimit.truncated", False)):  # fmt: skip
+                    terminal_obs = self.policy.obs_to_tensor(infos[idx]["terminal_observation"])[0]
+                    with th.no_grad():
+                        terminal_value = self.policy.predict_values(terminal_obs)[0]
+                    rewards[idx] += self.gamma * terminal_value
+            rollout_buffer.add(last_obs, actions, rewards, self._last_episode_starts, values,
+                               log_probs)  # fmt: skip
+            self._last_episode_starts = dones
+        with th.no_grad():
+            values = self.policy.predict_values(obs_as_tensor(new_obs, self.device))
+        rollout_buffer.compute_returns_and_advantage(last_values=values, dones=dones)
+        callback.update_locals(locals())
+        callback.on_rollout_end()
+        return True
