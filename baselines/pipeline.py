@@ -56,6 +56,8 @@ REPLY_TIMEOUT_S = 600.0
 """Longest wait for the worker's answer before the learner gives up [s]."""
 
 
+_STEP = b"S"
+"""First byte of a step message: the actions' raw bytes, not a pickle (pickles start 0x80)."""
 _CONFIGS: dict[str, list[Any]] = {}
 """The scenario configs of each live PipelinedVecEnv in the learner, by its token."""
 
@@ -100,7 +102,14 @@ def _worker(conn: Any, factory: Callable[[], Any], depth: int, token: str) -> No
                 send("obs", flat.prepare_ahead())
                 ahead += 1
                 continue
-            cmd, arg = conn.recv()
+            data = conn.recv_bytes()
+            if data[:1] == _STEP:  # raw actions (the hot path): _STEP dtype|shape|bytes
+                dtype, shape, raw = data[1:].split(b"|", 2)
+                cmd, arg = "step", np.frombuffer(raw, dtype=dtype.decode()).reshape(
+                    tuple(int(n) for n in shape.split(b",") if n)
+                )
+            else:
+                cmd, arg = pickle.loads(data)
             if cmd == "step":
                 if ahead < 1:  # the step's auto-reset starts the next announced episode
                     send("obs", flat.prepare_ahead())
@@ -219,7 +228,10 @@ class PipelinedVecEnv(VecEnv):
         return msg[1]
 
     def step_async(self, actions: np.ndarray) -> None:
-        self._conn.send(("step", np.asarray(actions)))
+        a = np.ascontiguousarray(actions)
+        shape = ",".join(map(str, a.shape))
+        self._conn.send_bytes(b"".join((_STEP, a.dtype.str.encode(), b"|", shape.encode(), b"|",
+                                        a.tobytes())))  # fmt: skip
         self._pending.append(None)
 
     def next_observations(self) -> np.ndarray:
