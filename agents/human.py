@@ -110,7 +110,10 @@ class RandomAgent:
         self._rng = np.random.default_rng()
 
     def reset(self, seed: int | None = None) -> None:
-        self._rng = np.random.default_rng(seed)
+        """A seed restarts the draws; None continues them (as a Gymnasium env's reset), so
+        that an env seeded once replays its episodes, this opponent's actions included."""
+        if seed is not None:
+            self._rng = np.random.default_rng(seed)
 
     def act(self, observation: np.ndarray, info: dict[str, Any]) -> Any:
         if self.n_actions is not None:

@@ -57,6 +57,7 @@ TRAIN_KEYS = (
     "policy",
     "n_envs",
     "vec_env",
+    "pipeline_workers",
     "reward_transform",
     "env_kwargs",
     "opponent_kwargs",

@@ -33,12 +33,13 @@ traceback.
 from __future__ import annotations
 
 import collections
+import copy
 import io
 import multiprocessing as mp
 import os
 import pickle
 import traceback
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from typing import Any
 
 import numpy as np
@@ -83,6 +84,16 @@ def _dumps(msg: tuple, token: str, configs: dict[int, int]) -> bytes:
     return buf.getvalue()
 
 
+def _warm_up(flat: Any) -> None:
+    """Load the compiled kernels (a few tenths of a second, once per process) while the
+    learner sets up: one episode prepared and played on copies of the first env, so the
+    envs themselves draw nothing."""
+    preparer, player = copy.deepcopy(flat.preparers[0]), copy.deepcopy(flat.envs[0])
+    player.start_prepared(preparer.prepare_episode(seed=0))
+    space = player.action_space
+    player.step(0 if isinstance(space, spaces.Discrete) else np.zeros(space.shape, space.dtype))
+
+
 def _worker(conn: Any, factory: Callable[[], Any], depth: int, token: str) -> None:
     """The worker process: builds ``factory()`` (a FlatVecEnv with preparers) and serves."""
     try:
@@ -95,6 +106,7 @@ def _worker(conn: Any, factory: Callable[[], Any], depth: int, token: str) -> No
 
         conn.send_bytes(pickle.dumps(("ready", flat.num_envs, flat.observation_space,
                                       flat.action_space, flat.metadata, configs)))  # fmt: skip
+        _warm_up(flat)
         ahead = 0  # episodes prepared beyond the current ones, per env (all envs alike)
         started = False
         while True:
@@ -105,8 +117,11 @@ def _worker(conn: Any, factory: Callable[[], Any], depth: int, token: str) -> No
             data = conn.recv_bytes()
             if data[:1] == _STEP:  # raw actions (the hot path): _STEP dtype|shape|bytes
                 dtype, shape, raw = data[1:].split(b"|", 2)
-                cmd, arg = "step", np.frombuffer(raw, dtype=dtype.decode()).reshape(
-                    tuple(int(n) for n in shape.split(b",") if n)
+                cmd, arg = (
+                    "step",
+                    np.frombuffer(raw, dtype=dtype.decode()).reshape(
+                        tuple(int(n) for n in shape.split(b",") if n)
+                    ),
                 )
             else:
                 cmd, arg = pickle.loads(data)
@@ -149,103 +164,156 @@ def _worker(conn: Any, factory: Callable[[], Any], depth: int, token: str) -> No
             pass
 
 
-class PipelinedVecEnv(VecEnv):
-    """One-shot envs stepped in a worker process, observations sent ahead (module docstring).
+class _WorkerHandle:
+    """The learner's end of one worker: its process, its pipe and what it sent ahead."""
 
-    Args:
-        factory: a picklable callable returning a
-            :class:`~baselines.flat_vec_env.FlatVecEnv` with ``preparers``.
-        depth: episodes per env the worker prepares ahead (:data:`DEPTH`).
-    """
-
-    def __init__(self, factory: Callable[[], Any], depth: int = DEPTH) -> None:
-        if depth < 1:
-            raise ValueError(f"depth must be >= 1 episode ahead, got {depth}")
-        ctx = mp.get_context("spawn")
-        self._conn, child = ctx.Pipe()
-        self._token = f"{os.getpid()}-{id(self)}"
-        self._process = ctx.Process(target=_worker, args=(child, factory, depth, self._token),
-                                    daemon=True)  # fmt: skip
-        self._process.start()
+    def __init__(self, ctx: Any, factory: Callable[[], Any], depth: int, token: str) -> None:
+        self.conn, child = ctx.Pipe()
+        self.token = token
+        self.process = ctx.Process(target=_worker, args=(child, factory, depth, token),
+                                   daemon=True)  # fmt: skip
+        self.process.start()
         child.close()
-        self._obs: collections.deque[np.ndarray] = collections.deque()  # sent ahead
-        self._results: collections.deque[tuple] = collections.deque()
-        self._pending: collections.deque[np.ndarray | None] = collections.deque()
-        self._closed = False
-        _, n, obs_space, act_space, metadata, _CONFIGS[self._token] = self._wait("ready")
-        super().__init__(n, obs_space, act_space)
-        self.metadata = metadata
+        self.obs: collections.deque[np.ndarray] = collections.deque()  # sent ahead
+        self.results: collections.deque[tuple] = collections.deque()
+        self.closed = False
 
-    # ------------------------------------------------------------------ messages
-
-    def _receive(self) -> tuple:
-        if not self._conn.poll(REPLY_TIMEOUT_S):
+    def receive(self) -> tuple:
+        """The next message (an error of the worker is raised here)."""
+        if not self.conn.poll(REPLY_TIMEOUT_S):
             raise RuntimeError(f"PipelinedVecEnv: no answer from the worker in {REPLY_TIMEOUT_S} s")
         try:
-            data = self._conn.recv_bytes()
+            data = self.conn.recv_bytes()
         except (EOFError, OSError) as err:
-            self._process.join(1.0)
-            self._closed = True
+            self.process.join(1.0)
+            self.closed = True
             raise RuntimeError(
-                f"PipelinedVecEnv: the worker process died (exit code {self._process.exitcode}; "
+                f"PipelinedVecEnv: the worker process died (exit code {self.process.exitcode}; "
                 "its error, if any, is printed above). A script that starts training must "
                 "guard it with `if __name__ == '__main__':` (the worker is started with "
                 "multiprocessing's spawn), or train with vec_env 'flat'"
             ) from err
         msg = pickle.loads(data)
         if msg[0] == "error":
-            self._closed = True
+            self.closed = True
             raise RuntimeError(f"PipelinedVecEnv: the worker failed:\n{msg[1]}")
         return msg
 
-    def _wait(self, kind: str) -> tuple:
+    def wait(self, kind: str) -> tuple:
         """Read messages until one of ``kind``, keeping the observations and results met."""
         while True:
-            msg = self._receive()
+            msg = self.receive()
             if msg[0] == kind:
                 return msg
             if msg[0] == "obs":
-                self._obs.append(msg[1])
+                self.obs.append(msg[1])
             elif msg[0] == "result":
-                self._results.append(msg[1:])
+                self.results.append(msg[1:])
 
-    def _call(self, name: str, *args: Any, **kwargs: Any) -> Any:
-        self._conn.send(("call", (name, args, kwargs)))
-        return self._wait("reply")[1]
+    def next_obs(self) -> np.ndarray:
+        while not self.obs:
+            self.obs.append(self.wait("obs")[1])
+        return self.obs.popleft()
+
+    def next_result(self) -> tuple:
+        if not self.results:
+            self.results.append(self.wait("result")[1:])
+        return self.results.popleft()
+
+    def call(self, name: str, *args: Any, **kwargs: Any) -> Any:
+        self.conn.send(("call", (name, args, kwargs)))
+        return self.wait("reply")[1]
+
+    def close(self) -> None:
+        if not self.closed:
+            self.closed = True
+            try:
+                self.conn.send(("close", None))
+                self.wait("reply")
+            except (RuntimeError, BrokenPipeError, OSError):
+                pass
+        self.process.join(5.0)
+        if self.process.is_alive():
+            self.process.terminate()
+        self.conn.close()
+        _CONFIGS.pop(self.token, None)
+
+
+class PipelinedVecEnv(VecEnv):
+    """One-shot envs stepped in worker processes, observations sent ahead (module docstring).
+
+    Args:
+        factories: one picklable callable per worker, each returning a
+            :class:`~baselines.flat_vec_env.FlatVecEnv` with ``preparers``; the envs are
+            those of the workers in order (worker 0's first).
+        depth: episodes per env a worker prepares ahead (:data:`DEPTH`).
+    """
+
+    def __init__(self, factories: Sequence[Callable[[], Any]], depth: int = DEPTH) -> None:
+        if not factories:
+            raise ValueError("PipelinedVecEnv needs at least one worker factory")
+        if depth < 1:
+            raise ValueError(f"depth must be >= 1 episode ahead, got {depth}")
+        ctx = mp.get_context("spawn")
+        base = f"{os.getpid()}-{id(self)}"
+        self._workers = [
+            _WorkerHandle(ctx, f, depth, f"{base}-{w}") for w, f in enumerate(factories)
+        ]
+        self._pending: collections.deque[np.ndarray | None] = collections.deque()
+        self._slices, lo = [], 0
+        try:
+            for w in self._workers:
+                _, n, obs_space, act_space, metadata, _CONFIGS[w.token] = w.wait("ready")
+                self._slices.append(slice(lo, lo + n))
+                lo += n
+        except BaseException:
+            self.close()
+            raise
+        super().__init__(lo, obs_space, act_space)
+        self.metadata = metadata
+
+    def _worker_of(self, index: int) -> tuple[_WorkerHandle, int]:
+        for w, sl in zip(self._workers, self._slices, strict=True):
+            if sl.start <= index < sl.stop:
+                return w, index - sl.start
+        raise IndexError(f"env index {index} out of range for {self.num_envs} envs")
 
     # ------------------------------------------------------------------ VecEnv API
 
     def reset(self) -> np.ndarray:
         while self._pending:  # steps sent and not read: read and drop them
             self.step_wait()
-        self._conn.send(("reset", None))
-        self._obs.clear()  # observations sent before the reset are stale
-        msg = self._wait("reset")
-        self._obs.clear()
-        self._obs.extend(msg[2])
+        for w in self._workers:
+            w.conn.send(("reset", None))
+        obs = []
+        for w in self._workers:
+            msg = w.wait("reset")
+            w.obs.clear()  # the observations sent before the reset are stale
+            w.obs.extend(msg[2])
+            obs.append(msg[1])
         self._reset_seeds()
         self._reset_options()
-        return msg[1]
+        return np.concatenate(obs)
 
     def step_async(self, actions: np.ndarray) -> None:
         a = np.ascontiguousarray(actions)
-        shape = ",".join(map(str, a.shape))
-        self._conn.send_bytes(b"".join((_STEP, a.dtype.str.encode(), b"|", shape.encode(), b"|",
-                                        a.tobytes())))  # fmt: skip
+        for w, sl in zip(self._workers, self._slices, strict=True):
+            part = a[sl]
+            shape = ",".join(map(str, part.shape))
+            w.conn.send_bytes(b"".join((_STEP, part.dtype.str.encode(), b"|", shape.encode(),
+                                        b"|", part.tobytes())))  # fmt: skip
         self._pending.append(None)
+
+    def _observations(self) -> np.ndarray:
+        parts = [w.next_obs() for w in self._workers]
+        return parts[0] if len(parts) == 1 else np.concatenate(parts)
 
     def next_observations(self) -> np.ndarray:
         """The observations after the last step sent (the next episodes' resets), without
         waiting for that step's results."""
         if not self._pending or self._pending[-1] is not None:
             raise RuntimeError("next_observations() after step_async(), once per step")
-        while not self._obs:
-            msg = self._receive()
-            if msg[0] == "obs":
-                self._obs.append(msg[1])
-            elif msg[0] == "result":
-                self._results.append(msg[1:])
-        self._pending[-1] = obs = self._obs.popleft()
+        self._pending[-1] = obs = self._observations()
         return obs.copy()
 
     def step_wait(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[dict[str, Any]]]:
@@ -253,57 +321,54 @@ class PipelinedVecEnv(VecEnv):
         if not self._pending:
             raise RuntimeError("step_wait() without step_async()")
         if self._pending[0] is None:  # its observations were not taken yet
-            while not self._obs:
-                msg = self._receive()
-                if msg[0] == "obs":
-                    self._obs.append(msg[1])
-                elif msg[0] == "result":
-                    self._results.append(msg[1:])
-            self._pending[0] = self._obs.popleft()
-        if not self._results:
-            self._results.append(self._wait("result")[1:])
+            self._pending[0] = self._observations()
+        results = [w.next_result() for w in self._workers]
         obs = self._pending.popleft()
-        rewards, dones, infos = self._results.popleft()
-        return obs, rewards, dones, infos
+        if len(results) == 1:
+            return obs, *results[0]
+        rewards = np.concatenate([r[0] for r in results])
+        dones = np.concatenate([r[1] for r in results])
+        return obs, rewards, dones, [info for r in results for info in r[2]]
 
     def seed(self, seed: int | None = None) -> list[int | None]:
         seeds = super().seed(seed)  # a None seed is drawn here, as in FlatVecEnv
-        self._call("seed", seeds[0])
+        for w, sl in zip(self._workers, self._slices, strict=True):
+            w.call("seed", seeds[sl.start])  # FlatVecEnv.seed: seed + index within its slice
         return seeds
 
     def set_options(self, options: list[dict] | dict | None = None) -> None:
-        self._call("set_options", options)
+        for w, sl in zip(self._workers, self._slices, strict=True):
+            w.call("set_options", options[sl] if isinstance(options, list) else options)
 
     def close(self) -> None:
-        if self._closed:
-            return
-        self._closed = True
-        try:
-            self._conn.send(("close", None))
-            self._wait("reply")
-        except (RuntimeError, BrokenPipeError, OSError):
-            pass
-        self._process.join(5.0)
-        if self._process.is_alive():
-            self._process.terminate()
-        self._conn.close()
-        _CONFIGS.pop(self._token, None)
+        for w in self._workers:
+            w.close()
+
+    def _each(self, indices: VecEnvIndices, name: str, *args: Any, **kwargs: Any) -> list[Any]:
+        """``FlatVecEnv.<name>(*args, indices=[i], **kwargs)`` for each env index, in order."""
+        out = []
+        for i in self._get_indices(indices):
+            w, local = self._worker_of(i)
+            out.extend(w.call(name, *args, indices=[local], **kwargs))
+        return out
 
     def get_attr(self, attr_name: str, indices: VecEnvIndices = None) -> list[Any]:
-        return self._call("get_attr", attr_name, indices)
+        return self._each(indices, "get_attr", attr_name)
 
     def set_attr(self, attr_name: str, value: Any, indices: VecEnvIndices = None) -> None:
-        self._call("set_attr", attr_name, value, indices)
+        for i in self._get_indices(indices):
+            w, local = self._worker_of(i)
+            w.call("set_attr", attr_name, value, indices=[local])
 
     def env_method(self, method_name: str, *method_args: Any, indices: VecEnvIndices = None,
                    **method_kwargs: Any) -> list[Any]:  # fmt: skip
-        return self._call("env_method", method_name, *method_args, indices=indices, **method_kwargs)
+        return self._each(indices, "env_method", method_name, *method_args, **method_kwargs)
 
     def env_is_wrapped(self, wrapper_class: type, indices: VecEnvIndices = None) -> list[bool]:
-        return self._call("env_is_wrapped", wrapper_class, indices)
+        return self._each(indices, "env_is_wrapped", wrapper_class)
 
     def get_images(self) -> list[np.ndarray | None]:
-        return self._call("get_images")
+        return [image for w in self._workers for image in w.call("get_images")]
 
 
 def pipelined_env(env: VecEnv) -> PipelinedVecEnv | None:

@@ -394,6 +394,7 @@ def train(
     eval_freq = _count("eval_freq", train_hp.get("eval_freq", max(timesteps // 10, 1)))
     save_freq = _count("save_freq", train_hp.get("save_freq", max(timesteps // 5, 1)))
     torch_threads = _count("torch_threads", train_hp.get("torch_threads", 1))
+    pipeline_workers = _count("pipeline_workers", train_hp.get("pipeline_workers", 1))
     mode = env_mode(env_id)
     cls = getattr(stable_baselines3, algo.upper())
     _check_algo(algo, cls, env_id, algo_kwargs, train_hp.get("policy", "MlpPolicy"))
@@ -467,18 +468,24 @@ def train(
 
             venv = make_selfplay_venv(env_id, n_envs, env_kwargs, reward_transform)
         elif vec_env in ("flat", "pipelined"):
-            factory = _FlatVecEnvFactory(
-                env_id=env_id, opponent=opponent_spec, env_kwargs=env_kwargs, n_envs=n_envs,
-                cache=cache, scene_seeds=train_seeds, reward_transform=reward_transform,
-                monitor_files=[str(run_dir / "monitor" / str(i)) for i in range(n_envs)],
-                prepared=vec_env == "pipelined",
-            )  # fmt: skip
+            monitor_files = [str(run_dir / "monitor" / str(i)) for i in range(n_envs)]
+
+            def flat_factory(envs: list[int]) -> _FlatVecEnvFactory:
+                return _FlatVecEnvFactory(
+                    env_id=env_id, opponent=opponent_spec, env_kwargs=env_kwargs,
+                    n_envs=len(envs), cache=cache, scene_seeds=train_seeds,
+                    reward_transform=reward_transform,
+                    monitor_files=[monitor_files[i] for i in envs],
+                    prepared=vec_env == "pipelined",
+                )  # fmt: skip
+
             if vec_env == "flat":
-                venv = factory()
+                venv = flat_factory(list(range(n_envs)))()
             else:
                 from baselines.pipeline import PipelinedVecEnv
 
-                venv = PipelinedVecEnv(factory)
+                slices = np.array_split(np.arange(n_envs), min(pipeline_workers, n_envs))
+                venv = PipelinedVecEnv([flat_factory(s.tolist()) for s in slices])
         else:
             fns = [
                 _EnvFactory(

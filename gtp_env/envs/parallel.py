@@ -46,6 +46,10 @@ PATH_CACHE_SIZE = 64
 """Paths kept per environment, keyed on (agent, waypoints)."""
 
 
+def _clipped_warning(agent: str, action: Any) -> str:
+    return f"action of {agent!r} {np.asarray(action).tolist()} clipped to [-1, 1] (reported once per episode)"
+
+
 class UnprotectedLeftTurnParallelEnv(ParallelEnv):
     """Unprotected left turn at an unsignalized intersection: a two-player game (GTP-UDrive).
 
@@ -274,7 +278,7 @@ class UnprotectedLeftTurnParallelEnv(ParallelEnv):
         self._gtc_buf = np.empty(self.decision_steps)
         self._tracks: dict[str, Track] | None = None
         self._layout: PreparedLayout | None = None
-        self._rolled_out: dict[str, tuple[bool, float]] = {}
+        self._rolled_out: dict[str, tuple] = {}
         self._pair_payoff = PairPayoff(self.cfg)
         self._nominal_waypoints = {a: nominal_strategy(self.cfg, a, 0.0)[:4] for a in AGENTS}
         # build_path's route and road arguments, per agent
@@ -390,7 +394,9 @@ class UnprotectedLeftTurnParallelEnv(ParallelEnv):
         self._q_prev = dict.fromkeys(AGENTS, 0.0)
         self._terms: dict[str, PayoffTerms] | None = None
         self._outcome: str | None = None
-        self._rolled_out: dict[str, tuple[bool, float]] = {}
+        # agent -> ((feasible, max_abs_kappa), strategy, warnings) of a prepared episode's
+        # opponent, rolled out already (start_prepared)
+        self._rolled_out: dict[str, tuple] = {}
         return self._tracks
 
     # ------------------------------------------------------------------ prepared one-shot episodes
@@ -424,7 +430,9 @@ class UnprotectedLeftTurnParallelEnv(ParallelEnv):
             raise ValueError("pack_prepared: the reset scene has committed waypoints")
         lay = self.prepared_layout
         rec = lay.empty()
-        strategy, _ = self._strategy("opponent", opponent_action)
+        strategy, warnings = self._strategy("opponent", opponent_action)
+        rec[PreparedLayout.STRATEGY] = strategy
+        rec[PreparedLayout.CLIPPED] = bool(warnings)
         rec[PreparedLayout.PATH_TERMS] = self._roll_out_one_shot("opponent", strategy)
         rec[PreparedLayout.SCENE] = (scene.ego.s, scene.ego.v, scene.opponent.s, scene.opponent.v)
         rec[PreparedLayout.GTC] = self._gtc
@@ -447,8 +455,9 @@ class UnprotectedLeftTurnParallelEnv(ParallelEnv):
         already rolled out on the recorded action. The generator is not drawn from.
 
         Returns:
-            ``(ego observation, ego info, opponent action)``: the next :meth:`step` must be
-            given that action for the opponent (it is not rolled out again).
+            ``(ego observation, ego info, opponent action)``: the next :meth:`step` takes the
+            opponent's strategy from the record (the action it is given for the opponent,
+            that one by convention, is not read again).
         """
         if self.mode != "one_shot":
             raise ValueError(f"prepared episodes are for mode='one_shot', not {self.mode!r}")
@@ -463,11 +472,14 @@ class UnprotectedLeftTurnParallelEnv(ParallelEnv):
         self._gtc = float(rec[PreparedLayout.GTC])
         self._collision = self._gtc <= 0.0
         feasible, kappa = rec[PreparedLayout.PATH_TERMS].tolist()
-        self._rolled_out["opponent"] = (feasible > 0.5, kappa)
         if self.action_types["opponent"] == "discrete":
             action: Any = int(rec[PreparedLayout.ACTION.start])
         else:
             action = rec[PreparedLayout.ACTION].copy()
+        clipped = rec[PreparedLayout.CLIPPED] > 0.5
+        self._warned["opponent"] = bool(clipped)
+        self._rolled_out["opponent"] = ((feasible > 0.5, kappa), rec[PreparedLayout.STRATEGY].copy(),
+                                        [_clipped_warning("opponent", action)] if clipped else [])  # fmt: skip
         obs = rec[PreparedLayout.EGO_OBS].astype(np.float32)
         return obs, self._info("ego", []), action
 
@@ -514,7 +526,11 @@ class UnprotectedLeftTurnParallelEnv(ParallelEnv):
             raise ValueError(f"missing action(s) for {missing}; every live agent must act")
         strategies, warnings = {}, {}
         for a in AGENTS:
-            strategies[a], warnings[a] = self._strategy(a, actions[a])
+            rolled = self._rolled_out.get(a)
+            if rolled is None:
+                strategies[a], warnings[a] = self._strategy(a, actions[a])
+            else:  # a prepared episode's opponent: its strategy came with the record
+                strategies[a], warnings[a] = rolled[1].copy(), list(rolled[2])
         if self.mode == "one_shot":
             done = self._step_one_shot(strategies)
         else:
@@ -563,10 +579,7 @@ class UnprotectedLeftTurnParallelEnv(ParallelEnv):
             strategy, clipped = continuous_strategy(action, agent, low, high)
             if clipped and not self._warned[agent]:
                 self._warned[agent] = True
-                warnings.append(
-                    f"action of {agent!r} {np.asarray(action).tolist()} clipped to [-1, 1] "
-                    "(reported once per episode)"
-                )
+                warnings.append(_clipped_warning(agent, action))
         wp = getattr(self._scene, agent).waypoints
         if wp is not None:
             strategy[:4] = wp
@@ -577,7 +590,7 @@ class UnprotectedLeftTurnParallelEnv(ParallelEnv):
         payoffs, exactly :func:`gtp_env.scene.evaluate` of the two strategies."""
         k = self.n_steps
         rolled = self._rolled_out
-        path_terms = tuple(rolled[a] if a in rolled else self._roll_out_one_shot(a, strategies[a])
+        path_terms = tuple(rolled[a][0] if a in rolled else self._roll_out_one_shot(a, strategies[a])
                            for a in AGENTS)  # fmt: skip
         self._terms = self._pair_payoff.terms(self._tracks["ego"], self._tracks["opponent"],
                                               path_terms)  # fmt: skip

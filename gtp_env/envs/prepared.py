@@ -21,6 +21,8 @@ A record holds (float64; booleans as 0/1; ``m = n_steps + 1`` grid points):
 | ``ACTION`` | the opponent's action (6 normalized values, or the lattice index in entry 0) |
 | ``PATH_TERMS`` | the opponent's path: feasible, max abs curvature [1/m] |
 | ``EGO_OBS`` | the ego's reset observation (16 values, float32 exactly) |
+| ``STRATEGY`` | the opponent's strategy (``x2, y2, x3, y3`` [m], ``v_c`` [m/s], ``tau`` [s]) |
+| ``CLIPPED`` | whether the opponent's action was clipped into ``[-1, 1]`` (a warning) |
 | ``track_scalars(agent)`` | :meth:`gtp_env.envs.episode.Track.pack`'s scalars |
 | ``track_buffer(agent)`` | the track's executed points, ``(9, m)`` (only the first ``n`` are read) |
 """
@@ -52,7 +54,9 @@ class PreparedLayout:
     ACTION = slice(5, 5 + STRATEGY_DIM)
     PATH_TERMS = slice(ACTION.stop, ACTION.stop + 2)
     EGO_OBS = slice(PATH_TERMS.stop, PATH_TERMS.stop + OBS_DIM)
-    _TRACKS = EGO_OBS.stop
+    STRATEGY = slice(EGO_OBS.stop, EGO_OBS.stop + STRATEGY_DIM)
+    CLIPPED = STRATEGY.stop
+    _TRACKS = CLIPPED + 1
 
     def __init__(self, n_steps: int) -> None:
         self.n_points = int(n_steps) + 1

@@ -196,6 +196,11 @@ def test_random_continuous_actions_are_seeded_and_fill_the_box(env):
     assert np.array_equal(np.array(_draws(agent, 3, 200)), first)  # reset(seed) replays
     assert np.array_equal(np.array(_draws(RandomAgent(), 3, 200)), first)  # any instance
     assert not np.array_equal(np.array(_draws(agent, 4, 200)), first)
+    # an unseeded reset continues the draws (an env seeded once replays its episodes)
+    agent.reset(seed=3)
+    agent.act(np.zeros(16, dtype=np.float32), {})
+    agent.reset()
+    assert np.array_equal(agent.act(np.zeros(16, dtype=np.float32), {}), first[1])
     # uniform over the whole box, in every dimension
     assert np.all(first.min(axis=0) < -0.9) and np.all(first.max(axis=0) > 0.9)
 

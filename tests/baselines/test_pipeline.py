@@ -43,7 +43,7 @@ def _same(a, b):
 @pytest.mark.parametrize("pool", [None, [3, 11, 42]])
 def test_the_same_transitions_as_flat_sent_ahead_or_step_by_step(tmp_path, pool):
     flat = _factory(tmp_path, "flat", False, pool)()
-    pipe = PipelinedVecEnv(_factory(tmp_path, "pipe", True, pool), depth=4)
+    pipe = PipelinedVecEnv([_factory(tmp_path, "pipe", True, pool)], depth=4)
     try:
         for v in (flat, pipe):
             v.seed(5)
@@ -77,7 +77,7 @@ def test_the_same_transitions_as_flat_sent_ahead_or_step_by_step(tmp_path, pool)
 
 
 def test_a_worker_failure_is_raised_in_the_learner_with_its_traceback(tmp_path):
-    pipe = PipelinedVecEnv(_factory(tmp_path, "pipe", True))
+    pipe = PipelinedVecEnv([_factory(tmp_path, "pipe", True)])
     try:
         pipe.reset()
         with pytest.raises(
@@ -87,7 +87,7 @@ def test_a_worker_failure_is_raised_in_the_learner_with_its_traceback(tmp_path):
     finally:
         pipe.close()
     with pytest.raises(RuntimeError, match="the worker failed(.|\n)*preparers need one-shot envs"):
-        PipelinedVecEnv(_factory(tmp_path, "rec", True, env_id="gtp_env/UnprotectedLeftTurn-v0"))
+        PipelinedVecEnv([_factory(tmp_path, "rec", True, env_id="gtp_env/UnprotectedLeftTurn-v0")])
 
 
 def test_pipelined_ppo_learns_the_model_flat_ppo_learns(tmp_path):

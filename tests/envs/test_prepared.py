@@ -28,10 +28,24 @@ def _same_step(a, b):
     assert pickle.dumps(ia["payoff_terms"]) == pickle.dumps(ib["payoff_terms"])
 
 
+class _OutOfRangeOpponent:
+    """Answers outside [-1, 1]: its action is clipped, with a warning."""
+
+    def reset(self, seed=None):
+        pass
+
+    def act(self, observation, info):
+        return np.array([1.5, -0.2, 0.3, -1.7, 0.5, 0.0], dtype=np.float32)
+
+
 @pytest.mark.parametrize("env_id", [ONE_SHOT, DISCRETE])
-@pytest.mark.parametrize("opponent", ["nominal", "gap_acceptance"])
+@pytest.mark.parametrize("opponent", ["nominal", "gap_acceptance", "random", _OutOfRangeOpponent])
 def test_a_prepared_episode_is_the_reset_and_step_it_replaces(env_id, opponent):
     # reference: reset + step; prepared: a twin prepares, another env plays the ego's half
+    if isinstance(opponent, type):
+        if env_id == DISCRETE:
+            pytest.skip("a continuous opponent")
+        opponent = opponent()
     ref, twin, player = _env(env_id, opponent), _env(env_id, opponent), _env(env_id, opponent)
     rng = np.random.default_rng(1)
     for episode in range(150):
@@ -45,6 +59,14 @@ def test_a_prepared_episode_is_the_reset_and_step_it_replaces(env_id, opponent):
         else:  # some outside [-1, 1]: clipped, with the same warning
             action = rng.uniform(-1.1, 1.1, 6).astype(np.float32)
         _same_step(ref.step(action), player.step(action))
+        # the opponent's side too (its info holds its strategy and warnings)
+        assert player._opp_info == ref._opp_info
+        np.testing.assert_array_equal(player._opp_obs, ref._opp_obs)
+        if isinstance(opponent, _OutOfRangeOpponent):
+            assert player._opp_info["warnings"] == [
+                "action of 'opponent' [1.5, -0.20000000298023224, 0.30000001192092896, -1.7000000476837158, "
+                "0.5, 0.0] clipped to [-1, 1] (reported once per episode)"
+            ]
 
 
 def test_the_same_env_can_prepare_and_play_and_resets_as_usual_after():
