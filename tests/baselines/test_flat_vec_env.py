@@ -45,28 +45,16 @@ def _actions(env_id, steps, n, seed=0):
         ("gtp_env/UnprotectedLeftTurn-v0", None, 80),
     ],
 )
-def test_same_transitions_as_the_dummy_stack(tmp_path, env_id, pool, steps):
+def test_same_transitions_as_the_dummy_stack(tmp_path, env_id, pool, steps, same_vec_step):
     dummy, flat = _pair(tmp_path, env_id, pool)
     for v in (dummy, flat):
         v.seed(5)
     np.testing.assert_array_equal(dummy.reset(), flat.reset())
     episodes = 0
     for a in _actions(env_id, steps, 2):
-        od, rd, dd, id_ = dummy.step(a)
-        of, rf, df, if_ = flat.step(a)
-        np.testing.assert_array_equal(od, of)
-        np.testing.assert_array_equal(rd, rf)
-        np.testing.assert_array_equal(dd, df)
-        for x, y in zip(id_, if_, strict=True):
-            assert list(x) == list(y)  # the same keys, in the same order
-            for key in x:
-                if key == "terminal_observation":
-                    np.testing.assert_array_equal(x[key], y[key])
-                elif key == "episode":  # "t" is wall time
-                    assert (x[key]["r"], x[key]["l"]) == (y[key]["r"], y[key]["l"])
-                else:
-                    assert x[key] == y[key], key
-            episodes += "episode" in x
+        want, got = dummy.step(a), flat.step(a)
+        same_vec_step(want, got)
+        episodes += sum("episode" in info for info in got[3])
     assert episodes > 0
     dummy.close()
     flat.close()

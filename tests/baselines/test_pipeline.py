@@ -24,24 +24,8 @@ def _factory(tmp_path, name, prepared, pool=None, env_id=ONE_SHOT):
     )  # fmt: skip
 
 
-def _same(a, b):
-    (oa, ra, da, ia), (ob, rb, db, ib) = a, b
-    np.testing.assert_array_equal(oa, ob)
-    np.testing.assert_array_equal(ra, rb)
-    np.testing.assert_array_equal(da, db)
-    for x, y in zip(ia, ib, strict=True):
-        assert list(x) == list(y)
-        for key in x:
-            if key == "terminal_observation":
-                np.testing.assert_array_equal(x[key], y[key])
-            elif key == "episode":  # "t" is wall time
-                assert (x[key]["r"], x[key]["l"]) == (y[key]["r"], y[key]["l"])
-            else:
-                assert x[key] == y[key], key
-
-
 @pytest.mark.parametrize("pool", [None, [3, 11, 42]])
-def test_the_same_transitions_as_flat_sent_ahead_or_step_by_step(tmp_path, pool):
+def test_the_same_transitions_as_flat_sent_ahead_or_step_by_step(tmp_path, pool, same_vec_step):
     flat = _factory(tmp_path, "flat", False, pool)()
     pipe = PipelinedVecEnv([_factory(tmp_path, "pipe", True, pool)], depth=4)
     try:
@@ -59,15 +43,15 @@ def test_the_same_transitions_as_flat_sent_ahead_or_step_by_step(tmp_path, pool)
                 want = flat.step(a)
                 got = pipe.step_wait()
                 np.testing.assert_array_equal(obs, want[0])
-                _same(want, got)
+                same_vec_step(want, got)
         for a in actions[20:]:  # the plain VecEnv API: a round trip per step
-            _same(flat.step(a), pipe.step(a))
+            same_vec_step(flat.step(a), pipe.step(a))
         # a seeded reset restarts both alike; an unseeded one takes the next episode
         for seed in (9, None):
             for v in (flat, pipe):
                 v.seed(seed) if seed is not None else None
             np.testing.assert_array_equal(flat.reset(), pipe.reset())
-            _same(flat.step(actions[0]), pipe.step(actions[0]))
+            same_vec_step(flat.step(actions[0]), pipe.step(actions[0]))
         assert pipe.get_attr("render_mode") == [None, None]
         assert len(pipe.env_method("lattice", "ego", indices=[1])[0]) == 36
     finally:
