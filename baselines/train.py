@@ -323,7 +323,8 @@ def train(
             transitions as ``"dummy"``, faster), ``"dummy"``, ``"subproc"`` or
             ``"pipelined"`` (PPO on one-shot envs only: :mod:`baselines.pipeline`, the envs
             in a worker process a step ahead, the same model as ``"flat"``; a script that
-            calls ``train`` must then guard it with ``if __name__ == "__main__":``) (None:
+            calls ``train`` must then guard it with ``if __name__ == "__main__":``; with one
+            core it trains ``"flat"``, the same model) (None:
             the config's ``vec_env``, ``"flat"`` if it has none; self-play has its own).
         command: the command line to record (None: ``sys.argv``).
 
@@ -404,9 +405,12 @@ def train(
                 f"vec_env 'pipelined' is for PPO on one-shot envs (every step ends its episode), "
                 f"not {algo} on {env_id}; use 'flat'"
             )
-        from baselines.pipeline import PipelinedPPO
+        if (os.cpu_count() or 1) < 2:
+            vec_env = "flat"  # no second core to run the worker on: the same model in-process
+        else:
+            from baselines.pipeline import PipelinedPPO
 
-        cls = PipelinedPPO
+            cls = PipelinedPPO
     if resume:
         _check_resume(resume, algo)
     if not selfplay:

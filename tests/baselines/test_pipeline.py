@@ -99,3 +99,9 @@ def test_pipelined_is_refused_where_episodes_go_on(tmp_path):
     with pytest.raises(ValueError, match="'pipelined' is for PPO on one-shot envs"):
         train("sac", "oneshot", "nominal", 256, 0, tmp_path, vec_env="pipelined", progress=False)
     assert not any(tmp_path.iterdir())
+
+
+def test_one_core_trains_flat(tmp_path, monkeypatch):
+    monkeypatch.setattr("os.cpu_count", lambda: 1)
+    run = train("ppo", ONE_SHOT, "nominal", 128, 0, tmp_path, vec_env="pipelined", progress=False)
+    assert json.loads((run / "summary.json").read_text())["vec_env"] == "flat"
