@@ -53,6 +53,9 @@ DEPTH = 256
 """Episodes per env the worker prepares ahead of the learner: more than a PPO rollout's
 steps per env, so that the worker prepares the next rollout's episodes while the learner
 updates, and during the rollout only steps the actions (a record is about 35 kB)."""
+UNREAD_STEP_BYTES = 16384
+"""Most bytes of step messages the learner may have sent and the worker not read (under a
+pipe's buffer): caps the depth for many envs."""
 REPLY_TIMEOUT_S = 600.0
 """Longest wait for the worker's answer before the learner gives up [s]."""
 
@@ -107,6 +110,10 @@ def _worker(conn: Any, factory: Callable[[], Any], depth: int, token: str) -> No
         conn.send_bytes(pickle.dumps(("ready", flat.num_envs, flat.observation_space,
                                       flat.action_space, flat.metadata, configs)))  # fmt: skip
         _warm_up(flat)
+        # the learner runs at most `depth` steps ahead of the worker; their messages must fit
+        # in the pipe, or the learner could block sending while the worker blocks sending
+        step_bytes = 64 + 8 * flat.num_envs * int(np.prod(flat.action_space.shape or (1,)))
+        depth = max(1, min(depth, UNREAD_STEP_BYTES // step_bytes))
         ahead = 0  # episodes prepared beyond the current ones, per env (all envs alike)
         started = False
         while True:
