@@ -436,11 +436,7 @@ class UnprotectedLeftTurnParallelEnv(ParallelEnv):
         rec[PreparedLayout.PATH_TERMS] = self._roll_out_one_shot("opponent", strategy)
         rec[PreparedLayout.SCENE] = (scene.ego.s, scene.ego.v, scene.opponent.s, scene.opponent.v)
         rec[PreparedLayout.GTC] = self._gtc
-        if self.action_types["opponent"] == "discrete":
-            rec[PreparedLayout.ACTION.start] = discrete_index(
-                opponent_action, "opponent", len(self._lattices["opponent"])
-            )
-        else:
+        if warnings:  # a clipped continuous action: kept for its warning
             rec[PreparedLayout.ACTION] = opponent_action
         rec[PreparedLayout.EGO_OBS] = ego_obs
         for a in AGENTS:
@@ -449,15 +445,14 @@ class UnprotectedLeftTurnParallelEnv(ParallelEnv):
         self._scene, self.agents = None, []
         return rec
 
-    def start_prepared(self, record: np.ndarray) -> tuple[np.ndarray, dict[str, Any], Any]:
+    def start_prepared(self, record: np.ndarray) -> tuple[np.ndarray, dict[str, Any]]:
         """Start the episode of a :meth:`pack_prepared` record (of this env or of a twin
         built with the same arguments): the state ``reset`` left, with the opponent
         already rolled out on the recorded action. The generator is not drawn from.
 
         Returns:
-            ``(ego observation, ego info, opponent action)``: the next :meth:`step` takes the
-            opponent's strategy from the record (the action it is given for the opponent,
-            that one by convention, is not read again).
+            ``(ego observation, ego info)``; the next :meth:`step` takes the ego's action only
+            (the opponent's strategy comes from the record).
         """
         if self.mode != "one_shot":
             raise ValueError(f"prepared episodes are for mode='one_shot', not {self.mode!r}")
@@ -472,16 +467,13 @@ class UnprotectedLeftTurnParallelEnv(ParallelEnv):
         self._gtc = float(rec[PreparedLayout.GTC])
         self._collision = self._gtc <= 0.0
         feasible, kappa = rec[PreparedLayout.PATH_TERMS].tolist()
-        if self.action_types["opponent"] == "discrete":
-            action: Any = int(rec[PreparedLayout.ACTION.start])
-        else:
-            action = rec[PreparedLayout.ACTION].copy()
-        clipped = rec[PreparedLayout.CLIPPED] > 0.5
-        self._warned["opponent"] = bool(clipped)
+        clipped = bool(rec[PreparedLayout.CLIPPED] > 0.5)
+        self._warned["opponent"] = clipped
+        warnings = [_clipped_warning("opponent", rec[PreparedLayout.ACTION])] if clipped else []
         self._rolled_out["opponent"] = ((feasible > 0.5, kappa), rec[PreparedLayout.STRATEGY].copy(),
-                                        [_clipped_warning("opponent", action)] if clipped else [])  # fmt: skip
+                                        warnings)  # fmt: skip
         obs = rec[PreparedLayout.EGO_OBS].astype(np.float32)
-        return obs, self._info("ego", []), action
+        return obs, self._info("ego", [])
 
     def _check_scene(self, scene: Any) -> None:
         if not isinstance(scene, Scene):
@@ -508,8 +500,12 @@ class UnprotectedLeftTurnParallelEnv(ParallelEnv):
         Returns:
             ``(observations, rewards, terminations, truncations, infos)`` per agent.
 
+        After :meth:`start_prepared` the opponent has acted already: only the ego's action
+        is given.
+
         Raises:
-            ValueError: a bad action, an unknown agent key or a missing action.
+            ValueError: a bad action, an unknown agent key, a missing action, or an action
+                for a prepared episode's opponent.
             RuntimeError: the episode is over (call :meth:`reset`).
         """
         if self._scene is None:
@@ -521,16 +517,22 @@ class UnprotectedLeftTurnParallelEnv(ParallelEnv):
         unknown = [a for a in actions if a not in AGENTS]
         if unknown:
             raise ValueError(f"unknown agent key(s) {unknown}; expected {list(AGENTS)}")
-        missing = [a for a in self.agents if a not in actions]
+        rolled = self._rolled_out
+        missing = [a for a in self.agents if a not in actions and a not in rolled]
         if missing:
             raise ValueError(f"missing action(s) for {missing}; every live agent must act")
+        acted = [a for a in actions if a in rolled]
+        if acted:
+            raise ValueError(
+                f"action(s) for {acted}: in a prepared episode the opponent acted already "
+                "(start_prepared); give the ego's action only"
+            )
         strategies, warnings = {}, {}
         for a in AGENTS:
-            rolled = self._rolled_out.get(a)
-            if rolled is None:
+            if a in rolled:  # a prepared episode's opponent: its strategy came with the record
+                strategies[a], warnings[a] = rolled[a][1].copy(), list(rolled[a][2])
+            else:
                 strategies[a], warnings[a] = self._strategy(a, actions[a])
-            else:  # a prepared episode's opponent: its strategy came with the record
-                strategies[a], warnings[a] = rolled[1].copy(), list(rolled[2])
         if self.mode == "one_shot":
             done = self._step_one_shot(strategies)
         else:
@@ -558,11 +560,15 @@ class UnprotectedLeftTurnParallelEnv(ParallelEnv):
     def check_action(self, agent: str, action: Any) -> None:
         """Raise the ValueError :meth:`step` would raise for ``agent``'s ``action`` (no effect
         otherwise; the AEC face checks each action on its agent's turn with it)."""
-        if self.action_types[self._check_agent(agent)] == "discrete":
-            discrete_index(action, agent, len(self._lattices[agent]))
-        else:
-            low, high = self._bound_lists[agent]
-            continuous_strategy(action, agent, low, high)
+        self._mapped_action(self._check_agent(agent), action)
+
+    def _mapped_action(self, agent: str, action: Any) -> tuple[np.ndarray, bool]:
+        """``(strategy (6,), clipped)`` of a valid action (a new array), or a ValueError."""
+        if self.action_types[agent] == "discrete":
+            k = discrete_index(action, agent, len(self._lattices[agent]))
+            return self._lattices[agent][k].copy(), False
+        low, high = self._bound_lists[agent]
+        return continuous_strategy(action, agent, low, high)
 
     def _strategy(self, agent: str, action: Any) -> tuple[np.ndarray, list[str]]:
         """The strategy (6,) of an action, committed waypoints applied, and its warnings.
@@ -570,16 +576,11 @@ class UnprotectedLeftTurnParallelEnv(ParallelEnv):
         Actions map into the agent's box by construction, so the strategy needs no
         further check (:func:`gtp_env.scene.committed` without the validation).
         """
+        strategy, clipped = self._mapped_action(agent, action)
         warnings: list[str] = []
-        if self.action_types[agent] == "discrete":
-            k = discrete_index(action, agent, len(self._lattices[agent]))
-            strategy = self._lattices[agent][k].copy()
-        else:
-            low, high = self._bound_lists[agent]
-            strategy, clipped = continuous_strategy(action, agent, low, high)
-            if clipped and not self._warned[agent]:
-                self._warned[agent] = True
-                warnings.append(_clipped_warning(agent, action))
+        if clipped and not self._warned[agent]:
+            self._warned[agent] = True
+            warnings.append(_clipped_warning(agent, action))
         wp = getattr(self._scene, agent).waypoints
         if wp is not None:
             strategy[:4] = wp

@@ -18,7 +18,7 @@ A record holds (float64; booleans as 0/1; ``m = n_steps + 1`` grid points):
 |---|---|
 | ``SCENE`` | ego ``s, v``, opponent ``s, v`` at the reset [m, m/s] (no waypoints yet) |
 | ``GTC`` | gap to collision at the reset [m] |
-| ``ACTION`` | the opponent's action (6 normalized values, or the lattice index in entry 0) |
+| ``ACTION`` | the opponent's action when it was clipped (6 normalized values, for its warning) |
 | ``PATH_TERMS`` | the opponent's path: feasible, max abs curvature [1/m] |
 | ``EGO_OBS`` | the ego's reset observation (16 values, float32 exactly) |
 | ``STRATEGY`` | the opponent's strategy (``x2, y2, x3, y3`` [m], ``v_c`` [m/s], ``tau`` [s]) |

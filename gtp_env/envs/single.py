@@ -185,7 +185,7 @@ class UnprotectedLeftTurnEnv(gymnasium.Env):
         self.metadata = {**type(self).metadata, "render_fps": self.par.metadata["render_fps"]}
         self._opp_obs: np.ndarray | None = None
         self._opp_info: dict[str, Any] | None = None
-        self._prepared_action: Any = None
+        self._prepared = False  # the opponent of this episode acted already (start_prepared)
 
     @property
     def cfg(self):
@@ -212,7 +212,7 @@ class UnprotectedLeftTurnEnv(gymnasium.Env):
         self._np_random_seed = self.par._np_random_seed
         self.opponent.reset(seed=seed)
         self._opp_obs, self._opp_info = obs["opponent"], infos["opponent"]
-        self._prepared_action = None
+        self._prepared = False
         return obs["ego"], infos["ego"]
 
     def prepare_episode(
@@ -239,8 +239,9 @@ class UnprotectedLeftTurnEnv(gymnasium.Env):
         ``(observation, info)``; the next :meth:`step` rolls out the ego only. The
         generators (the env's and the opponent policy's) are not drawn from: the env that
         prepared the record drew them."""
-        obs, info, self._prepared_action = self.par.start_prepared(record)
+        obs, info = self.par.start_prepared(record)
         self._opp_obs, self._opp_info = None, {}
+        self._prepared = True
         return obs, info
 
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
@@ -248,11 +249,11 @@ class UnprotectedLeftTurnEnv(gymnasium.Env):
             raise RuntimeError("call reset() before step()")
         if not self.par.agents:
             raise RuntimeError("the episode is over; call reset() to start a new one")
-        if self._prepared_action is not None:
-            opp_action, self._prepared_action = self._prepared_action, None
-        else:
-            opp_action = self.opponent.act(self._opp_obs, self._opp_info)
-        obs, rewards, terms, truncs, infos = self.par.step({"ego": action, "opponent": opp_action})
+        actions = {"ego": action}
+        if not self._prepared:
+            actions["opponent"] = self.opponent.act(self._opp_obs, self._opp_info)
+        obs, rewards, terms, truncs, infos = self.par.step(actions)
+        self._prepared = False
         self._opp_obs, self._opp_info = obs["opponent"], infos["opponent"]
         info = infos["ego"]
         info["opponent_reward"] = float(rewards["opponent"])

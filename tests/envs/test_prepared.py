@@ -97,6 +97,11 @@ def test_bad_uses_are_refused_with_a_reason():
         env.start_prepared(record[:-1])
     with pytest.raises(ValueError, match="prepared episodes are for mode='one_shot'"):
         receding.par.start_prepared(record)
+    env.start_prepared(record)
+    zero = np.zeros(6, dtype=np.float32)
+    with pytest.raises(ValueError, match="the opponent acted already"):
+        env.par.step({"ego": zero, "opponent": zero})
+    env.step(zero)  # the ego alone, as the single-agent face does
     env.reset(seed=0)
     env.step(np.zeros(6, dtype=np.float32))
     with pytest.raises(ValueError, match="right after reset"):
