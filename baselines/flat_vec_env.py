@@ -115,8 +115,9 @@ class FlatVecEnv(VecEnv):
                 seed = self._pools[i].next_seed(seed)
             obs, info = self.envs[i].reset(seed=seed, options=options)
         else:
-            # the next episode drawn is the oldest prepared one; a seed or options restart
-            # the draws (the queue is dropped: seeding makes the same draws again)
+            # the next episode drawn is the oldest prepared one. A seed restarts the draws (the
+            # queue is dropped; seeding makes the same draws again); with options the episodes
+            # prepared ahead are dropped too, their draws spent (unlike without preparers)
             ahead = self._ahead[i]
             if ahead and seed is None and options is None:
                 record = ahead.popleft()
@@ -147,6 +148,11 @@ class FlatVecEnv(VecEnv):
             self._ahead[i].append(record)
             obs[i] = record[PreparedLayout.EGO_OBS]
         return obs
+
+    @property
+    def episodes_ahead(self) -> int:
+        """Episodes prepared and not started yet, in the env with the fewest."""
+        return min(len(q) for q in self._ahead)
 
     def queued_observations(self) -> list[list[np.ndarray]]:
         """Per env, the reset observations of the episodes prepared and not started yet."""

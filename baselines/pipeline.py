@@ -5,7 +5,7 @@ acts on next is the reset of the next episode, which does not depend on the
 action just taken (and the opponent's whole part of that episode does not
 either: :mod:`gtp_env.envs.prepared`). Here
 
-- :class:`PipelinedVecEnv` runs the envs in one worker process, as a
+- :class:`PipelinedVecEnv` runs the envs in a worker process (or several), as a
   :class:`baselines.flat_vec_env.FlatVecEnv` with twin envs that prepare the
   next episodes; the worker sends the reset observations of the next episodes
   ahead (up to ``depth`` per env), then steps the actions as they come, and
@@ -67,22 +67,29 @@ _CONFIGS: dict[str, list[Any]] = {}
 
 
 def _config_ref(token: str, index: int) -> Any:
-    """Unpickles a config sent by reference (:func:`_dumps`): the learner's own copy."""
+    """Unpickles a config sent by reference (:func:`_config_by_reference`): the learner's own copy."""
     return _CONFIGS[token][index]
 
 
-def _dumps(msg: tuple, token: str, configs: dict[int, int]) -> bytes:
-    """Pickle a message, the envs' scenario configs (in every info's scene) by reference:
-    ``configs`` maps ``id(config)`` to its index (a config is a few kB; a reference a few
-    bytes, and no Python call per pickled object, as ``persistent_id`` would make)."""
+def _config_by_reference(token: str, configs: list[Any]) -> dict[type, Callable]:
+    """The pickler ``dispatch_table`` of a worker's messages: the envs' scenario configs (in
+    every info's scene) go by reference, their index in ``configs`` (a config is a few kB; a
+    reference a few bytes, and no Python call per pickled object, as ``persistent_id``
+    would make)."""
     from gtp_env.config import ScenarioConfig
 
-    def reduce(cfg: Any) -> tuple:
-        return _config_ref, (token, configs[id(cfg)])
+    index = {id(c): i for i, c in enumerate(configs)}
 
+    def reduce(cfg: Any) -> tuple:
+        return _config_ref, (token, index[id(cfg)])
+
+    return {ScenarioConfig: reduce}
+
+
+def _dumps(msg: tuple, dispatch_table: dict[type, Callable]) -> bytes:
     buf = io.BytesIO()
     pickler = pickle.Pickler(buf, protocol=pickle.HIGHEST_PROTOCOL)
-    pickler.dispatch_table = {ScenarioConfig: reduce}
+    pickler.dispatch_table = dispatch_table
     pickler.dump(msg)
     return buf.getvalue()
 
@@ -102,10 +109,10 @@ def _worker(conn: Any, factory: Callable[[], Any], depth: int, token: str) -> No
     try:
         flat = factory()
         configs = [e.cfg for e in flat.envs]
-        ids = {id(c): i for i, c in enumerate(configs)}
+        dispatch_table = _config_by_reference(token, configs)
 
         def send(*msg: Any) -> None:
-            conn.send_bytes(_dumps(msg, token, ids))
+            conn.send_bytes(_dumps(msg, dispatch_table))
 
         conn.send_bytes(pickle.dumps(("ready", flat.num_envs, flat.observation_space,
                                       flat.action_space, flat.metadata, configs)))  # fmt: skip
@@ -114,12 +121,10 @@ def _worker(conn: Any, factory: Callable[[], Any], depth: int, token: str) -> No
         # in the pipe, or the learner could block sending while the worker blocks sending
         step_bytes = 64 + 8 * flat.num_envs * int(np.prod(flat.action_space.shape or (1,)))
         depth = max(1, min(depth, UNREAD_STEP_BYTES // step_bytes))
-        ahead = 0  # episodes prepared beyond the current ones, per env (all envs alike)
         started = False
         while True:
-            if started and ahead < depth and not conn.poll():
+            if started and flat.episodes_ahead < depth and not conn.poll():
                 send("obs", flat.prepare_ahead())
-                ahead += 1
                 continue
             data = conn.recv_bytes()
             if data[:1] == _STEP:  # raw actions (the hot path): _STEP dtype|shape|bytes
@@ -133,9 +138,8 @@ def _worker(conn: Any, factory: Callable[[], Any], depth: int, token: str) -> No
             else:
                 cmd, arg = pickle.loads(data)
             if cmd == "step":
-                if ahead < 1:  # the step's auto-reset starts the next announced episode
+                if flat.episodes_ahead < 1:  # the auto-reset starts the next announced episode
                     send("obs", flat.prepare_ahead())
-                    ahead += 1
                 flat.step_async(arg)
                 obs, rewards, dones, infos = flat.step_wait()
                 if not dones.all():
@@ -143,12 +147,11 @@ def _worker(conn: Any, factory: Callable[[], Any], depth: int, token: str) -> No
                         "PipelinedVecEnv needs episodes of one step (one-shot mode); an "
                         f"episode went on (dones {dones.tolist()})"
                     )
-                ahead -= 1
                 send("result", rewards, dones, infos)
             elif cmd == "reset":
                 obs = flat.reset()
                 queued = flat.queued_observations()
-                ahead = min(len(q) for q in queued)
+                ahead = flat.episodes_ahead
                 if any(len(q) != ahead for q in queued):
                     raise RuntimeError("PipelinedVecEnv: reset the envs alike (all seeded or none)")
                 started = True

@@ -138,9 +138,9 @@ def _make_single_env(
 class _FlatVecEnvFactory:
     """A picklable factory of the training :class:`~baselines.flat_vec_env.FlatVecEnv`; with
     ``prepared``, one-shot envs with twins that prepare episodes ahead (the worker of
-    :class:`baselines.pipeline.PipelinedVecEnv`)."""
+    :class:`baselines.pipeline.PipelinedVecEnv`). One env per Monitor file."""
 
-    def __init__(self, *, env_id: str, opponent: Any, env_kwargs: Mapping[str, Any], n_envs: int,
+    def __init__(self, *, env_id: str, opponent: Any, env_kwargs: Mapping[str, Any],
                  cache: Mapping[str, Any] | None, scene_seeds: list[int] | None,
                  reward_transform: str | None, monitor_files: list[str],
                  prepared: bool = False) -> None:  # fmt: skip
@@ -154,7 +154,7 @@ class _FlatVecEnvFactory:
 
         def envs() -> list:
             return [_make_base_env(k["env_id"], k["opponent"], k["env_kwargs"], k["cache"])
-                    for _ in range(k["n_envs"])]  # fmt: skip
+                    for _ in k["monitor_files"]]  # fmt: skip
 
         return FlatVecEnv(envs(), scene_seeds=k["scene_seeds"],
                           reward_transform=k["reward_transform"], monitor_files=k["monitor_files"],
@@ -477,7 +477,7 @@ def train(
             def flat_factory(envs: list[int]) -> _FlatVecEnvFactory:
                 return _FlatVecEnvFactory(
                     env_id=env_id, opponent=opponent_spec, env_kwargs=env_kwargs,
-                    n_envs=len(envs), cache=cache, scene_seeds=train_seeds,
+                    cache=cache, scene_seeds=train_seeds,
                     reward_transform=reward_transform,
                     monitor_files=[monitor_files[i] for i in envs],
                     prepared=vec_env == "pipelined",

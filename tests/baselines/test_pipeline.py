@@ -18,7 +18,7 @@ ONE_SHOT = "gtp_env/UnprotectedLeftTurnOneShot-v0"
 
 def _factory(tmp_path, name, prepared, pool=None, env_id=ONE_SHOT):
     return _FlatVecEnvFactory(
-        env_id=env_id, opponent={"name": "nominal"}, env_kwargs={}, n_envs=2, cache=None,
+        env_id=env_id, opponent={"name": "nominal"}, env_kwargs={}, cache=None,
         scene_seeds=pool, reward_transform="log1p",
         monitor_files=[str(tmp_path / name / str(i)) for i in range(2)], prepared=prepared,
     )  # fmt: skip
