@@ -94,6 +94,21 @@ def _dumps(msg: tuple, dispatch_table: dict[type, Callable]) -> bytes:
     return buf.getvalue()
 
 
+def _step_message(actions: np.ndarray) -> bytes:
+    """A step's actions as raw bytes (the hot path; no pickle): ``_STEP dtype|shape|bytes``."""
+    shape = ",".join(map(str, actions.shape))
+    return b"".join((_STEP, actions.dtype.str.encode(), b"|", shape.encode(), b"|",
+                     actions.tobytes()))  # fmt: skip
+
+
+def _step_actions(message: bytes) -> np.ndarray:
+    """The actions of a :func:`_step_message` (read-only)."""
+    dtype, shape, raw = message[1:].split(b"|", 2)
+    return np.frombuffer(raw, dtype=dtype.decode()).reshape(
+        tuple(int(n) for n in shape.split(b",") if n)
+    )
+
+
 def _warm_up(flat: Any) -> None:
     """Load the compiled kernels (a few tenths of a second, once per process) while the
     learner sets up: one episode prepared and played on copies of the first env, so the
@@ -127,14 +142,8 @@ def _worker(conn: Any, factory: Callable[[], Any], depth: int, token: str) -> No
                 send("obs", flat.prepare_ahead())
                 continue
             data = conn.recv_bytes()
-            if data[:1] == _STEP:  # raw actions (the hot path): _STEP dtype|shape|bytes
-                dtype, shape, raw = data[1:].split(b"|", 2)
-                cmd, arg = (
-                    "step",
-                    np.frombuffer(raw, dtype=dtype.decode()).reshape(
-                        tuple(int(n) for n in shape.split(b",") if n)
-                    ),
-                )
+            if data[:1] == _STEP:
+                cmd, arg = "step", _step_actions(data)
             else:
                 cmd, arg = pickle.loads(data)
             if cmd == "step":
@@ -308,10 +317,7 @@ class PipelinedVecEnv(VecEnv):
     def step_async(self, actions: np.ndarray) -> None:
         a = np.ascontiguousarray(actions)
         for w, sl in zip(self._workers, self._slices, strict=True):
-            part = a[sl]
-            shape = ",".join(map(str, part.shape))
-            w.conn.send_bytes(b"".join((_STEP, part.dtype.str.encode(), b"|", shape.encode(),
-                                        b"|", part.tobytes())))  # fmt: skip
+            w.conn.send_bytes(_step_message(a[sl]))
         self._pending.append(None)
 
     def _observations(self) -> np.ndarray:
@@ -382,13 +388,15 @@ class PipelinedVecEnv(VecEnv):
 
 
 def pipelined_env(env: VecEnv) -> PipelinedVecEnv | None:
-    """The :class:`PipelinedVecEnv` under ``env``'s VecEnv wrappers, or None."""
-    while True:
-        if isinstance(env, PipelinedVecEnv):
-            return env
-        env = getattr(env, "venv", None)
-        if env is None:
+    """The :class:`PipelinedVecEnv` under ``env``'s VecEnv wrappers, if each wrapper between
+    defines ``next_observations`` itself (as :class:`baselines.common.VecEnvTimer`); else
+    None. A wrapper that does not (``VecNormalize``, say) would pass the observations on
+    untouched through SB3's attribute forwarding."""
+    while not isinstance(env, PipelinedVecEnv):
+        if not hasattr(type(env), "next_observations"):
             return None
+        env = env.venv
+    return env
 
 
 class PipelinedPPO(PPO):

@@ -10,7 +10,7 @@ import torch
 from stable_baselines3 import PPO
 
 from baselines.common import load_hyperparams
-from baselines.pipeline import PipelinedVecEnv
+from baselines.pipeline import PipelinedVecEnv, pipelined_env
 from baselines.train import _FlatVecEnvFactory, train
 
 ONE_SHOT = "gtp_env/UnprotectedLeftTurnOneShot-v0"
@@ -105,3 +105,17 @@ def test_one_core_trains_flat(tmp_path, monkeypatch):
     monkeypatch.setattr("os.cpu_count", lambda: 1)
     run = train("ppo", ONE_SHOT, "nominal", 128, 0, tmp_path, vec_env="pipelined", progress=False)
     assert json.loads((run / "summary.json").read_text())["vec_env"] == "flat"
+
+
+def test_pipelining_needs_every_wrapper_between_to_pass_the_observations_on(tmp_path):
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    from baselines.common import VecEnvTimer
+
+    pipe = PipelinedVecEnv([_factory(tmp_path, "pipe", True)])
+    try:
+        assert pipelined_env(VecEnvTimer(pipe)) is pipe
+        # VecNormalize would not normalize next_observations(): PipelinedPPO steps it plainly
+        assert pipelined_env(VecNormalize(VecEnvTimer(pipe))) is None
+    finally:
+        pipe.close()
