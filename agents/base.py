@@ -7,7 +7,7 @@ An agent is any object with::
 
 ``info`` is the agent's own entry of the environment's infos: it holds
 ``info["agent"]`` (``"ego"`` or ``"opponent"``, the role it plays) and
-``info["state"]`` (a :class:`gtp_env.scene.Scene`, for model-based agents).
+``info["state"]`` (a :class:`gtp_env.model.scene.Scene`, for model-based agents).
 The action is what the environment's action space holds: the normalized
 strategy in ``[-1, 1]^6`` for continuous environments, an ``int`` for the
 discrete lattice. Evaluation code never special-cases an agent.

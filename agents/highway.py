@@ -12,13 +12,13 @@ drive that ego. At every highway-env decision (1 Hz by default) it
    (:func:`find_threats`), ranked by their predicted time to the conflict,
    and whether highway-env gives them the right of way
    (:func:`has_right_of_way`);
-3. builds one of *our* two-player :class:`~gtp_env.scene.Scene` per leading
+3. builds one of *our* two-player :class:`~gtp_env.model.scene.Scene` per leading
    threat (``n_threats`` of them; :func:`threat_scene`): the ego as our
    ``"ego"`` (south arm), the threat as our ``"opponent"`` on its arm and
    route, arc lengths shifted so both models agree on each vehicle's distance
    to the conflict (:class:`Conflict`);
 4. asks the agent for its strategy in each game, rolls it out
-   (:func:`gtp_env.scene.rollout_agent`) and checks every plan against every
+   (:func:`gtp_env.model.scene.rollout_agent`) and checks every plan against every
    threat in highway-env's own geometry (the *shield*, below), then drives
    the safe plan with the best worst-case payoff;
 5. turns the planned speed of the next 0.5-1 s into highway-env's action
@@ -123,12 +123,12 @@ from highway_env.vehicle.kinematics import Vehicle
 
 from gtp_env.config import MAX_DISTANCE, ScenarioConfig, load_scenario
 from gtp_env.envs.observation import VehicleView, build_observation, zone_distance
-from gtp_env.frames import to_world
 from gtp_env.geometry import box_corners
-from gtp_env.paths import build_paths
-from gtp_env.rollout import rollout_strategies
-from gtp_env.scene import Scene, VehicleState, evaluate, rollout_agent
-from gtp_env.strategy import action_to_strategy, agent_bounds
+from gtp_env.geometry.frames import to_world
+from gtp_env.model.paths import build_paths
+from gtp_env.model.rollout import rollout_strategies
+from gtp_env.model.scene import Scene, VehicleState, evaluate, rollout_agent
+from gtp_env.model.strategy import action_to_strategy, agent_bounds
 
 __all__ = [
     "ARM_APPROACH",
@@ -654,7 +654,7 @@ def threat_scene(
     time_s: float = 0.0,
     right_of_way: bool = True,
 ) -> Scene:
-    """Our :class:`~gtp_env.scene.Scene` of the ego against one threat (or nobody).
+    """Our :class:`~gtp_env.model.scene.Scene` of the ego against one threat (or nobody).
 
     Args:
         cfg: the base scenario (:func:`highway_scenario`).
@@ -1017,7 +1017,7 @@ def leader_acceleration(env: Any, path: RoutePath, s_ego: float) -> float | None
 
 def default_gtp_agent() -> Any:
     """A fresh :class:`agents.GTPAgent` (fast mode)."""
-    from agents.gtp_agent import GTPAgent
+    from agents.gtp.agent import GTPAgent
 
     return GTPAgent()
 

@@ -15,10 +15,10 @@ from typing import Any
 import numpy as np
 
 from agents.base import role_and_scene
-from gtp_env.payoff import in_conflict_zone
-from gtp_env.rollout import stop_position
-from gtp_env.scene import rollout_agent
-from gtp_env.strategy import agent_bounds, strategy_to_action
+from gtp_env.model.payoff import in_conflict_zone
+from gtp_env.model.rollout import stop_position
+from gtp_env.model.scene import rollout_agent
+from gtp_env.model.strategy import agent_bounds, strategy_to_action
 
 PRESETS = {"cautious": 4.0, "normal": 2.5, "aggressive": 1.2}
 """Accepted time gap of each preset [s]."""

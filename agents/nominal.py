@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 
 from agents.base import role_and_scene
-from gtp_env.strategy import agent_bounds, strategy_to_action
+from gtp_env.model.strategy import agent_bounds, strategy_to_action
 
 
 class NominalAgent:

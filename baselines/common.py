@@ -37,7 +37,7 @@ from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper
 
 import gtp_env
 from agents.sb3_agent import ROLE_INDICATOR
-from gtp_env.video import atomic_path
+from gtp_env.io import atomic_path
 
 REPO_ROOT = Path(__file__).resolve().parents[1]
 """The repository (``configs/``, ``models/`` live there in a source checkout)."""

@@ -30,9 +30,9 @@ from typing import Any
 import numpy as np
 
 from gtp_env.config import ScenarioConfig
-from gtp_env.metrics import conflict_zone_interval, stop_intervals
-from gtp_env.payoff import in_conflict_zone
-from gtp_env.rollout import Trajectory
+from gtp_env.model.metrics import conflict_zone_interval, stop_intervals
+from gtp_env.model.payoff import in_conflict_zone
+from gtp_env.model.rollout import Trajectory
 
 METRICS: dict[str, str] = {
     "collision": "collision rate",

@@ -259,11 +259,11 @@ def best_response_gap(
 ) -> float:
     """``Q_ego`` minus the payoff of the ego's best response to ``opponent_strategy`` (>= 0).
 
-    The best response is :func:`agents.certificate.best_response_search` with
+    The best response is :func:`agents.gtp.certificate.best_response_search` with
     ``budget`` uniform samples (plus its speed-plan grid), 4 starts and 8 rounds of
     coordinate descent. ``memo`` caches it per (scene, opponent strategy).
     """
-    from agents.certificate import best_response_search
+    from agents.gtp.certificate import best_response_search
 
     key = (id(scene) if memo is None else _scene_id(scene), tuple(np.round(opponent_strategy, 12)))
     if memo is not None and key in memo:
@@ -314,7 +314,7 @@ def _run_chunk(task: tuple[int, list[tuple[int, int]]]) -> list[dict[str, Any]]:
 
 def _write_files(out: Path, files: Mapping[str, bytes]) -> None:
     """Write each ``name -> content`` into ``out`` atomically."""
-    from gtp_env.video import atomic_path
+    from gtp_env.io import atomic_path
 
     for name, data in files.items():
         with atomic_path(out / name) as tmp:

@@ -185,7 +185,7 @@ def plot_evaluations(
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from gtp_env.video import atomic_path
+    from gtp_env.io import atomic_path
 
     data = np.load(npz_path)
     steps, results = data["timesteps"], data["results"]
@@ -238,7 +238,7 @@ def _run_dir(out_dir: Path, name: str) -> Path:
 
 
 def _write_yaml(path: Path, data: Mapping[str, Any]) -> None:
-    from gtp_env.video import atomic_path
+    from gtp_env.io import atomic_path
 
     with atomic_path(path) as tmp:
         Path(tmp).write_text(yaml.safe_dump(_plain(data), sort_keys=False))
@@ -677,7 +677,7 @@ def _init_log_std(model: Any, values: Any) -> None:
 
 
 def _write_json(path: Path, data: Mapping[str, Any]) -> None:
-    from gtp_env.video import atomic_path
+    from gtp_env.io import atomic_path
 
     with atomic_path(path) as tmp:
         Path(tmp).write_text(json.dumps(_plain(data), indent=2) + "\n")

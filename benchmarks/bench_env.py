@@ -14,7 +14,7 @@ Measures, with random actions and no rendering:
   "challenger" car, removed only when it starts within 20 m of a controlled one);
 - the ratio of simulated seconds per wall second, ours / highway-env;
 - ``gtp_env one-shot``: episodes (reset + the one step) per second;
-- ``rgb_array`` frame time of :meth:`render` (when :mod:`gtp_env.render` exists).
+- ``rgb_array`` frame time of :meth:`render` (when :mod:`gtp_env.render.frame` exists).
 
 Each figure is the median of ``--runs`` runs (default 5); the spread is the
 min-max range over the runs. Pin to one core for comparable numbers:
@@ -108,9 +108,9 @@ def run_one_shot(episodes: int, seed: int) -> float:
 
 
 def frame_time(frames: int, seed: int) -> float | None:
-    """Median time of one rgb_array frame [ms], mid-episode; None without gtp_env.render."""
+    """Median time of one rgb_array frame [ms], mid-episode; None without gtp_env.render.frame."""
     try:
-        import gtp_env.render  # noqa: F401
+        import gtp_env.render.frame  # noqa: F401
     except ImportError:
         return None
     env = gtp_env.parallel_env(render_mode="rgb_array")
@@ -226,7 +226,7 @@ def main() -> None:
     rows.append(
         (
             "rgb_array frame (600 x 600)",
-            "n/a (no gtp_env.render)" if ft is None else f"{ft:.2f} ms",
+            "n/a (no gtp_env.render.frame)" if ft is None else f"{ft:.2f} ms",
             "median over frames",
         )  # fmt: skip
     )

@@ -2,12 +2,12 @@
 
 Measures, on the default scenario's grid (12 s at 0.05 s, 241 instants):
 
-- ``batched``: :func:`gtp_env.payoff.payoff_matrix` on 256 ego x 256 opponent
+- ``batched``: :func:`gtp_env.model.payoff.payoff_matrix` on 256 ego x 256 opponent
   rolled-out trajectories (median of --repeats runs); also the rollouts
   (path fits + speed plans) of both batches;
 - ``loop (pairs only)``: the same payoff called pair by pair on the same
   trajectories (rollouts reused): the straightforward loop over pairs;
-- ``loop (full)``: a straightforward user loop calling :func:`gtp_env.scene.evaluate`
+- ``loop (full)``: a straightforward user loop calling :func:`gtp_env.model.scene.evaluate`
   for each pair (path fit, rollout and payoff per pair), timed on --full-pairs
   pairs and scaled to all pairs.
 
@@ -25,9 +25,9 @@ import time
 import numpy as np
 
 from gtp_env.config import load_scenario
-from gtp_env.payoff import payoff_matrix
-from gtp_env.scene import evaluate, initial_scene, rollout_agent
-from gtp_env.strategy import action_to_strategy, agent_bounds
+from gtp_env.model.payoff import payoff_matrix
+from gtp_env.model.scene import evaluate, initial_scene, rollout_agent
+from gtp_env.model.strategy import action_to_strategy, agent_bounds
 
 
 def main() -> None:

@@ -30,7 +30,7 @@ from tqdm import tqdm
 
 from agents import equilibrium_gap, solve
 from gtp_env.config import load_scenario
-from gtp_env.scene import Scene, VehicleState, initial_scene, rollout_agent
+from gtp_env.model.scene import Scene, VehicleState, initial_scene, rollout_agent
 
 
 def advance(scene: Scene, se: np.ndarray, so: np.ndarray, seconds: float) -> Scene:

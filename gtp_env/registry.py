@@ -1,18 +1,28 @@
-"""A small registry of agent factories, filled by :mod:`agents`.
+"""A small registry of agent factories, filled through a package entry point.
 
-The environment needs an agent by name (``opponent="gtp"``) without importing
-:mod:`agents` at module level (imports run one way: gtp_env <- agents <-
-baselines). :func:`make_agent` imports :mod:`agents` lazily, which registers
-its agents, then builds the one asked for.
+The environment needs an agent by name (``opponent="gtp"``) but never imports the
+packages above it (imports run one way: gtp_env <- agents <- baselines). A package
+that provides agents declares, in its ``pyproject.toml``::
+
+    [project.entry-points."gtp_env.agents"]
+    agents = "agents.registry:register_agents"
+
+and :func:`make_agent` calls every such hook once, on first use; the hook calls
+:func:`register_agent` for each of its agents (as Gymnasium's ``gymnasium.envs``
+entry points do for environments).
 """
 
 from __future__ import annotations
 
-import importlib
 from collections.abc import Callable
+from importlib.metadata import entry_points
 from typing import Any
 
+ENTRY_POINT_GROUP = "gtp_env.agents"
+"""Entry-point group whose hooks register agents."""
+
 _FACTORIES: dict[str, Callable[..., Any]] = {}
+_loaded = False
 
 
 def register_agent(name: str, factory: Callable[..., Any]) -> None:
@@ -39,7 +49,10 @@ def make_agent(name: str, **kwargs: Any) -> Any:
 
 
 def _load() -> None:
-    try:
-        importlib.import_module("agents")
-    except ImportError:  # pragma: no cover - the agents package is part of the distribution
-        pass
+    """Call every ``gtp_env.agents`` entry-point hook, once per process."""
+    global _loaded
+    if _loaded:
+        return
+    _loaded = True
+    for hook in entry_points(group=ENTRY_POINT_GROUP):
+        hook.load()()

@@ -29,7 +29,7 @@ TERMS = ("Q", "f", "penalty", "I_safe", "I_eff", "safety_zone", "lane_boundary",
 def payoff_report(scenario: str) -> str:
     """Every payoff term of both players for the scenario's nominal strategies."""
     from gtp_env.config import load_scenario
-    from gtp_env.scene import evaluate, initial_scene
+    from gtp_env.model.scene import evaluate, initial_scene
 
     cfg = load_scenario(scenario)
     scene = initial_scene(cfg, 0)

@@ -104,13 +104,19 @@ def simulate(
         ValueError: a bad argument (ConfigError: a bad scenario), before any work.
     """
     import gtp_env
-    from agents.certificate import equilibrium_gap
+    from agents.gtp.certificate import equilibrium_gap
     from gtp_env.checks import check_out_dir
     from gtp_env.config import load_scenario
-    from gtp_env.metrics import episode_summary
-    from gtp_env.payoff import payoff_matrix
-    from gtp_env.plots import gtc_over_time, plot_gtc, plot_speeds, plot_trajectories, save_figure
-    from gtp_env.video import atomic_path
+    from gtp_env.io import atomic_path
+    from gtp_env.model.metrics import episode_summary
+    from gtp_env.model.payoff import payoff_matrix
+    from gtp_env.render.plots import (
+        gtc_over_time,
+        plot_gtc,
+        plot_speeds,
+        plot_trajectories,
+        save_figure,
+    )
 
     seed, certify_budget = check_seed(seed), check_certify_budget(certify_budget)
     if mode not in MODES:

@@ -19,12 +19,12 @@ REPO = Path(__file__).resolve().parents[1]
 
 MODEL_MODULES = [
     "gtp_env/config.py",
-    "gtp_env/strategy.py",
-    "gtp_env/frames.py",
-    "gtp_env/paths.py",
-    "gtp_env/rollout.py",
-    "gtp_env/payoff.py",
-    "gtp_env/scene.py",
+    "gtp_env/model/strategy.py",
+    "gtp_env/geometry/frames.py",
+    "gtp_env/model/paths.py",
+    "gtp_env/model/rollout.py",
+    "gtp_env/model/payoff.py",
+    "gtp_env/model/scene.py",
     *sorted(str(p.relative_to(REPO)) for p in (REPO / "gtp_env" / "geometry").glob("*.py")),
 ]
 """The model: plain numpy, never importing the RL APIs or the agents."""

@@ -8,7 +8,7 @@
   :mod:`~gtp_env.envs.lattice` (discrete strategies),
   :mod:`~gtp_env.envs.actions` (action validation),
   :mod:`~gtp_env.envs.episode` (executed trajectories),
-  :mod:`~gtp_env.envs.viewer` (rendering glue).
+  :mod:`~gtp_env.render.viewer` (rendering glue).
 """
 
 from __future__ import annotations

@@ -2,7 +2,7 @@
 
 Continuous action: the normalized strategy in ``[-1, 1]^6`` (DESIGN.md
 section 3), mapped onto the agent's strategy box with
-:func:`gtp_env.strategy.action_to_strategy` (the same formula). Discrete action: an index into
+:func:`gtp_env.model.strategy.action_to_strategy` (the same formula). Discrete action: an index into
 the agent's lattice (:mod:`gtp_env.envs.lattice`).
 
 Errors are :class:`ValueError` with the agent's name and what was expected:
@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from gtp_env.strategy import STRATEGY_DIM, STRATEGY_FIELDS
+from gtp_env.model.strategy import STRATEGY_DIM, STRATEGY_FIELDS
 
 ACTION_TYPES = ("continuous", "discrete")
 
@@ -72,7 +72,7 @@ def continuous_strategy(
     clipped = max(values) > 1.0 or min(values) < -1.0
     if clipped:
         values = [min(max(v, -1.0), 1.0) for v in values]
-    # gtp_env.strategy.action_to_strategy, then clipped into the box (round-off)
+    # gtp_env.model.strategy.action_to_strategy, then clipped into the box (round-off)
     strategy = []
     for v, lo, hi in zip(values, _floats(low), _floats(high)):  # noqa: B905 (6 each)
         x = lo + 0.5 * (v + 1.0) * (hi - lo)

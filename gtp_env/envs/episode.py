@@ -4,8 +4,8 @@ A :class:`Track` stores, on the episode's time grid ``t_i = i * dt``, every
 executed step of one vehicle (arc length, speed, world and canonical pose,
 curvature), its conflict-zone status (entered, cleared) and the waypoints it
 has committed to. :meth:`Track.trajectory` turns the executed prefix into a
-:class:`gtp_env.rollout.Trajectory` of one row, so the payoff of what was
-actually driven is :func:`gtp_env.payoff.payoff_matrix` of two tracks;
+:class:`gtp_env.model.rollout.Trajectory` of one row, so the payoff of what was
+actually driven is :func:`gtp_env.model.payoff.payoff_matrix` of two tracks;
 :class:`PairPayoff` computes the same terms straight from the two track buffers.
 
 Path-level terms of the executed trajectory **[choice]**: once the vehicle has
@@ -24,16 +24,16 @@ from typing import Any
 import numpy as np
 
 from gtp_env.config import ScenarioConfig
-from gtp_env.envs import kernels
-from gtp_env.frames import APPROACH_ANGLE, intersection_centre, to_world
 from gtp_env.geometry import box_corners, rear_semi_axis
-from gtp_env.own_terms_kernel import ROUTE_CODE
-from gtp_env.path_kernel import GL_U, GL_W2
-from gtp_env.paths import PathBatch
-from gtp_env.payoff import NO_INTERACTION_GTC
-from gtp_env.rollout import BRAKE_MARGIN, DS, STOP_REACH, Trajectory, stop_position, time_grid
-from gtp_env.scene import Scene, rollout_agent
-from gtp_env.speed_plan import lookahead
+from gtp_env.geometry.frames import APPROACH_ANGLE, intersection_centre, to_world
+from gtp_env.kernels import step as kernels
+from gtp_env.kernels.own_terms import ROUTE_CODE
+from gtp_env.kernels.paths import GL_U, GL_W2
+from gtp_env.kernels.speed import lookahead
+from gtp_env.model.paths import PathBatch
+from gtp_env.model.payoff import NO_INTERACTION_GTC
+from gtp_env.model.rollout import BRAKE_MARGIN, DS, STOP_REACH, Trajectory, stop_position, time_grid
+from gtp_env.model.scene import Scene, rollout_agent
 
 _FIELDS = kernels.ROWS
 
@@ -107,9 +107,9 @@ class Track:
         (cruise ``v_c`` [m/s], wait ``tau`` [s]) and write them after the executed
         points, *tentatively*: :meth:`keep` decides how many count.
 
-        The same numbers as :func:`gtp_env.rollout.rollout` from the last point,
-        without building a :class:`~gtp_env.rollout.Trajectory` (see
-        :mod:`gtp_env.envs.kernels`). Returns whether a wait asked for could no
+        The same numbers as :func:`gtp_env.model.rollout.rollout` from the last point,
+        without building a :class:`~gtp_env.model.rollout.Trajectory` (see
+        :mod:`gtp_env.kernels.step`). Returns whether a wait asked for could no
         longer be made (stop skipped).
 
         Raises:
@@ -126,7 +126,7 @@ class Track:
 
     def lookahead(self, v_c: float, k: int) -> float:
         """How far ahead of the last point a ``k``-step rollout at cruise speed ``v_c``
-        reads its path [m] (:func:`gtp_env.speed_plan.lookahead`)."""
+        reads its path [m] (:func:`gtp_env.kernels.speed.lookahead`)."""
         v = self.vehicle
         return lookahead(self.last("v"), v_c, v.a_max, BRAKE_MARGIN * v.b_max, self.cfg.time.dt,
                          k, DS)  # fmt: skip
@@ -186,7 +186,7 @@ class Track:
         return float(self._data[key][self.n - 1])
 
     def point(self) -> list[float]:
-        """The last point's values, in the order of :data:`gtp_env.envs.kernels.ROWS`."""
+        """The last point's values, in the order of :data:`gtp_env.kernels.step.ROWS`."""
         return self._buf[:, self.n - 1].tolist()
 
     def column(self, key: str, lo: int = 0, hi: int | None = None) -> np.ndarray:
@@ -206,7 +206,7 @@ class Track:
             n: number of points.
             path: the one-row path of a whole-horizon rollout (one-shot mode): its
                 ``feasible`` and ``max_abs_kappa`` are reported, as
-                :func:`gtp_env.rollout.rollout` does, instead of the driven ones
+                :func:`gtp_env.model.rollout.rollout` does, instead of the driven ones
                 (module docstring).
         """
         n = self.n if n is None else n
@@ -231,7 +231,7 @@ class PayoffTerms(dict):
     """A read-only dict of one agent's payoff terms (``info["payoff_terms"]``).
 
     **[choice]** ``copy`` and ``deepcopy`` return the object itself, as for
-    :class:`gtp_env.scene.Scene`: it cannot change, and stable-baselines3's
+    :class:`gtp_env.model.scene.Scene`: it cannot change, and stable-baselines3's
     ``DummyVecEnv`` deep-copies every info at every step (a fifth of a one-shot
     step's time). ``dict(terms)`` makes a mutable copy.
     """
@@ -255,9 +255,9 @@ class PayoffTerms(dict):
 class PairPayoff:
     """Every payoff term of the pair of tracks executed so far (eqs. 6-16).
 
-    The same numbers as :func:`gtp_env.payoff.payoff_matrix` of the two tracks'
+    The same numbers as :func:`gtp_env.model.payoff.payoff_matrix` of the two tracks'
     :meth:`Track.trajectory` (a test holds them equal), from the track buffers
-    in one compiled call (:func:`gtp_env.envs.kernels.pair_payoff`): the
+    in one compiled call (:func:`gtp_env.kernels.step.pair_payoff`): the
     environment pays it at every one-shot step, and at every receding step
     with ``step_payoff``.
 

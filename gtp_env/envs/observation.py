@@ -1,7 +1,7 @@
 """Per-agent observation: a bounded, normalized float32 vector (16 entries).
 
 Each agent observes itself in its *canonical frame* (the frame in which it
-approaches from the south, driving north; see :mod:`gtp_env.frames`) and the
+approaches from the south, driving north; see :mod:`gtp_env.geometry.frames`) and the
 other vehicle *relative to its own body frame* (x forward, y to the left).
 Every entry is a physical quantity divided by a fixed scale and clipped into
 the bounds of :data:`OBSERVATION_FIELDS`, so the space is bounded and the same
@@ -42,7 +42,7 @@ import numpy as np
 from gymnasium import spaces
 
 from gtp_env.config import MAX_DISTANCE, ScenarioConfig
-from gtp_env.envs import kernels
+from gtp_env.kernels import step as kernels
 
 POSITION_SCALE = MAX_DISTANCE
 """Scale of every position and distance entry [m] (200 m: the longest initial distance)."""

@@ -1,7 +1,7 @@
 """The PettingZoo ``ParallelEnv`` of the GTP-UDrive unprotected left turn.
 
-A thin adapter over the model (:mod:`gtp_env.scene`, :mod:`gtp_env.rollout`,
-:mod:`gtp_env.payoff`): it maps actions onto strategies, rolls both vehicles
+A thin adapter over the model (:mod:`gtp_env.model.scene`, :mod:`gtp_env.model.rollout`,
+:mod:`gtp_env.model.payoff`): it maps actions onto strategies, rolls both vehicles
 out, keeps the executed trajectories (:mod:`gtp_env.envs.episode`) and turns
 payoffs into rewards. The class docstring is the environment card.
 """
@@ -20,7 +20,6 @@ from gymnasium.utils import seeding
 from pettingzoo import ParallelEnv
 
 from gtp_env.config import AGENTS, load_scenario
-from gtp_env.envs import kernels
 from gtp_env.envs.actions import ACTION_TYPES, continuous_strategy, discrete_index
 from gtp_env.envs.episode import PairPayoff, PayoffTerms, Track, path_terms
 from gtp_env.envs.lattice import build_lattice
@@ -32,12 +31,13 @@ from gtp_env.envs.observation import (
     observation_space,
 )
 from gtp_env.envs.prepared import PreparedLayout
-from gtp_env.envs.viewer import PATH_AHEAD, PATH_STEP, Window, render_frame
-from gtp_env.frames import to_world
-from gtp_env.frozen import frozen
-from gtp_env.paths import PathBatch, build_path, build_paths
-from gtp_env.scene import Scene, VehicleState, initial_scene
-from gtp_env.strategy import STRATEGY_DIM, agent_bounds, nominal_strategy
+from gtp_env.geometry.frames import to_world
+from gtp_env.kernels import step as kernels
+from gtp_env.model.frozen import frozen
+from gtp_env.model.paths import PathBatch, build_path, build_paths
+from gtp_env.model.scene import Scene, VehicleState, initial_scene
+from gtp_env.model.strategy import STRATEGY_DIM, agent_bounds, nominal_strategy
+from gtp_env.render.viewer import PATH_AHEAD, PATH_STEP, Window, render_frame
 
 MODES = ("one_shot", "receding")
 REWARDS = ("terminal", "dense")
@@ -65,7 +65,7 @@ class UnprotectedLeftTurnParallelEnv(ParallelEnv):
     | Discrete Actions   | Discrete(36) with the default lattice                            |
     | Observation Shape  | (16,)                                                            |
     | Observation Values | [-1, 1]                                                          |
-    | State              | `gtp_env.scene.Scene` (structured, no state space)               |
+    | State              | `gtp_env.model.scene.Scene` (structured, no state space)               |
 
     ## Description
 
@@ -141,7 +141,7 @@ class UnprotectedLeftTurnParallelEnv(ParallelEnv):
     | 15  | time since the start of the episode | T_h = 12 | 0 | 1 | s |
 
     Model-based agents get the structured scene: `env.state()` and
-    `infos[agent]["state"]` (a `gtp_env.scene.Scene`).
+    `infos[agent]["state"]` (a `gtp_env.model.scene.Scene`).
 
     ## Rewards
 
@@ -477,7 +477,7 @@ class UnprotectedLeftTurnParallelEnv(ParallelEnv):
 
     def _check_scene(self, scene: Any) -> None:
         if not isinstance(scene, Scene):
-            raise ValueError(f"options['scene'] must be a gtp_env.scene.Scene, got {scene!r}")
+            raise ValueError(f"options['scene'] must be a gtp_env.model.scene.Scene, got {scene!r}")
         if scene.config != self.cfg:
             raise ValueError(
                 "options['scene'] was built for another scenario than this environment's"
@@ -574,7 +574,7 @@ class UnprotectedLeftTurnParallelEnv(ParallelEnv):
         """The strategy (6,) of an action, committed waypoints applied, and its warnings.
 
         Actions map into the agent's box by construction, so the strategy needs no
-        further check (:func:`gtp_env.scene.committed` without the validation).
+        further check (:func:`gtp_env.model.scene.committed` without the validation).
         """
         strategy, clipped = self._mapped_action(agent, action)
         warnings: list[str] = []
@@ -588,7 +588,7 @@ class UnprotectedLeftTurnParallelEnv(ParallelEnv):
 
     def _step_one_shot(self, strategies: dict[str, np.ndarray]) -> bool:
         """The static game: both strategies rolled out over the whole horizon and their
-        payoffs, exactly :func:`gtp_env.scene.evaluate` of the two strategies."""
+        payoffs, exactly :func:`gtp_env.model.scene.evaluate` of the two strategies."""
         k = self.n_steps
         rolled = self._rolled_out
         path_terms = tuple(rolled[a][0] if a in rolled else self._roll_out_one_shot(a, strategies[a])
@@ -621,7 +621,7 @@ class UnprotectedLeftTurnParallelEnv(ParallelEnv):
             tr, v_c = tracks[a], strategies[a][4]
             if scene.vehicle(a).waypoints is None and tr.last("s") + tr.lookahead(v_c, k) < 0.0:
                 # far from the line: the chunk lies on the approach L1, the same for every
-                # path of the route (gtp_env.speed_plan.lookahead), so skip fitting the curve
+                # path of the route (gtp_env.kernels.speed.lookahead), so skip fitting the curve
                 paths[a] = self._path(a, self._nominal_waypoints[a])
             else:
                 paths[a] = self._path(a, strategies[a])
@@ -735,13 +735,13 @@ class UnprotectedLeftTurnParallelEnv(ParallelEnv):
         return info
 
     def state(self) -> Scene:
-        """The current :class:`gtp_env.scene.Scene` (both vehicles' s, v, waypoints; time)."""
+        """The current :class:`gtp_env.model.scene.Scene` (both vehicles' s, v, waypoints; time)."""
         if self._scene is None:
             raise RuntimeError("call reset() before state()")
         return self._scene
 
     def trajectories(self) -> dict[str, Any]:
-        """The executed trajectories so far, one-row :class:`gtp_env.rollout.Trajectory` per agent."""
+        """The executed trajectories so far, one-row :class:`gtp_env.model.rollout.Trajectory` per agent."""
         if self._scene is None:
             raise RuntimeError("call reset() before trajectories()")
         return {a: self._tracks[a].trajectory() for a in AGENTS}

@@ -31,9 +31,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from gtp_env.envs import kernels
 from gtp_env.envs.observation import OBS_DIM
-from gtp_env.strategy import STRATEGY_DIM
+from gtp_env.kernels import step as kernels
+from gtp_env.model.strategy import STRATEGY_DIM
 
 TRACK_SCALARS = ("n", "entered", "cleared", "inside", "zone_distance", "feasible",
                  "max_abs_kappa", "stop_skipped")  # fmt: skip

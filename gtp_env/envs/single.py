@@ -15,8 +15,8 @@ import gymnasium
 import numpy as np
 
 from gtp_env.envs.parallel import UnprotectedLeftTurnParallelEnv
+from gtp_env.model.strategy import agent_bounds, strategy_to_action
 from gtp_env.registry import make_agent
-from gtp_env.strategy import agent_bounds, strategy_to_action
 
 
 class ScenarioNominalPolicy:
@@ -51,7 +51,7 @@ class ScenarioNominalPolicy:
                                       float(low[4]), float(high[4]))  # fmt: skip
         base, v_lo, v_hi, low4, high4 = hit
         action = base.copy()
-        v = min(max(st.v, v_lo), v_hi)  # gtp_env.strategy.nominal_strategy
+        v = min(max(st.v, v_lo), v_hi)  # gtp_env.model.strategy.nominal_strategy
         span = high4 - low4
         action[4] = min(max(2.0 * (v - low4) / span - 1.0, -1.0), 1.0) if span > 0 else 0.0
         return action
@@ -197,7 +197,7 @@ class UnprotectedLeftTurnEnv(gymnasium.Env):
         return self.par.lattice(agent)
 
     def state(self):
-        """The current :class:`gtp_env.scene.Scene`."""
+        """The current :class:`gtp_env.model.scene.Scene`."""
         return self.par.state()
 
     def trajectories(self) -> dict[str, Any]:

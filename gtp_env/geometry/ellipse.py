@@ -106,7 +106,7 @@ def ellipse_value(
         semi_major: Semi-axis ``D`` along the heading [m], > 0, same.
         semi_minor: Semi-axis ``d`` across the heading [m], > 0, same.
         semi_major_rear: Semi-axis behind the centre [m], > 0, same (None: ``semi_major``,
-            the symmetric ellipse of eq. 11). The safety zone of :mod:`gtp_env.payoff`
+            the symmetric ellipse of eq. 11). The safety zone of :mod:`gtp_env.model.payoff`
             stretches by TTC * v ahead only (see :func:`safety_zone_axes`).
         check: Validate inputs (finite, positive axes, shapes). ``False``
             skips it on hot paths.

@@ -28,7 +28,7 @@ from agents.highway import (  # noqa: E402
     vehicle_route,
 )
 from baselines.highway_eval import main, play_episode, run_highway_eval, summarize  # noqa: E402
-from gtp_env.strategy import agent_bounds, strategy_to_action  # noqa: E402
+from gtp_env.model.strategy import agent_bounds, strategy_to_action  # noqa: E402
 
 SHORT = {"duration": 3}
 """A short highway-env episode: three decisions [s]."""

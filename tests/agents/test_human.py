@@ -10,9 +10,9 @@ import pytest
 import gtp_env
 from agents.human import PRESETS, GapAcceptanceAgent, RandomAgent
 from gtp_env.config import load_scenario
+from gtp_env.model.scene import Scene, VehicleState
+from gtp_env.model.strategy import action_to_strategy, agent_bounds
 from gtp_env.registry import make_agent
-from gtp_env.scene import Scene, VehicleState
-from gtp_env.strategy import action_to_strategy, agent_bounds
 
 CFG = load_scenario("default")
 LENGTH = CFG.ego.vehicle.length

@@ -6,12 +6,12 @@ import numpy as np
 import pytest
 
 from agents import GTPAgent, equilibrium_gap, solve
-from agents.gtp_solver import SolverConfig
-from agents.lattice_game import bimatrix, mixed_equilibria, pure_equilibria
+from agents.gtp.lattice_game import bimatrix, mixed_equilibria, pure_equilibria
+from agents.gtp.solver import SolverConfig
 from gtp_env.config import load_scenario
 from gtp_env.envs.lattice import build_lattice
-from gtp_env.metrics import episode_summary
-from gtp_env.scene import Scene, VehicleState, evaluate, initial_scene
+from gtp_env.model.metrics import episode_summary
+from gtp_env.model.scene import Scene, VehicleState, evaluate, initial_scene
 
 
 def _played(name: str):
@@ -112,8 +112,8 @@ def test_time_budget_is_respected(monkeypatch, mode, kw):
     solver's fifth deadline check: the solve stops early (fewer evaluations than the full
     solve), says so, and still answers a finite strategy inside each player's box. A budget
     that never runs out changes nothing."""
-    from agents import gtp_solver
-    from gtp_env.strategy import agent_bounds
+    from agents.gtp import solver as gtp_solver
+    from gtp_env.model.strategy import agent_bounds
 
     scene = initial_scene(load_scenario("default"), 5)
     full = solve(scene, mode=mode, **kw)
@@ -191,7 +191,7 @@ def test_gtp_agent_plays_its_part_and_warm_starts():
     warm-started from its previous equilibrium, and each warm-started answer is certified
     an equilibrium of the scene it was solved from, not the previous plan left as it was."""
     import gtp_env
-    from gtp_env.strategy import action_to_strategy, agent_bounds
+    from gtp_env.model.strategy import action_to_strategy, agent_bounds
 
     env = gtp_env.parallel_env("case2", mode="receding")
     obs, infos = env.reset(seed=0)
@@ -228,7 +228,7 @@ def test_gtp_agent_on_a_lattice_plays_the_nearest_row(seed):
     on the environment's own lattice, and on rows where the nearest in strategy units
     (metres, m/s, s) is another."""
     import gtp_env
-    from gtp_env.strategy import agent_bounds
+    from gtp_env.model.strategy import agent_bounds
 
     env = gtp_env.parallel_env(action_type="discrete", mode="one_shot")
     obs, infos = env.reset(seed=seed)
@@ -280,8 +280,8 @@ def test_bad_solver_settings_raise():
 def test_memoized_payoffs_equal_fresh_evaluations():
     """The solver's payoff memo returns what a fresh evaluation returns, for repeated
     strategies, duplicates inside one batch, and another trajectory of the other player."""
-    from agents.gtp_solver import _Game
-    from gtp_env.strategy import action_to_strategy, agent_bounds
+    from agents.gtp.solver import _Game
+    from gtp_env.model.strategy import action_to_strategy, agent_bounds
 
     cfg = load_scenario("default")
     scene = initial_scene(cfg, 3)
@@ -307,8 +307,8 @@ def test_game_rollouts_of_one_strategy_are_kept():
     equal to a fresh rollout field by field; batches are rolled out each time."""
     from dataclasses import fields
 
-    from agents.gtp_solver import _Game
-    from gtp_env.scene import rollout_agent
+    from agents.gtp.solver import _Game
+    from gtp_env.model.scene import rollout_agent
 
     scene = initial_scene(load_scenario("default"), 2)
     game = _Game(scene, None)
@@ -329,8 +329,8 @@ def test_pruned_payoffs_keep_the_search_exact():
     bound instead of Q: every answer is Q, or a value in [threshold, Q]; duplicates with
     different thresholds, a bound reused from an earlier call, and a threshold the bound
     misses all give what the search needs. Exactly the rows that improve get their Q."""
-    from agents.gtp_solver import MOVES, STEP_SCALE, _Game
-    from gtp_env.strategy import agent_bounds
+    from agents.gtp.solver import MOVES, STEP_SCALE, _Game
+    from gtp_env.model.strategy import agent_bounds
 
     cfg = load_scenario("default")
     scene = initial_scene(cfg, 5)
@@ -360,7 +360,7 @@ def test_pruned_payoffs_keep_the_search_exact():
 def test_certificate_search_prunes_without_changing_its_answer(agent):
     """The certificate's best-response search skips strategies its lower bound rules out;
     its answer, payoff and evaluation count are those of the search computing every Q."""
-    from agents.certificate import best_response_search
+    from agents.gtp.certificate import best_response_search
 
     cfg = load_scenario("default")
     for seed in (1, 4):
@@ -378,7 +378,7 @@ def test_certificate_search_prunes_without_changing_its_answer(agent):
 def test_a_reference_solve_cut_by_its_budget_does_not_claim_an_equilibrium(monkeypatch):
     """The deadline stops the inner best-response searches at their start, where each
     player's gap reads 0: J is unknown (inf), not 0, unless a particle was fully scored."""
-    from agents import gtp_solver
+    from agents.gtp import solver as gtp_solver
 
     scene = initial_scene(load_scenario("default"), 5)
     monkeypatch.setattr(gtp_solver.time, "perf_counter", _Ticks())

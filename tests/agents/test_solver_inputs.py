@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from agents import GTPAgent, SolverConfig, equilibrium_gap, solve
-from agents.certificate import best_response_search
+from agents.gtp.certificate import best_response_search
 from gtp_env import initial_scene, load_scenario
 
 
@@ -35,7 +35,7 @@ def test_bad_solver_settings(kwargs, message):
 
 
 def test_bad_solve_arguments(scene):
-    with pytest.raises(ValueError, match=r"scene must be a gtp_env.scene.Scene"):
+    with pytest.raises(ValueError, match=r"scene must be a gtp_env.model.scene.Scene"):
         solve(None)
     with pytest.raises(ValueError, match=r"config must be a SolverConfig or None, got \{"):
         solve(scene, config={"budget_ms": 10})

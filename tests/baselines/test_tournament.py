@@ -16,9 +16,9 @@ import gtp_env
 from baselines.metrics import METRICS, aggregate, ego_clear_time, episode_metrics, mean_ci
 from baselines.tournament import play_episode, resolve_agent, run_tournament
 from gtp_env.config import load_scenario
-from gtp_env.rollout import Trajectory
-from gtp_env.scene import Scene, VehicleState, evaluate, initial_scene
-from gtp_env.strategy import agent_bounds, strategy_to_action
+from gtp_env.model.rollout import Trajectory
+from gtp_env.model.scene import Scene, VehicleState, evaluate, initial_scene
+from gtp_env.model.strategy import agent_bounds, strategy_to_action
 
 REPO = Path(__file__).resolve().parents[2]
 

@@ -47,7 +47,7 @@ VARIANTS = {
 
 def _has_renderer() -> bool:
     try:
-        import gtp_env.render  # noqa: F401
+        import gtp_env.render.frame  # noqa: F401
     except ImportError:
         return False
     return True
@@ -97,7 +97,7 @@ def test_max_cycles_module(strict_warnings):
     max_cycles_test(gtp_env)
 
 
-@pytest.mark.skipif(not _has_renderer(), reason="gtp_env.render is not there yet")
+@pytest.mark.skipif(not _has_renderer(), reason="gtp_env.render.frame is not there yet")
 @pytest.mark.parametrize("name", ["receding", "one_shot", "receding_discrete"])
 def test_render(name, strict_warnings):
     kwargs = VARIANTS[name]

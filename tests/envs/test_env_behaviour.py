@@ -31,10 +31,10 @@ from gtp_env.config import ConfigError
 from gtp_env.envs.lattice import WAYPOINT_VARIANTS, build_lattice
 from gtp_env.envs.observation import OBS_DIM, OBSERVATION_NAMES
 from gtp_env.envs.single import ScenarioNominalPolicy
-from gtp_env.paths import build_paths
-from gtp_env.payoff import payoff_matrix
-from gtp_env.scene import Scene, VehicleState, rollout_agent
-from gtp_env.strategy import agent_bounds, strategy_to_action
+from gtp_env.model.paths import build_paths
+from gtp_env.model.payoff import payoff_matrix
+from gtp_env.model.scene import Scene, VehicleState, rollout_agent
+from gtp_env.model.strategy import agent_bounds, strategy_to_action
 
 AGENTS = ("ego", "opponent")
 MODES = ("one_shot", "receding")
@@ -390,8 +390,8 @@ def test_one_shot_reward_is_the_static_game():
     rng = np.random.default_rng(0)
     actions = {a: rng.uniform(-1, 1, 6) for a in AGENTS}
     _, rew, term, trunc, infos = env.step(actions)
-    from gtp_env.scene import evaluate
-    from gtp_env.strategy import action_to_strategy
+    from gtp_env.model.scene import evaluate
+    from gtp_env.model.strategy import action_to_strategy
 
     s = {a: action_to_strategy(actions[a], *agent_bounds(env.cfg, a)) for a in AGENTS}
     pay, _, _ = evaluate(scene, s["ego"], s["opponent"])
@@ -633,7 +633,7 @@ def test_nominal_agent_equals_the_scenario_nominal_policy():
             assert act.dtype == np.float32 and act.shape == (6,) and np.all(np.abs(act) <= 1)
             np.testing.assert_array_equal(act, ref.act(obs[a], infos[a]))
             np.testing.assert_allclose(
-                gtp_env.strategy.action_to_strategy(act, *agent_bounds(env.cfg, a)),
+                gtp_env.model.strategy.action_to_strategy(act, *agent_bounds(env.cfg, a)),
                 infos[a]["state"].nominal(a),
                 atol=1e-5,
             )
@@ -767,7 +767,7 @@ def test_gymnasium_make_in_a_fresh_interpreter():
 
 
 def test_render_contract_with_a_fake_renderer(monkeypatch):
-    """The arguments handed to gtp_env.render.render_frame follow the agreed signature."""
+    """The arguments handed to gtp_env.render.frame.render_frame follow the agreed signature."""
     calls = []
 
     def fake_render_frame(cfg, vehicles, gtc, time, size=(600, 600)):
@@ -775,7 +775,7 @@ def test_render_contract_with_a_fake_renderer(monkeypatch):
         return np.zeros((size[1], size[0], 3), dtype=np.uint8)
 
     monkeypatch.setitem(
-        sys.modules, "gtp_env.render", types.SimpleNamespace(render_frame=fake_render_frame)
+        sys.modules, "gtp_env.render.frame", types.SimpleNamespace(render_frame=fake_render_frame)
     )
     env = gtp_env.parallel_env(render_mode="rgb_array", render_size=(320, 240))
     env.reset(seed=0)
@@ -805,7 +805,7 @@ def test_render_without_mode_warns_and_returns_none():
 
 
 def test_rgb_array_frames():
-    pytest.importorskip("gtp_env.render")
+    pytest.importorskip("gtp_env.render.frame")
     for mode in MODES:
         env = gtp_env.parallel_env(mode=mode, render_mode="rgb_array")
         env.reset(seed=0)
@@ -823,7 +823,7 @@ def test_rgb_array_frames():
 
 
 def test_human_mode_headless(monkeypatch):
-    pytest.importorskip("gtp_env.render")
+    pytest.importorskip("gtp_env.render.frame")
     monkeypatch.setenv("SDL_VIDEODRIVER", "dummy")
     env = gtp_env.parallel_env(mode="one_shot", render_mode="human")
     env.reset(seed=0)

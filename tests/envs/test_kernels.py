@@ -1,4 +1,4 @@
-"""The compiled step pieces (gtp_env.envs.kernels) equal the model functions they stand for."""
+"""The compiled step pieces (gtp_env.kernels.step) equal the model functions they stand for."""
 
 from __future__ import annotations
 
@@ -9,9 +9,9 @@ import pytest
 
 import gtp_env
 from gtp_env.config import load_scenario
-from gtp_env.envs import kernels
 from gtp_env.envs.observation import zone_distance
 from gtp_env.geometry import box_corners, corners_in_box, gap_to_collision_poses
+from gtp_env.kernels import step as kernels
 
 CFG = load_scenario("default")
 LW, R = CFG.road.lane_width, CFG.road.R
@@ -119,7 +119,7 @@ def test_pair_payoff_equals_payoff_matrix_of_the_executed_trajectories(mode):
     exactly: nominal play (collisions) and random actions (curvature violations)."""
     from gtp_env.envs.parallel import UnprotectedLeftTurnParallelEnv
     from gtp_env.envs.single import ScenarioNominalPolicy
-    from gtp_env.payoff import payoff_matrix
+    from gtp_env.model.payoff import payoff_matrix
 
     env = UnprotectedLeftTurnParallelEnv(mode=mode)
     nominal = ScenarioNominalPolicy()

@@ -1,4 +1,4 @@
-"""Renderer, publication figures and video writer (gtp_env.render, .plots, .video)."""
+"""Renderer, publication figures and video writer (gtp_env.render.frame, .plots, .video)."""
 
 from __future__ import annotations
 
@@ -13,12 +13,12 @@ import numpy as np
 import pytest
 from matplotlib.figure import Figure
 
-from gtp_env import plots
 from gtp_env.config import load_scenario
-from gtp_env.frames import intersection_centre
-from gtp_env.render import DEFAULT_VIEW_WIDTH, render_frame
-from gtp_env.scene import evaluate, initial_scene
-from gtp_env.video import RecordedEpisode, record_episode, write_video
+from gtp_env.geometry.frames import intersection_centre
+from gtp_env.model.scene import evaluate, initial_scene
+from gtp_env.render import plots
+from gtp_env.render.frame import DEFAULT_VIEW_WIDTH, render_frame
+from gtp_env.render.video import RecordedEpisode, record_episode, write_video
 
 REPO = Path(__file__).resolve().parents[2]
 
@@ -90,7 +90,7 @@ def test_render_frame_options_and_far_vehicles(nominal):
 
 
 def test_fast_pixel_readout_matches_surfarray(nominal):
-    from gtp_env import render
+    from gtp_env.render import frame as render
 
     pg = render._pygame()
     surf = pg.Surface((37, 23))
@@ -123,10 +123,10 @@ def test_headless_lazy_import_and_viewer():
     code = textwrap.dedent(
         """
         import sys
-        import gtp_env, gtp_env.render, gtp_env.plots, gtp_env.video
+        import gtp_env, gtp_env.render.frame, gtp_env.render.plots, gtp_env.render.video
         assert "pygame" not in sys.modules, "pygame imported eagerly"
         from gtp_env.config import load_scenario
-        from gtp_env.render import HumanViewer, render_frame
+        from gtp_env.render.frame import HumanViewer, render_frame
         cfg = load_scenario("nominal")
         v = {"ego": {"x": 1.75, "y": 75.0, "theta": 1.5708, "v": 5.0}}
         frame = render_frame(cfg, v, 3.0, 1.0, size=(200, 160))
@@ -387,7 +387,7 @@ def test_record_episode_with_the_real_env(tmp_path):
 
 
 def test_render_survives_pygame_quit(nominal):
-    from gtp_env import render
+    from gtp_env.render import frame as render
 
     cfg, _p, ego, opp = nominal
     a = render_frame(cfg, _vehicles(ego, opp, 150), 3.0, 7.5, size=(200, 200))

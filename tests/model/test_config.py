@@ -45,7 +45,7 @@ def test_pickle_round_trip_is_equal_and_shared():
     workers); in one process, repeated loads give one shared (immutable) object."""
     import pickle
 
-    from gtp_env.scene import initial_scene
+    from gtp_env.model.scene import initial_scene
 
     for name in ("default", "case2"):
         cfg = load_scenario(name, time={"dt": 0.1})
@@ -110,7 +110,7 @@ def test_configs_and_scenes_are_immutable_values_under_copy():
     values): stable-baselines3's DummyVecEnv deep-copies every info, which holds the scene."""
     import copy
 
-    from gtp_env.scene import initial_scene
+    from gtp_env.model.scene import initial_scene
 
     cfg = load_scenario("default")
     scene = initial_scene(cfg, 0)

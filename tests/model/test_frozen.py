@@ -1,4 +1,4 @@
-"""gtp_env.frozen builds the same objects as the frozen dataclasses' own __init__."""
+"""gtp_env.model.frozen builds the same objects as the frozen dataclasses' own __init__."""
 
 from __future__ import annotations
 
@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 from gtp_env import initial_scene, load_scenario
-from gtp_env.frozen import frozen
-from gtp_env.scene import Scene, VehicleState
+from gtp_env.model.frozen import frozen
+from gtp_env.model.scene import Scene, VehicleState
 
 
 def test_initial_scene_equals_the_dataclass_built_normally():

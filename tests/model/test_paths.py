@@ -1,4 +1,4 @@
-"""Tests of gtp_env.paths: clothoid paths L1 (+) S2 (+) L3 (paper eqs. 1-2)."""
+"""Tests of gtp_env.model.paths: clothoid paths L1 (+) S2 (+) L3 (paper eqs. 1-2)."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 from pyclothoids import SolveG2
 
-from gtp_env.paths import (
+from gtp_env.model.paths import (
     KAPPA_SENTINEL,
     ROUTES,
     PathBatch,
@@ -355,7 +355,7 @@ def test_route_headings():
 
 @pytest.mark.parametrize("route", ["left", "straight", "right"])
 def test_compiled_build_and_sample_equal_the_numpy_reference(route):
-    """The compiled assembly and sampling (gtp_env.path_kernel) give the same paths,
+    """The compiled assembly and sampling (gtp_env.kernels.paths) give the same paths,
     feasible and infeasible rows alike, and the same samples as the numpy code,
     whether the batch holds one row or many."""
     rng = np.random.default_rng(17)

@@ -9,10 +9,10 @@ import pytest
 
 from gtp_env.config import load_scenario
 from gtp_env.geometry import box_corners, corners_in_box, ellipse_value, gap_to_collision
-from gtp_env.payoff import payoff_matrix
-from gtp_env.rollout import Trajectory
-from gtp_env.scene import evaluate, initial_scene
-from gtp_env.strategy import action_to_strategy, agent_bounds
+from gtp_env.model.payoff import payoff_matrix
+from gtp_env.model.rollout import Trajectory
+from gtp_env.model.scene import evaluate, initial_scene
+from gtp_env.model.strategy import action_to_strategy, agent_bounds
 
 CFG = load_scenario("default")
 VEH = CFG.ego.vehicle
@@ -197,7 +197,7 @@ def test_nominal_scenario_collides():
 def test_mismatched_time_grids_raise():
     scene = initial_scene(CFG, 0)
     _, ego, opp = evaluate(scene, scene.nominal("ego"), scene.nominal("opponent"))
-    from gtp_env.scene import rollout_agent
+    from gtp_env.model.scene import rollout_agent
 
     short = rollout_agent(scene, "opponent", scene.nominal("opponent"), n_steps=10)
     with pytest.raises(ValueError, match="share one time grid"):
@@ -218,7 +218,7 @@ def test_evaluate_rejects_bad_strategies(bad, message):
 @pytest.mark.parametrize("seed", [0, 5])
 def test_compiled_kernel_equals_numpy_path(seed):
     scene, se, so = _random_scene_batches(seed, 24, 20)
-    from gtp_env.scene import rollout_agent
+    from gtp_env.model.scene import rollout_agent
 
     ego, opp = rollout_agent(scene, "ego", se), rollout_agent(scene, "opponent", so)
     a = payoff_matrix(ego, opp, CFG, kernel="compiled")
@@ -234,7 +234,7 @@ def test_compiled_kernel_equals_numpy_path(seed):
 def test_pair_kernel_block_skip_is_exact(seed, monkeypatch):
     """The compiled pair kernel, which skips the blocks of instants its bounds rule out,
     gives bit for bit the terms of the same loop run over every instant (plain Python)."""
-    from gtp_env import pair_kernel
+    from gtp_env.kernels import pair as pair_kernel
 
     scene, se, so = _random_scene_batches(seed, 6, 5)
     calls = []
@@ -258,8 +258,8 @@ def test_pair_kernel_block_skip_is_exact(seed, monkeypatch):
 @pytest.mark.parametrize("seed", [0, 4])
 def test_payoff_against_equals_the_matrix_column(seed):
     """One player's Q against the other's one trajectory is the payoff matrix's, bit for bit."""
-    from gtp_env.payoff import payoff_against
-    from gtp_env.scene import rollout_agent
+    from gtp_env.model.payoff import payoff_against
+    from gtp_env.model.scene import rollout_agent
 
     scene, se, so = _random_scene_batches(seed, 8, 8)
     ego, opp = rollout_agent(scene, "ego", se), rollout_agent(scene, "opponent", so)
@@ -282,10 +282,10 @@ def test_unknown_kernel_raises():
 
 def test_own_terms_kernel_equals_geometry_functions():
     """The compiled lane/off-road/zone pass equals the validated geometry functions."""
-    from gtp_env.frames import APPROACH_ANGLE
     from gtp_env.geometry import lane_boundary_value, off_road_distance
-    from gtp_env.own_terms_kernel import own_terms
-    from gtp_env.scene import rollout_agent
+    from gtp_env.geometry.frames import APPROACH_ANGLE
+    from gtp_env.kernels.own_terms import own_terms
+    from gtp_env.model.scene import rollout_agent
 
     cfg = load_scenario("default", ego={"distance": [5, 30], "speed": [2, 9]},
                         opponent={"distance": [5, 30], "speed": [2, 9]})  # fmt: skip
@@ -332,7 +332,7 @@ def test_payoff_lower_bound_never_exceeds_q():
     """payoff_lower_bound (speed profiles and paths only) is at most Q for any opponent,
     collisions, curvature violations and infeasible paths included; where neither the
     safety zone, the lane nor the road edge is violated, it misses only w_safe I_safe."""
-    from gtp_env.payoff import payoff_lower_bound
+    from gtp_env.model.payoff import payoff_lower_bound
 
     rng = np.random.default_rng(8)
     quiet_pairs = 0

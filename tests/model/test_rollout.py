@@ -8,8 +8,8 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from gtp_env.config import load_scenario
-from gtp_env.rollout import rollout_strategies, stop_position
-from gtp_env.strategy import action_to_strategy, agent_bounds, nominal_strategy
+from gtp_env.model.rollout import rollout_strategies, stop_position
+from gtp_env.model.strategy import action_to_strategy, agent_bounds, nominal_strategy
 
 CFG = load_scenario("default")
 LOW, HIGH = agent_bounds(CFG, "ego")
@@ -152,8 +152,8 @@ def test_short_rollouts_chain_into_the_long_one():
 
 def test_compiled_speed_plan_equals_plain_python():
     """The numba kernel and the same code run as plain Python agree."""
-    from gtp_env.paths import build_paths
-    from gtp_env.rollout import rollout
+    from gtp_env.model.paths import build_paths
+    from gtp_env.model.rollout import rollout
 
     rng = np.random.default_rng(11)
     s = _random_strategies(rng, 6)
@@ -170,7 +170,7 @@ def test_compiled_speed_plan_equals_plain_python():
 def test_speed_profiles_then_sampling_equal_the_rollout_row_by_row():
     """The solver's two stages (speed plan, then sampling of the rows it keeps) give the
     rollout's trajectories of those rows, bit for bit."""
-    from gtp_env.rollout import plan_strategies, rollout_strategies, trajectory_of
+    from gtp_env.model.rollout import plan_strategies, rollout_strategies, trajectory_of
 
     rng = np.random.default_rng(12)
     s = _random_strategies(rng, 9)

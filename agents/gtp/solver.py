@@ -32,7 +32,7 @@ strategy space. Two modes:
 
 Both modes are anytime: with ``budget_ms`` they return their best point when
 the budget ends. Strategies are 6-vectors (x2, y2, x3, y3, v_c, tau), see
-:mod:`gtp_env.strategy`; the search runs on the normalized action cube.
+:mod:`gtp_env.model.strategy`; the search runs on the normalized action cube.
 """
 
 from __future__ import annotations
@@ -49,10 +49,10 @@ import numpy as np
 
 from gtp_env.checks import check_int
 from gtp_env.config import AGENTS
-from gtp_env.payoff import payoff_against, payoff_lower_bound, payoff_matrix
-from gtp_env.rollout import Trajectory, trajectory_of
-from gtp_env.scene import Scene, plan_agent, rollout_agent
-from gtp_env.strategy import action_to_strategy, agent_bounds, strategy_to_action
+from gtp_env.model.payoff import payoff_against, payoff_lower_bound, payoff_matrix
+from gtp_env.model.rollout import Trajectory, trajectory_of
+from gtp_env.model.scene import Scene, plan_agent, rollout_agent
+from gtp_env.model.strategy import action_to_strategy, agent_bounds, strategy_to_action
 
 OTHER = {"ego": "opponent", "opponent": "ego"}
 
@@ -193,7 +193,7 @@ class Equilibrium:
     Q: dict[str, float]
     """Payoff Q^p (eq. 15) of each player."""
     terms: dict[str, dict[str, float]]
-    """Every payoff term of each player (see :mod:`gtp_env.payoff`)."""
+    """Every payoff term of each player (see :mod:`gtp_env.model.payoff`)."""
     gaps: dict[str, float]
     """Each player's improvement found by its last best-response search [-]."""
     iterations: int
@@ -269,7 +269,7 @@ class _Game:
         """Q of ``agent``'s strategies (N, 6) against the other's one trajectory, shape (N,).
 
         ``above`` (N,): the payoff each row must get under to matter (a search's current
-        best). A row whose lower bound (:func:`gtp_env.payoff.payoff_lower_bound`, from its
+        best). A row whose lower bound (:func:`gtp_env.model.payoff.payoff_lower_bound`, from its
         path and speed profile) already reaches it gets that bound instead of Q, without
         the sampling and the pair terms: then both are ``>= above``, so which move
         improves, and by how much, is the same as with Q (the search's path is unchanged).
@@ -523,7 +523,7 @@ def good_waypoints(scene: Scene, agent: str, count: int = 6, grid: int = 7) -> n
     hard to follow. The choice depends on the scenario only, so it is cached per road,
     box and vehicle.
     """
-    from gtp_env.paths import build_paths
+    from gtp_env.model.paths import build_paths
 
     cfg = scene.config
     player = cfg.player(agent)
@@ -826,7 +826,7 @@ def solve(
         The :class:`Equilibrium`.
     """
     if not isinstance(scene, Scene):
-        raise ValueError(f"scene must be a gtp_env.scene.Scene (env.state()), got {scene!r}")
+        raise ValueError(f"scene must be a gtp_env.model.scene.Scene (env.state()), got {scene!r}")
     if config is not None and not isinstance(config, SolverConfig):
         raise ValueError(f"config must be a SolverConfig or None, got {config!r}")
     if warm_start is not None and not isinstance(warm_start, Equilibrium):

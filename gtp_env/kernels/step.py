@@ -5,8 +5,8 @@ functions compute, minus their validation and array plumbing (inputs come
 from the environment, already checked); tests hold them equal:
 
 - :func:`advance`: one vehicle's rollout of ``k`` steps (the speed plan of
-  :mod:`gtp_env.speed_plan`, then :func:`gtp_env.path_kernel.sample`), written
-  straight into the episode's track buffer, as :func:`gtp_env.rollout.rollout`;
+  :mod:`gtp_env.kernels.speed`, then :func:`gtp_env.kernels.paths.sample`), written
+  straight into the episode's track buffer, as :func:`gtp_env.model.rollout.rollout`;
 - :func:`gtc_pose`: the gap to collision of two boxes from their poses (eqs.
   7-8), as :func:`gtp_env.geometry.gap_to_collision_poses`, and
   :func:`first_contact` over a chunk of instants;
@@ -16,9 +16,9 @@ from the environment, already checked); tests hold them equal:
 - :func:`observation`: the 16 entries of :mod:`gtp_env.envs.observation`
   (:func:`observation_pair`: both agents' at once, from the track buffers);
 - :func:`pair_payoff`: every payoff term of the executed pair (eqs. 6-16), as
-  :func:`gtp_env.payoff.payoff_matrix` of the two one-row trajectories, from
+  :func:`gtp_env.model.payoff.payoff_matrix` of the two one-row trajectories, from
   the track buffers (its own-trajectory and pair passes are the compiled
-  kernels of :mod:`gtp_env.own_terms_kernel` and :mod:`gtp_env.pair_kernel`).
+  kernels of :mod:`gtp_env.kernels.own_terms` and :mod:`gtp_env.kernels.pair`).
 
 Track buffer rows (:data:`ROWS`): ``s, v, x, y, theta, xc, yc, thetac, kappa``.
 """
@@ -29,12 +29,11 @@ import math
 
 import numpy as np
 
-from gtp_env import own_terms_kernel, pair_kernel, path_kernel, speed_plan
-
-try:
-    import numba
-except ImportError:  # pragma: no cover - numba is a declared dependency
-    numba = None
+from gtp_env.kernels import njit
+from gtp_env.kernels import own_terms as own_terms_kernel
+from gtp_env.kernels import pair as pair_kernel
+from gtp_env.kernels import paths as path_kernel
+from gtp_env.kernels import speed as speed_plan
 
 ROWS = ("s", "v", "x", "y", "theta", "xc", "yc", "thetac", "kappa")
 """Rows of a track buffer, in order."""
@@ -57,7 +56,7 @@ PAIR_PAYOFF_TERMS = (
     "curvature_excess", "infeasible", "min_gtc", "arg_min_gtc", "collision",
 )  # fmt: skip
 """Columns of :func:`pair_payoff`'s output rows: the player's terms (as
-:class:`gtp_env.payoff.PlayerPayoff`; ``Q``, ``f`` and ``I_safe`` are NaN, for the
+:class:`gtp_env.model.payoff.PlayerPayoff`; ``Q``, ``f`` and ``I_safe`` are NaN, for the
 caller to complete with numpy's ``exp``), then the shared min GTC [m], the grid index
 of its first instant and the collision flag (1.0 or 0.0)."""
 
@@ -290,18 +289,13 @@ def _pair_payoff(buf_e, buf_o, n, path_terms, player, shared, out):
         row[13] = 1.0 if collision[0, 0] else 0.0
 
 
-if numba is not None:
-    _block_sum = numba.njit(cache=True, inline="always")(_block_sum)
-    _pairwise_sum = numba.njit(cache=True)(_pairwise_sum)
-    _gtc_pose = numba.njit(cache=True, inline="always")(_gtc_pose)
-    advance = numba.njit(cache=True, nogil=True)(_advance)
-    gtc_pose = _gtc_pose
-    first_contact = numba.njit(cache=True, nogil=True)(_first_contact)
-    zone_scan = numba.njit(cache=True, nogil=True)(_zone_scan)
-    _observation = observation = numba.njit(cache=True, nogil=True)(_observation)
-    observation_pair = numba.njit(cache=True, nogil=True)(_observation_pair)
-    pair_payoff = numba.njit(cache=True, nogil=True)(_pair_payoff)
-else:  # pragma: no cover
-    pair_payoff = _pair_payoff
-    advance, gtc_pose, first_contact = _advance, _gtc_pose, _first_contact
-    zone_scan, observation, observation_pair = _zone_scan, _observation, _observation_pair
+_block_sum = njit(_block_sum, inline=True)
+_pairwise_sum = njit(_pairwise_sum)
+_gtc_pose = njit(_gtc_pose, inline=True)
+advance = njit(_advance)
+gtc_pose = _gtc_pose
+first_contact = njit(_first_contact)
+zone_scan = njit(_zone_scan)
+_observation = observation = njit(_observation)
+observation_pair = njit(_observation_pair)
+pair_payoff = njit(_pair_payoff)

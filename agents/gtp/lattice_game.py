@@ -10,8 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from gtp_env.payoff import payoff_matrix
-from gtp_env.scene import Scene, rollout_agent
+from gtp_env.model.payoff import payoff_matrix
+from gtp_env.model.scene import Scene, rollout_agent
 
 
 def bimatrix(

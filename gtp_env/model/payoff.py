@@ -33,7 +33,7 @@ only sees that part, and it lets the pair computation skip instants that
 cannot violate.
 
 Speed: the pair terms (GTC, both ellipses) need all N x M x T pose pairs. The
-default kernel is compiled (:mod:`gtp_env.pair_kernel`); in the numpy path a
+default kernel is compiled (:mod:`gtp_env.kernels.pair`); in the numpy path a
 cheap centre-distance pass bounds each term (inscribed circles and the
 45-degree face-normal bound for the GTC, semi-major axis plus circumradius for
 the ellipses); the
@@ -48,16 +48,16 @@ from dataclasses import dataclass, fields
 import numpy as np
 
 from gtp_env.config import ScenarioConfig, VehicleConfig
-from gtp_env.frames import APPROACH_ANGLE
 from gtp_env.geometry import (
     box_corners,
     ellipse_value,
     gap_to_collision_poses,
     rear_semi_axis,
 )
-from gtp_env.own_terms_kernel import own_terms
-from gtp_env.pair_kernel import AVAILABLE, pair_terms_compiled
-from gtp_env.rollout import Trajectory
+from gtp_env.geometry.frames import APPROACH_ANGLE
+from gtp_env.kernels.own_terms import own_terms
+from gtp_env.kernels.pair import pair_terms_compiled
+from gtp_env.model.rollout import Trajectory
 
 NO_INTERACTION_GTC = 100.0
 """Gap reported when the vehicles never occupy the conflict zone in the horizon [m]."""
@@ -237,7 +237,7 @@ def _pair_terms(
     ``kernel``: ``"compiled"`` (numba, the default when available) or ``"numpy"``;
     the environment variable ``GTP_UDRIVE_KERNEL`` sets the default.
     """
-    kernel = kernel or os.environ.get("GTP_UDRIVE_KERNEL") or ("compiled" if AVAILABLE else "numpy")
+    kernel = kernel or os.environ.get("GTP_UDRIVE_KERNEL") or "compiled"
     if kernel not in ("compiled", "numpy"):
         raise ValueError(f"kernel must be 'compiled' or 'numpy', got {kernel!r}")
     ve, vo, safety = ego.vehicle, opp.vehicle, cfg.safety
@@ -394,7 +394,7 @@ def _player_payoff(
 
 def _same_grid(a: np.ndarray, b: np.ndarray) -> bool:
     """Whether two time grids are the same (rollouts share one array per grid:
-    :func:`gtp_env.rollout.time_grid`, so the comparison is usually free)."""
+    :func:`gtp_env.model.rollout.time_grid`, so the comparison is usually free)."""
     return a is b or (a.shape == b.shape and bool(np.allclose(a, b)))
 
 

@@ -30,8 +30,8 @@ from typing import Any
 import numpy as np
 
 from gtp_env.config import ScenarioConfig
-from gtp_env.frames import intersection_centre
 from gtp_env.geometry import box_corners, safety_zone_axes
+from gtp_env.geometry.frames import intersection_centre
 
 DEFAULT_VIEW_WIDTH = 70.0
 """Width of the world window shown by default [m]."""

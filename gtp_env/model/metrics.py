@@ -1,6 +1,6 @@
 """Episode metrics from trajectories: stops, conflict-zone occupancy, the critical instant.
 
-Plain functions on :class:`gtp_env.rollout.Trajectory` rows, shared by the
+Plain functions on :class:`gtp_env.model.rollout.Trajectory` rows, shared by the
 ``simulate`` command, the plots and the tournament, so every report measures
 the same way. Times in seconds, on the trajectory's grid.
 """
@@ -12,8 +12,8 @@ from typing import Any
 import numpy as np
 
 from gtp_env.config import ScenarioConfig
-from gtp_env.payoff import Payoffs, in_conflict_zone
-from gtp_env.rollout import Trajectory
+from gtp_env.model.payoff import Payoffs, in_conflict_zone
+from gtp_env.model.rollout import Trajectory
 
 STOP_SPEED = 0.05
 """Speed at or below which a vehicle counts as stopped [m/s]."""

@@ -1,7 +1,7 @@
 """Write rendered frames to an MP4 or GIF file, and record whole episodes.
 
 :func:`write_video` streams frames ((H, W, 3) uint8, as returned by
-:func:`gtp_env.render.render_frame` or ``env.render()``) to
+:func:`gtp_env.render.frame.render_frame` or ``env.render()``) to
 
 - ``.mp4``: H.264 (yuv420p) through the ffmpeg binary of ``imageio-ffmpeg``;
   frames of odd width or height are padded by one edge pixel (H.264 in 4:2:0
@@ -19,10 +19,8 @@ any error. :func:`record_episode` runs a PettingZoo parallel environment with
 
 from __future__ import annotations
 
-import contextlib
 import math
 import os
-import uuid
 from collections.abc import Callable, Iterable, Iterator, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -30,35 +28,10 @@ from typing import Any
 
 import numpy as np
 
+from gtp_env.io import atomic_path
+
 VIDEO_SUFFIXES = (".mp4", ".gif")
 """File suffixes :func:`write_video` understands."""
-
-
-@contextlib.contextmanager
-def atomic_path(path: str | os.PathLike[str]) -> Iterator[Path]:
-    """Yield a temporary path next to ``path``; on success rename it over ``path``.
-
-    The temporary name keeps the suffix (writers pick the format from it) and
-    is hidden (leading dot). The parent folder is created if needed. On an
-    exception the temporary file is removed and the target is left untouched.
-
-    Args:
-        path: the final file.
-
-    Yields:
-        The temporary file to write.
-    """
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.stem}.{os.getpid()}.{uuid.uuid4().hex[:8]}.tmp{path.suffix}")
-    try:
-        yield tmp
-        if not tmp.exists():
-            raise OSError(f"nothing was written to {tmp}")
-        os.replace(tmp, path)
-    finally:
-        with contextlib.suppress(FileNotFoundError):
-            tmp.unlink()
 
 
 def _check_frame(frame: Any, i: int, shape: tuple[int, ...] | None) -> np.ndarray:

@@ -15,7 +15,7 @@ through ``pyplot``, so no global state (backend, current figure) changes and
 nothing needs a display. Every plotting function also takes ``ax=`` to draw
 into an existing axes (multi-panel figures); it then returns that axes' figure.
 
-Trajectories are :class:`gtp_env.rollout.Trajectory` batches; ``index`` picks
+Trajectories are :class:`gtp_env.model.rollout.Trajectory` batches; ``index`` picks
 the row (a single-row batch needs no index).
 """
 
@@ -34,11 +34,11 @@ from matplotlib.patches import Ellipse, Patch, Polygon, Rectangle
 from matplotlib.ticker import FuncFormatter
 
 from gtp_env.config import ScenarioConfig
-from gtp_env.frames import intersection_centre
 from gtp_env.geometry import box_corners, gap_to_collision, safety_zone_axes
-from gtp_env.metrics import stop_intervals  # noqa: F401 (re-exported)
-from gtp_env.rollout import Trajectory
-from gtp_env.video import atomic_path
+from gtp_env.geometry.frames import intersection_centre
+from gtp_env.io import atomic_path
+from gtp_env.model.metrics import stop_intervals  # noqa: F401 (re-exported)
+from gtp_env.model.rollout import Trajectory
 
 EGO_COLOUR = "#d62728"
 """Ego (autonomous vehicle) colour, red as in the paper."""

@@ -5,13 +5,13 @@ policy's, a human model's) and recomputes the Nikaido-Isoda gap
 
     J = [Q^v(s^v, s^o) - min_s Q^v(s, s^o)]_+ + [Q^o(s^v, s^o) - min_s Q^o(s^v, s)]_+
 
-with a best-response search that shares no code with :mod:`agents.gtp_solver`:
+with a best-response search that shares no code with :mod:`agents.gtp.solver`:
 a large seeded uniform sample of the strategy box plus a grid over the speed
 plan (cruise speed x wait) on the given and the nominal waypoints, then
 coordinate descent (halving steps) from the best few starts. A small J means
 neither player can gain by deviating alone, as far as this search can tell.
 
-Strategies whose lower bound of Q (:func:`gtp_env.payoff.payoff_lower_bound`, from
+Strategies whose lower bound of Q (:func:`gtp_env.model.payoff.payoff_lower_bound`, from
 the path and the speed plan alone) shows they cannot be among the best samples, or
 cannot improve a descent, skip the rest of their evaluation; the search's answer is
 the same as with every Q computed.
@@ -25,10 +25,10 @@ import numpy as np
 
 from gtp_env.checks import check_int
 from gtp_env.config import AGENTS
-from gtp_env.payoff import payoff_lower_bound, payoff_matrix
-from gtp_env.rollout import SpeedProfiles, trajectory_of
-from gtp_env.scene import Scene, plan_agent, rollout_agent
-from gtp_env.strategy import action_to_strategy, agent_bounds, strategy_to_action
+from gtp_env.model.payoff import payoff_lower_bound, payoff_matrix
+from gtp_env.model.rollout import SpeedProfiles, trajectory_of
+from gtp_env.model.scene import Scene, plan_agent, rollout_agent
+from gtp_env.model.strategy import action_to_strategy, agent_bounds, strategy_to_action
 
 _OTHER = {"ego": "opponent", "opponent": "ego"}
 

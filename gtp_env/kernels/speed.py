@@ -24,10 +24,7 @@ import math
 
 import numpy as np
 
-try:
-    import numba
-except ImportError:  # pragma: no cover - numba is a declared dependency
-    numba = None
+from gtp_env.kernels import njit
 
 APPROACH, WAIT, GO = 0, 1, 2
 """Phases of a vehicle with a planned stop."""
@@ -158,12 +155,8 @@ def _speed_plan(
             v_out[i, k + 1] = v_new
 
 
-_grid_size_py = _grid_size
-if numba is not None:
-    _grid_size = numba.njit(cache=True, inline="always")(_grid_size)
-    _compiled = numba.njit(cache=True, nogil=True)(_speed_plan)
-else:  # pragma: no cover
-    _compiled = _speed_plan
+_grid_size = njit(_grid_size, inline=True)
+_compiled = njit(_speed_plan)
 
 
 def lookahead(v0: float, v_c: float, a_max: float, b_plan: float, dt: float, n_steps: int,
@@ -176,7 +169,7 @@ def lookahead(v0: float, v_c: float, a_max: float, b_plan: float, dt: float, n_s
     route shares: the curve does not change them (the receding environment skips
     fitting curves that far from the line).
     """
-    _, n_grid = _grid_size_py(max(v0, v_c), a_max, b_plan, dt, n_steps, ds)
+    _, n_grid = _grid_size.py_func(max(v0, v_c), a_max, b_plan, dt, n_steps, ds)
     return (n_grid + 1) * ds
 
 

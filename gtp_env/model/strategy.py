@@ -13,8 +13,19 @@ import numpy as np
 
 from gtp_env.config import ScenarioConfig, StrategyBox
 
-STRATEGY_DIM = 6
 STRATEGY_FIELDS = ("x2", "y2", "x3", "y3", "v_c", "tau")
+"""Names of a strategy's columns, in order."""
+STRATEGY_DIM = len(STRATEGY_FIELDS)
+X2, Y2, X3, Y3, V_C, TAU = range(STRATEGY_DIM)
+"""Column of each field: ``strategy[..., V_C]`` is the cruise speed [m/s]."""
+P2 = slice(X2, Y2 + 1)
+"""Columns of the mid-curve waypoint p2 = (x2, y2) [m]."""
+P3 = slice(X3, Y3 + 1)
+"""Columns of the curve's end p3 = (x3, y3) [m]."""
+WAYPOINTS = slice(X2, Y3 + 1)
+"""Columns of both waypoints, the paper's 4-D W_p = (x2, y2, x3, y3) [m]."""
+SPEED_PLAN = slice(V_C, TAU + 1)
+"""Columns of the speed plan (v_c [m/s], tau [s]), **[choice]** added to the paper's W_p."""
 
 
 def strategy_bounds(box: StrategyBox, R: float) -> tuple[np.ndarray, np.ndarray]:

@@ -19,10 +19,7 @@ import math
 
 import numpy as np
 
-try:
-    import numba
-except ImportError:  # pragma: no cover - numba is a declared dependency
-    numba = None
+from gtp_env.kernels import njit
 
 ROUTE_CODE = {"left": 0, "straight": 1, "right": 2}
 
@@ -79,10 +76,7 @@ def _own_terms(
         off_max[i] = off
 
 
-if numba is not None:
-    _compiled = numba.njit(cache=True, nogil=True)(_own_terms)
-else:  # pragma: no cover
-    _compiled = _own_terms
+_compiled = njit(_own_terms)
 
 
 def own_terms(
@@ -94,7 +88,7 @@ def own_terms(
 
     Args:
         phi: angle the world frame turns the canonical one by [rad]
-            (:data:`gtp_env.frames.APPROACH_ANGLE` of the vehicle's approach).
+            (:data:`gtp_env.geometry.frames.APPROACH_ANGLE` of the vehicle's approach).
 
     Returns:
         ``(lane_max, off_max, in_zone, cos_w, sin_w)``: the largest lane-boundary value

@@ -1,7 +1,7 @@
 """Rollout of a batch of strategies on the time grid (DESIGN.md section 5).
 
-Builds each strategy's path (:mod:`gtp_env.paths`), runs the speed plan
-(:mod:`gtp_env.speed_plan`: cruise speed, acceleration and braking limits,
+Builds each strategy's path (:mod:`gtp_env.model.paths`), runs the speed plan
+(:mod:`gtp_env.kernels.speed`: cruise speed, acceleration and braking limits,
 lateral-acceleration cap, stop and wait at the line) and samples the path at
 the reached arc lengths, in the vehicle's canonical frame and in the world.
 """
@@ -15,10 +15,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from gtp_env.config import ScenarioConfig, VehicleConfig
-from gtp_env.frames import APPROACH_ANGLE, intersection_centre, to_world
-from gtp_env.paths import PathBatch, build_paths
-from gtp_env.speed_plan import speed_plan
-from gtp_env.strategy import agent_bounds, check_strategies
+from gtp_env.geometry.frames import APPROACH_ANGLE, intersection_centre, to_world
+from gtp_env.kernels.speed import speed_plan
+from gtp_env.model.paths import PathBatch, build_paths
+from gtp_env.model.strategy import agent_bounds, check_strategies
 
 DS = 0.25
 """Arc-length step of the speed-limit grid [m]."""
@@ -59,7 +59,7 @@ class Trajectory:
     approach: str
     vehicle: VehicleConfig
     cache: dict = field(default_factory=dict, compare=False, repr=False)
-    """Derived per-trajectory terms, filled by :mod:`gtp_env.payoff` (not part of the value)."""
+    """Derived per-trajectory terms, filled by :mod:`gtp_env.model.payoff` (not part of the value)."""
 
     def __len__(self) -> int:
         return self.s.shape[0]

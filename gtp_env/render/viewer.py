@@ -1,6 +1,6 @@
-"""Rendering glue: what the environment hands to :func:`gtp_env.render.render_frame`, and a window.
+"""Rendering glue: what the environment hands to :func:`gtp_env.render.frame.render_frame`, and a window.
 
-The drawing itself lives in :mod:`gtp_env.render` (imported on first use, so
+The drawing itself lives in :mod:`gtp_env.render.frame` (imported on first use, so
 the environment works without pygame until it is asked for a frame). The
 contract::
 
@@ -26,14 +26,14 @@ PATH_STEP = 0.5
 
 
 def render_frame(*args: Any, **kwargs: Any) -> np.ndarray:
-    """Call :func:`gtp_env.render.render_frame` (imported on first use)."""
-    from gtp_env.render import render_frame as draw
+    """Call :func:`gtp_env.render.frame.render_frame` (imported on first use)."""
+    from gtp_env.render.frame import render_frame as draw
 
     return draw(*args, **kwargs)
 
 
 class Window:
-    """A window for the ``"human"`` render mode (:class:`gtp_env.render.HumanViewer`), paced.
+    """A window for the ``"human"`` render mode (:class:`gtp_env.render.frame.HumanViewer`), paced.
 
     Args:
         title: the window's caption.
@@ -47,7 +47,7 @@ class Window:
     def show(self, frame: np.ndarray, fps: float | None = None) -> None:
         """Display ``frame``; with ``fps``, first wait until ``1 / fps`` s after the last frame."""
         if self._viewer is None:
-            from gtp_env.render import HumanViewer
+            from gtp_env.render.frame import HumanViewer
 
             self._viewer = HumanViewer(self.title)
         if fps:

@@ -64,7 +64,7 @@ library calls. Within a G2 fit, each arc starts at the computed end of the one
 before (the library gives each arc's sharpness and length; its own arc starts agree
 with that chain to about 4e-10 m): position, heading and curvature are continuous by
 construction. The compiled sampling integrates a vehicle's next instant from its
-previous one when the step is short (:mod:`gtp_env.path_kernel`), within 1e-11 m
+previous one when the step is short (:mod:`gtp_env.kernels.paths`), within 1e-11 m
 of this reference.
 """
 
@@ -79,8 +79,8 @@ from dataclasses import dataclass
 import numpy as np
 from pyclothoids._clothoids_cpp import ClothoidCurve, G2solve3arc
 
-from gtp_env import path_kernel
-from gtp_env.frozen import frozen
+from gtp_env.kernels import paths as path_kernel
+from gtp_env.model.frozen import frozen
 
 __all__ = [
     "KAPPA_SENTINEL",
@@ -219,7 +219,7 @@ def _g2(solver, x0, y0, th0, k0, x1, y1, th1, k1) -> tuple[int, tuple[float, ...
     library: the first arc starts at the given position and curvature, which the library
     stores as given (``tests/model/test_paths.py`` checks it; the heading it may shift by
     2 pi or an ulp), and the start pose of the second and third arcs is the end of the arc
-    before, which the assembly computes (:func:`gtp_env.path_kernel.assemble`); their
+    before, which the assembly computes (:func:`gtp_env.kernels.paths.assemble`); their
     slots hold 0.
     """
     build, get_s0, get_sm, get_s1 = solver
@@ -397,7 +397,7 @@ class PathBatch:
         Args:
             s: ``(N, T)`` or ``(T,)`` (shared by all rows) arc lengths [m];
                 clamped into ``[seg_start[:, 0], s_end]``.
-            compiled: run the compiled loop of :mod:`gtp_env.path_kernel`
+            compiled: run the compiled loop of :mod:`gtp_env.kernels.paths`
                 (False: the vectorized numpy reference; same values).
 
         Returns:
@@ -431,7 +431,7 @@ class PathBatch:
         Args:
             s: ``(N, T)`` or ``(T,)`` arc lengths [m] (clamped onto the path).
             phi: rotation of the world frame about ``(cx, cy)`` [rad] (see
-                :mod:`gtp_env.frames`; 0 for the identity).
+                :mod:`gtp_env.geometry.frames`; 0 for the identity).
 
         Returns:
             ``xc, yc, thetac, kappa, x, y, theta``, each ``(N, T)`` [m, m, rad, 1/m, m, m, rad].
@@ -468,7 +468,7 @@ def build_paths(
         approach_length: length of ``L1`` [m] (``s`` starts at ``-approach_length``).
         exit_length: length of ``L3`` [m].
         compiled: assemble and check the segments in the compiled loop of
-            :mod:`gtp_env.path_kernel` (False: the vectorized numpy reference;
+            :mod:`gtp_env.kernels.paths` (False: the vectorized numpy reference;
             same values).
 
     Returns:
@@ -649,7 +649,7 @@ def build_path(
 
 @functools.lru_cache(maxsize=64)
 def _assembly_consts(route, lane_width, R, approach_length, exit_length) -> np.ndarray:
-    """The ``consts`` of :func:`gtp_env.path_kernel.assemble` (cached: the environment's
+    """The ``consts`` of :func:`gtp_env.kernels.paths.assemble` (cached: the environment's
     one-row builds reuse them; the kernel only reads them)."""
     th1, th2, th3 = _HEADINGS[route]
     return np.array([
@@ -659,7 +659,7 @@ def _assembly_consts(route, lane_width, R, approach_length, exit_length) -> np.n
 
 
 def _assemble_compiled(route, wp, status, raw, lane_width, R, approach_length, exit_length):
-    """The segments of :func:`build_paths` from the raw fits, by :func:`gtp_env.path_kernel.assemble`."""
+    """The segments of :func:`build_paths` from the raw fits, by :func:`gtp_env.kernels.paths.assemble`."""
     n = wp.shape[0]
     consts = _assembly_consts(route, lane_width, R, approach_length, exit_length)
     seg = np.empty((7, n, _N_ARCS[route] + 2))
@@ -667,7 +667,7 @@ def _assemble_compiled(route, wp, status, raw, lane_width, R, approach_length, e
     kappa_end = np.empty((2, n))
     path_kernel.assemble(path_kernel.ROUTE_CODES[route], wp, status, raw, consts, _GL_U, _GL_W2,
                          seg, feasible, kappa_end)  # fmt: skip
-    # PathBatch(...) minus its __init__ (gtp_env.frozen); "packed", the cached_property, is
+    # PathBatch(...) minus its __init__ (gtp_env.model.frozen); "packed", the cached_property, is
     # filled too: the fields are its rows
     return frozen(
         PathBatch, seg_start=seg[0], x0=seg[1], y0=seg[2], theta0=seg[3], kappa0=seg[4],

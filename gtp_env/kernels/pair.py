@@ -1,6 +1,6 @@
 """Compiled kernel of the pair terms: min GTC (eqs. 7-8) and both safety zones (eqs. 10-12).
 
-The numpy path in :mod:`gtp_env.payoff` measured 2.1 s for 256 x 256 pairs on
+The numpy path in :mod:`gtp_env.model.payoff` measured 2.1 s for 256 x 256 pairs on
 the 241-instant grid (one core), over the 1 s target; this numba kernel loops
 over (ego, opponent, instant) with two cheap exits per instant:
 
@@ -30,12 +30,7 @@ import math
 
 import numpy as np
 
-try:
-    import numba
-except ImportError:  # pragma: no cover - numba is a declared dependency
-    numba = None
-
-AVAILABLE = numba is not None
+from gtp_env.kernels import njit
 
 BLOCK = 16
 """Instants per block of the block test (module docstring)."""
@@ -169,14 +164,10 @@ def pair_radii(le: float, we: float, lo: float, wo: float) -> tuple[float, float
     return r_e, r_o, min(0.5 * max(le, we) + r_o, 0.5 * max(lo, wo) + r_e)
 
 
-if AVAILABLE:
-    _block_bounds = numba.njit(cache=True, nogil=True, inline="always")(_block_bounds)
-    _ellipse_zone = numba.njit(cache=True, nogil=True, inline="always")(_ellipse_zone)
-    _compiled = numba.njit(cache=True, fastmath=False, nogil=True)(_pair_kernel)
-    pair_radii_compiled = numba.njit(cache=True, inline="always")(pair_radii)
-else:  # pragma: no cover
-    _compiled = None
-    pair_radii_compiled = pair_radii
+_block_bounds = njit(_block_bounds, inline=True)
+_ellipse_zone = njit(_ellipse_zone, inline=True)
+_compiled = njit(_pair_kernel)
+pair_radii_compiled = njit(pair_radii, inline=True)
 
 
 def pair_terms_compiled(

@@ -1,11 +1,11 @@
-"""Compiled twins of the numpy path code in :mod:`gtp_env.paths`.
+"""Compiled twins of the numpy path code in :mod:`gtp_env.model.paths`.
 
 Two loops, plain Python compiled by numba (without numba they run as is, slowly):
 
 - :func:`assemble` turns the raw three-arc G2 fits of N strategies (pyclothoids'
   arcs: each fit's start pose, each arc's ``dk`` and ``length``) into the segments of
   ``L1 (+) S2 (+) L3``, each arc of a fit starting at the end of the one before,
-  with the feasibility checks and the fallback geometry of the :mod:`gtp_env.paths`
+  with the feasibility checks and the fallback geometry of the :mod:`gtp_env.model.paths`
   module docstring;
 - :func:`sample` evaluates paths at arc lengths: heading and curvature in
   closed form, positions by Gauss-Legendre quadrature on clothoid arcs and in
@@ -27,10 +27,7 @@ import math
 
 import numpy as np
 
-try:
-    import numba
-except ImportError:  # pragma: no cover - numba is a declared dependency
-    numba = None
+from gtp_env.kernels import njit
 
 ROUTE_CODES = {"left": 0, "straight": 1, "right": 2}
 """Integer codes of the routes, as the kernels take them."""
@@ -305,10 +302,6 @@ def _sample(
                 thw[i, t] = th
 
 
-if numba is not None:
-    _nanmax = numba.njit(cache=True, inline="always")(_nanmax)
-    assemble = numba.njit(cache=True, nogil=True)(_assemble)
-    sample = numba.njit(cache=True, nogil=True)(_sample)
-else:  # pragma: no cover
-    assemble = _assemble
-    sample = _sample
+_nanmax = njit(_nanmax, inline=True)
+assemble = njit(_assemble)
+sample = njit(_sample)

@@ -2,9 +2,9 @@
 
 It models the other driver as a rational player with the same payoff form
 (the paper's symmetry), finds a generalized Nash equilibrium with
-:func:`agents.gtp_solver.solve` and plays its own strategy of it. In the
+:func:`agents.gtp.solver.solve` and plays its own strategy of it. In the
 receding-horizon environment it re-solves at every decision, warm-started from
-its previous equilibrium. Its last :class:`~agents.gtp_solver.Equilibrium` is
+its previous equilibrium. Its last :class:`~agents.gtp.solver.Equilibrium` is
 kept in ``agent.last_equilibrium`` for inspection.
 """
 
@@ -15,8 +15,8 @@ from typing import Any
 import numpy as np
 
 from agents.base import role_and_scene
-from agents.gtp_solver import Equilibrium, SolverConfig, check_lattice, solve
-from gtp_env.strategy import agent_bounds, strategy_to_action
+from agents.gtp.solver import Equilibrium, SolverConfig, check_lattice, solve
+from gtp_env.model.strategy import agent_bounds, strategy_to_action
 
 
 class GTPAgent:
@@ -29,7 +29,7 @@ class GTPAgent:
         lattice: for discrete environments, the (K, 6) strategies of this agent's
             lattice: the agent then returns the index of the lattice strategy
             nearest to its equilibrium strategy (normalized distance).
-        **solver: further :class:`~agents.gtp_solver.SolverConfig` fields.
+        **solver: further :class:`~agents.gtp.solver.SolverConfig` fields.
     """
 
     def __init__(

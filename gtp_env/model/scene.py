@@ -5,7 +5,7 @@ from the environment (``env.state()``, ``info[agent]["state"]``): the scenario
 and, per vehicle, its arc length along its path (0 at p1, negative before),
 its speed and, once it has entered its curve, the waypoints it is committed to.
 :func:`evaluate` rolls out batches of strategies from the scene and returns
-:func:`gtp_env.payoff.payoff_matrix` of them.
+:func:`gtp_env.model.payoff.payoff_matrix` of them.
 """
 
 from __future__ import annotations
@@ -15,10 +15,10 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from gtp_env.config import AGENTS, ScenarioConfig
-from gtp_env.frozen import frozen
-from gtp_env.payoff import Payoffs, payoff_matrix
-from gtp_env.rollout import SpeedProfiles, Trajectory, plan_strategies, rollout_strategies
-from gtp_env.strategy import agent_bounds, check_strategies, nominal_strategy
+from gtp_env.model.frozen import frozen
+from gtp_env.model.payoff import Payoffs, payoff_matrix
+from gtp_env.model.rollout import SpeedProfiles, Trajectory, plan_strategies, rollout_strategies
+from gtp_env.model.strategy import agent_bounds, check_strategies, nominal_strategy
 
 
 @dataclass(frozen=True)
@@ -77,7 +77,7 @@ class Scene:
 def initial_scene(cfg: ScenarioConfig, rng: np.random.Generator | int | None = None) -> Scene:
     """Initial scene: distances and speeds fixed or sampled from the scenario's ranges."""
     rng = rng if isinstance(rng, np.random.Generator) else np.random.default_rng(rng)
-    # the dataclasses built without their __init__ (gtp_env.frozen): this runs at every reset
+    # the dataclasses built without their __init__ (gtp_env.model.frozen): this runs at every reset
     ego, opponent = (
         frozen(VehicleState, s=-p.distance.sample(rng), v=p.speed.sample(rng), waypoints=None)
         for p in (cfg.ego, cfg.opponent)

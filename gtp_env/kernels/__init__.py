@@ -1,0 +1,37 @@
+"""Numba-compiled twins of the model's hot loops, on plain arrays.
+
+Each kernel is plain Python compiled by :func:`njit`; ``kernel.py_func`` runs the same
+source uncompiled. The kernels know nothing of the model's objects (configs,
+trajectories): the model (:mod:`gtp_env.model`) and the environment
+(:mod:`gtp_env.envs`) call them with arrays and numbers.
+
+- :mod:`~gtp_env.kernels.gap`: the one scalar gap to collision of two boxes (eqs. 7-8);
+- :mod:`~gtp_env.kernels.speed`: the speed plan (DESIGN.md section 5);
+- :mod:`~gtp_env.kernels.paths`: clothoid path assembly and sampling (eqs. 1-2);
+- :mod:`~gtp_env.kernels.own_terms`: lane boundary, off-road and conflict-zone terms of
+  one trajectory;
+- :mod:`~gtp_env.kernels.pair`: min GTC and both safety zones of every pair (eqs. 7-12);
+- :mod:`~gtp_env.kernels.assembly`: eq. 9 and the assembly of C, the penalty and Q
+  (eqs. 13-16), the one copy that the model and the environment share;
+- :mod:`~gtp_env.kernels.step`: the environment's step (one vehicle's rollout into its
+  track buffer, zone scan, observation, payoff of the executed pair).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+import numba
+
+
+def njit(fn: Callable | None = None, *, inline: bool = False) -> Any:
+    """``numba.njit`` with the project's options: cached on disk, the GIL released,
+    no fastmath (compiled and numpy code agree to the last bit); ``inline=True``
+    inlines the function into its compiled callers."""
+    options: dict[str, Any] = {"cache": True, "nogil": True}
+    if inline:
+        options["inline"] = "always"
+    if fn is None:
+        return numba.njit(**options)
+    return numba.njit(**options)(fn)
