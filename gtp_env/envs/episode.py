@@ -6,7 +6,8 @@ curvature), its conflict-zone status (entered, cleared) and the waypoints it
 has committed to. :meth:`Track.trajectory` turns the executed prefix into a
 :class:`gtp_env.model.rollout.Trajectory` of one row, so the payoff of what was
 actually driven is :func:`gtp_env.model.payoff.payoff_matrix` of two tracks;
-:class:`PairPayoff` computes the same terms straight from the two track buffers.
+:class:`gtp_env.model.payoff.ExecutedPayoff` computes the same terms straight from the
+two track buffers (:attr:`Track.buffer`), which is how the environment pays.
 
 Path-level terms of the executed trajectory **[choice]**: once the vehicle has
 entered its curve it is committed to that curve, so ``feasible`` and
@@ -18,20 +19,17 @@ drove the straight approach only: ``feasible = True``, ``max_abs_kappa = 0``.
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
 import numpy as np
 
 from gtp_env.config import ScenarioConfig
-from gtp_env.geometry import box_corners, rear_semi_axis
+from gtp_env.geometry import box_corners
 from gtp_env.geometry.frames import APPROACH_ANGLE, intersection_centre, to_world
 from gtp_env.kernels import step as kernels
-from gtp_env.kernels.own_terms import ROUTE_CODE
 from gtp_env.kernels.paths import GL_U, GL_W2
 from gtp_env.kernels.speed import lookahead
 from gtp_env.model.paths import PathBatch
-from gtp_env.model.payoff import NO_INTERACTION_GTC
 from gtp_env.model.rollout import BRAKE_MARGIN, DS, STOP_REACH, Trajectory, stop_position, time_grid
 from gtp_env.model.scene import Scene, rollout_agent
 
@@ -147,6 +145,17 @@ class Track:
             self._commit_path(paths)
         self._update_zone(lo, hi)
 
+    @property
+    def buffer(self) -> np.ndarray:
+        """The points buffer (rows :data:`gtp_env.kernels.step.ROWS`); the first :attr:`n`
+        columns are the executed points."""
+        return self._buf
+
+    def path_terms(self) -> tuple[bool, float]:
+        """``(feasible, max_abs_kappa)`` of the path driven (module docstring), as
+        :meth:`gtp_env.model.payoff.ExecutedPayoff.terms` reads them."""
+        return self.feasible, self.max_abs_kappa
+
     def _commit_path(self, driven: Trajectory | PathBatch) -> None:
         """Take the path-level terms of the one-row path (or its rollout) now driven."""
         self.feasible = bool(driven.feasible[0])
@@ -225,119 +234,3 @@ class Track:
             stop_skipped=np.array([self.stop_skipped]), route=self.player.route,
             approach=self.player.approach, vehicle=self.vehicle, **cols,
         )  # fmt: skip
-
-
-class PayoffTerms(dict):
-    """A read-only dict of one agent's payoff terms (``info["payoff_terms"]``).
-
-    **[choice]** ``copy`` and ``deepcopy`` return the object itself, as for
-    :class:`gtp_env.model.scene.Scene`: it cannot change, and stable-baselines3's
-    ``DummyVecEnv`` deep-copies every info at every step (a fifth of a one-shot
-    step's time). ``dict(terms)`` makes a mutable copy.
-    """
-
-    def _read_only(self, *args: Any, **kwargs: Any) -> None:
-        raise TypeError("payoff terms are read-only; dict(terms) makes a mutable copy")
-
-    __setitem__ = __delitem__ = __ior__ = _read_only
-    update = pop = popitem = setdefault = clear = _read_only
-
-    def __copy__(self) -> PayoffTerms:
-        return self
-
-    def __deepcopy__(self, memo: dict) -> PayoffTerms:
-        return self
-
-    def __reduce__(self) -> tuple:
-        return (PayoffTerms, (dict(self),))
-
-
-class PairPayoff:
-    """Every payoff term of the pair of tracks executed so far (eqs. 6-16).
-
-    The same numbers as :func:`gtp_env.model.payoff.payoff_matrix` of the two tracks'
-    :meth:`Track.trajectory` (a test holds them equal), from the track buffers
-    in one compiled call (:func:`gtp_env.kernels.step.pair_payoff`): the
-    environment pays it at every one-shot step, and at every receding step
-    with ``step_payoff``.
-
-    Args:
-        cfg: the scenario.
-    """
-
-    def __init__(self, cfg: ScenarioConfig) -> None:
-        safety, road, pay = cfg.safety, cfg.road, cfg.payoff
-        rows = []
-        for agent in ("ego", "opponent"):
-            player = cfg.player(agent)
-            v = player.vehicle
-            values = {
-                "length": v.length, "width": v.width, "kappa_max": v.kappa_max,
-                "route": ROUTE_CODE[player.route], "ttc": safety.ttc, "d_safe": safety.d_safe,
-                "v_max": safety.v_max, "lane_width": road.lane_width, "R": road.R,
-                "off_road_scale": pay.off_road_scale,
-                "rear": rear_semi_axis(v.length, safety.d_safe),
-                "cos_phi": math.cos(APPROACH_ANGLE[player.approach]),
-                "sin_phi": math.sin(APPROACH_ANGLE[player.approach]),
-            }  # fmt: skip
-            rows.append([values[k] for k in kernels.PLAYER_PARAMS])
-        self._player = np.array(rows, dtype=np.float64)
-        shared = {
-            "penalty_lambda": pay.penalty_lambda, "infeasible_violation": pay.infeasible_violation,
-            "no_interaction": NO_INTERACTION_GTC,
-        }  # fmt: skip
-        self._g_crit, self._w_safe, self._w_eff = safety.g_crit, pay.w_safe, pay.w_eff
-        self._shared = np.array([shared[k] for k in kernels.SHARED_PARAMS], dtype=np.float64)
-        self._dt = cfg.time.dt
-        self._path_terms = np.empty((2, 2))
-        self._out = np.empty((2, len(kernels.PAIR_PAYOFF_TERMS)))
-
-    def terms(
-        self,
-        ego: Track,
-        opponent: Track,
-        path_terms: tuple[tuple[bool, float], tuple[bool, float]] | None = None,
-    ) -> dict[str, PayoffTerms]:
-        """Each agent's terms, as ``Payoffs.terms(agent)`` of the executed pair.
-
-        Args:
-            ego, opponent: the tracks (the shorter one's points count).
-            path_terms: ``(feasible, max_abs_kappa)`` of the one-row paths of whole-horizon
-                rollouts (one-shot mode), per agent: they count, as in
-                :meth:`Track.trajectory` (:func:`path_terms`).
-
-        Returns:
-            ``{agent: terms}`` with Python scalars; ``t_min_gtc`` is None (not NaN) when
-            the vehicles never interact: infos must compare equal to themselves
-            (PettingZoo's and Gymnasium's determinism checks compare them with ``==``).
-        """
-        pt = self._path_terms
-        for p, tr in enumerate((ego, opponent)):
-            if path_terms is None:
-                pt[p, 0], pt[p, 1] = float(tr.feasible), tr.max_abs_kappa
-            else:
-                pt[p, 0], pt[p, 1] = float(path_terms[p][0]), path_terms[p][1]
-        out = self._out
-        kernels.pair_payoff(ego._buf, opponent._buf, min(ego.n, opponent.n), pt, self._player,
-                            self._shared, out)  # fmt: skip
-        # eq. 9 with numpy's exp on an array, as payoff_matrix: the same bits
-        i_safe = float(np.exp(-out[0, 11] / self._g_crit))
-        result = {}
-        for agent, row in zip(("ego", "opponent"), out.tolist(), strict=True):
-            f = self._w_safe * i_safe + self._w_eff * row[5]  # eq. 13
-            row[0], row[1], row[4] = f + row[2], f, i_safe  # eq. 15
-            interacting = row[11] < NO_INTERACTION_GTC
-            result[agent] = PayoffTerms(
-                zip(_TERM_NAMES, row[:12], strict=True), infeasible=row[10] > 0.5,
-                t_min_gtc=row[12] * self._dt if interacting else None, collision=row[13] > 0.5,
-            )  # fmt: skip
-        return result
-
-
-def path_terms(path: PathBatch) -> tuple[bool, float]:
-    """``(feasible, max_abs_kappa)`` of a one-row path, as :meth:`PairPayoff.terms` reads them."""
-    return bool(path.feasible[0]), float(path.max_abs_kappa[0])
-
-
-_TERM_NAMES = kernels.PAIR_PAYOFF_TERMS[:12]
-"""Payoff terms read as floats (infeasible, t_min_gtc, collision are set after)."""

@@ -21,7 +21,7 @@ from pettingzoo import ParallelEnv
 
 from gtp_env.config import AGENTS, load_scenario
 from gtp_env.envs.actions import ACTION_TYPES, continuous_strategy, discrete_index
-from gtp_env.envs.episode import PairPayoff, PayoffTerms, Track, path_terms
+from gtp_env.envs.episode import Track
 from gtp_env.envs.lattice import build_lattice
 from gtp_env.envs.observation import (
     OBS_DIM,
@@ -33,8 +33,10 @@ from gtp_env.envs.observation import (
 from gtp_env.envs.prepared import PreparedLayout
 from gtp_env.geometry.frames import to_world
 from gtp_env.kernels import step as kernels
+from gtp_env.kernels.gap import gap_to_collision_pose
 from gtp_env.model.frozen import frozen
 from gtp_env.model.paths import PathBatch, build_path, build_paths
+from gtp_env.model.payoff import ExecutedPayoff, PayoffTerms, path_terms
 from gtp_env.model.scene import Scene, VehicleState, initial_scene
 from gtp_env.model.strategy import STRATEGY_DIM, agent_bounds, nominal_strategy
 from gtp_env.render.viewer import PATH_AHEAD, PATH_STEP, Window, render_frame
@@ -162,7 +164,7 @@ class UnprotectedLeftTurnParallelEnv(ParallelEnv):
     `C`, `I_safe`, `I_eff`, `safety_zone`, `lane_boundary`, `off_road`,
     `curvature_excess`, `infeasible`, `min_gtc`, `t_min_gtc` (None when the vehicles
     never share the conflict zone), `collision`; of the executed prefix so far; a
-    read-only dict, `gtp_env.envs.episode.PayoffTerms`; present at every step with
+    read-only dict, `gtp_env.model.payoff.PayoffTerms`; present at every step with
     `reward="dense"` or `step_payoff=True`, else in the last step only), at the end
     `"outcome"`
     (`"collision"`, `"cleared"` or `"timeout"`), and once per episode
@@ -279,7 +281,7 @@ class UnprotectedLeftTurnParallelEnv(ParallelEnv):
         self._tracks: dict[str, Track] | None = None
         self._layout: PreparedLayout | None = None
         self._rolled_out: dict[str, tuple] = {}
-        self._pair_payoff = PairPayoff(self.cfg)
+        self._payoff = ExecutedPayoff(self.cfg)
         self._nominal_waypoints = {a: nominal_strategy(self.cfg, a, 0.0)[:4] for a in AGENTS}
         # build_path's route and road arguments, per agent
         road = self.cfg.road
@@ -374,7 +376,7 @@ class UnprotectedLeftTurnParallelEnv(ParallelEnv):
         self._gtc = self._gtc_now()
         self._collision = self._gtc <= 0.0
         if self.step_payoff and self.mode == "receding":
-            self._terms = self._pair_payoff.terms(self._tracks["ego"], self._tracks["opponent"])
+            self._terms = self._executed_terms()
         obs = self._observations()
         infos = {a: self._info(a, []) for a in AGENTS}
         if self.render_mode == "human":
@@ -593,8 +595,7 @@ class UnprotectedLeftTurnParallelEnv(ParallelEnv):
         rolled = self._rolled_out
         path_terms = tuple(rolled[a][0] if a in rolled else self._roll_out_one_shot(a, strategies[a])
                            for a in AGENTS)  # fmt: skip
-        self._terms = self._pair_payoff.terms(self._tracks["ego"], self._tracks["opponent"],
-                                              path_terms)  # fmt: skip
+        self._terms = self._executed_terms(path_terms)
         self._strategies = dict(strategies)
         self._steps = k
         self._decisions = 1
@@ -605,7 +606,7 @@ class UnprotectedLeftTurnParallelEnv(ParallelEnv):
 
     def _roll_out_one_shot(self, agent: str, strategy: np.ndarray) -> tuple[bool, float]:
         """Roll ``agent``'s track over the whole horizon on ``strategy``; returns its path's
-        ``(feasible, max_abs_kappa)`` (:func:`gtp_env.envs.episode.path_terms`)."""
+        ``(feasible, max_abs_kappa)`` (:func:`gtp_env.model.payoff.path_terms`)."""
         k = self.n_steps
         tr, path = self._tracks[agent], self._path(agent, strategy)
         skipped = tr.extend(path, strategy[4], strategy[5], k)
@@ -642,7 +643,7 @@ class UnprotectedLeftTurnParallelEnv(ParallelEnv):
         self._decisions += 1
         self._scene = self._advance(strategies, n_new)
         if self.step_payoff:
-            self._terms = self._pair_payoff.terms(tracks["ego"], tracks["opponent"])
+            self._terms = self._executed_terms()
         return self._collision or all(tracks[a].cleared for a in AGENTS)
 
     def _path(self, agent: str, strategy: np.ndarray) -> PathBatch:
@@ -685,17 +686,29 @@ class UnprotectedLeftTurnParallelEnv(ParallelEnv):
         if not over:
             return dict.fromkeys(AGENTS, 0.0)
         if not self.step_payoff:
-            self._terms = self._pair_payoff.terms(self._tracks["ego"], self._tracks["opponent"])
+            self._terms = self._executed_terms()
         return {a: -self._terms[a]["Q"] for a in AGENTS}
 
     # ------------------------------------------------------------------ observations, infos
+
+    def _executed_terms(
+        self, path_terms: tuple[tuple[bool, float], tuple[bool, float]] | None = None
+    ) -> dict[str, PayoffTerms]:
+        """Both agents' payoff terms of the tracks executed so far, from the model
+        (:class:`gtp_env.model.payoff.ExecutedPayoff`). ``path_terms``: the
+        ``(feasible, max_abs_kappa)`` of whole-horizon rollouts (one-shot mode); by default
+        those of the paths each track drove."""
+        ego, opp = self._tracks["ego"], self._tracks["opponent"]
+        if path_terms is None:
+            path_terms = (ego.path_terms(), opp.path_terms())
+        return self._payoff.terms(ego.buffer, opp.buffer, min(ego.n, opp.n), path_terms)
 
     def _gtc_now(self) -> float:
         """Gap to collision at the current instant [m] (eqs. 7-8)."""
         xe, ye, te = self._tracks["ego"].point()[2:5]
         xo, yo, to = self._tracks["opponent"].point()[2:5]
         hle, hwe, hlo, hwo = self._half_boxes
-        return float(kernels.gtc_pose(
+        return float(gap_to_collision_pose(
             xe, ye, math.cos(te), math.sin(te), hle, hwe, xo, yo, math.cos(to), math.sin(to), hlo, hwo,
         ))  # fmt: skip
 

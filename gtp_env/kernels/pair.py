@@ -31,6 +31,7 @@ import math
 import numpy as np
 
 from gtp_env.kernels import njit
+from gtp_env.kernels.gap import gap_to_collision_pose
 
 BLOCK = 16
 """Instants per block of the block test (module docstring)."""
@@ -118,18 +119,15 @@ def _pair_kernel(
                     cei, sei, coj, soj = ce[i, k], se[i, k], co[j, k], so[j, k]
                     C = cei * coj + sei * soj  # cos(theta_o - theta_e)
                     S = soj * cei - coj * sei  # sin(theta_o - theta_e)
-                    ac, as_ = abs(C), abs(S)
                     # centre offset in the ego frame (a along, b across) and the opponent frame
                     a = cei * dx + sei * dy
                     b = -sei * dx + cei * dy
                     interacting = ze_in[i, k] and zo_in[j, k]
                     if (interacting and d2 < thr2) or (not hit and d2 < touch2):
-                        # SAT gaps on the four face normals (eqs. 7-8)
-                        g1 = abs(a) - hle - (hlo * ac + hwo * as_)
-                        g2 = abs(b) - hwe - (hlo * as_ + hwo * ac)
-                        g3 = abs(coj * dx + soj * dy) - hlo - (hle * ac + hwe * as_)
-                        g4 = abs(-soj * dx + coj * dy) - hwo - (hle * as_ + hwe * ac)
-                        g = max(max(g1, g2), max(max(g3, g4), 0.0))
+                        g = gap_to_collision_pose(
+                            xe[i, k], ye[i, k], cei, sei, hle, hwe,
+                            xo[j, k], yo[j, k], coj, soj, hlo, hwo,
+                        )  # fmt: skip
                         if g <= 0.0:
                             hit = True
                         if interacting and g < best:

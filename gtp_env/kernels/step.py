@@ -7,9 +7,8 @@ from the environment, already checked); tests hold them equal:
 - :func:`advance`: one vehicle's rollout of ``k`` steps (the speed plan of
   :mod:`gtp_env.kernels.speed`, then :func:`gtp_env.kernels.paths.sample`), written
   straight into the episode's track buffer, as :func:`gtp_env.model.rollout.rollout`;
-- :func:`gtc_pose`: the gap to collision of two boxes from their poses (eqs.
-  7-8), as :func:`gtp_env.geometry.gap_to_collision_poses`, and
-  :func:`first_contact` over a chunk of instants;
+- :func:`first_contact`: the gap to collision (eqs. 7-8,
+  :func:`gtp_env.kernels.gap.gap_to_collision_pose`) over a chunk of instants;
 - :func:`zone_scan`: conflict-zone status (a corner in the intersection box,
   DESIGN.md section 2) over executed points, and the distance of the nearest
   corner to the box at the last one;
@@ -34,6 +33,8 @@ from gtp_env.kernels import own_terms as own_terms_kernel
 from gtp_env.kernels import pair as pair_kernel
 from gtp_env.kernels import paths as path_kernel
 from gtp_env.kernels import speed as speed_plan
+from gtp_env.kernels.assembly import assemble
+from gtp_env.kernels.gap import gap_to_collision_pose
 
 ROWS = ("s", "v", "x", "y", "theta", "xc", "yc", "thetac", "kappa")
 """Rows of a track buffer, in order."""
@@ -49,16 +50,29 @@ PLAYER_PARAMS = (
     "off_road_scale", "rear", "cos_phi", "sin_phi",
 )  # fmt: skip
 """Per-player entries of :func:`pair_payoff`'s ``player`` rows (route: ``ROUTE_CODE``)."""
-SHARED_PARAMS = ("penalty_lambda", "infeasible_violation", "no_interaction")
+(
+    P_LENGTH, P_WIDTH, P_KAPPA_MAX, P_ROUTE, P_TTC, P_D_SAFE, P_V_MAX, P_LANE_WIDTH, P_R,
+    P_OFF_ROAD_SCALE, P_REAR, P_COS_PHI, P_SIN_PHI,
+) = range(len(PLAYER_PARAMS))  # fmt: skip
+SHARED_PARAMS = ("no_interaction",)
 """Entries of :func:`pair_payoff`'s ``shared`` array."""
+S_NO_INTERACTION = 0
 PAIR_PAYOFF_TERMS = (
     "Q", "f", "penalty", "C", "I_safe", "I_eff", "safety_zone", "lane_boundary", "off_road",
     "curvature_excess", "infeasible", "min_gtc", "arg_min_gtc", "collision",
 )  # fmt: skip
 """Columns of :func:`pair_payoff`'s output rows: the player's terms (as
-:class:`gtp_env.model.payoff.PlayerPayoff`; ``Q``, ``f`` and ``I_safe`` are NaN, for the
-caller to complete with numpy's ``exp``), then the shared min GTC [m], the grid index
-of its first instant and the collision flag (1.0 or 0.0)."""
+:class:`gtp_env.model.payoff.PlayerPayoff`; ``Q``, ``f``, ``penalty``, ``C`` and
+``I_safe`` are left NaN for :func:`complete_pair_payoff`, once eq. 9 is known), then the
+shared min GTC [m], the grid index of its first instant and the collision flag (1.0 or
+0.0)."""
+(
+    T_Q, T_F, T_PENALTY, T_C, T_I_SAFE, T_I_EFF, T_ZONE, T_LANE, T_OFF_ROAD, T_CURVATURE,
+    T_INFEASIBLE, T_MIN_GTC, T_ARG_MIN_GTC, T_COLLISION,
+) = range(len(PAIR_PAYOFF_TERMS))  # fmt: skip
+PATH_TERMS = ("feasible", "max_abs_kappa")
+"""Columns of :func:`pair_payoff`'s ``path_terms`` rows."""
+PATH_FEASIBLE, PATH_MAX_ABS_KAPPA = range(len(PATH_TERMS))
 
 
 def _advance(seg, s_end, v_c, tau, k, params, gl_u, gl_w2, buf, n0):
@@ -98,24 +112,12 @@ ADVANCE_PARAMS = ("a_max", "b_max", "b_plan", "a_lat", "dt", "ds", "s_stop", "st
 """The entries of :func:`advance`'s ``params`` array, in order."""
 
 
-def _gtc_pose(xa, ya, ca, sa, hla, hwa, xb, yb, cb, sb, hlb, hwb):
-    """Gap to collision [m] of boxes a, b (centre, cos/sin of heading, half length/width)."""
-    dx, dy = xb - xa, yb - ya
-    C = abs(ca * cb + sa * sb)  # |cos(theta_b - theta_a)|
-    S = abs(sb * ca - cb * sa)  # |sin(theta_b - theta_a)|
-    g = abs(ca * dx + sa * dy) - hla - (hlb * C + hwb * S)
-    g = max(g, abs(-sa * dx + ca * dy) - hwa - (hlb * S + hwb * C))
-    g = max(g, abs(cb * dx + sb * dy) - hlb - (hla * C + hwa * S))
-    g = max(g, abs(-sb * dx + cb * dy) - hwb - (hla * S + hwa * C))
-    return max(g, 0.0)  # eq. 8
-
-
 def _first_contact(buf_a, buf_b, lo, hi, hla, hwa, hlb, hwb, gtc):
     """GTC over points lo..hi-1 of two track buffers into ``gtc[:hi - lo]``; the first
     index (from 0) with GTC <= 0, or -1."""
     for i in range(lo, hi):
         ta, tb = buf_a[4, i], buf_b[4, i]
-        g = _gtc_pose(buf_a[2, i], buf_a[3, i], math.cos(ta), math.sin(ta), hla, hwa,
+        g = gap_to_collision_pose(buf_a[2, i], buf_a[3, i], math.cos(ta), math.sin(ta), hla, hwa,
                       buf_b[2, i], buf_b[3, i], math.cos(tb), math.sin(tb), hlb, hwb)  # fmt: skip
         gtc[i - lo] = g
         if g <= 0.0:
@@ -236,9 +238,10 @@ def _pairwise_sum(a, n):
 
 
 def _pair_payoff(buf_e, buf_o, n, path_terms, player, shared, out):
-    """Both players' payoff terms of the first ``n`` points of two track buffers.
+    """Both players' payoff terms of the first ``n`` points of two track buffers, but
+    for those that need ``I_safe`` (:func:`complete_pair_payoff` adds them).
 
-    ``path_terms`` (2, 2): each player's ``feasible`` (1.0 / 0.0) and
+    ``path_terms`` (2, :data:`PATH_TERMS`): each player's ``feasible`` (1.0 / 0.0) and
     ``max_abs_kappa`` [1/m]; ``player`` (2, :data:`PLAYER_PARAMS`), ``shared``
     (:data:`SHARED_PARAMS`); ``out`` (2, :data:`PAIR_PAYOFF_TERMS`), row 0 the ego's.
     """
@@ -247,55 +250,62 @@ def _pair_payoff(buf_e, buf_o, n, path_terms, player, shared, out):
     sin = np.empty((2, 1, n))
     in_zone = np.empty((2, 1, n), dtype=np.bool_)
     lane, off = np.empty(1), np.empty(1)
-    own = np.empty((2, 4))  # lane_boundary, off_road, curvature_excess, I_eff
     for p in range(2):
         buf, pr = (buf_e, player[0]) if p == 0 else (buf_o, player[1])
         for k in range(n):
-            D[p, 0, k] = pr[4] * buf[1, k] + 0.5 * pr[0]  # eq. 12
+            D[p, 0, k] = pr[P_TTC] * buf[1, k] + 0.5 * pr[P_LENGTH]  # eq. 12
         v_mean = _pairwise_sum(buf[1], n) / n
-        _own_terms(buf[5:6, :n], buf[6:7, :n], buf[7:8, :n], D[p], 0.5 * pr[1] + pr[5], pr[0],
-                   pr[1], pr[7], pr[8], int(pr[3]), pr[11], pr[12], lane, off, in_zone[p],
-                   cos[p], sin[p])  # fmt: skip
-        own[p, 0] = max(lane[0], 0.0)
-        own[p, 1] = off[0] / pr[9]
-        own[p, 2] = max(path_terms[p, 1] / pr[2] - 1.0, 0.0)
-        own[p, 3] = abs(pr[6] - v_mean) / pr[6]  # eq. 6
+        _own_terms(
+            buf[5:6, :n], buf[6:7, :n], buf[7:8, :n], D[p], 0.5 * pr[P_WIDTH] + pr[P_D_SAFE],
+            pr[P_LENGTH], pr[P_WIDTH], pr[P_LANE_WIDTH], pr[P_R], int(pr[P_ROUTE]),
+            pr[P_COS_PHI], pr[P_SIN_PHI], lane, off, in_zone[p], cos[p], sin[p],
+        )  # fmt: skip
+        row = out[p]
+        row[T_Q] = row[T_F] = row[T_PENALTY] = row[T_C] = row[T_I_SAFE] = math.nan
+        row[T_LANE] = max(lane[0], 0.0)
+        row[T_OFF_ROAD] = off[0] / pr[P_OFF_ROAD_SCALE]
+        row[T_CURVATURE] = max(path_terms[p, PATH_MAX_ABS_KAPPA] / pr[P_KAPPA_MAX] - 1.0, 0.0)
+        row[T_I_EFF] = abs(pr[P_V_MAX] - v_mean) / pr[P_V_MAX]  # eq. 6
+        row[T_INFEASIBLE] = 1.0 if path_terms[p, PATH_FEASIBLE] < 0.5 else 0.0
     pe, po = player[0], player[1]
-    r_e, r_o, lb_r = _pair_radii(pe[0], pe[1], po[0], po[1])
+    r_e, r_o, lb_r = _pair_radii(pe[P_LENGTH], pe[P_WIDTH], po[P_LENGTH], po[P_WIDTH])
     min_gtc, arg = np.empty((1, 1)), np.empty((1, 1), dtype=np.int64)
     zone_e, zone_o = np.empty((1, 1)), np.empty((1, 1))
     collision = np.empty((1, 1), dtype=np.bool_)
     _pair_terms(
         buf_e[2:3, :n], buf_e[3:4, :n], cos[0], sin[0], D[0], in_zone[0],
         buf_o[2:3, :n], buf_o[3:4, :n], cos[1], sin[1], D[1], in_zone[1],
-        pe[0], pe[1], po[0], po[1], 0.5 * pe[1] + pe[5], 0.5 * po[1] + po[5], pe[10], po[10],
-        r_e, r_o, lb_r, shared[2], min_gtc, arg, zone_e, zone_o, collision,
+        pe[P_LENGTH], pe[P_WIDTH], po[P_LENGTH], po[P_WIDTH],
+        0.5 * pe[P_WIDTH] + pe[P_D_SAFE], 0.5 * po[P_WIDTH] + po[P_D_SAFE], pe[P_REAR],
+        po[P_REAR], r_e, r_o, lb_r, shared[S_NO_INTERACTION], min_gtc, arg, zone_e, zone_o,
+        collision,
     )  # fmt: skip
     for p in range(2):
-        zone = zone_e[0, 0] if p == 0 else zone_o[0, 0]
-        C = max(max(zone, own[p, 0]), max(own[p, 1], own[p, 2]))
-        infeasible = path_terms[p, 0] < 0.5
-        if infeasible:
-            C = max(C, shared[1])
-        penalty = shared[0] * max(C, 0.0)  # eq. 16
         row = out[p]
-        # Q, f and I_safe (eqs. 15, 13, 9) are left to the caller: numpy's exp, which
-        # payoff_matrix uses, and the libm exp compiled here may differ in the last bit
-        row[0], row[1], row[2], row[3] = math.nan, math.nan, penalty, C
-        row[4], row[5], row[6] = math.nan, own[p, 3], zone
-        row[7], row[8], row[9] = own[p, 0], own[p, 1], own[p, 2]
-        row[10] = 1.0 if infeasible else 0.0
-        row[11], row[12] = min_gtc[0, 0], arg[0, 0]
-        row[13] = 1.0 if collision[0, 0] else 0.0
+        row[T_ZONE] = zone_e[0, 0] if p == 0 else zone_o[0, 0]
+        row[T_MIN_GTC], row[T_ARG_MIN_GTC] = min_gtc[0, 0], arg[0, 0]
+        row[T_COLLISION] = 1.0 if collision[0, 0] else 0.0
+
+
+def _complete_pair_payoff(out, i_safe, weights):
+    """Fill ``Q``, ``f``, ``penalty``, ``C`` and ``I_safe`` of both rows of a
+    :func:`pair_payoff` output from the safety indicator (eq. 9) by the one assembly
+    (:func:`gtp_env.kernels.assembly.assemble`; ``weights``: its ``WEIGHTS``)."""
+    for p in range(2):
+        row = out[p]
+        C, penalty, f, Q = assemble(
+            row[T_ZONE], row[T_LANE], row[T_OFF_ROAD], row[T_CURVATURE],
+            row[T_INFEASIBLE] > 0.5, i_safe, row[T_I_EFF], weights,
+        )  # fmt: skip
+        row[T_Q], row[T_F], row[T_PENALTY], row[T_C], row[T_I_SAFE] = Q, f, penalty, C, i_safe
 
 
 _block_sum = njit(_block_sum, inline=True)
 _pairwise_sum = njit(_pairwise_sum)
-_gtc_pose = njit(_gtc_pose, inline=True)
 advance = njit(_advance)
-gtc_pose = _gtc_pose
 first_contact = njit(_first_contact)
 zone_scan = njit(_zone_scan)
 _observation = observation = njit(_observation)
 observation_pair = njit(_observation_pair)
 pair_payoff = njit(_pair_payoff)
+complete_pair_payoff = njit(_complete_pair_payoff)

@@ -42,27 +42,25 @@ exact SAT and ellipse kernels then run only on the instants that can matter.
 
 from __future__ import annotations
 
+import math
 import os
 from dataclasses import dataclass, fields
+from typing import Any
 
 import numpy as np
 
 from gtp_env.config import ScenarioConfig, VehicleConfig
 from gtp_env.geometry import (
-    box_corners,
-    ellipse_value,
-    gap_to_collision_poses,
     rear_semi_axis,
 )
 from gtp_env.geometry.frames import APPROACH_ANGLE
-from gtp_env.kernels.own_terms import own_terms
+from gtp_env.kernels import assembly
+from gtp_env.kernels import step as kernels
+from gtp_env.kernels.own_terms import ROUTE_CODE, own_terms
 from gtp_env.kernels.pair import pair_terms_compiled
+from gtp_env.model.pair_reference import NO_INTERACTION_GTC, pair_terms_numpy
+from gtp_env.model.paths import PathBatch
 from gtp_env.model.rollout import Trajectory
-
-NO_INTERACTION_GTC = 100.0
-"""Gap reported when the vehicles never occupy the conflict zone in the horizon [m]."""
-PAIR_CHUNK_ELEMENTS = 1 << 21
-"""Pose pairs processed per chunk of ego rows (bounds the memory of the pair pass)."""
 
 
 @dataclass(frozen=True)
@@ -176,7 +174,7 @@ def _own(traj: Trajectory, cfg: ScenarioConfig) -> dict[str, np.ndarray]:
             traj.xc, traj.yc, traj.thetac, D, float(d), veh.length, veh.width,
             road.lane_width, road.R, traj.route, APPROACH_ANGLE[traj.approach],
         )  # fmt: skip
-        # the per-trajectory vectors of the assembly, stacked for one spread (N,) -> (N, M)
+        # the per-trajectory terms of the assembly (gtp_env.kernels.assembly.OWN_ROWS)
         rows = np.empty((5, len(traj)))
         rows[0] = lane
         np.maximum(rows[0], 0.0, out=rows[0])
@@ -201,17 +199,6 @@ def _own(traj: Trajectory, cfg: ScenarioConfig) -> dict[str, np.ndarray]:
         }
         traj.cache[key] = hit
     return hit
-
-
-def own_violations(traj: Trajectory, cfg: ScenarioConfig) -> dict[str, np.ndarray]:
-    """Constraint terms that depend on one trajectory only, each of shape (N,).
-
-    ``lane_boundary`` (eq. 11 with the closest points of the lane edges, positive
-    part), ``off_road`` (largest distance of a corner to the drivable area /
-    ``payoff.off_road_scale``), ``curvature_excess`` and ``infeasible``.
-    """
-    own = _own(traj, cfg)
-    return {k: own[k] for k in ("lane_boundary", "off_road", "curvature_excess", "infeasible")}
 
 
 def in_conflict_zone(traj: Trajectory, cfg: ScenarioConfig) -> np.ndarray:
@@ -252,128 +239,47 @@ def _pair_terms(
             own_o["sin"], Do, in_o, ve.length, ve.width, vo.length, vo.width, float(de),
             float(do), rear_e, rear_o, NO_INTERACTION_GTC,
         )  # fmt: skip
-    return _pair_terms_numpy(ego, opp, De, float(de), rear_e, in_e, Do, float(do), rear_o, in_o)
+    return pair_terms_numpy(ego, opp, De, float(de), rear_e, in_e, Do, float(do), rear_o, in_o)
 
 
-def _zone_violation(
-    near: np.ndarray, lo: int, corners: np.ndarray, owner: Trajectory, D: np.ndarray,
-    d: float, rear: float, *, ego_rows: bool,
-) -> np.ndarray:  # fmt: skip
-    """Positive part of the largest ellipse value (eq. 11) per pair of a chunk, (n_c, M).
+# --------------------------------------------------------------------------- #
+# Assembly (eqs. 9, 13, 15, 16)
+# --------------------------------------------------------------------------- #
 
-    ``near`` (n_c, M, T) marks the instants where a vertex can be inside; ``owner`` is the
-    player whose ellipse it is (``ego_rows``: the ego, indexed by the chunk's rows from
-    ``lo``), ``corners`` the other player's box vertices (., T, 4, 2).
+
+def safety_indicator(min_gtc: np.ndarray | float, g_crit: float) -> np.ndarray:
+    """I_safe of eq. 9 from the smallest gap to collision [m] over the interaction window,
+    ``exp(-min_gtc / G_crit)`` (**[choice]** the worst instant, module docstring).
+
+    The one copy of eq. 9: :func:`payoff_matrix`, :func:`payoff_against` and the
+    payoff of executed tracks (:class:`ExecutedPayoff`) all call it.
     """
-    i, j, k = np.nonzero(near)
-    if not i.size:
-        return np.zeros(near.shape[:2])
-    gi = i + lo
-    own, other = (gi, j) if ego_rows else (j, gi)
-    val = ellipse_value(
-        corners[other, k], owner.x[own, k], owner.y[own, k], owner.theta[own, k], D[own, k], d,
-        semi_major_rear=rear,
-    ).max(axis=-1)  # fmt: skip
-    buf = np.zeros(near.shape)
-    buf[i, j, k] = val
-    return np.maximum(buf.max(axis=2), 0.0)
+    return np.exp(-min_gtc / g_crit)
 
 
-def _pair_terms_numpy(
-    ego: Trajectory, opp: Trajectory, De: np.ndarray, de: float, rear_e: float,
-    in_e: np.ndarray, Do: np.ndarray, do: float, rear_o: float, in_o: np.ndarray,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:  # fmt: skip
-    """Numpy path of :func:`_pair_terms` (the reference the compiled kernel is tested on)."""
-    n, m, T = len(ego), len(opp), ego.t.shape[0]
-    ve, vo = ego.vehicle, opp.vehicle
-    r_e = 0.5 * np.hypot(ve.length, ve.width)  # circumradius [m]
-    r_o = 0.5 * np.hypot(vo.length, vo.width)
-    w_half = 0.5 * (ve.width + vo.width)  # inscribed radii sum [m]
-    lb_r = min(0.5 * max(ve.length, ve.width) + r_o, 0.5 * max(vo.length, vo.width) + r_e)
-    ce, se = np.cos(ego.theta), np.sin(ego.theta)
-    co, so = np.cos(opp.theta), np.sin(opp.theta)
-    corners_e = box_corners(ego.x, ego.y, ego.theta, ve.length, ve.width)  # (N, T, 4, 2)
-    corners_o = box_corners(opp.x, opp.y, opp.theta, vo.length, vo.width)  # (M, T, 4, 2)
-    reach_e2 = (De + r_o) ** 2  # ellipse reach (semi-major + circumradius)^2, (N, T)
-    reach_o2 = (Do + r_e) ** 2  # (M, T)
-
-    min_gtc = np.empty((n, m))
-    arg_gtc = np.empty((n, m), dtype=np.int64)
-    zone_e = np.zeros((n, m))
-    zone_o = np.zeros((n, m))
-    collision = np.zeros((n, m), dtype=bool)
-
-    def gtc_at(i, j, k):
-        return gap_to_collision_poses(
-            ego.x[i, k], ego.y[i, k], ce[i, k], se[i, k], ve.length, ve.width,
-            opp.x[j, k], opp.y[j, k], co[j, k], so[j, k], vo.length, vo.width,
-        )  # fmt: skip
-
-    rows = max(1, PAIR_CHUNK_ELEMENTS // max(1, m * T))
-    for lo in range(0, n, rows):
-        hi = min(n, lo + rows)
-        sl = slice(lo, hi)
-        dx = ego.x[sl, None, :] - opp.x[None, :, :]  # (n_c, M, T)
-        dy = ego.y[sl, None, :] - opp.y[None, :, :]
-        d2 = dx * dx
-        d2 += dy * dy
-        window = in_e[sl, None, :] & in_o[None, :, :]
-
-        # -- GTC (eqs. 7-8) over the interaction window (both in the zone), exact only where it can
-        # hold the minimum: GTC <= box distance <= d - w_half (inscribed circles), and, as one
-        # of each box's two face normals is within 45 degrees of the centre line,
-        # GTC >= d / sqrt(2) - lb_r
-        d_win = np.where(window, d2, np.inf).min(axis=2)  # (n_c, M)
-        cut = np.sqrt(2.0) * (np.maximum(np.sqrt(d_win) - w_half, 0.0) + lb_r)
-        i, j, k = np.nonzero(window & (d2 <= (cut * cut)[:, :, None]))
-        gtc = np.full(d2.shape, np.inf)
-        gtc[i, j, k] = gtc_at(i + lo, j, k)
-        arg = gtc.argmin(axis=2)
-        best = np.take_along_axis(gtc, arg[:, :, None], axis=2)[:, :, 0]
-        empty = ~np.isfinite(best)
-        best[empty], arg[empty] = NO_INTERACTION_GTC, 0
-        min_gtc[sl], arg_gtc[sl] = best, arg
-        # -- collision at any instant: boxes can only touch within both circumradii
-        i, j, k = np.nonzero(d2 < (r_e + r_o) ** 2)
-        hit = np.zeros(d2.shape, dtype=bool)
-        hit[i, j, k] = gtc_at(i + lo, j, k) <= 0.0
-        collision[sl] = hit.any(axis=2)
-
-        # -- each player's safety zone against the other's vertices (eqs. 10-12)
-        near_e, near_o = d2 <= reach_e2[sl, None, :], d2 <= reach_o2[None, :, :]
-        zone_e[sl] = _zone_violation(near_e, lo, corners_o, ego, De, de, rear_e, ego_rows=True)
-        zone_o[sl] = _zone_violation(near_o, lo, corners_e, opp, Do, do, rear_o, ego_rows=False)
-    return min_gtc, arg_gtc, zone_e, zone_o, collision
-
-
-# --------------------------------------------------------------------------- #
-# Assembly (eqs. 13, 15, 16)
-# --------------------------------------------------------------------------- #
-
-
-def _player_terms(
-    own: dict[str, np.ndarray],
-    i_safe: np.ndarray,
-    zone: np.ndarray,
-    cfg: ScenarioConfig,
-    axis: int,
-) -> tuple[np.ndarray, ...]:
-    """One player's (N, M) terms ``lane, off, curv, eff, infeasible, C, penalty, f``
-    (eqs. 13, 16); ``axis`` 0 for the ego's rows, 1 for the opponent's."""
-    n, m = i_safe.shape
-    rows = own["rows"]  # lane_boundary, off_road, curvature_excess, infeasible, I_eff
-    if axis == 0:
-        spread = np.repeat(rows[:, :, None], m, axis=2)  # (5, N, M)
-    else:
-        spread = np.repeat(rows[:, None, :], n, axis=1)
-    lane, off, curv, eff = spread[0], spread[1], spread[2], spread[4]
-    infeasible = spread[3] > 0.5
+def assembly_weights(cfg: ScenarioConfig) -> np.ndarray:
+    """The weights of the assembly (:data:`gtp_env.kernels.assembly.WEIGHTS`) of ``cfg``."""
     pay = cfg.payoff
-    C = np.maximum(np.maximum(zone, lane), np.maximum(off, curv))
-    C[infeasible] = np.maximum(C[infeasible], pay.infeasible_violation)
-    penalty = pay.penalty_lambda * np.maximum(C, 0.0)  # eq. 16
-    f = pay.w_safe * i_safe + pay.w_eff * eff  # eq. 13
-    return lane, off, curv, eff, infeasible, C, penalty, f
+    values = {
+        "w_safe": pay.w_safe, "w_eff": pay.w_eff, "penalty_lambda": pay.penalty_lambda,
+        "infeasible_violation": pay.infeasible_violation,
+    }  # fmt: skip
+    return np.array([values[k] for k in assembly.WEIGHTS], dtype=np.float64)
+
+
+def _assembled(
+    own: dict[str, np.ndarray], i_safe: np.ndarray, zone: np.ndarray, cfg: ScenarioConfig,
+    axis: int,
+) -> np.ndarray:  # fmt: skip
+    """``C, penalty, f, Q`` (4, N, M) of one player by the one assembly
+    (:func:`gtp_env.kernels.assembly.assemble`); ``axis`` 0 for the ego's rows, 1 for the
+    opponent's."""
+    out = np.empty((len(assembly.OUT_ROWS), *zone.shape))
+    assembly.assemble_player(
+        np.ascontiguousarray(zone), own["rows"], np.ascontiguousarray(i_safe),
+        assembly_weights(cfg), axis == 0, out,
+    )  # fmt: skip
+    return out
 
 
 def _player_payoff(
@@ -384,11 +290,18 @@ def _player_payoff(
     axis: int,
 ) -> PlayerPayoff:
     """Assemble one player's (N, M) terms; ``axis`` 0 for the ego's rows, 1 for the opponent's."""
-    lane, off, curv, eff, infeasible, C, penalty, f = _player_terms(own, i_safe, zone, cfg, axis)
+    n, m = i_safe.shape
+    rows = own["rows"]  # gtp_env.kernels.assembly.OWN_ROWS
+    if axis == 0:
+        spread = np.repeat(rows[:, :, None], m, axis=2)  # (5, N, M)
+    else:
+        spread = np.repeat(rows[:, None, :], n, axis=1)
+    C, penalty, f, Q = _assembled(own, i_safe, zone, cfg, axis)
     return PlayerPayoff(
-        Q=f + penalty, f=f, penalty=penalty, C=C, I_safe=i_safe, I_eff=eff,
-        safety_zone=zone, lane_boundary=lane, off_road=off, curvature_excess=curv,
-        infeasible=infeasible,
+        Q=Q, f=f, penalty=penalty, C=C, I_safe=i_safe, I_eff=spread[assembly.I_EFF],
+        safety_zone=zone, lane_boundary=spread[assembly.LANE],
+        off_road=spread[assembly.OFF_ROAD], curvature_excess=spread[assembly.CURVATURE],
+        infeasible=spread[assembly.INFEASIBLE] > 0.5,
     )  # fmt: skip
 
 
@@ -415,12 +328,10 @@ def payoff_against(
     ego, opp = (own, other) if agent == "ego" else (other, own)
     _check_grids(ego, opp)
     min_gtc, _, zone_e, zone_o, _ = _pair_terms(ego, opp, cfg)
-    i_safe = np.exp(-min_gtc / cfg.safety.g_crit)  # eq. 9
+    i_safe = safety_indicator(min_gtc, cfg.safety.g_crit)
     if agent == "ego":
-        *_, penalty, f = _player_terms(_own(ego, cfg), i_safe, zone_e, cfg, axis=0)
-        return (f + penalty)[:, 0]
-    *_, penalty, f = _player_terms(_own(opp, cfg), i_safe, zone_o, cfg, axis=1)
-    return (f + penalty)[0, :]
+        return _assembled(_own(ego, cfg), i_safe, zone_e, cfg, axis=0)[assembly.Q_ROW, :, 0]
+    return _assembled(_own(opp, cfg), i_safe, zone_o, cfg, axis=1)[assembly.Q_ROW, 0, :]
 
 
 def payoff_matrix(
@@ -439,7 +350,7 @@ def payoff_matrix(
     """
     _check_grids(ego, opp)
     min_gtc, arg, zone_e, zone_o, collision = _pair_terms(ego, opp, cfg, kernel)
-    i_safe = np.exp(-min_gtc / cfg.safety.g_crit)  # eq. 9, worst instant of the interaction
+    i_safe = safety_indicator(min_gtc, cfg.safety.g_crit)
     own_e, own_o = _own(ego, cfg), _own(opp, cfg)
     ego_pay = _player_payoff(own_e, i_safe, zone_e, cfg, axis=0)
     opp_pay = _player_payoff(own_o, i_safe, zone_o, cfg, axis=1)
@@ -448,3 +359,123 @@ def payoff_matrix(
         t_min_gtc=np.where(min_gtc < NO_INTERACTION_GTC, ego.t[arg], np.nan),
         collision=collision,
     )  # fmt: skip
+
+
+# --------------------------------------------------------------------------- #
+# Executed tracks (the environment's rewards)
+# --------------------------------------------------------------------------- #
+
+
+class PayoffTerms(dict):
+    """A read-only dict of one agent's payoff terms (``info["payoff_terms"]``).
+
+    **[choice]** ``copy`` and ``deepcopy`` return the object itself, as for
+    :class:`gtp_env.model.scene.Scene`: it cannot change, and stable-baselines3's
+    ``DummyVecEnv`` deep-copies every info at every step (a fifth of a one-shot
+    step's time). ``dict(terms)`` makes a mutable copy.
+    """
+
+    def _read_only(self, *args: Any, **kwargs: Any) -> None:
+        raise TypeError("payoff terms are read-only; dict(terms) makes a mutable copy")
+
+    __setitem__ = __delitem__ = __ior__ = _read_only
+    update = pop = popitem = setdefault = clear = _read_only
+
+    def __copy__(self) -> PayoffTerms:
+        return self
+
+    def __deepcopy__(self, memo: dict) -> PayoffTerms:
+        return self
+
+    def __reduce__(self) -> tuple:
+        return (PayoffTerms, (dict(self),))
+
+
+class ExecutedPayoff:
+    """Every payoff term of a pair of executed tracks (eqs. 6-16): the environment's
+    rewards and ``info["payoff_terms"]``.
+
+    A track is the buffer of one vehicle's executed points, rows
+    :data:`gtp_env.kernels.step.ROWS` (:class:`gtp_env.envs.episode.Track` keeps it).
+    The terms are those of :func:`payoff_matrix` of the two one-row trajectories (a test
+    holds them equal): the pair and own-trajectory kernels are the same, the safety
+    indicator is :func:`safety_indicator`, and the assembly the same compiled function
+    (:mod:`gtp_env.kernels.assembly`), from the buffers in two compiled calls.
+
+    Args:
+        cfg: the scenario.
+    """
+
+    def __init__(self, cfg: ScenarioConfig) -> None:
+        safety, road, pay = cfg.safety, cfg.road, cfg.payoff
+        rows = []
+        for agent in ("ego", "opponent"):
+            player = cfg.player(agent)
+            v = player.vehicle
+            values = {
+                "length": v.length, "width": v.width, "kappa_max": v.kappa_max,
+                "route": ROUTE_CODE[player.route], "ttc": safety.ttc, "d_safe": safety.d_safe,
+                "v_max": safety.v_max, "lane_width": road.lane_width, "R": road.R,
+                "off_road_scale": pay.off_road_scale,
+                "rear": rear_semi_axis(v.length, safety.d_safe),
+                "cos_phi": math.cos(APPROACH_ANGLE[player.approach]),
+                "sin_phi": math.sin(APPROACH_ANGLE[player.approach]),
+            }  # fmt: skip
+            rows.append([values[k] for k in kernels.PLAYER_PARAMS])
+        self._player = np.array(rows, dtype=np.float64)
+        shared = {"no_interaction": NO_INTERACTION_GTC}
+        self._shared = np.array([shared[k] for k in kernels.SHARED_PARAMS], dtype=np.float64)
+        self._weights = assembly_weights(cfg)
+        self._g_crit = safety.g_crit
+        self._dt = cfg.time.dt
+        self._path_terms = np.empty((2, 2))
+        self._out = np.empty((2, len(kernels.PAIR_PAYOFF_TERMS)))
+
+    def terms(
+        self,
+        ego: np.ndarray,
+        opponent: np.ndarray,
+        n: int,
+        path_terms: tuple[tuple[bool, float], tuple[bool, float]],
+    ) -> dict[str, PayoffTerms]:
+        """Each agent's terms, as ``Payoffs.terms(agent)`` of the executed pair.
+
+        Args:
+            ego, opponent: the two track buffers (rows :data:`gtp_env.kernels.step.ROWS`).
+            n: the number of executed points that count (both tracks have them).
+            path_terms: ``(feasible, max_abs_kappa)`` per agent: the path-level terms of
+                what each vehicle drives (:func:`path_terms`).
+
+        Returns:
+            ``{agent: terms}`` with Python scalars; ``t_min_gtc`` is None (not NaN) when
+            the vehicles never interact: infos must compare equal to themselves
+            (PettingZoo's and Gymnasium's determinism checks compare them with ``==``).
+        """
+        pt = self._path_terms
+        for p in range(2):
+            pt[p, 0], pt[p, 1] = float(path_terms[p][0]), path_terms[p][1]
+        out = self._out
+        kernels.pair_payoff(ego, opponent, n, pt, self._player, self._shared, out)
+        i_safe = float(safety_indicator(out[0, kernels.T_MIN_GTC], self._g_crit))  # eq. 9
+        kernels.complete_pair_payoff(out, i_safe, self._weights)  # eqs. 13, 15, 16
+        result = {}
+        for agent, row in zip(("ego", "opponent"), out.tolist(), strict=True):
+            interacting = row[kernels.T_MIN_GTC] < NO_INTERACTION_GTC
+            result[agent] = PayoffTerms(
+                zip(_TERM_NAMES, row[: len(_TERM_NAMES)], strict=True),
+                infeasible=row[kernels.T_INFEASIBLE] > 0.5,
+                t_min_gtc=row[kernels.T_ARG_MIN_GTC] * self._dt if interacting else None,
+                collision=row[kernels.T_COLLISION] > 0.5,
+            )
+        return result
+
+
+def path_terms(path: PathBatch) -> tuple[bool, float]:
+    """``(feasible, max_abs_kappa)`` of a one-row path, as :meth:`ExecutedPayoff.terms`
+    reads them."""
+    return bool(path.feasible[0]), float(path.max_abs_kappa[0])
+
+
+_TERM_NAMES = kernels.PAIR_PAYOFF_TERMS[: kernels.T_MIN_GTC + 1]
+"""Payoff terms read from the kernel's row, in order (``infeasible`` is then replaced by
+a bool; ``t_min_gtc`` and ``collision`` are set after)."""

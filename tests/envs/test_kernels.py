@@ -10,28 +10,33 @@ import pytest
 import gtp_env
 from gtp_env.config import load_scenario
 from gtp_env.envs.observation import zone_distance
-from gtp_env.geometry import box_corners, corners_in_box, gap_to_collision_poses
+from gtp_env.geometry import box_corners, corners_in_box, gap_to_collision, gap_to_collision_poses
 from gtp_env.kernels import step as kernels
+from gtp_env.kernels.gap import gap_to_collision_pose
 
 CFG = load_scenario("default")
 LW, R = CFG.road.lane_width, CFG.road.R
 
 
-def test_gtc_pose_equals_gap_to_collision_poses():
+def test_gap_kernel_equals_the_corner_sat():
+    """The one closed form of GTC (kernels.gap), scalar and as a ufunc, against the direct
+    SAT on box corners (an independent oracle)."""
     rng = np.random.default_rng(3)
     n = 4000
     xa, ya, xb, yb = (rng.uniform(-8, 8, n) for _ in range(4))
     ta, tb = rng.uniform(-np.pi, np.pi, (2, n))
     la, wa, lb, wb = rng.uniform(1.0, 5.0, (4, n))
-    ref = gap_to_collision_poses(xa, ya, np.cos(ta), np.sin(ta), la, wa,
-                                 xb, yb, np.cos(tb), np.sin(tb), lb, wb)  # fmt: skip
+    ref = gap_to_collision(box_corners(xa, ya, ta, la, wa), box_corners(xb, yb, tb, lb, wb))
+    poses = gap_to_collision_poses(xa, ya, np.cos(ta), np.sin(ta), la, wa,
+                                   xb, yb, np.cos(tb), np.sin(tb), lb, wb)  # fmt: skip
     got = np.array([
-        kernels.gtc_pose(xa[i], ya[i], math.cos(ta[i]), math.sin(ta[i]), la[i] / 2, wa[i] / 2,
+        gap_to_collision_pose(xa[i], ya[i], math.cos(ta[i]), math.sin(ta[i]), la[i] / 2, wa[i] / 2,
                          xb[i], yb[i], math.cos(tb[i]), math.sin(tb[i]), lb[i] / 2, wb[i] / 2)
         for i in range(n)
     ])  # fmt: skip
     assert (ref == 0).any() and (ref > 0).any()
     np.testing.assert_allclose(got, ref, rtol=0, atol=1e-12)
+    np.testing.assert_array_equal(poses, got)
 
 
 def test_first_contact_finds_the_first_touching_instant():

@@ -10,7 +10,6 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from shapely.geometry import Polygon
 
-import gtp_env.geometry.sat as sat_module
 from gtp_env.geometry import box_corners, gap_to_collision, gap_to_collision_poses
 
 SETTINGS = settings(max_examples=300, deadline=None)
@@ -170,7 +169,7 @@ def test_gtc_general_convex_quadrilateral() -> None:
 def test_poses_equal_corners(a: tuple, b: tuple) -> None:
     ref = float(gap_to_collision(box_corners(*a), box_corners(*b)))
     assert float(_poses_gtc(a, b)) == pytest.approx(ref, abs=1e-9)
-    # The same-size kernel (scalar, equal dims) against the corner version.
+    # Equal sizes (the vehicles of a scenario) against the corner version.
     b_same = (*b[:3], a[3], a[4])
     ref_same = float(gap_to_collision(box_corners(*a), box_corners(*b_same)))
     assert float(_poses_gtc(a, b_same)) == pytest.approx(ref_same, abs=1e-9)
@@ -184,13 +183,7 @@ def _random_poses(rng: np.random.Generator, shape: tuple[int, ...], spread: floa
 
 
 @pytest.mark.parametrize("same_size", [True, False])
-@pytest.mark.parametrize("block", [None, 37])
-@pytest.mark.parametrize("n_threads", [1, 2])
-def test_poses_broadcast_matches_corners(
-    same_size: bool, block: int | None, n_threads: int, monkeypatch: pytest.MonkeyPatch
-) -> None:
-    if block is not None:
-        monkeypatch.setattr(sat_module, "_BLOCK", block)  # exercise the blocked path
+def test_poses_broadcast_matches_corners(same_size: bool) -> None:
     rng = np.random.default_rng(7)
     n, m, t = 6, 5, 9
     xa, ya, ta = _random_poses(rng, (n, 1, t))
@@ -205,25 +198,14 @@ def test_poses_broadcast_matches_corners(
     assert 0.0 < (ref > 0).mean() < 1.0  # both overlapping and separated pairs
     out = np.full((n, m, t), np.nan)
     got = gap_to_collision_poses(
-        xa, ya, np.cos(ta), np.sin(ta), la, wa, xb, yb, np.cos(tb), np.sin(tb), lb, wb,
-        out=out, n_threads=n_threads,
-    )  # fmt: skip
+        xa, ya, np.cos(ta), np.sin(ta), la, wa, xb, yb, np.cos(tb), np.sin(tb), lb, wb, out=out
+    )
     assert got is out
     np.testing.assert_allclose(got, ref, rtol=0, atol=1e-9)
-
-
-def test_poses_large_blocked_default() -> None:
-    # Larger than the default block size: the real blocked path, 2 threads.
-    rng = np.random.default_rng(3)
-    xa, ya, ta = _random_poses(rng, (30, 1, 41))
-    xb, yb, tb = _random_poses(rng, (1, 60, 41))
-    args = (xa, ya, np.cos(ta), np.sin(ta), 3.9, 1.9, xb, yb, np.cos(tb), np.sin(tb), 3.9, 1.9)
-    assert 30 * 60 * 41 > sat_module._BLOCK
-    g1 = gap_to_collision_poses(*args)
-    g2 = gap_to_collision_poses(*args, n_threads=2)
-    ref = gap_to_collision(box_corners(xa, ya, ta, 3.9, 1.9), box_corners(xb, yb, tb, 3.9, 1.9))
-    np.testing.assert_array_equal(g1, g2)
-    np.testing.assert_allclose(g1, ref, rtol=0, atol=1e-9)
+    again = gap_to_collision_poses(
+        xa, ya, np.cos(ta), np.sin(ta), la, wa, xb, yb, np.cos(tb), np.sin(tb), lb, wb
+    )
+    np.testing.assert_array_equal(again, got)
 
 
 def test_poses_scalars_and_shapes() -> None:
@@ -234,11 +216,9 @@ def test_poses_scalars_and_shapes() -> None:
     np.testing.assert_allclose(g[0], [0.0, 1.0, 6.0])
 
 
-def test_poses_bad_out_and_threads() -> None:
+def test_poses_bad_out() -> None:
     with pytest.raises(ValueError, match="out must be a float64 ndarray of shape"):
         gap_to_collision_poses(0, 0, 1, 0, 4, 2, np.zeros(3), 0, 1, 0, 4, 2, out=np.empty(2))
-    with pytest.raises(ValueError, match="n_threads must be >= 1"):
-        gap_to_collision_poses(0, 0, 1, 0, 4, 2, 1, 0, 1, 0, 4, 2, n_threads=0)
 
 
 def test_gtc_corner_broadcasting() -> None:
