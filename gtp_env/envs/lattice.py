@@ -33,6 +33,7 @@ from typing import Any
 import numpy as np
 
 from gtp_env.config import AGENTS, ScenarioConfig
+from gtp_env.model.strategy import WAYPOINTS
 
 DEFAULT_V_C = (4.0, 7.0, 10.0, 13.0)
 """Default cruise speeds of the lattice [m/s]."""
@@ -76,7 +77,7 @@ def _values(
 
 def _waypoints(values: Any, cfg: ScenarioConfig, agent: str, path: str) -> np.ndarray:
     box = cfg.box(agent)
-    lo, hi = box.low[:4], box.high[:4]
+    lo, hi = box.low[WAYPOINTS], box.high[WAYPOINTS]
     nominal = np.asarray(box.nominal, dtype=np.float64)
     if values is None or (isinstance(values, str) and values == "default"):
         variants = np.clip(np.asarray(WAYPOINT_VARIANTS[cfg.player(agent).route]), lo, hi)

@@ -38,12 +38,18 @@ from gtp_env.model.frozen import frozen
 from gtp_env.model.paths import PathBatch, build_path, build_paths
 from gtp_env.model.payoff import ExecutedPayoff, PayoffTerms, path_terms
 from gtp_env.model.scene import Scene, VehicleState, initial_scene
-from gtp_env.model.strategy import STRATEGY_DIM, agent_bounds, nominal_strategy
+from gtp_env.model.strategy import (
+    STRATEGY_DIM,
+    TAU,
+    V_C,
+    WAYPOINTS,
+    agent_bounds,
+    nominal_strategy,
+)
 from gtp_env.render.viewer import PATH_AHEAD, PATH_STEP, Window, render_frame
 
 MODES = ("one_shot", "receding")
 REWARDS = ("terminal", "dense")
-OUTCOMES = ("collision", "cleared", "timeout")
 PATH_CACHE_SIZE = 64
 """Paths kept per environment, keyed on (agent, waypoints)."""
 
@@ -282,7 +288,7 @@ class UnprotectedLeftTurnParallelEnv(ParallelEnv):
         self._layout: PreparedLayout | None = None
         self._rolled_out: dict[str, tuple] = {}
         self._payoff = ExecutedPayoff(self.cfg)
-        self._nominal_waypoints = {a: nominal_strategy(self.cfg, a, 0.0)[:4] for a in AGENTS}
+        self._nominal_waypoints = {a: nominal_strategy(self.cfg, a, 0.0)[WAYPOINTS] for a in AGENTS}
         # build_path's route and road arguments, per agent
         road = self.cfg.road
         self._path_args = {a: (self.cfg.player(a).route, road.lane_width, road.R) for a in AGENTS}
@@ -585,7 +591,7 @@ class UnprotectedLeftTurnParallelEnv(ParallelEnv):
             warnings.append(_clipped_warning(agent, action))
         wp = getattr(self._scene, agent).waypoints
         if wp is not None:
-            strategy[:4] = wp
+            strategy[WAYPOINTS] = wp
         return strategy, warnings
 
     def _step_one_shot(self, strategies: dict[str, np.ndarray]) -> bool:
@@ -609,7 +615,7 @@ class UnprotectedLeftTurnParallelEnv(ParallelEnv):
         ``(feasible, max_abs_kappa)`` (:func:`gtp_env.model.payoff.path_terms`)."""
         k = self.n_steps
         tr, path = self._tracks[agent], self._path(agent, strategy)
-        skipped = tr.extend(path, strategy[4], strategy[5], k)
+        skipped = tr.extend(path, strategy[V_C], strategy[TAU], k)
         tr.keep(k, skipped, path if tr._buf[0, k] >= 0.0 else None)
         return path_terms(path)
 
@@ -619,14 +625,14 @@ class UnprotectedLeftTurnParallelEnv(ParallelEnv):
         tracks = self._tracks
         paths, skipped = {}, {}
         for a in AGENTS:
-            tr, v_c = tracks[a], strategies[a][4]
+            tr, v_c = tracks[a], strategies[a][V_C]
             if scene.vehicle(a).waypoints is None and tr.last("s") + tr.lookahead(v_c, k) < 0.0:
                 # far from the line: the chunk lies on the approach L1, the same for every
                 # path of the route (gtp_env.kernels.speed.lookahead), so skip fitting the curve
                 paths[a] = self._path(a, self._nominal_waypoints[a])
             else:
                 paths[a] = self._path(a, strategies[a])
-            skipped[a] = tr.extend(paths[a], v_c, strategies[a][5], k)
+            skipped[a] = tr.extend(paths[a], v_c, strategies[a][TAU], k)
         # collision check on the k new steps only (eqs. 7-8)
         lo = tracks["ego"].n
         hit = kernels.first_contact(tracks["ego"]._buf, tracks["opponent"]._buf, lo, lo + k,
@@ -649,7 +655,7 @@ class UnprotectedLeftTurnParallelEnv(ParallelEnv):
     def _path(self, agent: str, strategy: np.ndarray) -> PathBatch:
         """The one-row path of the strategy's waypoints, cached per agent and waypoints
         (committed waypoints, lattices and nominal play repeat them)."""
-        key = (agent, *strategy[:4].tolist())
+        key = (agent, *strategy[WAYPOINTS].tolist())
         paths = self._paths.get(key)
         if paths is None:
             route, lane_width, R = self._path_args[agent]
@@ -667,7 +673,7 @@ class UnprotectedLeftTurnParallelEnv(ParallelEnv):
             s, v = self._tracks[a].point()[:2]
             wp = getattr(scene, a).waypoints
             if wp is None and s >= 0.0:
-                wp = tuple(strategies[a][:4].tolist())
+                wp = tuple(strategies[a][WAYPOINTS].tolist())
             states.append(frozen(VehicleState, s=s, v=v, waypoints=wp))
         ego, opponent = states
         return frozen(Scene, config=self.cfg, ego=ego, opponent=opponent,

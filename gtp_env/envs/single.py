@@ -15,7 +15,7 @@ import gymnasium
 import numpy as np
 
 from gtp_env.envs.parallel import UnprotectedLeftTurnParallelEnv
-from gtp_env.model.strategy import agent_bounds, strategy_to_action
+from gtp_env.model.strategy import V_C, agent_bounds, strategy_to_action
 from gtp_env.registry import make_agent
 
 
@@ -48,12 +48,12 @@ class ScenarioNominalPolicy:
             base = np.clip(strategy_to_action(scene.nominal(agent), low, high), -1.0, 1.0)
             box = scene.config.box(agent)
             hit = self._cache[key] = (base.astype(np.float32), box.v_c.low, box.v_c.high,
-                                      float(low[4]), float(high[4]))  # fmt: skip
-        base, v_lo, v_hi, low4, high4 = hit
+                                      float(low[V_C]), float(high[V_C]))  # fmt: skip
+        base, v_lo, v_hi, v_c_low, v_c_high = hit
         action = base.copy()
         v = min(max(st.v, v_lo), v_hi)  # gtp_env.model.strategy.nominal_strategy
-        span = high4 - low4
-        action[4] = min(max(2.0 * (v - low4) / span - 1.0, -1.0), 1.0) if span > 0 else 0.0
+        span = v_c_high - v_c_low
+        action[V_C] = min(max(2.0 * (v - v_c_low) / span - 1.0, -1.0), 1.0) if span > 0 else 0.0
         return action
 
 

@@ -36,15 +36,3 @@ def to_world(
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Canonical pose (x [m], y [m], theta [rad]) -> world pose, for arrays of any shape."""
     return _turn(x, y, theta, APPROACH_ANGLE[approach], lane_width, R)
-
-
-def to_canonical(
-    x: np.ndarray, y: np.ndarray, theta: np.ndarray, approach: str, lane_width: float, R: float
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """World pose -> canonical pose of the given approach (inverse of :func:`to_world`)."""
-    return _turn(x, y, theta, -APPROACH_ANGLE[approach], lane_width, R)
-
-
-def wrap_angle(theta: np.ndarray) -> np.ndarray:
-    """Angle wrapped to [-pi, pi) [rad]."""
-    return (np.asarray(theta) + np.pi) % (2 * np.pi) - np.pi

@@ -175,27 +175,30 @@ def _own(traj: Trajectory, cfg: ScenarioConfig) -> dict[str, np.ndarray]:
             road.lane_width, road.R, traj.route, APPROACH_ANGLE[traj.approach],
         )  # fmt: skip
         # the per-trajectory terms of the assembly (gtp_env.kernels.assembly.OWN_ROWS)
-        rows = np.empty((5, len(traj)))
-        rows[0] = lane
-        np.maximum(rows[0], 0.0, out=rows[0])
-        rows[1] = off
-        rows[1] /= cfg.payoff.off_road_scale
-        rows[2] = traj.max_abs_kappa / veh.kappa_max - 1.0
-        np.maximum(rows[2], 0.0, out=rows[2])
-        rows[3] = ~traj.feasible
-        rows[4] = efficiency(traj, safety.v_max)
+        rows = np.empty((len(assembly.OWN_ROWS), len(traj)))
+        lane_row, off_row, curv_row = (
+            rows[assembly.LANE], rows[assembly.OFF_ROAD], rows[assembly.CURVATURE]
+        )  # fmt: skip
+        lane_row[:] = lane
+        np.maximum(lane_row, 0.0, out=lane_row)
+        off_row[:] = off
+        off_row /= cfg.payoff.off_road_scale
+        curv_row[:] = traj.max_abs_kappa / veh.kappa_max - 1.0
+        np.maximum(curv_row, 0.0, out=curv_row)
+        rows[assembly.INFEASIBLE] = ~traj.feasible
+        rows[assembly.I_EFF] = efficiency(traj, safety.v_max)
         hit = {
             "rows": rows,
-            "lane_boundary": rows[0],
-            "off_road": rows[1],
-            "curvature_excess": rows[2],
+            "lane_boundary": lane_row,
+            "off_road": off_row,
+            "curvature_excess": curv_row,
             "infeasible": ~traj.feasible,
             "in_zone": in_zone,
             "D": D,
             "d": d,
             "cos": cos_w,
             "sin": sin_w,
-            "i_eff": rows[4],
+            "i_eff": rows[assembly.I_EFF],
         }
         traj.cache[key] = hit
     return hit

@@ -18,7 +18,7 @@ from gtp_env.config import ScenarioConfig, VehicleConfig
 from gtp_env.geometry.frames import APPROACH_ANGLE, intersection_centre, to_world
 from gtp_env.kernels.speed import speed_plan
 from gtp_env.model.paths import PathBatch, build_paths
-from gtp_env.model.strategy import agent_bounds, check_strategies
+from gtp_env.model.strategy import TAU, V_C, WAYPOINTS, agent_bounds, check_strategies
 
 DS = 0.25
 """Arc-length step of the speed-limit grid [m]."""
@@ -249,8 +249,8 @@ def plan_strategies(
     s = check_strategies(strategies, low, high, name=f"{agent} strategies") if check else strategies
     s = np.atleast_2d(s)
     _check_state(s0, v0, cfg.safety.v_max, agent)
-    paths = build_paths(player.route, s[:, :4], cfg.road.lane_width, cfg.road.R)
-    return plan_speeds(paths, s0, v0, s[:, 4], s[:, 5], player.vehicle, cfg.time.dt,
+    paths = build_paths(player.route, s[:, WAYPOINTS], cfg.road.lane_width, cfg.road.R)
+    return plan_speeds(paths, s0, v0, s[:, V_C], s[:, TAU], player.vehicle, cfg.time.dt,
                        cfg.time.n_steps if n_steps is None else n_steps)  # fmt: skip
 
 

@@ -10,7 +10,7 @@ its speed and, once it has entered its curve, the waypoints it is committed to.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -18,7 +18,7 @@ from gtp_env.config import AGENTS, ScenarioConfig
 from gtp_env.model.frozen import frozen
 from gtp_env.model.payoff import Payoffs, payoff_matrix
 from gtp_env.model.rollout import SpeedProfiles, Trajectory, plan_strategies, rollout_strategies
-from gtp_env.model.strategy import agent_bounds, check_strategies, nominal_strategy
+from gtp_env.model.strategy import WAYPOINTS, agent_bounds, check_strategies, nominal_strategy
 
 
 @dataclass(frozen=True)
@@ -62,15 +62,12 @@ class Scene:
             raise ValueError(f"unknown agent {agent!r}; expected one of {AGENTS}")
         return self.ego if agent == "ego" else self.opponent
 
-    def with_vehicle(self, agent: str, state: VehicleState) -> Scene:
-        return replace(self, **{agent: state})
-
     def nominal(self, agent: str) -> np.ndarray:
         """The agent's nominal strategy from this scene (cruise at its current speed), (6,)."""
         st = self.vehicle(agent)
         s = nominal_strategy(self.config, agent, st.v)
         if st.waypoints is not None:
-            s[:4] = st.waypoints
+            s[WAYPOINTS] = st.waypoints
         return s
 
 
@@ -99,7 +96,7 @@ def committed(scene: Scene, agent: str, strategies: np.ndarray, check: bool = Tr
     wp = scene.vehicle(agent).waypoints
     if wp is not None:
         s = s.copy()
-        s[:, :4] = wp
+        s[:, WAYPOINTS] = wp
     return s
 
 
