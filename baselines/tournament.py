@@ -7,9 +7,9 @@
 
 Agents (``--ego`` / ``--opponent``, comma-separated):
 
-- registered agents: ``gtp``, ``nominal``, ``gap_acceptance``, ``cautious``,
-  ``aggressive``, ``random`` (``gtp_env.registry``);
-- shipped models (``models/``, see :data:`MODEL_ALIASES`): ``ppo``, ``sac``
+- registered agents (:func:`agents.resolve.registered_names`): ``gtp``, ``nominal``,
+  ``gap_acceptance``, ...;
+- shipped models (:data:`agents.resolve.MODEL_ALIASES`): ``ppo``, ``sac``
   (as ego: trained against ``nominal``; as opponent: the self-play model of the
   same algorithm, since an ego policy drives the left-turn route only),
   ``ppo_gtp``, ``sac_gtp`` (ego trained against ``gtp``), ``ppo_selfplay``,
@@ -63,97 +63,29 @@ from typing import Any
 
 import numpy as np
 
+from agents.resolve import build_agent, resolve_agent
 from baselines.metrics import METRICS, aggregate, episode_metrics
 
 MODES = ("one_shot", "receding")
-MODE_SHORT = {"one_shot": "oneshot", "receding": "receding"}
-REGISTERED = ("gtp", "nominal", "gap_acceptance", "cautious", "aggressive", "random")
-MODEL_ALIASES: dict[str, dict[str, str]] = {
-    "ppo": {"ego": "ppo_{mode}_vs_nominal", "opponent": "ppo_{mode}_selfplay"},
-    "sac": {"ego": "sac_{mode}_vs_nominal", "opponent": "sac_{mode}_selfplay"},
-    "ppo_gtp": {"ego": "ppo_{mode}_vs_gtp"},
-    "sac_gtp": {"ego": "sac_{mode}_vs_gtp"},
-    "ppo_selfplay": {"ego": "ppo_{mode}_selfplay", "opponent": "ppo_{mode}_selfplay"},
-    "sac_selfplay": {"ego": "sac_{mode}_selfplay", "opponent": "sac_{mode}_selfplay"},
-    "dqn": {"ego": "dqn_{mode}_vs_nominal"},
-}
-"""Shipped-model names: role -> file stem in ``models/`` (``{mode}``: ``oneshot`` or ``receding``)."""
-
 OTHER_SEED = 0x5BD1E995
 """XOR-ed into the scene seed to seed the opponent agent (the ego gets the scene seed)."""
 
 
-def models_dir() -> Path:
-    """Folder of the shipped models: ``$GTP_UDRIVE_MODELS`` or ``<repo>/models``."""
-    env = os.environ.get("GTP_UDRIVE_MODELS")
-    return Path(env) if env else Path(__file__).resolve().parents[1] / "models"
-
-
 # --------------------------------------------------------------------------- #
-# Agent specs
+# Agent specs (resolved by agents.resolve)
 # --------------------------------------------------------------------------- #
-
-
-def resolve_agent(text: str, role: str, mode: str) -> dict[str, Any]:
-    """A picklable agent spec ``{"label", "kind", "name" | "path"}`` from a command-line name.
-
-    Raises:
-        ValueError: unknown name, or a shipped model missing for this role and mode.
-    """
-    text = text.strip()
-    label, _, path = text.partition("=")
-    if path:
-        return {"label": label, "kind": "model", "path": str(Path(path).resolve())}
-    if text.endswith(".zip"):
-        return {"label": Path(text).stem, "kind": "model", "path": str(Path(text).resolve())}
-    if text in MODEL_ALIASES:
-        stem = MODEL_ALIASES[text].get(role)
-        if stem is None:
-            raise ValueError(
-                f"{text!r} has no shipped model for the {role} role; use label=path.zip"
-            )
-        file = models_dir() / (stem.format(mode=MODE_SHORT[mode]) + ".zip")
-        if not file.is_file():
-            raise ValueError(
-                f"{text!r} as {role} in {mode} mode needs {file}, which does not exist"
-            )
-        return {"label": text, "kind": "model", "path": str(file)}
-    if text == "sb3":
-        raise ValueError(
-            "agent 'sb3' needs a model file: give the model as path/to/model.zip or "
-            "label=path/to/model.zip (or a shipped model name)"
-        )
-    names = _registered_names()
-    if text in names:
-        return {"label": text, "kind": "registered", "name": text}
-    raise ValueError(
-        f"unknown agent {text!r}: expected a registered agent {names}, a shipped "
-        f"model {sorted(MODEL_ALIASES)}, a .zip path, or label=path.zip"
-    )
-
-
-def _registered_names() -> list[str]:
-    """Registered agents buildable by name alone (``sb3`` needs a path: models go by path)."""
-    from gtp_env.registry import registered_agents
-
-    return [n for n in registered_agents() if n != "sb3"]
 
 
 def _build_agent(spec: Mapping[str, Any], mode: str, gtp_kwargs: Mapping[str, Any]) -> Any:
+    """:func:`agents.resolve.build_agent`, the one-shot ``gtp`` agent memoized per scene."""
     from baselines.common import CachedAgent
-    from gtp_env.registry import make_agent
 
-    if spec["kind"] == "model":
-        from agents.sb3_agent import SB3Agent
-
-        return SB3Agent(spec["path"])
-    if spec["name"] == "gtp":
-        agent = make_agent("gtp", **gtp_kwargs)
-        # one-shot: the decision depends on the scene alone (deterministic solver, no warm
-        # start at t = 0), so it is solved once per (role, scene) and reused across pairs
-        exact = mode == "one_shot" and gtp_kwargs.get("budget_ms") is None
-        return CachedAgent(agent) if exact else agent
-    return make_agent(spec["name"])
+    agent = build_agent(spec, **gtp_kwargs)
+    # one-shot: the decision depends on the scene alone (deterministic solver, no warm
+    # start at t = 0), so it is solved once per (role, scene) and reused across pairs
+    gtp = spec["kind"] == "registered" and spec["name"] == "gtp"
+    exact = gtp and mode == "one_shot" and gtp_kwargs.get("budget_ms") is None
+    return CachedAgent(agent) if exact else agent
 
 
 def _build_checked(spec: Mapping[str, Any], role: str, setup: Mapping[str, Any]) -> Any:

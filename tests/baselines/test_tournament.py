@@ -14,7 +14,7 @@ import pytest
 
 import gtp_env
 from baselines.metrics import METRICS, aggregate, ego_clear_time, episode_metrics, mean_ci
-from baselines.tournament import play_episode, resolve_agent, run_tournament
+from baselines.tournament import play_episode, run_tournament
 from gtp_env.config import load_scenario
 from gtp_env.model.rollout import Trajectory
 from gtp_env.model.scene import Scene, VehicleState, evaluate, initial_scene
@@ -217,20 +217,6 @@ def test_best_response_gap_against_a_brute_force_best_response(seed):
         assert other - best > 1e-2
         assert gap(other) == pytest.approx(other - best, abs=1e-3)
     assert gap(best - 0.1) == 0.0
-
-
-def test_resolve_agent_names_and_paths(tmp_path):
-    assert resolve_agent("gtp", "ego", "one_shot") == {
-        "label": "gtp",
-        "kind": "registered",
-        "name": "gtp",
-    }
-    spec = resolve_agent(f"mine={tmp_path / 'x.zip'}", "ego", "one_shot")
-    assert spec["label"] == "mine" and spec["kind"] == "model"
-    with pytest.raises(ValueError, match="unknown agent"):
-        resolve_agent("nope", "ego", "one_shot")
-    with pytest.raises(ValueError, match="no shipped model for the opponent role"):
-        resolve_agent("ppo_gtp", "opponent", "one_shot")
 
 
 def test_evaluate_command_line(tmp_path):

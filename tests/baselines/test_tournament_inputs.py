@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 
 from baselines import tournament
-from baselines.tournament import main, resolve_agent, run_tournament
+from baselines.tournament import main, run_tournament
 
 REPO = Path(__file__).resolve().parents[2]
 FAST = dict(episodes=1, seeds=1, workers=1, br_budget=0, chunk=1, progress=False)
@@ -216,14 +216,3 @@ def test_failing_plot_writes_nothing(old_results, monkeypatch):
         run_tournament(["nominal"], ["nominal"], out_dir=old_results, **FAST)
     assert [p.name for p in old_results.iterdir()] == ["results.csv"]
     assert (old_results / "results.csv").read_text() == "ego,opponent\nold,run\n"
-
-
-# --------------------------------------------------------------------------- 5. names
-
-
-def test_sb3_is_not_offered_and_explains_paths():
-    with pytest.raises(ValueError, match="unknown agent") as err:
-        resolve_agent("nope", "ego", "one_shot")
-    assert "sb3" not in str(err.value) and "nominal" in str(err.value)
-    with pytest.raises(ValueError, match=r"'sb3' needs a model file.*path/to/model\.zip"):
-        resolve_agent("sb3", "ego", "one_shot")

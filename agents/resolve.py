@@ -1,0 +1,138 @@
+"""The one agent resolver: a command-line name -> a picklable agent spec -> an agent.
+
+``gtp-udrive simulate``, ``gtp-udrive evaluate`` (the tournament) and anything else
+that takes an agent by name resolve it here. A name is one of:
+
+- a registered agent (:func:`registered_names`: the ``gtp_env.agents`` entry points,
+  :data:`agents.registry.AGENTS`), built by name alone;
+- a shipped model (:data:`MODEL_ALIASES`): ``ppo``, ``sac``, ``ppo_gtp``, ...; the
+  file is ``<algo>_<mode>_...zip`` in :func:`models_dir` for the role and the mode;
+- a stable-baselines3 model file: ``path/to/model.zip`` or ``label=path/to/model.zip``.
+  Model files are pickles: only load files you trust.
+
+:func:`resolve_agent` turns the name into a spec ``{"label", "kind", "name" | "path"}``
+(plain data, so it crosses process boundaries and lands in a run's metadata);
+:func:`build_agent` turns the spec into the agent.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+MODE_SHORT = {"one_shot": "oneshot", "receding": "receding"}
+"""Environment mode -> the mode's part of a shipped model's file name."""
+
+MODEL_ALIASES: dict[str, dict[str, str]] = {
+    "ppo": {"ego": "ppo_{mode}_vs_nominal", "opponent": "ppo_{mode}_selfplay"},
+    "sac": {"ego": "sac_{mode}_vs_nominal", "opponent": "sac_{mode}_selfplay"},
+    "ppo_gtp": {"ego": "ppo_{mode}_vs_gtp"},
+    "sac_gtp": {"ego": "sac_{mode}_vs_gtp"},
+    "ppo_selfplay": {"ego": "ppo_{mode}_selfplay", "opponent": "ppo_{mode}_selfplay"},
+    "sac_selfplay": {"ego": "sac_{mode}_selfplay", "opponent": "sac_{mode}_selfplay"},
+    "dqn": {"ego": "dqn_{mode}_vs_nominal"},
+}
+"""Shipped-model names: role -> file stem in :func:`models_dir` (``{mode}``: ``oneshot`` or
+``receding``). As ego, ``ppo`` and ``sac`` were trained against ``nominal``; as opponent
+they are the self-play model of the same algorithm, since an ego policy drives the
+left-turn route only."""
+
+MODELS_ENV = "GTP_UDRIVE_MODELS"
+"""Environment variable naming a folder that replaces the shipped models."""
+
+SHIPPED_MODELS = "agents.models"
+"""Data package of the shipped models (``pyproject.toml`` maps the repository's
+``models/`` folder onto it, for the editable install and the wheel alike)."""
+
+MODEL_AGENT = "sb3"
+"""The registered agent that needs a model file: it is given by path, never by name."""
+
+
+def models_dir() -> Path:
+    """Folder of the shipped models: ``$GTP_UDRIVE_MODELS``, else the installed
+    :data:`SHIPPED_MODELS` data package (the repository's ``models/``)."""
+    override = os.environ.get(MODELS_ENV)
+    return Path(override) if override else Path(__file__).resolve().parents[1] / "models"
+
+
+def registered_names() -> list[str]:
+    """Registered agents buildable by name alone (:data:`MODEL_AGENT` needs a path)."""
+    from gtp_env.registry import registered_agents
+
+    return [n for n in registered_agents() if n != MODEL_AGENT]
+
+
+def names_help() -> str:
+    """The names :func:`resolve_agent` accepts, as a sentence for ``--help``."""
+    return (
+        f"a registered agent ({', '.join(registered_names())}), a shipped model "
+        f"({', '.join(MODEL_ALIASES)}) or the path of a stable-baselines3 model file, e.g. "
+        "my_model.zip or label=my_model.zip (a pickle: load only files you trust)"
+    )
+
+
+def resolve_agent(text: str, role: str, mode: str) -> dict[str, Any]:
+    """A picklable agent spec ``{"label", "kind", "name" | "path"}`` from a command-line name.
+
+    Args:
+        text: a registered name, a shipped-model alias, ``path.zip`` or ``label=path.zip``.
+        role: ``"ego"`` or ``"opponent"`` (which shipped model an alias means).
+        mode: ``"one_shot"`` or ``"receding"`` (which shipped model an alias means).
+
+    Raises:
+        ValueError: unknown name, or a shipped model missing for this role and mode.
+    """
+    text = text.strip()
+    label, _, path = text.partition("=")
+    if path:
+        return {"label": label, "kind": "model", "path": str(Path(path).resolve())}
+    if text.endswith(".zip"):
+        return {"label": Path(text).stem, "kind": "model", "path": str(Path(text).resolve())}
+    if text in MODEL_ALIASES:
+        stem = MODEL_ALIASES[text].get(role)
+        if stem is None:
+            raise ValueError(
+                f"{text!r} has no shipped model for the {role} role; use label=path.zip"
+            )
+        file = models_dir() / (stem.format(mode=MODE_SHORT[mode]) + ".zip")
+        if not file.is_file():
+            raise ValueError(
+                f"{text!r} as {role} in {mode} mode needs {file}, which does not exist"
+            )
+        return {"label": text, "kind": "model", "path": str(file)}
+    if text == MODEL_AGENT:
+        raise ValueError(
+            f"agent {MODEL_AGENT!r} needs a model file: give the model as path/to/model.zip or "
+            "label=path/to/model.zip (or a shipped model name)"
+        )
+    names = registered_names()
+    if text in names:
+        return {"label": text, "kind": "registered", "name": text}
+    raise ValueError(
+        f"unknown agent {text!r}: expected a registered agent {names}, a shipped "
+        f"model {sorted(MODEL_ALIASES)}, a .zip path, or label=path.zip"
+    )
+
+
+def build_agent(spec: Mapping[str, Any], **gtp_kwargs: Any) -> Any:
+    """The agent of a :func:`resolve_agent` spec.
+
+    Args:
+        spec: the spec.
+        **gtp_kwargs: options of the ``gtp`` agent (e.g. ``budget_ms``); ignored by the others.
+
+    Raises:
+        FileNotFoundError: a model file does not exist.
+        ValueError: a bad model file or option.
+    """
+    if spec["kind"] == "model":
+        from agents.sb3_agent import SB3Agent
+
+        return SB3Agent(spec["path"])
+    from gtp_env.registry import make_agent
+
+    if spec["name"] == "gtp":
+        return make_agent("gtp", **gtp_kwargs)
+    return make_agent(spec["name"])
