@@ -262,7 +262,7 @@ class ScenarioConfig:
         """**[choice]** Pickled as its plain dict, serialized once per object, and
         unpickled through a per-process table of the configurations already seen, so the
         ``SubprocVecEnv`` workers' infos (each holds the scene and its configuration)
-        cross the pipe in microseconds, not the ~70 us of the nested dataclasses."""
+        cross the pipe without pickling the nested dataclasses each time."""
         blob = self.__dict__.get("_pickled")
         if blob is None:  # not a field: eq and hash ignore it
             blob = self.__dict__["_pickled"] = pickle.dumps(self.to_dict(), protocol=4)

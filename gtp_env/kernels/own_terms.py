@@ -3,8 +3,7 @@
 The same quantities as :func:`gtp_env.geometry.lane_boundary_value`,
 :func:`gtp_env.geometry.off_road_distance` and
 :func:`gtp_env.geometry.corners_in_box` (a test holds them equal), in one pass
-over each trajectory's poses: the numpy versions cost about 5 ms for 64
-trajectories, which the solver pays at every best-response step.
+over each trajectory's poses, which the solver pays for at every best-response step.
 
 Canonical frame (the vehicle approaches from the south on ``x in [0, l]``):
 on the approach arm (``y < R``) and on its route's exit arm the closest point

@@ -1,8 +1,8 @@
 """Compiled kernel of the pair terms: min GTC (eqs. 7-8) and both safety zones (eqs. 10-12).
 
-The numpy path in :mod:`gtp_env.model.payoff` measured 2.1 s for 256 x 256 pairs on
-the 241-instant grid (one core), over the 1 s target; this numba kernel loops
-over (ego, opponent, instant) with two cheap exits per instant:
+The numpy reference is :mod:`gtp_env.model.pair_reference`; this kernel loops over
+(ego, opponent, instant) with two cheap exits per instant (``benchmarks/bench_payoff.py``
+times both):
 
 - GTC, branch and bound: one of each box's two face normals lies within 45
   degrees of the centre line, so ``GTC >= d / sqrt(2) - lb_r``; an instant
@@ -18,10 +18,11 @@ can pass one of these tests: the gap between the bounding boxes of the two vehic
 centres over the block bounds their distance from below, the block's largest
 semi-major axis each ellipse's reach from above. Rounding is monotone, so both bounds
 hold in floating point: a skipped instant is one the tests would have passed over, and
-the terms are the same. A pool game skips about 88% of its blocks.
+the terms are the same.
 
-It computes the same closed forms as :func:`gtp_env.geometry.gap_to_collision_poses`
-and :func:`gtp_env.geometry.ellipse_value`; a test holds both paths equal.
+The gap to collision is the one closed form of :mod:`gtp_env.kernels.gap`; the ellipse
+test computes what :func:`gtp_env.geometry.ellipse_value` computes; a test holds this
+kernel and the numpy reference equal.
 """
 
 from __future__ import annotations

@@ -16,9 +16,8 @@ Two loops, plain Python compiled by numba (without numba they run as is, slowly)
 
 They compute the same closed forms as the vectorized numpy code (kept as the
 reference, ``compiled=False``); tests hold both paths equal. The point is the
-call overhead: one strategy costs a few microseconds here against about
-0.1-0.7 ms through numpy's small-array machinery, which is what the receding
-environment and the solver's best-response searches pay for at every step.
+call overhead of numpy's small-array machinery, which the receding environment and the
+solver's best-response searches would pay for at every step.
 """
 
 from __future__ import annotations

@@ -1,7 +1,7 @@
 """Fast construction of the frozen dataclasses the environment builds at every step.
 
-A frozen dataclass's ``__init__`` sets each field with ``object.__setattr__``
-(about 0.1 us a field): :class:`gtp_env.model.scene.Scene`, ``VehicleState`` and
+A frozen dataclass's ``__init__`` sets each field with ``object.__setattr__``, one
+call per field: :class:`gtp_env.model.scene.Scene`, ``VehicleState`` and
 :class:`gtp_env.model.paths.PathBatch`, built several times per one-shot step, cost
 more in their ``__init__`` than in their arithmetic. :func:`frozen` fills the
 instance's ``__dict__`` at once instead: the same object (equality, hash,

@@ -405,8 +405,8 @@ def render_frame(
 def _to_array(surf: Any) -> np.ndarray:
     """Surface -> (H, W, 3) uint8 RGB array.
 
-    Reads the surface's pixel buffer channel by channel (about 0.5 ms at
-    600x600, ten times faster than ``surfarray.array3d(...).transpose``);
+    Reads the surface's pixel buffer channel by channel (faster than
+    ``surfarray.array3d(...).transpose``);
     falls back to ``array3d`` for pixel formats other than 8-bit channels in
     32-bit pixels.
     """

@@ -97,7 +97,7 @@ def _write_gif(frames: Iterator[np.ndarray], path: Path, fps: float) -> int:
     from PIL import Image
 
     # quantize as frames come (a P-mode frame takes a third of the memory of RGB); fast
-    # octree: ~4 ms per 600x600 frame, mean error ~1 level of 255 on rendered frames
+    # octree, about one level of 255 off on rendered frames
     images = [
         Image.fromarray(f).quantize(colors=256, method=Image.Quantize.FASTOCTREE) for f in frames
     ]
