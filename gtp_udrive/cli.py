@@ -98,13 +98,13 @@ USER_ERRORS = (ValueError, FileNotFoundError, FileExistsError, NotADirectoryErro
 """Errors of bad input (ConfigError is a ValueError): one line, no traceback."""
 EPILOG = (f"Bad input is reported in one line (exit status 2); set {TRACEBACK_ENV}=1 for the "
           "full traceback.")  # fmt: skip
-SIMULATE_AGENTS = (
-    "--ego / --opponent: a registered agent (gtp, nominal, gap_acceptance, cautious, "
-    "aggressive, random), a shipped model (ppo, sac, ppo_selfplay, ...: see models/) or the "
-    "path of a stable-baselines3 model file, e.g. models/ppo_oneshot_vs_nominal.zip (a "
-    "pickle: load only files you trust)."
-)
-"""The agents ``simulate`` accepts (its ``--help`` epilog)."""
+
+
+def simulate_agents_help() -> str:
+    """The agents ``simulate`` accepts (its ``--help`` epilog), named by the registry."""
+    from agents.resolve import names_help
+
+    return f"--ego / --opponent: {names_help()}."
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -120,7 +120,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_demo)
 
     p = sub.add_parser("simulate", help="play two agents in a scenario, write figures + summary",
-                       epilog=f"{SIMULATE_AGENTS} {EPILOG}")  # fmt: skip
+                       epilog=f"{simulate_agents_help()} {EPILOG}")  # fmt: skip
     p.add_argument("--scenario", default="case1", help="scenario name or YAML path")
     p.add_argument("--ego", default=None,
                    help="ego agent: name, shipped model or path.zip (default: the scenario's)")  # fmt: skip

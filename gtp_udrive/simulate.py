@@ -15,9 +15,9 @@ rolled out; ``--mode receding`` re-decides every 0.5 s) and writes to ``--out``:
   the strategies of the first decision), times in seconds. Every file is written
   atomically.
 
-Agents: registered names (``gtp``, ``nominal``, ``gap_acceptance``, ...), the
-tournament's shipped models (``ppo``, ``sac``, ...) or a stable-baselines3 model
-file ``path.zip`` (:func:`make_player`). Bad arguments are refused before any work.
+Agents: registered names (``gtp``, ``nominal``, ``gap_acceptance``, ...), shipped
+models (``ppo``, ``sac``, ...) or a stable-baselines3 model file ``path.zip``, resolved
+by :mod:`agents.resolve` (:func:`make_player`). Bad arguments are refused before any work.
 """
 
 from __future__ import annotations
@@ -54,26 +54,20 @@ def check_certify_budget(budget: Any) -> int:
 
 def make_player(text: str, role: str, mode: str) -> Any:
     """The agent ``text`` names for ``role``: a registered name, a shipped model or a ``.zip``
-    model file, resolved as the tournament does (:func:`baselines.tournament.resolve_agent`).
+    model file (:func:`agents.resolve.resolve_agent`, as the tournament resolves it).
 
     Raises:
         ValueError: unknown name, or ``sb3`` without a model path.
         FileNotFoundError: the model file does not exist.
     """
-    if text.strip() == "sb3":
+    from agents.resolve import MODEL_AGENT, build_agent, resolve_agent
+
+    if text.strip() == MODEL_AGENT:
         raise ValueError(
-            f"agent 'sb3' ({role}) needs a model path; give the .zip path instead, e.g. "
-            f"--{role} models/ppo_oneshot_vs_nominal.zip"
+            f"agent {MODEL_AGENT!r} ({role}) needs a model path; give the .zip path instead, "
+            f"e.g. --{role} models/ppo_oneshot_vs_nominal.zip"
         )
-    from baselines.tournament import resolve_agent
-    from gtp_env.registry import make_agent
-
-    spec = resolve_agent(text, role, mode)
-    if spec["kind"] == "model":
-        from agents.sb3_agent import SB3Agent
-
-        return SB3Agent(spec["path"])
-    return make_agent(spec["name"])
+    return build_agent(resolve_agent(text, role, mode))
 
 
 def simulate(
@@ -147,14 +141,21 @@ def simulate(
     summary = episode_summary(ego_t, opp_t, pay, cfg)
     summary["J"] = None
     if certify_budget:
-        summary["J"] = equilibrium_gap(scene0, first["ego"], first["opponent"],
-                                       budget=certify_budget).J  # fmt: skip
-    summary.update({
-        "scenario": cfg.name, "mode": mode, "seed": seed, "agents": names,
-        "Q": {a: float(pay.player(a).Q[0, 0]) for a in AGENTS},
-        "strategies": {a: [round(float(v), 4) for v in first[a]] for a in AGENTS},
-        "decisions": decisions, "wall_time_s": round(wall, 3),
-    })  # fmt: skip
+        summary["J"] = equilibrium_gap(
+            scene0, first["ego"], first["opponent"], budget=certify_budget
+        ).J
+    summary.update(
+        {
+            "scenario": cfg.name,
+            "mode": mode,
+            "seed": seed,
+            "agents": names,
+            "Q": {a: float(pay.player(a).Q[0, 0]) for a in AGENTS},
+            "strategies": {a: [round(float(v), 4) for v in first[a]] for a in AGENTS},
+            "decisions": decisions,
+            "wall_time_s": round(wall, 3),
+        }
+    )
 
     out.mkdir(parents=True, exist_ok=True)
     t_mark = summary["t_collision"] if summary["collision"] else summary["t_min_gtc"]
@@ -163,8 +164,10 @@ def simulate(
     title = f"{cfg.name}: {names['ego']} (ego) vs {names['opponent']} (opponent), {label} = {t_mark:.2f} s"
     save_figure(plot_trajectories(cfg, ego_t, opp_t, t_mark, title=title), out / "trajectories.png")
     gtc = gtc_over_time(ego_t, opp_t)
-    save_figure(plot_gtc(ego_t.t, gtc, cfg.safety.g_crit, t_mark=t_mark, stops=stops,
-                         mark_label=label), out / "gtc.png")  # fmt: skip
+    save_figure(
+        plot_gtc(ego_t.t, gtc, cfg.safety.g_crit, t_mark=t_mark, stops=stops, mark_label=label),
+        out / "gtc.png",
+    )
     save_figure(plot_speeds(ego_t, opp_t, stops=stops, v_max=cfg.safety.v_max), out / "speeds.png")
     with atomic_path(out / "summary.json") as tmp:
         tmp.write_text(json.dumps(summary, indent=2) + "\n")
