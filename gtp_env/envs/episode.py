@@ -59,10 +59,21 @@ class Track:
         v = self.vehicle
         cx, cy = intersection_centre(road.lane_width, road.R)
         # kernels.advance's parameters, fixed for the episode
-        self._params = np.array([
-            v.a_max, v.b_max, BRAKE_MARGIN * v.b_max, v.a_lat_max, dt, DS, stop_position(v),
-            STOP_REACH, APPROACH_ANGLE[self.player.approach], cx, cy,
-        ])  # fmt: skip
+        self._params = np.array(
+            [
+                v.a_max,
+                v.b_max,
+                BRAKE_MARGIN * v.b_max,
+                v.a_lat_max,
+                dt,
+                DS,
+                stop_position(v),
+                STOP_REACH,
+                APPROACH_ANGLE[self.player.approach],
+                cx,
+                cy,
+            ]
+        )
 
     def __getstate__(self) -> dict[str, Any]:
         state = self.__dict__.copy()
@@ -119,15 +130,28 @@ class Track:
                 f"extend: {k} steps from point {self.n} do not fit in the track's "
                 f"{self._buf.shape[1]} points"
             )
-        return bool(kernels.advance(paths.packed, paths.s_end, float(v_c), float(tau), k,
-                                    self._params, GL_U, GL_W2, self._buf, self.n))  # fmt: skip
+        return bool(
+            kernels.advance(
+                paths.packed,
+                paths.s_end,
+                float(v_c),
+                float(tau),
+                k,
+                self._params,
+                GL_U,
+                GL_W2,
+                self._buf,
+                self.n,
+            )
+        )
 
     def lookahead(self, v_c: float, k: int) -> float:
         """How far ahead of the last point a ``k``-step rollout at cruise speed ``v_c``
         reads its path [m] (:func:`gtp_env.kernels.speed.lookahead`)."""
         v = self.vehicle
-        return lookahead(self.last("v"), v_c, v.a_max, BRAKE_MARGIN * v.b_max, self.cfg.time.dt,
-                         k, DS)  # fmt: skip
+        return lookahead(
+            self.last("v"), v_c, v.a_max, BRAKE_MARGIN * v.b_max, self.cfg.time.dt, k, DS
+        )
 
     def keep(self, n_new: int, stop_skipped: bool, paths: PathBatch | None) -> None:
         """Keep ``n_new`` of the points written by :meth:`extend`.
@@ -165,9 +189,16 @@ class Track:
         """Conflict-zone status over points ``lo .. hi - 1`` (DESIGN.md section 2)."""
         road, v = self.cfg.road, self.vehicle
         self.entered, self.cleared, self.inside, self.zone_distance = kernels.zone_scan(
-            self._buf, lo, hi, 0.5 * v.length, 0.5 * v.width, road.lane_width, road.R,
-            self.entered, self.cleared,
-        )  # fmt: skip
+            self._buf,
+            lo,
+            hi,
+            0.5 * v.length,
+            0.5 * v.width,
+            road.lane_width,
+            road.R,
+            self.entered,
+            self.cleared,
+        )
 
     # ------------------------------------------------------------------ packing
 
@@ -175,8 +206,16 @@ class Track:
         """Write the track into a prepared-episode record's views
         (:mod:`gtp_env.envs.prepared`): ``scalars`` in the order of ``TRACK_SCALARS``,
         the executed points into ``points[:, :n]``."""
-        scalars[:] = (self.n, self.entered, self.cleared, self.inside, self.zone_distance,
-                      self.feasible, self.max_abs_kappa, self.stop_skipped)  # fmt: skip
+        scalars[:] = (
+            self.n,
+            self.entered,
+            self.cleared,
+            self.inside,
+            self.zone_distance,
+            self.feasible,
+            self.max_abs_kappa,
+            self.stop_skipped,
+        )
         points[:, : self.n] = self._buf[:, : self.n]
 
     def unpack(self, scalars: np.ndarray, points: np.ndarray) -> None:
@@ -230,7 +269,13 @@ class Track:
         else:
             feasible, kappa = path.feasible.copy(), path.max_abs_kappa.copy()
         return Trajectory(
-            t=time_grid(n, dt), a=a, feasible=feasible, max_abs_kappa=kappa,
-            stop_skipped=np.array([self.stop_skipped]), route=self.player.route,
-            approach=self.player.approach, vehicle=self.vehicle, **cols,
-        )  # fmt: skip
+            t=time_grid(n, dt),
+            a=a,
+            feasible=feasible,
+            max_abs_kappa=kappa,
+            stop_skipped=np.array([self.stop_skipped]),
+            route=self.player.route,
+            approach=self.player.approach,
+            vehicle=self.vehicle,
+            **cols,
+        )

@@ -120,9 +120,28 @@ def build_observation(own: VehicleView, other: VehicleView, cfg: ScenarioConfig,
     """The normalized, clipped float32 observation (16,) of ``own`` (layout: module docstring)."""
     out = np.empty(OBS_DIM, dtype=np.float32)
     kernels.observation(
-        own.xc, own.yc, own.thetac, own.x, own.y, own.theta, own.v, own.s, own.length,
-        own.zone_distance, own.committed, other.x, other.y, other.theta, other.v,
-        other.zone_distance, cfg.road.R, POSITION_SCALE, cfg.safety.v_max,
-        time / cfg.time.horizon, OBS_LOW, OBS_HIGH, out,
-    )  # fmt: skip
+        own.xc,
+        own.yc,
+        own.thetac,
+        own.x,
+        own.y,
+        own.theta,
+        own.v,
+        own.s,
+        own.length,
+        own.zone_distance,
+        own.committed,
+        other.x,
+        other.y,
+        other.theta,
+        other.v,
+        other.zone_distance,
+        cfg.road.R,
+        POSITION_SCALE,
+        cfg.safety.v_max,
+        time / cfg.time.horizon,
+        OBS_LOW,
+        OBS_HIGH,
+        out,
+    )
     return out

@@ -467,8 +467,13 @@ class UnprotectedLeftTurnParallelEnv(ParallelEnv):
         lay = self.prepared_layout
         rec = lay.check(record)
         se, ve, so, vo = rec[PreparedLayout.SCENE].tolist()
-        scene = frozen(Scene, config=self.cfg, ego=frozen(VehicleState, s=se, v=ve, waypoints=None),
-                       opponent=frozen(VehicleState, s=so, v=vo, waypoints=None), time=0.0)  # fmt: skip
+        scene = frozen(
+            Scene,
+            config=self.cfg,
+            ego=frozen(VehicleState, s=se, v=ve, waypoints=None),
+            opponent=frozen(VehicleState, s=so, v=vo, waypoints=None),
+            time=0.0,
+        )
         tracks = self._begin(scene)
         for a in AGENTS:
             tracks[a].unpack(lay.track_scalars(rec, a), lay.track_buffer(rec, a))
@@ -478,8 +483,11 @@ class UnprotectedLeftTurnParallelEnv(ParallelEnv):
         clipped = bool(rec[PreparedLayout.CLIPPED] > 0.5)
         self._warned["opponent"] = clipped
         warnings = [_clipped_warning("opponent", rec[PreparedLayout.ACTION])] if clipped else []
-        self._rolled_out["opponent"] = ((feasible > 0.5, kappa), rec[PreparedLayout.STRATEGY].copy(),
-                                        warnings)  # fmt: skip
+        self._rolled_out["opponent"] = (
+            (feasible > 0.5, kappa),
+            rec[PreparedLayout.STRATEGY].copy(),
+            warnings,
+        )
         obs = rec[PreparedLayout.EGO_OBS].astype(np.float32)
         return obs, self._info("ego", [])
 
@@ -599,8 +607,10 @@ class UnprotectedLeftTurnParallelEnv(ParallelEnv):
         payoffs, exactly :func:`gtp_env.model.scene.evaluate` of the two strategies."""
         k = self.n_steps
         rolled = self._rolled_out
-        path_terms = tuple(rolled[a][0] if a in rolled else self._roll_out_one_shot(a, strategies[a])
-                           for a in AGENTS)  # fmt: skip
+        path_terms = tuple(
+            rolled[a][0] if a in rolled else self._roll_out_one_shot(a, strategies[a])
+            for a in AGENTS
+        )
         self._terms = self._executed_terms(path_terms)
         self._strategies = dict(strategies)
         self._steps = k
@@ -635,8 +645,14 @@ class UnprotectedLeftTurnParallelEnv(ParallelEnv):
             skipped[a] = tr.extend(paths[a], v_c, strategies[a][TAU], k)
         # collision check on the k new steps only (eqs. 7-8)
         lo = tracks["ego"].n
-        hit = kernels.first_contact(tracks["ego"]._buf, tracks["opponent"]._buf, lo, lo + k,
-                                    *self._half_boxes, self._gtc_buf)  # fmt: skip
+        hit = kernels.first_contact(
+            tracks["ego"]._buf,
+            tracks["opponent"]._buf,
+            lo,
+            lo + k,
+            *self._half_boxes,
+            self._gtc_buf,
+        )
         n_new = k if hit < 0 else hit + 1
         self._gtc = float(self._gtc_buf[n_new - 1])
         self._collision = self._collision or hit >= 0
@@ -676,8 +692,9 @@ class UnprotectedLeftTurnParallelEnv(ParallelEnv):
                 wp = tuple(strategies[a][WAYPOINTS].tolist())
             states.append(frozen(VehicleState, s=s, v=v, waypoints=wp))
         ego, opponent = states
-        return frozen(Scene, config=self.cfg, ego=ego, opponent=opponent,
-                      time=self._steps * self.cfg.time.dt)  # fmt: skip
+        return frozen(
+            Scene, config=self.cfg, ego=ego, opponent=opponent, time=self._steps * self.cfg.time.dt
+        )
 
     def _rewards(self, over: bool) -> dict[str, float]:
         if self.mode == "one_shot":
@@ -714,9 +731,22 @@ class UnprotectedLeftTurnParallelEnv(ParallelEnv):
         xe, ye, te = self._tracks["ego"].point()[2:5]
         xo, yo, to = self._tracks["opponent"].point()[2:5]
         hle, hwe, hlo, hwo = self._half_boxes
-        return float(gap_to_collision_pose(
-            xe, ye, math.cos(te), math.sin(te), hle, hwe, xo, yo, math.cos(to), math.sin(to), hlo, hwo,
-        ))  # fmt: skip
+        return float(
+            gap_to_collision_pose(
+                xe,
+                ye,
+                math.cos(te),
+                math.sin(te),
+                hle,
+                hwe,
+                xo,
+                yo,
+                math.cos(to),
+                math.sin(to),
+                hlo,
+                hwo,
+            )
+        )
 
     def _signed_zone_distance(self, agent: str) -> float:
         """Distance to the conflict zone as observed (gtp_env.envs.observation) [m]."""
@@ -728,11 +758,24 @@ class UnprotectedLeftTurnParallelEnv(ParallelEnv):
         scene, cfg = self._scene, self.cfg
         out = np.empty((2, OBS_DIM), dtype=np.float32)
         kernels.observation_pair(
-            e._buf, e.n - 1, self._signed_zone_distance("ego"), scene.ego.waypoints is not None,
-            e.vehicle.length, o._buf, o.n - 1, self._signed_zone_distance("opponent"),
-            scene.opponent.waypoints is not None, o.vehicle.length, cfg.road.R, POSITION_SCALE,
-            cfg.safety.v_max, scene.time / cfg.time.horizon, OBS_LOW, OBS_HIGH, out,
-        )  # fmt: skip
+            e._buf,
+            e.n - 1,
+            self._signed_zone_distance("ego"),
+            scene.ego.waypoints is not None,
+            e.vehicle.length,
+            o._buf,
+            o.n - 1,
+            self._signed_zone_distance("opponent"),
+            scene.opponent.waypoints is not None,
+            o.vehicle.length,
+            cfg.road.R,
+            POSITION_SCALE,
+            cfg.safety.v_max,
+            scene.time / cfg.time.horizon,
+            OBS_LOW,
+            OBS_HIGH,
+            out,
+        )
         return {"ego": out[0], "opponent": out[1]}
 
     def _info(self, agent: str, warnings: list[str]) -> dict[str, Any]:
@@ -793,9 +836,13 @@ class UnprotectedLeftTurnParallelEnv(ParallelEnv):
             tr = self._tracks[a]
             trail = np.stack([tr.column("x"), tr.column("y")], axis=1)
             vehicles[a] = {
-                "x": tr.last("x"), "y": tr.last("y"), "theta": tr.last("theta"),
-                "v": tr.last("v"), "path": self._planned_path(a), "trail": trail,
-            }  # fmt: skip
+                "x": tr.last("x"),
+                "y": tr.last("y"),
+                "theta": tr.last("theta"),
+                "v": tr.last("v"),
+                "path": self._planned_path(a),
+                "trail": trail,
+            }
         return render_frame(
             self.cfg, vehicles, float(self._gtc), float(self._scene.time), size=self.render_size
         )

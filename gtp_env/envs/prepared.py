@@ -35,8 +35,16 @@ from gtp_env.envs.observation import OBS_DIM
 from gtp_env.kernels import step as kernels
 from gtp_env.model.strategy import STRATEGY_DIM
 
-TRACK_SCALARS = ("n", "entered", "cleared", "inside", "zone_distance", "feasible",
-                 "max_abs_kappa", "stop_skipped")  # fmt: skip
+TRACK_SCALARS = (
+    "n",
+    "entered",
+    "cleared",
+    "inside",
+    "zone_distance",
+    "feasible",
+    "max_abs_kappa",
+    "stop_skipped",
+)
 """The scalars of a :class:`gtp_env.envs.episode.Track` a record keeps, in order."""
 
 _AGENT_INDEX = {"ego": 0, "opponent": 1}
@@ -61,8 +69,10 @@ class PreparedLayout:
     def __init__(self, n_steps: int) -> None:
         self.n_points = int(n_steps) + 1
         n_scalars, n_buffer = len(TRACK_SCALARS), len(kernels.ROWS) * self.n_points
-        self._scalars = [slice(self._TRACKS + i * n_scalars, self._TRACKS + (i + 1) * n_scalars)
-                         for i in range(2)]  # fmt: skip
+        self._scalars = [
+            slice(self._TRACKS + i * n_scalars, self._TRACKS + (i + 1) * n_scalars)
+            for i in range(2)
+        ]
         first = self._TRACKS + 2 * n_scalars
         self._buffers = [slice(first + i * n_buffer, first + (i + 1) * n_buffer) for i in range(2)]
         self.size = first + 2 * n_buffer

@@ -47,8 +47,13 @@ class ScenarioNominalPolicy:
             low, high = agent_bounds(scene.config, agent)
             base = np.clip(strategy_to_action(scene.nominal(agent), low, high), -1.0, 1.0)
             box = scene.config.box(agent)
-            hit = self._cache[key] = (base.astype(np.float32), box.v_c.low, box.v_c.high,
-                                      float(low[V_C]), float(high[V_C]))  # fmt: skip
+            hit = self._cache[key] = (
+                base.astype(np.float32),
+                box.v_c.low,
+                box.v_c.high,
+                float(low[V_C]),
+                float(high[V_C]),
+            )
         base, v_lo, v_hi, v_c_low, v_c_high = hit
         action = base.copy()
         v = min(max(st.v, v_lo), v_hi)  # gtp_env.model.strategy.nominal_strategy

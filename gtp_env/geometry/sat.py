@@ -33,6 +33,7 @@ from gtp_env.kernels.gap import gap_to_collision_poses
 
 __all__ = ["gap_to_collision", "gap_to_collision_poses"]
 
+
 def _unit_face_normals(corners: NDArray[np.float64], name: str) -> NDArray[np.float64]:
     """Unit normals of the 4 edges of quadrilaterals, shape ``(..., 4, 2)``.
 

@@ -65,9 +65,18 @@ def assemble_player(zone, own, i_safe, weights, ego_rows, out):
         for j in range(m):
             p = i if ego_rows else j
             C, penalty, f, Q = assemble(
-                zone[i, j], own[LANE, p], own[OFF_ROAD, p], own[CURVATURE, p],
-                own[INFEASIBLE, p] > 0.5, i_safe[i, j], own[I_EFF, p], weights,
-            )  # fmt: skip
+                zone[i, j],
+                own[LANE, p],
+                own[OFF_ROAD, p],
+                own[CURVATURE, p],
+                own[INFEASIBLE, p] > 0.5,
+                i_safe[i, j],
+                own[I_EFF, p],
+                weights,
+            )
             out[C_ROW, i, j], out[PENALTY_ROW, i, j], out[F_ROW, i, j], out[Q_ROW, i, j] = (
-                C, penalty, f, Q
-            )  # fmt: skip
+                C,
+                penalty,
+                f,
+                Q,
+            )

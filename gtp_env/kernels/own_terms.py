@@ -24,9 +24,24 @@ ROUTE_CODE = {"left": 0, "straight": 1, "right": 2}
 
 
 def _own_terms(
-    xc, yc, thc, D, d, length, width, lw, R, route, cphi, sphi, lane_max, off_max, in_zone,
-    cos_w, sin_w,
-):  # fmt: skip
+    xc,
+    yc,
+    thc,
+    D,
+    d,
+    length,
+    width,
+    lw,
+    R,
+    route,
+    cphi,
+    sphi,
+    lane_max,
+    off_max,
+    in_zone,
+    cos_w,
+    sin_w,
+):
     n, T = xc.shape
     hl, hw = 0.5 * length, 0.5 * width
     id2 = 1.0 / (d * d)
@@ -79,10 +94,19 @@ _compiled = njit(_own_terms)
 
 
 def own_terms(
-    xc: np.ndarray, yc: np.ndarray, thc: np.ndarray, D: np.ndarray, d: float,
-    length: float, width: float, lane_width: float, R: float, route: str,
-    phi: float = 0.0, compiled: bool = True,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:  # fmt: skip
+    xc: np.ndarray,
+    yc: np.ndarray,
+    thc: np.ndarray,
+    D: np.ndarray,
+    d: float,
+    length: float,
+    width: float,
+    lane_width: float,
+    R: float,
+    route: str,
+    phi: float = 0.0,
+    compiled: bool = True,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Per-trajectory terms from canonical poses (N, T) and ellipse semi-axes.
 
     Args:
@@ -105,7 +129,23 @@ def own_terms(
     D = np.asarray(D, dtype=np.float64)
     if D.shape != xc.shape:
         D = np.broadcast_to(D, xc.shape)
-    fn(f(xc), f(yc), f(thc), f(D), float(d), float(length), float(width), float(lane_width),
-       float(R), ROUTE_CODE[route], math.cos(phi), math.sin(phi), lane_max, off_max, in_zone,
-       cos_w, sin_w)  # fmt: skip
+    fn(
+        f(xc),
+        f(yc),
+        f(thc),
+        f(D),
+        float(d),
+        float(length),
+        float(width),
+        float(lane_width),
+        float(R),
+        ROUTE_CODE[route],
+        math.cos(phi),
+        math.sin(phi),
+        lane_max,
+        off_max,
+        in_zone,
+        cos_w,
+        sin_w,
+    )
     return lane_max, off_max, in_zone, cos_w, sin_w

@@ -78,10 +78,36 @@ def _ellipse_zone(a, b, C, S, hl, hw, D, rear, d, zone):
 
 
 def _pair_kernel(
-    xe, ye, ce, se, De, ze_in, xo, yo, co, so, Do, zo_in,
-    le, we, lo, wo, de, do, re_e, re_o, r_e, r_o, lb_r, no_interaction,
-    min_gtc, arg_gtc, zone_e, zone_o, collision,
-):  # fmt: skip
+    xe,
+    ye,
+    ce,
+    se,
+    De,
+    ze_in,
+    xo,
+    yo,
+    co,
+    so,
+    Do,
+    zo_in,
+    le,
+    we,
+    lo,
+    wo,
+    de,
+    do,
+    re_e,
+    re_o,
+    r_e,
+    r_o,
+    lb_r,
+    no_interaction,
+    min_gtc,
+    arg_gtc,
+    zone_e,
+    zone_o,
+    collision,
+):
     n, T = xe.shape
     m = xo.shape[0]
     hle, hwe, hlo, hwo = 0.5 * le, 0.5 * we, 0.5 * lo, 0.5 * wo
@@ -108,10 +134,11 @@ def _pair_kernel(
                 gx, gy = max(gx, 0.0), max(gy, 0.0)
                 gap2 = gx * gx + gy * gy
                 if not (
-                    gap2 < box_e[i, kb, 4] or gap2 < box_o[j, kb, 4]
+                    gap2 < box_e[i, kb, 4]
+                    or gap2 < box_o[j, kb, 4]
                     or (not hit and gap2 < touch2)
                     or (box_e[i, kb, 5] > 0.0 and box_o[j, kb, 5] > 0.0 and gap2 < thr2)
-                ):  # fmt: skip
+                ):
                     continue  # no instant of the block can pass a test below
                 for k in range(kb * BLOCK, min(T, (kb + 1) * BLOCK)):
                     dx = xo[j, k] - xe[i, k]
@@ -126,9 +153,19 @@ def _pair_kernel(
                     interacting = ze_in[i, k] and zo_in[j, k]
                     if (interacting and d2 < thr2) or (not hit and d2 < touch2):
                         g = gap_to_collision_pose(
-                            xe[i, k], ye[i, k], cei, sei, hle, hwe,
-                            xo[j, k], yo[j, k], coj, soj, hlo, hwo,
-                        )  # fmt: skip
+                            xe[i, k],
+                            ye[i, k],
+                            cei,
+                            sei,
+                            hle,
+                            hwe,
+                            xo[j, k],
+                            yo[j, k],
+                            coj,
+                            soj,
+                            hlo,
+                            hwo,
+                        )
                         if g <= 0.0:
                             hit = True
                         if interacting and g < best:
@@ -170,12 +207,28 @@ pair_radii_compiled = njit(pair_radii, inline=True)
 
 
 def pair_terms_compiled(
-    xe: np.ndarray, ye: np.ndarray, ce: np.ndarray, se: np.ndarray, De: np.ndarray,
-    in_e: np.ndarray, xo: np.ndarray, yo: np.ndarray, co: np.ndarray, so: np.ndarray,
-    Do: np.ndarray, in_o: np.ndarray,
-    le: float, we: float, lo: float, wo: float, de: float, do: float, rear_e: float,
-    rear_o: float, no_interaction: float,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:  # fmt: skip
+    xe: np.ndarray,
+    ye: np.ndarray,
+    ce: np.ndarray,
+    se: np.ndarray,
+    De: np.ndarray,
+    in_e: np.ndarray,
+    xo: np.ndarray,
+    yo: np.ndarray,
+    co: np.ndarray,
+    so: np.ndarray,
+    Do: np.ndarray,
+    in_o: np.ndarray,
+    le: float,
+    we: float,
+    lo: float,
+    wo: float,
+    de: float,
+    do: float,
+    rear_e: float,
+    rear_o: float,
+    no_interaction: float,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Pair terms, each (N, M): min GTC over the interaction window [m], its first instant
     index, ego and opponent safety-zone violations, and the collision flag (GTC = 0 at any
     instant).
@@ -189,14 +242,39 @@ def pair_terms_compiled(
     """
     n, m = xe.shape[0], xo.shape[0]
     r_e, r_o, lb_r = pair_radii(le, we, lo, wo)
-    out = (np.empty((n, m)), np.empty((n, m), dtype=np.int64), np.empty((n, m)),
-           np.empty((n, m)), np.empty((n, m), dtype=np.bool_))  # fmt: skip
+    out = (
+        np.empty((n, m)),
+        np.empty((n, m), dtype=np.int64),
+        np.empty((n, m)),
+        np.empty((n, m)),
+        np.empty((n, m), dtype=np.bool_),
+    )
     f = np.ascontiguousarray
     _compiled(
-        f(xe), f(ye), f(ce), f(se), f(De), f(in_e, dtype=np.bool_),
-        f(xo), f(yo), f(co), f(so), f(Do), f(in_o, dtype=np.bool_),
-        float(le), float(we), float(lo), float(wo), float(de), float(do),
-        float(rear_e), float(rear_o), float(r_e), float(r_o), float(lb_r),
-        float(no_interaction), *out,
-    )  # fmt: skip
+        f(xe),
+        f(ye),
+        f(ce),
+        f(se),
+        f(De),
+        f(in_e, dtype=np.bool_),
+        f(xo),
+        f(yo),
+        f(co),
+        f(so),
+        f(Do),
+        f(in_o, dtype=np.bool_),
+        float(le),
+        float(we),
+        float(lo),
+        float(wo),
+        float(de),
+        float(do),
+        float(rear_e),
+        float(rear_o),
+        float(r_e),
+        float(r_o),
+        float(lb_r),
+        float(no_interaction),
+        *out,
+    )
     return out

@@ -77,8 +77,14 @@ def _assemble(route, wp, status, raw, consts, gl_u, gl_w2, seg, feasible, kappa_
     approach_length, exit_length = consts[6], consts[7]
     jtol, max_ratio, sentinel = consts[8], consts[9], consts[10]
     seg_start, x0, y0, theta0, kappa0, dk, length = (
-        seg[0], seg[1], seg[2], seg[3], seg[4], seg[5], seg[6]
-    )  # fmt: skip
+        seg[0],
+        seg[1],
+        seg[2],
+        seg[3],
+        seg[4],
+        seg[5],
+        seg[6],
+    )
     max_abs_kappa = kappa_end[0]
     curve_end = kappa_end[1]
     n = wp.shape[0]
@@ -225,15 +231,44 @@ def _assemble(route, wp, status, raw, consts, gl_u, gl_w2, seg, feasible, kappa_
         length[i, last] = exit_length
 
 
-ASSEMBLE_CONSTS = ("n_arcs", "theta1", "theta2", "theta3", "x1", "y1", "approach_length",
-                   "exit_length", "junction_tol", "max_length_ratio", "kappa_sentinel")  # fmt: skip
+ASSEMBLE_CONSTS = (
+    "n_arcs",
+    "theta1",
+    "theta2",
+    "theta3",
+    "x1",
+    "y1",
+    "approach_length",
+    "exit_length",
+    "junction_tol",
+    "max_length_ratio",
+    "kappa_sentinel",
+)
 """The entries of :func:`assemble`'s ``consts`` array, in order."""
 
 
 def _sample(
-    seg_start, x0, y0, theta0, kappa0, dk, s_end, s, gl_u, gl_w2, phi, cx, cy,
-    xc, yc, thc, kappa, xw, yw, thw,
-):  # fmt: skip
+    seg_start,
+    x0,
+    y0,
+    theta0,
+    kappa0,
+    dk,
+    s_end,
+    s,
+    gl_u,
+    gl_w2,
+    phi,
+    cx,
+    cy,
+    xc,
+    yc,
+    thc,
+    kappa,
+    xw,
+    yw,
+    thw,
+):
     n, n_seg = seg_start.shape
     T = s.shape[1]
     n_q = gl_u.shape[0]

@@ -38,10 +38,27 @@ def _grid_size(v_top, a_max, b_plan, dt, n_steps, ds):
 
 
 def _speed_plan(
-    seg_start, kappa0, dk, seg_len, s0, v0, v_c, tau,
-    a_max, b_max, b_plan, a_lat, dt, n_steps, ds, s_stop, stop_reach,
-    s_out, v_out, skipped,
-):  # fmt: skip
+    seg_start,
+    kappa0,
+    dk,
+    seg_len,
+    s0,
+    v0,
+    v_c,
+    tau,
+    a_max,
+    b_max,
+    b_plan,
+    a_lat,
+    dt,
+    n_steps,
+    ds,
+    s_stop,
+    stop_reach,
+    s_out,
+    v_out,
+    skipped,
+):
     n, n_seg = seg_start.shape
     widths = np.empty(n, dtype=np.int64)
     n_grids = np.empty(n, dtype=np.int64)
@@ -159,8 +176,9 @@ _grid_size = njit(_grid_size, inline=True)
 _compiled = njit(_speed_plan)
 
 
-def lookahead(v0: float, v_c: float, a_max: float, b_plan: float, dt: float, n_steps: int,
-              ds: float) -> float:  # fmt: skip
+def lookahead(
+    v0: float, v_c: float, a_max: float, b_plan: float, dt: float, n_steps: int, ds: float
+) -> float:
     """How far past its start ``s0`` the speed plan of one vehicle reads its path [m].
 
     The plan samples the curvature on ``[s0, s0 + lookahead)`` only, and the vehicle
@@ -174,11 +192,26 @@ def lookahead(v0: float, v_c: float, a_max: float, b_plan: float, dt: float, n_s
 
 
 def speed_plan(
-    seg_start: np.ndarray, kappa0: np.ndarray, dk: np.ndarray, seg_len: np.ndarray,
-    s0: np.ndarray, v0: np.ndarray, v_c: np.ndarray, tau: np.ndarray,
-    *, a_max: float, b_max: float, b_plan: float, a_lat: float, dt: float, n_steps: int,
-    ds: float, s_stop: float, stop_reach: float, compiled: bool = True,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:  # fmt: skip
+    seg_start: np.ndarray,
+    kappa0: np.ndarray,
+    dk: np.ndarray,
+    seg_len: np.ndarray,
+    s0: np.ndarray,
+    v0: np.ndarray,
+    v_c: np.ndarray,
+    tau: np.ndarray,
+    *,
+    a_max: float,
+    b_max: float,
+    b_plan: float,
+    a_lat: float,
+    dt: float,
+    n_steps: int,
+    ds: float,
+    s_stop: float,
+    stop_reach: float,
+    compiled: bool = True,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Arc length [m] and speed [m/s] of N vehicles on the time grid, shape (N, n_steps + 1).
 
     Args:
@@ -203,10 +236,25 @@ def speed_plan(
     f = np.ascontiguousarray
     fn = _compiled if compiled else _speed_plan
     fn(
-        f(seg_start, dtype=np.float64), f(kappa0, dtype=np.float64), f(dk, dtype=np.float64),
-        f(seg_len, dtype=np.float64), f(s0, dtype=np.float64), f(v0, dtype=np.float64),
-        f(v_c, dtype=np.float64), f(tau, dtype=np.float64), float(a_max), float(b_max),
-        float(b_plan), float(a_lat), float(dt), int(n_steps), float(ds), float(s_stop),
-        float(stop_reach), s_out, v_out, skipped,
-    )  # fmt: skip
+        f(seg_start, dtype=np.float64),
+        f(kappa0, dtype=np.float64),
+        f(dk, dtype=np.float64),
+        f(seg_len, dtype=np.float64),
+        f(s0, dtype=np.float64),
+        f(v0, dtype=np.float64),
+        f(v_c, dtype=np.float64),
+        f(tau, dtype=np.float64),
+        float(a_max),
+        float(b_max),
+        float(b_plan),
+        float(a_lat),
+        float(dt),
+        int(n_steps),
+        float(ds),
+        float(s_stop),
+        float(stop_reach),
+        s_out,
+        v_out,
+        skipped,
+    )
     return s_out, v_out, skipped

@@ -46,30 +46,76 @@ _pair_terms = pair_kernel._compiled
 _pair_radii = pair_kernel.pair_radii_compiled
 
 PLAYER_PARAMS = (
-    "length", "width", "kappa_max", "route", "ttc", "d_safe", "v_max", "lane_width", "R",
-    "off_road_scale", "rear", "cos_phi", "sin_phi",
-)  # fmt: skip
+    "length",
+    "width",
+    "kappa_max",
+    "route",
+    "ttc",
+    "d_safe",
+    "v_max",
+    "lane_width",
+    "R",
+    "off_road_scale",
+    "rear",
+    "cos_phi",
+    "sin_phi",
+)
 """Per-player entries of :func:`pair_payoff`'s ``player`` rows (route: ``ROUTE_CODE``)."""
 (
-    P_LENGTH, P_WIDTH, P_KAPPA_MAX, P_ROUTE, P_TTC, P_D_SAFE, P_V_MAX, P_LANE_WIDTH, P_R,
-    P_OFF_ROAD_SCALE, P_REAR, P_COS_PHI, P_SIN_PHI,
-) = range(len(PLAYER_PARAMS))  # fmt: skip
+    P_LENGTH,
+    P_WIDTH,
+    P_KAPPA_MAX,
+    P_ROUTE,
+    P_TTC,
+    P_D_SAFE,
+    P_V_MAX,
+    P_LANE_WIDTH,
+    P_R,
+    P_OFF_ROAD_SCALE,
+    P_REAR,
+    P_COS_PHI,
+    P_SIN_PHI,
+) = range(len(PLAYER_PARAMS))
 SHARED_PARAMS = ("no_interaction",)
 """Entries of :func:`pair_payoff`'s ``shared`` array."""
 S_NO_INTERACTION = 0
 PAIR_PAYOFF_TERMS = (
-    "Q", "f", "penalty", "C", "I_safe", "I_eff", "safety_zone", "lane_boundary", "off_road",
-    "curvature_excess", "infeasible", "min_gtc", "arg_min_gtc", "collision",
-)  # fmt: skip
+    "Q",
+    "f",
+    "penalty",
+    "C",
+    "I_safe",
+    "I_eff",
+    "safety_zone",
+    "lane_boundary",
+    "off_road",
+    "curvature_excess",
+    "infeasible",
+    "min_gtc",
+    "arg_min_gtc",
+    "collision",
+)
 """Columns of :func:`pair_payoff`'s output rows: the player's terms (as
 :class:`gtp_env.model.payoff.PlayerPayoff`; ``Q``, ``f``, ``penalty``, ``C`` and
 ``I_safe`` are left NaN for :func:`complete_pair_payoff`, once eq. 9 is known), then the
 shared min GTC [m], the grid index of its first instant and the collision flag (1.0 or
 0.0)."""
 (
-    T_Q, T_F, T_PENALTY, T_C, T_I_SAFE, T_I_EFF, T_ZONE, T_LANE, T_OFF_ROAD, T_CURVATURE,
-    T_INFEASIBLE, T_MIN_GTC, T_ARG_MIN_GTC, T_COLLISION,
-) = range(len(PAIR_PAYOFF_TERMS))  # fmt: skip
+    T_Q,
+    T_F,
+    T_PENALTY,
+    T_C,
+    T_I_SAFE,
+    T_I_EFF,
+    T_ZONE,
+    T_LANE,
+    T_OFF_ROAD,
+    T_CURVATURE,
+    T_INFEASIBLE,
+    T_MIN_GTC,
+    T_ARG_MIN_GTC,
+    T_COLLISION,
+) = range(len(PAIR_PAYOFF_TERMS))
 PATH_TERMS = ("feasible", "max_abs_kappa")
 """Columns of :func:`pair_payoff`'s ``path_terms`` rows."""
 PATH_FEASIBLE, PATH_MAX_ABS_KAPPA = range(len(PATH_TERMS))
@@ -87,28 +133,82 @@ def _advance(seg, s_end, v_c, tau, k, params, gl_u, gl_w2, buf, n0):
     v_out = np.empty((1, k + 1))
     skipped = np.zeros(1, dtype=np.bool_)
     a_max, b_max, b_plan, a_lat, dt, ds, s_stop, stop_reach, phi, cx, cy = (
-        params[0], params[1], params[2], params[3], params[4], params[5], params[6],
-        params[7], params[8], params[9], params[10],
-    )  # fmt: skip
+        params[0],
+        params[1],
+        params[2],
+        params[3],
+        params[4],
+        params[5],
+        params[6],
+        params[7],
+        params[8],
+        params[9],
+        params[10],
+    )
     _plan(
-        seg[0], seg[4], seg[5], seg[6], buf[0, n0 - 1 : n0], buf[1, n0 - 1 : n0],
-        np.array([v_c]), np.array([tau]), a_max, b_max, b_plan, a_lat, dt, k, ds, s_stop,
-        stop_reach, s_out, v_out, skipped,
-    )  # fmt: skip
+        seg[0],
+        seg[4],
+        seg[5],
+        seg[6],
+        buf[0, n0 - 1 : n0],
+        buf[1, n0 - 1 : n0],
+        np.array([v_c]),
+        np.array([tau]),
+        a_max,
+        b_max,
+        b_plan,
+        a_lat,
+        dt,
+        k,
+        ds,
+        s_stop,
+        stop_reach,
+        s_out,
+        v_out,
+        skipped,
+    )
     hi = n0 + k
     _sample(
-        seg[0], seg[1], seg[2], seg[3], seg[4], seg[5], s_end, s_out[:, 1:], gl_u, gl_w2,
-        phi, cx, cy, buf[5:6, n0:hi], buf[6:7, n0:hi], buf[7:8, n0:hi], buf[8:9, n0:hi],
-        buf[2:3, n0:hi], buf[3:4, n0:hi], buf[4:5, n0:hi],
-    )  # fmt: skip
+        seg[0],
+        seg[1],
+        seg[2],
+        seg[3],
+        seg[4],
+        seg[5],
+        s_end,
+        s_out[:, 1:],
+        gl_u,
+        gl_w2,
+        phi,
+        cx,
+        cy,
+        buf[5:6, n0:hi],
+        buf[6:7, n0:hi],
+        buf[7:8, n0:hi],
+        buf[8:9, n0:hi],
+        buf[2:3, n0:hi],
+        buf[3:4, n0:hi],
+        buf[4:5, n0:hi],
+    )
     for i in range(k):
         buf[0, n0 + i] = s_out[0, i + 1]
         buf[1, n0 + i] = v_out[0, i + 1]
     return skipped[0]
 
 
-ADVANCE_PARAMS = ("a_max", "b_max", "b_plan", "a_lat", "dt", "ds", "s_stop", "stop_reach",
-                  "phi", "cx", "cy")  # fmt: skip
+ADVANCE_PARAMS = (
+    "a_max",
+    "b_max",
+    "b_plan",
+    "a_lat",
+    "dt",
+    "ds",
+    "s_stop",
+    "stop_reach",
+    "phi",
+    "cx",
+    "cy",
+)
 """The entries of :func:`advance`'s ``params`` array, in order."""
 
 
@@ -117,8 +217,20 @@ def _first_contact(buf_a, buf_b, lo, hi, hla, hwa, hlb, hwb, gtc):
     index (from 0) with GTC <= 0, or -1."""
     for i in range(lo, hi):
         ta, tb = buf_a[4, i], buf_b[4, i]
-        g = gap_to_collision_pose(buf_a[2, i], buf_a[3, i], math.cos(ta), math.sin(ta), hla, hwa,
-                      buf_b[2, i], buf_b[3, i], math.cos(tb), math.sin(tb), hlb, hwb)  # fmt: skip
+        g = gap_to_collision_pose(
+            buf_a[2, i],
+            buf_a[3, i],
+            math.cos(ta),
+            math.sin(ta),
+            hla,
+            hwa,
+            buf_b[2, i],
+            buf_b[3, i],
+            math.cos(tb),
+            math.sin(tb),
+            hlb,
+            hwb,
+        )
         gtc[i - lo] = g
         if g <= 0.0:
             return i - lo
@@ -156,25 +268,59 @@ def _zone_scan(buf, lo, hi, hl, hw, lw, R, entered, cleared):
 
 
 def _observation(
-    xc, yc, thc, x, y, th, v, s, length, zone, committed,
-    ox, oy, oth, ov, ozone, R, P, v_max, t_frac, low, high, out,
-):  # fmt: skip
+    xc,
+    yc,
+    thc,
+    x,
+    y,
+    th,
+    v,
+    s,
+    length,
+    zone,
+    committed,
+    ox,
+    oy,
+    oth,
+    ov,
+    ozone,
+    R,
+    P,
+    v_max,
+    t_frac,
+    low,
+    high,
+    out,
+):
     """The observation of ``own`` against ``other`` (layout: gtp_env.envs.observation)."""
     c, sn = math.cos(th), math.sin(th)
     dx, dy = ox - x, oy - y
     dth = oth - th
     raw = (
-        xc / P, (yc - R) / P, math.cos(thc), math.sin(thc), v / v_max, s / P,
-        -(s + 0.5 * length) / P, zone / P, 1.0 if committed else 0.0,
-        (c * dx + sn * dy) / P, (-sn * dx + c * dy) / P, math.cos(dth), math.sin(dth),
-        ov / v_max, ozone / P, t_frac,
-    )  # fmt: skip
+        xc / P,
+        (yc - R) / P,
+        math.cos(thc),
+        math.sin(thc),
+        v / v_max,
+        s / P,
+        -(s + 0.5 * length) / P,
+        zone / P,
+        1.0 if committed else 0.0,
+        (c * dx + sn * dy) / P,
+        (-sn * dx + c * dy) / P,
+        math.cos(dth),
+        math.sin(dth),
+        ov / v_max,
+        ozone / P,
+        t_frac,
+    )
     for j in range(16):
         out[j] = min(max(np.float32(raw[j]), low[j]), high[j])
 
 
-def _observation_pair(buf_a, ia, za, ca, la, buf_b, ib, zb, cb, lb, R, P, v_max, t_frac, low,
-                      high, out):  # fmt: skip
+def _observation_pair(
+    buf_a, ia, za, ca, la, buf_b, ib, zb, cb, lb, R, P, v_max, t_frac, low, high, out
+):
     """Both observations, ``out[0]`` of vehicle a and ``out[1]`` of b, from the points
     ``ia`` / ``ib`` of their track buffers, signed zone distances ``za`` / ``zb``,
     committed flags ``ca`` / ``cb`` and lengths ``la`` / ``lb``."""
@@ -182,10 +328,30 @@ def _observation_pair(buf_a, ia, za, ca, la, buf_b, ib, zb, cb, lb, R, P, v_max,
         bo, io, zo, co, lo_ = (buf_a, ia, za, ca, la) if own == 0 else (buf_b, ib, zb, cb, lb)
         bt, it, zt = (buf_b, ib, zb) if own == 0 else (buf_a, ia, za)
         _observation(
-            bo[5, io], bo[6, io], bo[7, io], bo[2, io], bo[3, io], bo[4, io], bo[1, io],
-            bo[0, io], lo_, zo, co, bt[2, it], bt[3, it], bt[4, it], bt[1, it], zt, R, P,
-            v_max, t_frac, low, high, out[own],
-        )  # fmt: skip
+            bo[5, io],
+            bo[6, io],
+            bo[7, io],
+            bo[2, io],
+            bo[3, io],
+            bo[4, io],
+            bo[1, io],
+            bo[0, io],
+            lo_,
+            zo,
+            co,
+            bt[2, it],
+            bt[3, it],
+            bt[4, it],
+            bt[1, it],
+            zt,
+            R,
+            P,
+            v_max,
+            t_frac,
+            low,
+            high,
+            out[own],
+        )
 
 
 def _block_sum(a, lo, n):
@@ -256,10 +422,24 @@ def _pair_payoff(buf_e, buf_o, n, path_terms, player, shared, out):
             D[p, 0, k] = pr[P_TTC] * buf[1, k] + 0.5 * pr[P_LENGTH]  # eq. 12
         v_mean = _pairwise_sum(buf[1], n) / n
         _own_terms(
-            buf[5:6, :n], buf[6:7, :n], buf[7:8, :n], D[p], 0.5 * pr[P_WIDTH] + pr[P_D_SAFE],
-            pr[P_LENGTH], pr[P_WIDTH], pr[P_LANE_WIDTH], pr[P_R], int(pr[P_ROUTE]),
-            pr[P_COS_PHI], pr[P_SIN_PHI], lane, off, in_zone[p], cos[p], sin[p],
-        )  # fmt: skip
+            buf[5:6, :n],
+            buf[6:7, :n],
+            buf[7:8, :n],
+            D[p],
+            0.5 * pr[P_WIDTH] + pr[P_D_SAFE],
+            pr[P_LENGTH],
+            pr[P_WIDTH],
+            pr[P_LANE_WIDTH],
+            pr[P_R],
+            int(pr[P_ROUTE]),
+            pr[P_COS_PHI],
+            pr[P_SIN_PHI],
+            lane,
+            off,
+            in_zone[p],
+            cos[p],
+            sin[p],
+        )
         row = out[p]
         row[T_Q] = row[T_F] = row[T_PENALTY] = row[T_C] = row[T_I_SAFE] = math.nan
         row[T_LANE] = max(lane[0], 0.0)
@@ -273,13 +453,36 @@ def _pair_payoff(buf_e, buf_o, n, path_terms, player, shared, out):
     zone_e, zone_o = np.empty((1, 1)), np.empty((1, 1))
     collision = np.empty((1, 1), dtype=np.bool_)
     _pair_terms(
-        buf_e[2:3, :n], buf_e[3:4, :n], cos[0], sin[0], D[0], in_zone[0],
-        buf_o[2:3, :n], buf_o[3:4, :n], cos[1], sin[1], D[1], in_zone[1],
-        pe[P_LENGTH], pe[P_WIDTH], po[P_LENGTH], po[P_WIDTH],
-        0.5 * pe[P_WIDTH] + pe[P_D_SAFE], 0.5 * po[P_WIDTH] + po[P_D_SAFE], pe[P_REAR],
-        po[P_REAR], r_e, r_o, lb_r, shared[S_NO_INTERACTION], min_gtc, arg, zone_e, zone_o,
+        buf_e[2:3, :n],
+        buf_e[3:4, :n],
+        cos[0],
+        sin[0],
+        D[0],
+        in_zone[0],
+        buf_o[2:3, :n],
+        buf_o[3:4, :n],
+        cos[1],
+        sin[1],
+        D[1],
+        in_zone[1],
+        pe[P_LENGTH],
+        pe[P_WIDTH],
+        po[P_LENGTH],
+        po[P_WIDTH],
+        0.5 * pe[P_WIDTH] + pe[P_D_SAFE],
+        0.5 * po[P_WIDTH] + po[P_D_SAFE],
+        pe[P_REAR],
+        po[P_REAR],
+        r_e,
+        r_o,
+        lb_r,
+        shared[S_NO_INTERACTION],
+        min_gtc,
+        arg,
+        zone_e,
+        zone_o,
         collision,
-    )  # fmt: skip
+    )
     for p in range(2):
         row = out[p]
         row[T_ZONE] = zone_e[0, 0] if p == 0 else zone_o[0, 0]
@@ -294,9 +497,15 @@ def _complete_pair_payoff(out, i_safe, weights):
     for p in range(2):
         row = out[p]
         C, penalty, f, Q = assemble(
-            row[T_ZONE], row[T_LANE], row[T_OFF_ROAD], row[T_CURVATURE],
-            row[T_INFEASIBLE] > 0.5, i_safe, row[T_I_EFF], weights,
-        )  # fmt: skip
+            row[T_ZONE],
+            row[T_LANE],
+            row[T_OFF_ROAD],
+            row[T_CURVATURE],
+            row[T_INFEASIBLE] > 0.5,
+            i_safe,
+            row[T_I_EFF],
+            weights,
+        )
         row[T_Q], row[T_F], row[T_PENALTY], row[T_C], row[T_I_SAFE] = Q, f, penalty, C, i_safe
 
 

@@ -78,9 +78,19 @@ def episode_summary(
 
     ve, vo = ego.vehicle, opp.vehicle
     gtc = gap_to_collision_poses(
-        ego.x[i], ego.y[i], np.cos(ego.theta[i]), np.sin(ego.theta[i]), ve.length, ve.width,
-        opp.x[j], opp.y[j], np.cos(opp.theta[j]), np.sin(opp.theta[j]), vo.length, vo.width,
-    )  # fmt: skip
+        ego.x[i],
+        ego.y[i],
+        np.cos(ego.theta[i]),
+        np.sin(ego.theta[i]),
+        ve.length,
+        ve.width,
+        opp.x[j],
+        opp.y[j],
+        np.cos(opp.theta[j]),
+        np.sin(opp.theta[j]),
+        vo.length,
+        vo.width,
+    )
     hit = np.flatnonzero(gtc <= 0.0)
     k_min = int(np.argmin(gtc))
     zones = {
@@ -93,7 +103,9 @@ def episode_summary(
         "min_gtc": float(gtc[k_min]),
         "t_min_gtc": float(ego.t[k_min]),
         "min_gtc_interaction": float(pay.min_gtc[i, j]),
-        "stops": {"ego": [list(x) for x in stop_intervals(ego, i)],
-                  "opponent": [list(x) for x in stop_intervals(opp, j)]},
+        "stops": {
+            "ego": [list(x) for x in stop_intervals(ego, i)],
+            "opponent": [list(x) for x in stop_intervals(opp, j)],
+        },
         "conflict_zone": {a: (list(z) if z else None) for a, z in zones.items()},
-    }  # fmt: skip
+    }

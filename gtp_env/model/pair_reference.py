@@ -23,9 +23,16 @@ PAIR_CHUNK_ELEMENTS = 1 << 21
 
 
 def _zone_violation(
-    near: np.ndarray, lo: int, corners: np.ndarray, owner: Trajectory, D: np.ndarray,
-    d: float, rear: float, *, ego_rows: bool,
-) -> np.ndarray:  # fmt: skip
+    near: np.ndarray,
+    lo: int,
+    corners: np.ndarray,
+    owner: Trajectory,
+    D: np.ndarray,
+    d: float,
+    rear: float,
+    *,
+    ego_rows: bool,
+) -> np.ndarray:
     """Positive part of the largest ellipse value (eq. 11) per pair of a chunk, (n_c, M).
 
     ``near`` (n_c, M, T) marks the instants where a vertex can be inside; ``owner`` is the
@@ -38,18 +45,31 @@ def _zone_violation(
     gi = i + lo
     own, other = (gi, j) if ego_rows else (j, gi)
     val = ellipse_value(
-        corners[other, k], owner.x[own, k], owner.y[own, k], owner.theta[own, k], D[own, k], d,
+        corners[other, k],
+        owner.x[own, k],
+        owner.y[own, k],
+        owner.theta[own, k],
+        D[own, k],
+        d,
         semi_major_rear=rear,
-    ).max(axis=-1)  # fmt: skip
+    ).max(axis=-1)
     buf = np.zeros(near.shape)
     buf[i, j, k] = val
     return np.maximum(buf.max(axis=2), 0.0)
 
 
 def pair_terms_numpy(
-    ego: Trajectory, opp: Trajectory, De: np.ndarray, de: float, rear_e: float,
-    in_e: np.ndarray, Do: np.ndarray, do: float, rear_o: float, in_o: np.ndarray,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:  # fmt: skip
+    ego: Trajectory,
+    opp: Trajectory,
+    De: np.ndarray,
+    de: float,
+    rear_e: float,
+    in_e: np.ndarray,
+    Do: np.ndarray,
+    do: float,
+    rear_o: float,
+    in_o: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """min GTC over the interaction window, its first instant index, both safety-zone
     violations and the collision flag, each (N, M), as
     :func:`gtp_env.kernels.pair.pair_terms_compiled` computes them (arguments: the
@@ -76,9 +96,19 @@ def pair_terms_numpy(
 
     def gtc_at(i, j, k):
         return gap_to_collision_poses(
-            ego.x[i, k], ego.y[i, k], ce[i, k], se[i, k], ve.length, ve.width,
-            opp.x[j, k], opp.y[j, k], co[j, k], so[j, k], vo.length, vo.width,
-        )  # fmt: skip
+            ego.x[i, k],
+            ego.y[i, k],
+            ce[i, k],
+            se[i, k],
+            ve.length,
+            ve.width,
+            opp.x[j, k],
+            opp.y[j, k],
+            co[j, k],
+            so[j, k],
+            vo.length,
+            vo.width,
+        )
 
     rows = max(1, PAIR_CHUNK_ELEMENTS // max(1, m * T))
     for lo in range(0, n, rows):

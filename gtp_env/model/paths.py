@@ -227,9 +227,26 @@ def _g2(solver, x0, y0, th0, k0, x1, y1, th1, k1) -> tuple[int, tuple[float, ...
     try:
         status = int(build(x0, y0, th0, k0, x1, y1, th1, k1))
         a, m, b = get_s0(), get_sm(), get_s1()
-        return status, (x0, y0, _ARC_THETA0(a), k0, dk(a), length(a),
-                        0.0, 0.0, 0.0, 0.0, dk(m), length(m),
-                        0.0, 0.0, 0.0, 0.0, dk(b), length(b))  # fmt: skip
+        return status, (
+            x0,
+            y0,
+            _ARC_THETA0(a),
+            k0,
+            dk(a),
+            length(a),
+            0.0,
+            0.0,
+            0.0,
+            0.0,
+            dk(m),
+            length(m),
+            0.0,
+            0.0,
+            0.0,
+            0.0,
+            dk(b),
+            length(b),
+        )
     except Exception:  # the C++ solver may throw on degenerate input: infeasible
         return -1000, _NAN_ARCS
 
@@ -329,8 +346,9 @@ class PathBatch:
     def packed(self) -> np.ndarray:
         """``(7, N, K)``: seg_start, x0, y0, theta0, kappa0, dk, length stacked (for the
         compiled kernels: one argument instead of seven)."""
-        return np.stack([self.seg_start, self.x0, self.y0, self.theta0, self.kappa0, self.dk,
-                         self.length])  # fmt: skip
+        return np.stack(
+            [self.seg_start, self.x0, self.y0, self.theta0, self.kappa0, self.dk, self.length]
+        )
 
     @property
     def n_segments(self) -> int:
@@ -439,9 +457,21 @@ class PathBatch:
         s = self._queries(s)
         out = [np.empty(s.shape) for _ in range(7)]
         path_kernel.sample(
-            self.seg_start, self.x0, self.y0, self.theta0, self.kappa0, self.dk, self.s_end,
-            s, _GL_U, _GL_W2, float(phi), float(cx), float(cy), *out,
-        )  # fmt: skip
+            self.seg_start,
+            self.x0,
+            self.y0,
+            self.theta0,
+            self.kappa0,
+            self.dk,
+            self.s_end,
+            s,
+            _GL_U,
+            _GL_W2,
+            float(phi),
+            float(cx),
+            float(cy),
+            *out,
+        )
         return tuple(out)
 
 
@@ -516,8 +546,9 @@ def build_paths(
     raw = np.frombuffer(bytearray(b"".join([p for _, p in fits])), dtype=np.float64)
     raw = raw.reshape(n, n_arcs * 6)
     if compiled:
-        return _assemble_compiled(route, wp, status, raw, lane_width, R, approach_length,
-                                  exit_length)  # fmt: skip
+        return _assemble_compiled(
+            route, wp, status, raw, lane_width, R, approach_length, exit_length
+        )
     arcs = raw.reshape(n, n_arcs, 6).copy()
     for a in range(1, n_arcs):
         if a % 3:  # a chained start: the end of the arc before (see _g2)
@@ -643,8 +674,16 @@ def build_path(
         route, lane_width, R, tuple(wp[2:]) if route == "right" else tuple(wp)
     )
     raw = np.frombuffer(params, dtype=np.float64).reshape(1, n_arcs * 6)
-    return _assemble_compiled(route, np.array([wp]), np.array([status], dtype=np.int64), raw,
-                              float(lane_width), float(R), approach_length, exit_length)  # fmt: skip
+    return _assemble_compiled(
+        route,
+        np.array([wp]),
+        np.array([status], dtype=np.int64),
+        raw,
+        float(lane_width),
+        float(R),
+        approach_length,
+        exit_length,
+    )
 
 
 @functools.lru_cache(maxsize=64)
@@ -652,10 +691,22 @@ def _assembly_consts(route, lane_width, R, approach_length, exit_length) -> np.n
     """The ``consts`` of :func:`gtp_env.kernels.paths.assemble` (cached: the environment's
     one-row builds reuse them; the kernel only reads them)."""
     th1, th2, th3 = _HEADINGS[route]
-    return np.array([
-        _N_ARCS[route], th1, th2, th3, lane_width / 2.0, R, approach_length, exit_length,
-        JUNCTION_TOL, MAX_LENGTH_RATIO, KAPPA_SENTINEL,
-    ], dtype=np.float64)  # fmt: skip
+    return np.array(
+        [
+            _N_ARCS[route],
+            th1,
+            th2,
+            th3,
+            lane_width / 2.0,
+            R,
+            approach_length,
+            exit_length,
+            JUNCTION_TOL,
+            MAX_LENGTH_RATIO,
+            KAPPA_SENTINEL,
+        ],
+        dtype=np.float64,
+    )
 
 
 def _assemble_compiled(route, wp, status, raw, lane_width, R, approach_length, exit_length):
@@ -665,12 +716,32 @@ def _assemble_compiled(route, wp, status, raw, lane_width, R, approach_length, e
     seg = np.empty((7, n, _N_ARCS[route] + 2))
     feasible = np.empty(n, dtype=np.bool_)
     kappa_end = np.empty((2, n))
-    path_kernel.assemble(path_kernel.ROUTE_CODES[route], wp, status, raw, consts, _GL_U, _GL_W2,
-                         seg, feasible, kappa_end)  # fmt: skip
+    path_kernel.assemble(
+        path_kernel.ROUTE_CODES[route],
+        wp,
+        status,
+        raw,
+        consts,
+        _GL_U,
+        _GL_W2,
+        seg,
+        feasible,
+        kappa_end,
+    )
     # PathBatch(...) minus its __init__ (gtp_env.model.frozen); "packed", the cached_property, is
     # filled too: the fields are its rows
     return frozen(
-        PathBatch, seg_start=seg[0], x0=seg[1], y0=seg[2], theta0=seg[3], kappa0=seg[4],
-        dk=seg[5], length=seg[6], feasible=feasible, max_abs_kappa=kappa_end[0],
-        curve_end=kappa_end[1], s_end=kappa_end[1] + float(exit_length), packed=seg,
-    )  # fmt: skip
+        PathBatch,
+        seg_start=seg[0],
+        x0=seg[1],
+        y0=seg[2],
+        theta0=seg[3],
+        kappa0=seg[4],
+        dk=seg[5],
+        length=seg[6],
+        feasible=feasible,
+        max_abs_kappa=kappa_end[0],
+        curve_end=kappa_end[1],
+        s_end=kappa_end[1] + float(exit_length),
+        packed=seg,
+    )

@@ -137,9 +137,12 @@ def speed_efficiency(v: np.ndarray, v_max: float) -> np.ndarray:
 
 
 def payoff_lower_bound(
-    v: np.ndarray, max_abs_kappa: np.ndarray, feasible: np.ndarray, vehicle: VehicleConfig,
+    v: np.ndarray,
+    max_abs_kappa: np.ndarray,
+    feasible: np.ndarray,
+    vehicle: VehicleConfig,
     cfg: ScenarioConfig,
-) -> np.ndarray:  # fmt: skip
+) -> np.ndarray:
     """A lower bound of a player's Q (eq. 15) from its speed profiles and paths alone,
     against any other player: ``w_eff I_eff + lambda * max(curvature excess, infeasible
     violation)``, shape (N,).
@@ -171,14 +174,25 @@ def _own(traj: Trajectory, cfg: ScenarioConfig) -> dict[str, np.ndarray]:
         D += 0.5 * veh.length
         d = 0.5 * veh.width + safety.d_safe
         lane, off, in_zone, cos_w, sin_w = own_terms(
-            traj.xc, traj.yc, traj.thetac, D, float(d), veh.length, veh.width,
-            road.lane_width, road.R, traj.route, APPROACH_ANGLE[traj.approach],
-        )  # fmt: skip
+            traj.xc,
+            traj.yc,
+            traj.thetac,
+            D,
+            float(d),
+            veh.length,
+            veh.width,
+            road.lane_width,
+            road.R,
+            traj.route,
+            APPROACH_ANGLE[traj.approach],
+        )
         # the per-trajectory terms of the assembly (gtp_env.kernels.assembly.OWN_ROWS)
         rows = np.empty((len(assembly.OWN_ROWS), len(traj)))
         lane_row, off_row, curv_row = (
-            rows[assembly.LANE], rows[assembly.OFF_ROAD], rows[assembly.CURVATURE]
-        )  # fmt: skip
+            rows[assembly.LANE],
+            rows[assembly.OFF_ROAD],
+            rows[assembly.CURVATURE],
+        )
         lane_row[:] = lane
         np.maximum(lane_row, 0.0, out=lane_row)
         off_row[:] = off
@@ -238,10 +252,28 @@ def _pair_terms(
     rear_o = rear_semi_axis(vo.length, safety.d_safe)
     if kernel == "compiled":
         return pair_terms_compiled(
-            ego.x, ego.y, own_e["cos"], own_e["sin"], De, in_e, opp.x, opp.y, own_o["cos"],
-            own_o["sin"], Do, in_o, ve.length, ve.width, vo.length, vo.width, float(de),
-            float(do), rear_e, rear_o, NO_INTERACTION_GTC,
-        )  # fmt: skip
+            ego.x,
+            ego.y,
+            own_e["cos"],
+            own_e["sin"],
+            De,
+            in_e,
+            opp.x,
+            opp.y,
+            own_o["cos"],
+            own_o["sin"],
+            Do,
+            in_o,
+            ve.length,
+            ve.width,
+            vo.length,
+            vo.width,
+            float(de),
+            float(do),
+            rear_e,
+            rear_o,
+            NO_INTERACTION_GTC,
+        )
     return pair_terms_numpy(ego, opp, De, float(de), rear_e, in_e, Do, float(do), rear_o, in_o)
 
 
@@ -264,24 +296,33 @@ def assembly_weights(cfg: ScenarioConfig) -> np.ndarray:
     """The weights of the assembly (:data:`gtp_env.kernels.assembly.WEIGHTS`) of ``cfg``."""
     pay = cfg.payoff
     values = {
-        "w_safe": pay.w_safe, "w_eff": pay.w_eff, "penalty_lambda": pay.penalty_lambda,
+        "w_safe": pay.w_safe,
+        "w_eff": pay.w_eff,
+        "penalty_lambda": pay.penalty_lambda,
         "infeasible_violation": pay.infeasible_violation,
-    }  # fmt: skip
+    }
     return np.array([values[k] for k in assembly.WEIGHTS], dtype=np.float64)
 
 
 def _assembled(
-    own: dict[str, np.ndarray], i_safe: np.ndarray, zone: np.ndarray, cfg: ScenarioConfig,
+    own: dict[str, np.ndarray],
+    i_safe: np.ndarray,
+    zone: np.ndarray,
+    cfg: ScenarioConfig,
     axis: int,
-) -> np.ndarray:  # fmt: skip
+) -> np.ndarray:
     """``C, penalty, f, Q`` (4, N, M) of one player by the one assembly
     (:func:`gtp_env.kernels.assembly.assemble`); ``axis`` 0 for the ego's rows, 1 for the
     opponent's."""
     out = np.empty((len(assembly.OUT_ROWS), *zone.shape))
     assembly.assemble_player(
-        np.ascontiguousarray(zone), own["rows"], np.ascontiguousarray(i_safe),
-        assembly_weights(cfg), axis == 0, out,
-    )  # fmt: skip
+        np.ascontiguousarray(zone),
+        own["rows"],
+        np.ascontiguousarray(i_safe),
+        assembly_weights(cfg),
+        axis == 0,
+        out,
+    )
     return out
 
 
@@ -301,11 +342,18 @@ def _player_payoff(
         spread = np.repeat(rows[:, None, :], n, axis=1)
     C, penalty, f, Q = _assembled(own, i_safe, zone, cfg, axis)
     return PlayerPayoff(
-        Q=Q, f=f, penalty=penalty, C=C, I_safe=i_safe, I_eff=spread[assembly.I_EFF],
-        safety_zone=zone, lane_boundary=spread[assembly.LANE],
-        off_road=spread[assembly.OFF_ROAD], curvature_excess=spread[assembly.CURVATURE],
+        Q=Q,
+        f=f,
+        penalty=penalty,
+        C=C,
+        I_safe=i_safe,
+        I_eff=spread[assembly.I_EFF],
+        safety_zone=zone,
+        lane_boundary=spread[assembly.LANE],
+        off_road=spread[assembly.OFF_ROAD],
+        curvature_excess=spread[assembly.CURVATURE],
         infeasible=spread[assembly.INFEASIBLE] > 0.5,
-    )  # fmt: skip
+    )
 
 
 def _same_grid(a: np.ndarray, b: np.ndarray) -> bool:
@@ -358,10 +406,12 @@ def payoff_matrix(
     ego_pay = _player_payoff(own_e, i_safe, zone_e, cfg, axis=0)
     opp_pay = _player_payoff(own_o, i_safe, zone_o, cfg, axis=1)
     return Payoffs(
-        ego=ego_pay, opponent=opp_pay, min_gtc=min_gtc,
+        ego=ego_pay,
+        opponent=opp_pay,
+        min_gtc=min_gtc,
         t_min_gtc=np.where(min_gtc < NO_INTERACTION_GTC, ego.t[arg], np.nan),
         collision=collision,
-    )  # fmt: skip
+    )
 
 
 # --------------------------------------------------------------------------- #
@@ -416,14 +466,20 @@ class ExecutedPayoff:
             player = cfg.player(agent)
             v = player.vehicle
             values = {
-                "length": v.length, "width": v.width, "kappa_max": v.kappa_max,
-                "route": ROUTE_CODE[player.route], "ttc": safety.ttc, "d_safe": safety.d_safe,
-                "v_max": safety.v_max, "lane_width": road.lane_width, "R": road.R,
+                "length": v.length,
+                "width": v.width,
+                "kappa_max": v.kappa_max,
+                "route": ROUTE_CODE[player.route],
+                "ttc": safety.ttc,
+                "d_safe": safety.d_safe,
+                "v_max": safety.v_max,
+                "lane_width": road.lane_width,
+                "R": road.R,
                 "off_road_scale": pay.off_road_scale,
                 "rear": rear_semi_axis(v.length, safety.d_safe),
                 "cos_phi": math.cos(APPROACH_ANGLE[player.approach]),
                 "sin_phi": math.sin(APPROACH_ANGLE[player.approach]),
-            }  # fmt: skip
+            }
             rows.append([values[k] for k in kernels.PLAYER_PARAMS])
         self._player = np.array(rows, dtype=np.float64)
         shared = {"no_interaction": NO_INTERACTION_GTC}

@@ -67,12 +67,26 @@ class Trajectory:
     def take(self, idx: np.ndarray | slice) -> Trajectory:
         """Sub-batch of the given rows."""
         arrays = {k: getattr(self, k)[idx] for k in _BATCH_FIELDS}
-        return Trajectory(t=self.t, route=self.route, approach=self.approach,
-                          vehicle=self.vehicle, **arrays)  # fmt: skip
+        return Trajectory(
+            t=self.t, route=self.route, approach=self.approach, vehicle=self.vehicle, **arrays
+        )
 
 
-_BATCH_FIELDS = ("s", "v", "a", "x", "y", "theta", "xc", "yc", "thetac", "kappa", "feasible",
-                 "max_abs_kappa", "stop_skipped")  # fmt: skip
+_BATCH_FIELDS = (
+    "s",
+    "v",
+    "a",
+    "x",
+    "y",
+    "theta",
+    "xc",
+    "yc",
+    "thetac",
+    "kappa",
+    "feasible",
+    "max_abs_kappa",
+    "stop_skipped",
+)
 
 
 @functools.lru_cache(maxsize=512)
@@ -111,8 +125,13 @@ class SpeedProfiles:
 
     def take(self, idx: np.ndarray) -> SpeedProfiles:
         """Sub-batch of the given rows (integer indices or a boolean mask)."""
-        return SpeedProfiles(paths=self.paths.take(idx), s=self.s[idx], v=self.v[idx],
-                             stop_skipped=self.stop_skipped[idx], dt=self.dt)  # fmt: skip
+        return SpeedProfiles(
+            paths=self.paths.take(idx),
+            s=self.s[idx],
+            v=self.v[idx],
+            stop_skipped=self.stop_skipped[idx],
+            dt=self.dt,
+        )
 
 
 def plan_speeds(
@@ -141,11 +160,25 @@ def plan_speeds(
     n = len(paths)
     s0, v0, v_c, tau = (_per_row(a, n) for a in (s0, v0, v_c, tau))
     s_out, v_out, stop_skipped = speed_plan(
-        paths.seg_start, paths.kappa0, paths.dk, paths.length, s0, v0, v_c, tau,
-        a_max=vehicle.a_max, b_max=vehicle.b_max, b_plan=BRAKE_MARGIN * vehicle.b_max,
-        a_lat=vehicle.a_lat_max, dt=dt, n_steps=n_steps, ds=DS,
-        s_stop=stop_position(vehicle), stop_reach=STOP_REACH, compiled=compiled,
-    )  # fmt: skip
+        paths.seg_start,
+        paths.kappa0,
+        paths.dk,
+        paths.length,
+        s0,
+        v0,
+        v_c,
+        tau,
+        a_max=vehicle.a_max,
+        b_max=vehicle.b_max,
+        b_plan=BRAKE_MARGIN * vehicle.b_max,
+        a_lat=vehicle.a_lat_max,
+        dt=dt,
+        n_steps=n_steps,
+        ds=DS,
+        s_stop=stop_position(vehicle),
+        stop_reach=STOP_REACH,
+        compiled=compiled,
+    )
     return SpeedProfiles(paths=paths, s=s_out, v=v_out, stop_skipped=stop_skipped, dt=dt)
 
 
@@ -180,11 +213,24 @@ def sample_profiles(
         xc, yc, thc, kappa = paths.sample(s_out, compiled=False)
         x, y, th = to_world(xc, yc, thc, approach, lane_width, R)
     return Trajectory(
-        t=time_grid(T, dt), s=s_out, v=v_out, a=a_out, x=x, y=y, theta=th, xc=xc, yc=yc,
-        thetac=thc, kappa=kappa, feasible=np.asarray(paths.feasible, dtype=bool).copy(),
+        t=time_grid(T, dt),
+        s=s_out,
+        v=v_out,
+        a=a_out,
+        x=x,
+        y=y,
+        theta=th,
+        xc=xc,
+        yc=yc,
+        thetac=thc,
+        kappa=kappa,
+        feasible=np.asarray(paths.feasible, dtype=bool).copy(),
         max_abs_kappa=np.asarray(paths.max_abs_kappa, dtype=np.float64).copy(),
-        stop_skipped=profiles.stop_skipped, route=route, approach=approach, vehicle=vehicle,
-    )  # fmt: skip
+        stop_skipped=profiles.stop_skipped,
+        route=route,
+        approach=approach,
+        vehicle=vehicle,
+    )
 
 
 def rollout(
@@ -250,15 +296,29 @@ def plan_strategies(
     s = np.atleast_2d(s)
     _check_state(s0, v0, cfg.safety.v_max, agent)
     paths = build_paths(player.route, s[:, WAYPOINTS], cfg.road.lane_width, cfg.road.R)
-    return plan_speeds(paths, s0, v0, s[:, V_C], s[:, TAU], player.vehicle, cfg.time.dt,
-                       cfg.time.n_steps if n_steps is None else n_steps)  # fmt: skip
+    return plan_speeds(
+        paths,
+        s0,
+        v0,
+        s[:, V_C],
+        s[:, TAU],
+        player.vehicle,
+        cfg.time.dt,
+        cfg.time.n_steps if n_steps is None else n_steps,
+    )
 
 
 def trajectory_of(cfg: ScenarioConfig, agent: str, profiles: SpeedProfiles) -> Trajectory:
     """The trajectories of ``agent``'s speed profiles (:func:`sample_profiles`)."""
     player = cfg.player(agent)
-    return sample_profiles(profiles, player.vehicle, player.approach, cfg.road.lane_width,
-                           cfg.road.R, route=player.route)  # fmt: skip
+    return sample_profiles(
+        profiles,
+        player.vehicle,
+        player.approach,
+        cfg.road.lane_width,
+        cfg.road.R,
+        route=player.route,
+    )
 
 
 def rollout_strategies(

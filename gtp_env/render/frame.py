@@ -101,9 +101,11 @@ class _View:
         """Whether the pixel bounding box of ``pix`` (K, 2) meets the frame."""
         lo, hi = pix.min(axis=0), pix.max(axis=0)
         return bool(
-            hi[0] >= -margin and lo[0] <= self.w + margin and hi[1] >= -margin
+            hi[0] >= -margin
+            and lo[0] <= self.w + margin
+            and hi[1] >= -margin
             and lo[1] <= self.h + margin
-        )  # fmt: skip
+        )
 
 
 def _pts(pix: np.ndarray) -> list[list[float]]:

@@ -155,8 +155,19 @@ def draw_road(ax: Axes, cfg: ScenarioConfig, extent: float = 200.0) -> None:
     kw: dict[str, Any] = {"lw": 0, "zorder": 0}
     ax.add_patch(Rectangle((-lane, lo), 2 * lane, hi - lo, fc=_ASPHALT, **kw))
     ax.add_patch(Rectangle((cx - extent, y0), 2 * extent, 2 * lane, fc=_ASPHALT, **kw))
-    ax.add_patch(Rectangle((-lane, y0), 2 * lane, 2 * lane, fc=_BOX, ec="#c9a227", lw=0.8,
-                           ls="--", zorder=0.1, label="conflict zone"))  # fmt: skip
+    ax.add_patch(
+        Rectangle(
+            (-lane, y0),
+            2 * lane,
+            2 * lane,
+            fc=_BOX,
+            ec="#c9a227",
+            lw=0.8,
+            ls="--",
+            zorder=0.1,
+            label="conflict zone",
+        )
+    )
     curb = {"color": _CURB, "lw": 1.0, "zorder": 0.2, "solid_capstyle": "butt"}
     for x in (-lane, lane):
         ax.plot([x, x], [lo, y0], **curb)
@@ -181,8 +192,17 @@ def _draw_vehicle(
 ) -> None:
     v = traj.vehicle
     c = box_corners(traj.x[i, k], traj.y[i, k], traj.theta[i, k], v.length, v.width)
-    ax.add_patch(Polygon(c, closed=True, fc=colour, ec="black" if alpha >= 1 else colour,
-                         lw=0.8, alpha=alpha, zorder=zorder))  # fmt: skip
+    ax.add_patch(
+        Polygon(
+            c,
+            closed=True,
+            fc=colour,
+            ec="black" if alpha >= 1 else colour,
+            lw=0.8,
+            alpha=alpha,
+            zorder=zorder,
+        )
+    )
     if alpha >= 1:  # windscreen band at 60-78 % of the length from the rear: the heading
         fr, fl, rl, rr = c
         a, b = 0.6, 0.78
@@ -202,8 +222,9 @@ def _draw_ellipse(
     angle = np.degrees(traj.theta[i, k])
     kw = {"angle": angle, "zorder": 3}
     ax.add_patch(Ellipse(xy, 2 * float(D), 2 * float(d), fc=colour, alpha=0.12, lw=0, **kw))
-    ax.add_patch(Ellipse(xy, 2 * float(D), 2 * float(d), fc="none", ec=colour, lw=1.0, ls="--",
-                         **kw))  # fmt: skip
+    ax.add_patch(
+        Ellipse(xy, 2 * float(D), 2 * float(d), fc="none", ec=colour, lw=1.0, ls="--", **kw)
+    )
 
 
 # --------------------------------------------------------------------------- #
@@ -255,25 +276,46 @@ def plot_trajectories(
     cx, cy = intersection_centre(cfg.road.lane_width, cfg.road.R)
     half = 0.5 * view
 
-    for traj, row, colour, name in ((ego, i, EGO_COLOUR, "ego (AV)"),
-                                    (opp, j, OPPONENT_COLOUR, "opponent")):  # fmt: skip
-        ax.plot(traj.x[row], traj.y[row], color=colour, lw=1.2, ls="-", alpha=0.9, zorder=2,
-                label=f"{name} path", gid=f"path_{name.split()[0]}")  # fmt: skip
+    for traj, row, colour, name in (
+        (ego, i, EGO_COLOUR, "ego (AV)"),
+        (opp, j, OPPONENT_COLOUR, "opponent"),
+    ):
+        ax.plot(
+            traj.x[row],
+            traj.y[row],
+            color=colour,
+            lw=1.2,
+            ls="-",
+            alpha=0.9,
+            zorder=2,
+            label=f"{name} path",
+            gid=f"path_{name.split()[0]}",
+        )
         if ghost_every > 0:
             dt = float(t[1] - t[0]) if t.shape[0] > 1 else 1.0
             step = max(1, int(round(ghost_every / dt)))
             ghosts = range(k - step, max(-1, k - int(round(ghost_span / dt)) - 1), -step)
             for n, kg in enumerate(ghosts):
                 if kg >= 0:
-                    _draw_vehicle(ax, traj, row, kg, colour, alpha=max(0.12, 0.4 - 0.07 * n),
-                                  zorder=2.5)  # fmt: skip
+                    _draw_vehicle(
+                        ax, traj, row, kg, colour, alpha=max(0.12, 0.4 - 0.07 * n), zorder=2.5
+                    )
         _draw_ellipse(ax, cfg, traj, row, k, colour)
         _draw_vehicle(ax, traj, row, k, colour, alpha=1.0, zorder=4)
 
     gtc = float(gtc_over_time(ego, opp, index)[k])
     note = f"t = {t[k]:.2f} s\nGTC = {gtc:.2f} m" + ("  (collision)" if gtc <= 0 else "")
-    ax.text(0.03, 0.03, note, transform=ax.transAxes, fontsize=9, va="bottom", ha="left",
-            zorder=6, bbox={"boxstyle": "round", "fc": "white", "ec": "0.6", "alpha": 0.9})  # fmt: skip
+    ax.text(
+        0.03,
+        0.03,
+        note,
+        transform=ax.transAxes,
+        fontsize=9,
+        va="bottom",
+        ha="left",
+        zorder=6,
+        bbox={"boxstyle": "round", "fc": "white", "ec": "0.6", "alpha": 0.9},
+    )
     handles = [
         Line2D([], [], color=EGO_COLOUR, lw=1.2, label="ego (AV) path"),
         Line2D([], [], color=OPPONENT_COLOUR, lw=1.2, label="opponent path"),
@@ -339,11 +381,26 @@ def plot_gtc(
     )
     k = int(np.argmin(gtc))
     word = "impact" if gtc[k] <= 0 else "min"
-    ax.plot([t[k]], [gtc[k]], "o", ms=6, mfc="white", mec="black", zorder=5, gid="gtc_min",
-            label=f"{word}: {gtc[k]:.2f} m at {t[k]:.2f} s")  # fmt: skip
+    ax.plot(
+        [t[k]],
+        [gtc[k]],
+        "o",
+        ms=6,
+        mfc="white",
+        mec="black",
+        zorder=5,
+        gid="gtc_min",
+        label=f"{word}: {gtc[k]:.2f} m at {t[k]:.2f} s",
+    )
     if t_mark is not None:
-        ax.axvline(t_mark, color="0.3", lw=0.9, ls="-.", gid="t_mark",
-                   label=f"{mark_label} = {t_mark:.2f} s")  # fmt: skip
+        ax.axvline(
+            t_mark,
+            color="0.3",
+            lw=0.9,
+            ls="-.",
+            gid="t_mark",
+            label=f"{mark_label} = {t_mark:.2f} s",
+        )
     _shade_stops(ax, stops)
     ax.set_xlim(t[0], t[-1])
     top = ymax if ymax is not None else max(float(np.nanmax(gtc)), 2.0 * g_crit)

@@ -80,10 +80,16 @@ def _write_mp4(frames: Iterator[np.ndarray], path: Path, fps: float, quality: fl
                 frame = np.pad(frame, ((0, ph), (0, pw), (0, 0)), mode="edge")
             if writer is None:
                 writer = imageio_ffmpeg.write_frames(
-                    str(path), (w + pw, h + ph), fps=fps, quality=quality,
-                    pix_fmt_in="rgb24", pix_fmt_out="yuv420p", macro_block_size=1,
-                    ffmpeg_log_level="error", output_params=["-movflags", "+faststart"],
-                )  # fmt: skip
+                    str(path),
+                    (w + pw, h + ph),
+                    fps=fps,
+                    quality=quality,
+                    pix_fmt_in="rgb24",
+                    pix_fmt_out="yuv420p",
+                    macro_block_size=1,
+                    ffmpeg_log_level="error",
+                    output_params=["-movflags", "+faststart"],
+                )
                 writer.send(None)
             writer.send(np.ascontiguousarray(frame))
             n += 1
@@ -103,9 +109,14 @@ def _write_gif(frames: Iterator[np.ndarray], path: Path, fps: float) -> int:
     ]
     delay_ms = 10 * max(1, round(100.0 / fps))  # GIF delays are in 1/100 s
     images[0].save(
-        path, format="GIF", save_all=True, append_images=images[1:], duration=delay_ms,
-        loop=0, optimize=False,
-    )  # fmt: skip
+        path,
+        format="GIF",
+        save_all=True,
+        append_images=images[1:],
+        duration=delay_ms,
+        loop=0,
+        optimize=False,
+    )
     return len(images)
 
 
@@ -237,9 +248,12 @@ def record_episode(
 
     write_video(frames(), path, fps=fps)
     return RecordedEpisode(
-        path=path, n_frames=stats["frames"], n_steps=stats["steps"],
-        returns=stats["returns"], final_infos=stats["infos"],
-    )  # fmt: skip
+        path=path,
+        n_frames=stats["frames"],
+        n_steps=stats["steps"],
+        returns=stats["returns"],
+        final_infos=stats["infos"],
+    )
 
 
 def _render(env: Any) -> np.ndarray:
