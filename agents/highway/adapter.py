@@ -1,0 +1,407 @@
+"""The GTP-UDrive adapter: an agent of the shared interface at the wheel of highway-env's ego.
+
+:class:`HighwayAdapter` plays one of our games per leading threat
+(:mod:`agents.highway.threats`), checks every candidate plan against every
+threat in highway-env's geometry (the shield, :mod:`agents.highway.shield`),
+and drives the chosen plan through the :class:`~agents.highway.actuator.Actuator`.
+Each decision is kept as a :class:`Decision`.
+"""
+
+from __future__ import annotations
+
+import copy
+import time
+from dataclasses import dataclass
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from highway_env.envs.common.action import DiscreteMetaAction
+
+from agents.gtp.agent import GTPAgent
+from agents.highway.actuator import (
+    Actuator,
+    distance_travelled,
+    launch_profile,
+    leader_acceleration,
+    window_grid,
+)
+from agents.highway.road import EgoRoute
+from agents.highway.scenario import DESTINATION, highway_scenario
+from agents.highway.shield import (
+    MAX_STRETCH,
+    Candidate,
+    Strip,
+    occupancy_window,
+    safe_meta_actions,
+    strip_separation,
+    window_union,
+    yield_plans,
+)
+from agents.highway.threats import Threat, find_threats, scene_observation, threat_scene
+from gtp_env.config import ScenarioConfig
+from gtp_env.model.rollout import rollout_strategies
+from gtp_env.model.scene import Scene, evaluate, rollout_agent
+from gtp_env.model.strategy import V_C, action_to_strategy, agent_bounds
+
+AGENT_PREFERENCE = 0.05
+"""Efficiency-index margin by which the agent's own plan is preferred to the shield's
+fallbacks [-] (0.05 = 5 % of V_max in mean speed)."""
+
+
+def default_gtp_agent() -> GTPAgent:
+    """A fresh :class:`agents.GTPAgent` (fast mode)."""
+    return GTPAgent()
+
+
+@dataclass
+class Decision:
+    """What the adapter saw and decided at one highway-env decision."""
+
+    time: float
+    """highway-env episode time [s]."""
+    s_ego: float
+    """The ego's arc length from its highway-env stop line [m]."""
+    v_ego: float
+    """The ego's speed [m/s]."""
+    threats: list[Threat]
+    """The cars played against (most threatening first; empty: nobody)."""
+    scenes: list[Scene]
+    """Our scene of each game."""
+    strategies: list[np.ndarray]
+    """The agent's strategy (6,) in each game."""
+    candidates: list[Candidate]
+    """Every plan considered (the agent's, then the fallbacks), checked against every game."""
+    chosen: int
+    """Index of the plan driven in ``candidates``."""
+    t: np.ndarray
+    """Time grid of the planned speed [s]."""
+    v_plan: np.ndarray
+    """The planned speed the action tracks (IDM-capped) [m/s]."""
+    leader_accel: float | None
+    """IDM acceleration behind a car ahead, when one caps the plan [m/s^2]."""
+    action: Any
+    """The highway-env action sent."""
+    wall_time: float
+    """Wall time of the whole decision [s]."""
+    agent_time: float
+    """Wall time spent in the agents' ``act`` [s]."""
+
+    @property
+    def shielded(self) -> bool:
+        """Whether the check in highway-env's geometry overruled the agent's plans."""
+        return self.candidates[self.chosen].source not in ("agent",)
+
+
+class HighwayAdapter:
+    """Lets an agent of the shared interface drive highway-env's intersection ego.
+
+    At each decision: one game per leading threat (:func:`find_threats`,
+    :func:`threat_scene`) and the agent's strategy in each; then every
+    candidate plan (the agent's plans, "go" at ``v_max``, and "yield" plans:
+    brake to rest before a strip or at once, wait, pull away) is checked
+    against every threat in highway-env's own geometry **[choice: a safety
+    shield; our compact intersection is not highway-env's, so a gap in our
+    geometry does not guarantee one there]**: the plan's occupancy of each
+    threat's lane strip (:class:`Conflict`) must be ``margin`` seconds apart
+    from the threat's occupancy of the ego's strip, the threat predicted as in
+    its game (a car with the right of way at its speed limit, a negotiating
+    car as in the agent's ``last_equilibrium`` when the agent has one, else
+    at constant speed) and, with ``steady_prediction``, also at its current
+    speed. Of the plans that pass, the one with the best efficiency index of
+    eq. 6 over the horizon is driven, the agent's own plan winning ties within
+    :data:`AGENT_PREFERENCE` (the shield stands in for the safety terms of the
+    payoff); when none passes, the one with the largest separation. Meta
+    actions are then restricted to those whose held response still leaves a
+    safe way on (:func:`~agents.highway.shield.safe_meta_actions`).
+
+    Args:
+        agent: the agent (``reset(seed)``, ``act(observation, info)``), e.g.
+            :class:`agents.GTPAgent`; it receives ``info = {"agent": "ego",
+            "state": Scene}`` and the 16-entry observation of our environment
+            for that scene, and returns its normalized strategy. Default: a
+            fast-mode :class:`agents.GTPAgent`. One copy (``copy.deepcopy``) is
+            kept per threat car, so each game is warm-started from its own
+            previous equilibrium.
+        scenario: our scenario (default :func:`highway_scenario`).
+        route: the ego's route (``"left"``, ``"straight"``, ``"right"``); None:
+            the route highway-env planned for the ego (or its ``destination``).
+        n_threats: games solved per decision (one per car, most threatening first).
+        window: tracking window of the planned speed [s] (None: the held period,
+            clipped to [0.5, 1] s).
+        follow_leader: cap the plan with highway-env's IDM behind a car ahead.
+        right_of_way: a threat with highway-env's right of way keeps its speed
+            limit in the game instead of negotiating (see :func:`threat_scene`);
+            False plays the paper's symmetric game with every car.
+        shield: check the plans in highway-env's geometry (above); False drives
+            the agent's plan with the best worst-case payoff, unchecked.
+        margin: time separation the shield asks for [s].
+        stop_decel: hardest braking a yield plan may ask for [m/s^2].
+        steady_prediction: the shield also predicts each threat at its current
+            speed (the window it occupies is the union of both predictions).
+        actuator: the :class:`Actuator` (default settings if None).
+
+    Attributes:
+        last: the last :class:`Decision`.
+        decisions: every decision of the current episode.
+    """
+
+    def __init__(
+        self,
+        agent: Any | None = None,
+        scenario: ScenarioConfig | None = None,
+        route: str | None = None,
+        n_threats: int = 2,
+        window: float | None = None,
+        follow_leader: bool = True,
+        right_of_way: bool = True,
+        shield: bool = True,
+        margin: float = 0.5,
+        stop_decel: float = 5.0,
+        steady_prediction: bool = True,
+        actuator: Actuator | None = None,
+    ) -> None:
+        if n_threats < 1:
+            raise ValueError(f"n_threats must be at least 1, got {n_threats}")
+        if route is not None and route not in DESTINATION:
+            raise ValueError(f"route must be one of {tuple(DESTINATION)} or None, got {route!r}")
+        self.prototype = agent if agent is not None else default_gtp_agent()
+        self.cfg = scenario if scenario is not None else highway_scenario()
+        self.n_threats = int(n_threats)
+        self.window = window
+        self.follow_leader = follow_leader
+        self.right_of_way = right_of_way
+        self.shield = shield
+        self.margin = float(margin)
+        self.stop_decel = float(stop_decel)
+        self.steady_prediction = steady_prediction
+        self.actuator = actuator or Actuator()
+        self._route = EgoRoute(route)
+        self._agents: dict[tuple, tuple[Any, Any]] = {}
+        self._strips: list[Strip | None] = []
+        self._seed: int | None = None
+        self.last: Decision | None = None
+        self.decisions: list[Decision] = []
+
+    def reset(self, seed: int | None = None) -> None:
+        """Start an episode: forget the games and the ego's route."""
+        self._seed = seed
+        self._agents = {}
+        self._route = EgoRoute(self._route.route)
+        self.last = None
+        self.decisions = []
+
+    @staticmethod
+    def _game_key(threat: Threat | None, scene: Scene) -> tuple:
+        """What makes two decisions the same game: the car, its route and both strategy boxes."""
+        if threat is None:
+            return ("nobody",)
+        box = scene.config.box("opponent")
+        return (id(threat.vehicle), threat.path.arm, threat.path.dest, box.v_c.low, box.v_c.high)
+
+    def _agent_for(self, key: tuple, vehicle: Any) -> Any:
+        """The agent copy that plays game ``key`` (a fresh one for a new game)."""
+        held = self._agents.get(key)
+        if held is None or held[0] is not vehicle:  # holding the car keeps its id() unique
+            agent = copy.deepcopy(self.prototype)
+            agent.reset(seed=self._seed)
+            self._agents[key] = held = (vehicle, agent)
+        return held[1]
+
+    def _solve(self, scene: Scene, key: tuple, vehicle: Any) -> tuple[np.ndarray, np.ndarray]:
+        """The agent's strategy (6,) in ``scene`` and its prediction of the opponent's (6,)."""
+        agent = self._agent_for(key, vehicle)
+        obs, info = scene_observation(scene), {"agent": "ego", "state": scene}
+        try:
+            action = agent.act(obs, info)
+        except ValueError:  # a warm start that no longer fits the game: solve afresh
+            agent.reset(seed=self._seed)
+            action = agent.act(obs, info)
+        low, high = agent_bounds(scene.config, "ego")
+        a = np.clip(np.asarray(action, dtype=np.float64), -1.0, 1.0)
+        eq = getattr(agent, "last_equilibrium", None)
+        opp = (
+            np.asarray(eq.opponent, dtype=np.float64)
+            if eq is not None
+            else scene.nominal("opponent")
+        )
+        o_low, o_high = agent_bounds(scene.config, "opponent")
+        return action_to_strategy(a, low, high), np.clip(opp, o_low, o_high)
+
+    def _check(
+        self, cands: list[Candidate], checks: list[tuple[Scene, Threat | None, np.ndarray]]
+    ) -> None:
+        """Fill each candidate's payoff and shield separation in every checked game.
+
+        Also keeps, per game, the threat's predicted occupancy of the ego's strip
+        and the ego's strip in highway-env arc length (``self._strips``).
+        """
+        model = [c for c in cands if c.strategy is not None]
+        self._strips = []
+        for scene, threat, opp in checks:
+            if model:
+                pay, _, opp_tr = evaluate(scene, np.stack([c.strategy for c in model]), opp[None])
+                q = iter(pay.ego.Q[:, 0])
+            else:
+                opp_tr = rollout_agent(scene, "opponent", opp[None])
+            strip = None
+            if threat is not None:
+                cf = threat.conflict
+                o_clear = min(cf.hw_other_clear, cf.hw_other + MAX_STRETCH)
+                # the threat as predicted in its game, and at its current speed **[choice]**:
+                # a car with the right of way may still be slowed down by a third car
+                o_win = occupancy_window(
+                    opp_tr.t, opp_tr.s[0] - cf.shift_other, cf.hw_other, o_clear
+                )
+                if self.steady_prediction:
+                    steady = scene.nominal("opponent")
+                    steady[V_C] = scene.opponent.v
+                    st_tr = rollout_strategies(
+                        scene.config,
+                        "opponent",
+                        steady[None],
+                        scene.opponent.s,
+                        scene.opponent.v,
+                        check=False,
+                    )
+                    o_win = window_union(
+                        o_win,
+                        occupancy_window(
+                            st_tr.t, st_tr.s[0] - cf.shift_other, cf.hw_other, o_clear
+                        ),
+                    )
+                strip = (o_win, cf.hw_ego, min(cf.hw_ego_clear, cf.hw_ego + MAX_STRETCH))
+            self._strips.append(strip)
+            for c in cands:
+                c.Q.append(float(next(q)) if c.strategy is not None else np.nan)
+                c.separation.append(strip_separation(strip, c.t, c.s_hw))
+
+    def act(self, env: gym.Env) -> Any:
+        """Decide the ego's highway-env action now (see the class docstring)."""
+        t0 = time.perf_counter()
+        u = env.unwrapped
+        ego = u.vehicle
+        v_ego = float(ego.speed)
+        path, s_ego, _, _ = self._route.update(u, self.cfg)
+        t_win = window_grid(u, self.window, self.cfg.time.dt)
+        threats = find_threats(u.road, ego, path, self._route.geometry, s_ego)
+        leading: list[Threat | None] = list(threats[: self.n_threats]) or [None]
+        # one game per leading threat: the agent's plan there and its prediction of the threat
+        games, strategies, t_agent, live = [], [], 0.0, set()
+        for threat in leading:
+            scene = threat_scene(
+                self.cfg,
+                path.route,
+                s_ego,
+                v_ego,
+                threat,
+                float(u.time),
+                right_of_way=self.right_of_way,
+            )
+            key = self._game_key(threat, scene)
+            live.add(key)
+            ta = time.perf_counter()
+            strategy, opp = self._solve(scene, key, None if threat is None else threat.vehicle)
+            t_agent += time.perf_counter() - ta
+            games.append((scene, threat, opp))
+            strategies.append(strategy)
+        self._agents = {k: a for k, a in self._agents.items() if k in live}
+        # the shield also checks the threats without a game, predicted as the scene's nominal
+        checks = list(games)
+        if self.shield:
+            for threat in threats[self.n_threats :]:
+                scene = threat_scene(
+                    self.cfg,
+                    path.route,
+                    s_ego,
+                    v_ego,
+                    threat,
+                    float(u.time),
+                    right_of_way=self.right_of_way,
+                )
+                checks.append((scene, threat, scene.nominal("opponent")))
+        # candidate plans, each rolled out in its own game: its speed profile in time
+        plans = [("agent", st, g) for st, g in zip(strategies, games, strict=True)]
+        if self.shield:
+            go = games[0][0].nominal("ego")
+            go[V_C] = agent_bounds(games[0][0].config, "ego")[1][V_C]
+            plans.append(("go", go, games[0]))
+        cands = []
+        for src, st, (scene, threat, _) in plans:
+            tr = rollout_agent(scene, "ego", st[None, :])
+            shift = threat.conflict.shift_ego if threat is not None else 0.0
+            cands.append(Candidate(src, tr.t, tr.v[0], tr.s[0] - shift, st))
+        self._check(cands, checks)
+        if self.shield:
+            t = cands[0].t
+            launch = launch_profile(u, t, self.cfg.ego.vehicle.a_max, self.cfg.safety.v_max)
+            for plan in yield_plans(
+                s_ego, v_ego, t, launch, self._strips, self.margin, self.stop_decel
+            ):
+                self._check([plan], checks)
+                cands.append(plan)
+        chosen = self._choose(cands)
+        c = cands[chosen]
+        v_plan = np.interp(t_win, c.t, c.v)
+        lead = leader_acceleration(u, path, s_ego) if self.follow_leader else None
+        if lead is not None:
+            v_plan = np.minimum(v_plan, np.maximum(v_ego + lead * t_win, 0.0))
+        allowed = None
+        if self.shield and isinstance(u.action_type, DiscreteMetaAction):
+            d_max = distance_travelled(v_plan, t_win) if lead is not None and lead < 0 else None
+            allowed = safe_meta_actions(
+                Actuator.meta_responses(u, t_win),
+                c,
+                s_ego,
+                t_win,
+                d_max,
+                self._strips,
+                self.margin,
+                self.stop_decel,
+                self.cfg.safety.v_max,
+            )
+        action = self.actuator.action(u, path, profile=(t_win, v_plan), allowed=allowed)
+        self.last = Decision(
+            time=float(u.time),
+            s_ego=s_ego,
+            v_ego=v_ego,
+            threats=threats,
+            scenes=[g[0] for g in games],
+            strategies=strategies,
+            candidates=cands,
+            chosen=chosen,
+            t=t_win,
+            v_plan=v_plan,
+            leader_accel=lead,
+            action=action,
+            wall_time=time.perf_counter() - t0,
+            agent_time=t_agent,
+        )
+        self.decisions.append(self.last)
+        return action
+
+    def _choose(self, cands: list[Candidate]) -> int:
+        """Index of the plan to drive (see the class docstring).
+
+        Without the shield: the agent's plan with the best worst-case payoff.
+        With it, among the plans that pass: the one with the best efficiency
+        index of eq. 6, ``|V_max - mean v| / V_max`` over the horizon (the
+        shield stands in for the safety terms), an agent plan winning ties
+        within :data:`AGENT_PREFERENCE`; if none passes, the plan with the
+        largest separation.
+        """
+        agent = [i for i, c in enumerate(cands) if c.source == "agent"]
+        if not self.shield:
+            return min(agent, key=lambda i: max(cands[i].Q))
+        v_max = self.cfg.safety.v_max
+        safe = [i for i, c in enumerate(cands) if c.safe(self.margin)]
+        if safe:
+
+            def score(i: int) -> tuple[float, float]:
+                c = cands[i]
+                i_eff = abs(v_max - float(np.mean(c.v))) / v_max  # eq. 6
+                bonus = AGENT_PREFERENCE if c.source == "agent" else 0.0
+                return (i_eff - bonus, max(c.Q) if c.source == "agent" else np.inf)
+
+            return min(safe, key=score)
+        return max(range(len(cands)), key=lambda i: min(cands[i].separation))

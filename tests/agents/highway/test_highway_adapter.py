@@ -1,0 +1,97 @@
+"""The GTP-UDrive adapter (agents/highway/adapter.py) and its shield (shield.py)."""
+
+from __future__ import annotations
+
+import pytest
+
+pytest.importorskip("highway_env")
+
+from agents.highway import HighwayAdapter  # noqa: E402
+from gtp_env.model.strategy import TAU, V_C, agent_bounds, strategy_to_action  # noqa: E402
+
+
+def test_adapter_replays_a_seeded_episode(env_v0, adapter, play):
+    runs = {}
+    for key, seed in (("first", 0), ("again", 0), ("other", 1)):
+        trace = play(env_v0, adapter, seed)
+        plans = [d.v_plan.tolist() for d in adapter.decisions]
+        assert len(plans) == len(trace)  # one decision per step, this episode only
+        runs[key] = (trace, plans, [[t.approach for t in d.threats] for d in adapter.decisions])
+    assert runs["again"] == runs["first"]
+    assert runs["other"][0] != runs["first"][0]
+
+
+def test_adapter_yields_to_an_oncoming_car(env_v0, adapter, stage):
+    """The oncoming car reaches the conflict when the ego would: the ego plans to stop."""
+    stage(env_v0, 25.0, 9.0)
+    adapter.reset(seed=0)
+    adapter.act(env_v0)
+    free = adapter.last.candidates[adapter.last.chosen]
+    stage(env_v0, 25.0, 9.0, cars=[(2, 0, 22.0, 9.0)])
+    adapter.reset(seed=0)
+    adapter.act(env_v0)
+    d = adapter.last
+    plan = d.candidates[d.chosen]
+    assert [t.approach for t in d.threats] == ["north"]
+    assert plan.v[:61].mean() < free.v[:61].mean() - 1.0  # slower over the next 3 s
+    assert plan.v.min() < 0.5  # and comes to a stop
+    # the agent's own equilibrium strategy: a lower cruise speed or a wait at the line
+    assert d.strategies[0][TAU] > 0.0 or d.strategies[0][V_C] < 9.0
+
+
+def test_adapter_stops_when_the_car_is_about_to_cross(env_v0, adapter, stage):
+    stage(env_v0, 8.0, 5.0, cars=[(2, 0, 5.0, 10.0)])
+    adapter.reset(seed=0)
+    action = adapter.act(env_v0)
+    plan = adapter.last.candidates[adapter.last.chosen]
+    assert plan.v.min() < 0.5
+    assert action != env_v0.unwrapped.action_type.actions_indexes["FASTER"]
+
+
+class RecklessAgent:
+    """Always asks for full speed without a stop, whatever the other car does."""
+
+    def reset(self, seed=None):
+        pass
+
+    def act(self, observation, info):
+        scene = info["state"]
+        low, high = agent_bounds(scene.config, "ego")
+        go = scene.nominal("ego")
+        go[V_C] = high[V_C]
+        return strategy_to_action(go, low, high)
+
+
+def _reckless_decision(env, stage, shield: bool | None, cars) -> tuple:
+    stage(env, 25.0, 9.0, cars=cars)
+    kwargs = {} if shield is None else {"shield": shield}
+    adapter = HighwayAdapter(agent=RecklessAgent(), **kwargs)
+    adapter.reset(seed=0)
+    action = adapter.act(env)
+    return adapter, action
+
+
+def test_shield_overrules_a_plan_that_runs_into_the_oncoming_car(env_v0, stage):
+    """The oncoming car reaches the conflict when a full-speed ego would (docs/highway.md)."""
+    idx = env_v0.unwrapped.action_type.actions_indexes
+    oncoming = [(2, 0, 22.0, 9.0)]
+    adapter, action = _reckless_decision(env_v0, stage, None, oncoming)  # shield on by default
+    d = adapter.last
+    agent_plan = next(c for c in d.candidates if c.source == "agent")
+    assert min(agent_plan.separation) < adapter.margin  # the agent's plan overlaps the car
+    plan = d.candidates[d.chosen]
+    assert d.shielded and plan.source == "yield" and plan.safe(adapter.margin)
+    assert plan.v.min() < 0.5 and action == idx["SLOWER"]
+    # unshielded, the same decision drives the agent's plan: on at full speed
+    adapter, action = _reckless_decision(env_v0, stage, False, oncoming)
+    d = adapter.last
+    plan = d.candidates[d.chosen]
+    assert not d.shielded and plan.source == "agent" and min(plan.separation) < adapter.margin
+    assert plan.v.min() > 8.5 and action in (idx["IDLE"], idx["FASTER"])
+
+
+def test_shield_lets_a_safe_plan_through(env_v0, stage):
+    adapter, action = _reckless_decision(env_v0, stage, True, [])
+    d = adapter.last
+    assert not d.shielded and d.candidates[d.chosen].source == "agent"
+    assert action != env_v0.unwrapped.action_type.actions_indexes["SLOWER"]
