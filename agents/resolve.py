@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import os
 from collections.abc import Mapping
+from importlib import resources
 from pathlib import Path
 from typing import Any
 
@@ -54,7 +55,7 @@ def models_dir() -> Path:
     """Folder of the shipped models: ``$GTP_UDRIVE_MODELS``, else the installed
     :data:`SHIPPED_MODELS` data package (the repository's ``models/``)."""
     override = os.environ.get(MODELS_ENV)
-    return Path(override) if override else Path(__file__).resolve().parents[1] / "models"
+    return Path(override) if override else Path(resources.files(SHIPPED_MODELS))
 
 
 def registered_names() -> list[str]:

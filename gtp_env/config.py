@@ -25,6 +25,7 @@ import math
 import pickle
 from collections.abc import Mapping
 from dataclasses import dataclass, field, fields
+from importlib import resources
 from pathlib import Path
 from typing import Any
 
@@ -42,8 +43,12 @@ MIN_ACCELERATION = 0.1
 """Smallest ``a_max``, ``b_max`` and ``a_lat_max`` [m/s^2] (the speed plan's grid of braking
 distances grows as 1 / b_max)."""
 
-#: Folder of the shipped scenario files (a source checkout or editable install).
-SCENARIO_DIR = Path(__file__).resolve().parent.parent / "configs" / "scenarios"
+SCENARIO_PACKAGE = "gtp_env.scenarios"
+"""Data package of the shipped scenario files (``pyproject.toml`` maps the repository's
+``configs/scenarios/`` onto it, for the editable install and the wheel alike)."""
+SCENARIO_DIR = Path(resources.files(SCENARIO_PACKAGE))
+"""Folder of the shipped scenario files ``<name>.yaml``, where :data:`SCENARIO_PACKAGE` is
+installed."""
 
 
 class ConfigError(ValueError):
@@ -518,7 +523,7 @@ def _deep_merge(base: dict[str, Any], overrides: Mapping[str, Any]) -> dict[str,
 
 
 def available_scenarios() -> list[str]:
-    """Names of the scenario files shipped in ``configs/scenarios/``."""
+    """Names of the shipped scenario files (:data:`SCENARIO_DIR`)."""
     return sorted(p.stem for p in SCENARIO_DIR.glob("*.yaml"))
 
 
@@ -587,7 +592,7 @@ def load_scenario(
     """Load a scenario by name, YAML path, mapping or config, apply overrides and validate.
 
     Args:
-        scenario: a name from ``configs/scenarios/`` (``"default"``, ``"nominal"``,
+        scenario: a shipped name (:func:`available_scenarios`: ``"default"``, ``"nominal"``,
             ``"case1"``, ``"case2"``), a path to a YAML file, a nested mapping or a
             :class:`ScenarioConfig`.
         **overrides: nested values merged over the scenario, validated as the YAML
