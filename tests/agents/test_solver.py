@@ -280,7 +280,7 @@ def test_bad_solver_settings_raise():
 def test_memoized_payoffs_equal_fresh_evaluations():
     """The solver's payoff memo returns what a fresh evaluation returns, for repeated
     strategies, duplicates inside one batch, and another trajectory of the other player."""
-    from agents.gtp.solver import _Game
+    from agents.gtp.game import Game
     from gtp_env.model.strategy import action_to_strategy, agent_bounds
 
     cfg = load_scenario("default")
@@ -289,7 +289,7 @@ def test_memoized_payoffs_equal_fresh_evaluations():
     low, high = agent_bounds(cfg, "ego")
     batch = action_to_strategy(rng.uniform(-1, 1, (12, 6)), low, high)
     batch = np.concatenate([batch, batch[:4]])  # duplicates inside the batch
-    game = _Game(scene, None)
+    game = Game(scene, None)
     waiting = scene.nominal("opponent")
     waiting[5] = 2.0
     opponents = [scene.nominal("opponent"), waiting]
@@ -307,11 +307,11 @@ def test_game_rollouts_of_one_strategy_are_kept():
     equal to a fresh rollout field by field; batches are rolled out each time."""
     from dataclasses import fields
 
-    from agents.gtp.solver import _Game
+    from agents.gtp.game import Game
     from gtp_env.model.scene import rollout_agent
 
     scene = initial_scene(load_scenario("default"), 2)
-    game = _Game(scene, None)
+    game = Game(scene, None)
     s = scene.nominal("ego")
     first = game.rollout("ego", s)
     assert game.rollout("ego", s.copy()) is first
@@ -329,7 +329,8 @@ def test_pruned_payoffs_keep_the_search_exact():
     bound instead of Q: every answer is Q, or a value in [threshold, Q]; duplicates with
     different thresholds, a bound reused from an earlier call, and a threshold the bound
     misses all give what the search needs. Exactly the rows that improve get their Q."""
-    from agents.gtp.solver import MOVES, STEP_SCALE, _Game
+    from agents.gtp.game import Game
+    from agents.gtp.search import MOVES, STEP_SCALE
     from gtp_env.model.strategy import agent_bounds
 
     cfg = load_scenario("default")
@@ -341,7 +342,7 @@ def test_pruned_payoffs_keep_the_search_exact():
     batch = np.concatenate([batch, batch[:6]])  # duplicates, each with its own threshold
     other_s = eq.opponent
     exact = evaluate(scene, batch, other_s[None])[0].ego.Q[:, 0]
-    game = _Game(scene, None)
+    game = Game(scene, None)
     other = game.rollout("opponent", other_s)
     pruned_any = False
     for quantile in (0.2, 0.6, 0.05):  # the later calls reuse the bounds of the first
