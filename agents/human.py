@@ -18,7 +18,7 @@ from agents.base import role_and_scene
 from gtp_env.model.payoff import in_conflict_zone
 from gtp_env.model.rollout import stop_position
 from gtp_env.model.scene import rollout_agent
-from gtp_env.model.strategy import agent_bounds, strategy_to_action
+from gtp_env.model.strategy import STRATEGY_DIM, TAU, V_C, agent_bounds, strategy_to_action
 
 PRESETS = {"cautious": 4.0, "normal": 2.5, "aggressive": 1.2}
 """Accepted time gap of each preset [s]."""
@@ -79,12 +79,14 @@ class GapAcceptanceAgent:
             self._speed = max(me.v, 1.0)
         low, high = agent_bounds(scene.config, agent)
         go = scene.nominal(agent)
-        go[4] = float(np.clip(self._speed, low[4], high[4]))
+        go[V_C] = float(np.clip(self._speed, low[V_C], high[V_C]))
         own = rollout_agent(scene, agent, go)
         other = rollout_agent(scene, _OTHER[agent], scene.nominal(_OTHER[agent]))
         t = own.t
-        gap = time_gap(_occupancy(in_conflict_zone(own, scene.config)[0], t),
-                       _occupancy(in_conflict_zone(other, scene.config)[0], t))  # fmt: skip
+        gap = time_gap(
+            _occupancy(in_conflict_zone(own, scene.config)[0], t),
+            _occupancy(in_conflict_zone(other, scene.config)[0], t),
+        )
         self.last_gap = gap
         if gap >= self.threshold or me.s > stop_position(own.vehicle) + 0.5:
             strategy = go  # accept the gap, or already past the line: go on
@@ -92,9 +94,9 @@ class GapAcceptanceAgent:
             strategy = go.copy()
             can_stop = me.v**2 / (2 * own.vehicle.b_max) <= stop_position(own.vehicle) - me.s + 1.0
             if can_stop:
-                strategy[5] = float(np.clip(self.wait, max(low[5], 0.05), high[5]))
+                strategy[TAU] = float(np.clip(self.wait, max(low[TAU], 0.05), high[TAU]))
             else:
-                strategy[4] = low[4]  # too late to stop at the line: brake
+                strategy[V_C] = low[V_C]  # too late to stop at the line: brake
         return np.clip(strategy_to_action(strategy, low, high), -1, 1).astype(np.float32)
 
 
@@ -118,4 +120,4 @@ class RandomAgent:
     def act(self, observation: np.ndarray, info: dict[str, Any]) -> Any:
         if self.n_actions is not None:
             return int(self._rng.integers(self.n_actions))
-        return self._rng.uniform(-1.0, 1.0, 6).astype(np.float32)
+        return self._rng.uniform(-1.0, 1.0, STRATEGY_DIM).astype(np.float32)

@@ -52,8 +52,9 @@ def detect_algo(path: str | os.PathLike) -> str:
     return _POLICY_MODULES[module]
 
 
-def check_saved_by(path: str | os.PathLike, algo: str, *, label: str | None = None,
-                   saved_by: str | None = None) -> None:  # fmt: skip
+def check_saved_by(
+    path: str | os.PathLike, algo: str, *, label: str | None = None, saved_by: str | None = None
+) -> None:
     """Refuse ``algo`` unless it is the algorithm that saved ``path`` (an A2C file reads as
     PPO: both save ``ActorCriticPolicy``).
 
@@ -95,6 +96,8 @@ class SB3Agent:
         import stable_baselines3
         from stable_baselines3.common.base_class import BaseAlgorithm
 
+        from gtp_env.envs.observation import OBS_DIM
+
         self.path = Path(path)
         if not self.path.is_file():
             raise FileNotFoundError(f"SB3 model file not found: {self.path}")
@@ -111,7 +114,7 @@ class SB3Agent:
         self.observation_space = self.model.observation_space
         self.action_space = self.model.action_space
         self.discrete = hasattr(self.action_space, "n")
-        self.role_indicator = self.observation_space.shape[0] == 16 + len(ROLE_INDICATOR)
+        self.role_indicator = self.observation_space.shape[0] == OBS_DIM + len(ROLE_INDICATOR)
 
     @property
     def action_type(self) -> str:

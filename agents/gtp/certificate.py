@@ -28,7 +28,15 @@ from gtp_env.config import AGENTS
 from gtp_env.model.payoff import payoff_lower_bound, payoff_matrix
 from gtp_env.model.rollout import SpeedProfiles, trajectory_of
 from gtp_env.model.scene import Scene, plan_agent, rollout_agent
-from gtp_env.model.strategy import action_to_strategy, agent_bounds, strategy_to_action
+from gtp_env.model.strategy import (
+    SPEED_PLAN,
+    STRATEGY_DIM,
+    TAU,
+    V_C,
+    action_to_strategy,
+    agent_bounds,
+    strategy_to_action,
+)
 
 _OTHER = {"ego": "opponent", "opponent": "ego"}
 
@@ -141,15 +149,15 @@ def best_response_search(
         return q, ranked[:k]
 
     rng = np.random.default_rng(seed)
-    cand = [action_to_strategy(rng.uniform(-1, 1, (budget, 6)), low, high)]
+    cand = [action_to_strategy(rng.uniform(-1, 1, (budget, STRATEGY_DIM)), low, high)]
     # the speed plan on a fine grid, on the nominal and on the included waypoints
-    speeds = np.linspace(low[4], high[4], 27)
-    waits = np.concatenate([[0.0], np.linspace(max(low[5], 0.1), high[5], 12)])
+    speeds = np.linspace(low[V_C], high[V_C], 27)
+    waits = np.concatenate([[0.0], np.linspace(max(low[TAU], 0.1), high[TAU], 12)])
     grid = np.array([(v, w) for v in speeds for w in waits])
     bases = [scene.nominal(agent)] + ([] if include is None else list(np.atleast_2d(include)))
     for base in bases:
         g = np.tile(base, (len(grid), 1))
-        g[:, 4:] = grid
+        g[:, SPEED_PLAN] = grid
         cand.append(g)
     if include is not None:
         cand.append(np.atleast_2d(include))
@@ -163,11 +171,12 @@ def best_response_search(
     x = strategy_to_action(top, low, high)
     fx = q_of(top)
     step = np.full(len(x), 0.25)
-    eye = np.concatenate([np.eye(6), -np.eye(6)])
+    eye = np.concatenate([np.eye(STRATEGY_DIM), -np.eye(STRATEGY_DIM)])  # +- each field
+    n_moves = len(eye)
     for _ in range(descent_iters):
         trial = np.clip(x[:, None, :] + step[:, None, None] * eye[None], -1, 1)  # (S, 12, 6)
-        qt = q_of(action_to_strategy(trial.reshape(-1, 6), low, high),
-                  np.repeat(fx, 12)).reshape(len(x), 12)  # fmt: skip
+        flat = action_to_strategy(trial.reshape(-1, STRATEGY_DIM), low, high)
+        qt = q_of(flat, np.repeat(fx, n_moves)).reshape(len(x), n_moves)
         k = qt.argmin(axis=1)
         gain = qt[np.arange(len(x)), k] < fx - 1e-12
         x[gain] = trial[np.arange(len(x)), k][gain]
@@ -218,13 +227,22 @@ def equilibrium_gap(
     gaps, brs, best_q, evals = {}, {}, {}, 0
     for n, agent in enumerate(AGENTS):
         br, q, count = best_response_search(
-            scene, agent, pair[_OTHER[agent]], budget=budget, starts=starts, seed=seed + n,
+            scene,
+            agent,
+            pair[_OTHER[agent]],
+            budget=budget,
+            starts=starts,
+            seed=seed + n,
             include=pair[agent][None, :],
-        )  # fmt: skip
+        )
         evals += count
         brs[agent], best_q[agent] = br, q
         gaps[agent] = max(here[agent] - q, 0.0)
     return Certificate(
-        J=float(sum(gaps.values())), gaps=gaps, Q=here, best_response=brs, best_Q=best_q,
+        J=float(sum(gaps.values())),
+        gaps=gaps,
+        Q=here,
+        best_response=brs,
+        best_Q=best_q,
         evaluations=evals,
-    )  # fmt: skip
+    )

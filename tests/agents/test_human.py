@@ -11,7 +11,7 @@ import gtp_env
 from agents.human import PRESETS, GapAcceptanceAgent, RandomAgent
 from gtp_env.config import load_scenario
 from gtp_env.model.scene import Scene, VehicleState
-from gtp_env.model.strategy import action_to_strategy, agent_bounds
+from gtp_env.model.strategy import TAU, V_C, action_to_strategy, agent_bounds
 from gtp_env.registry import make_agent
 
 CFG = load_scenario("default")
@@ -70,10 +70,10 @@ def _decide(agent, scene: Scene, env=None, role: str = "ego") -> np.ndarray:
 
 def _goes(strategy: np.ndarray, speed: float) -> bool:
     """Go on at ``speed`` without a stop, or yield (wait 1 s at the line, same cruise speed)."""
-    assert strategy[4] == pytest.approx(speed, abs=1e-5)
-    if strategy[5] == pytest.approx(0.0, abs=1e-5):
+    assert strategy[V_C] == pytest.approx(speed, abs=1e-5)
+    if strategy[TAU] == pytest.approx(0.0, abs=1e-5):
         return True
-    assert strategy[5] == pytest.approx(1.0, abs=1e-5)  # the default wait
+    assert strategy[TAU] == pytest.approx(1.0, abs=1e-5)  # the default wait
     return False
 
 
@@ -147,8 +147,8 @@ def test_gap_is_the_same_from_either_side():
 def test_brakes_when_too_late_to_stop_at_the_line():
     # 10 m/s, 5 m before the line: 12.5 m to stop at 4 m/s^2; the oncoming car is there too
     strategy = _decide(GapAcceptanceAgent("aggressive"), _scene(-5.0, 10.0, S_OPP, V_OPP))
-    assert strategy[4] == pytest.approx(0.0, abs=1e-6)  # cruise speed 0: brake
-    assert strategy[5] == pytest.approx(0.0, abs=1e-6)  # no stop at the line asked
+    assert strategy[V_C] == pytest.approx(0.0, abs=1e-6)  # cruise speed 0: brake
+    assert strategy[TAU] == pytest.approx(0.0, abs=1e-6)  # no stop at the line asked
 
 
 def test_goes_on_once_past_the_line():
@@ -165,7 +165,7 @@ def test_cruise_speed_is_the_first_decisions_until_reset():
     agent.reset(seed=0)
     for v in (8.0, 5.0):  # the second decision keeps the first speed
         action = agent.act(np.zeros(16), {"agent": "ego", "state": _scene(-30.0, v, *far)})
-        assert action_to_strategy(action, *agent_bounds(CFG, "ego"))[4] == pytest.approx(8.0)
+        assert action_to_strategy(action, *agent_bounds(CFG, "ego"))[V_C] == pytest.approx(8.0)
     assert _goes(_decide(agent, _scene(-30.0, 5.0, *far)), 5.0)  # reset forgets it
     fixed = GapAcceptanceAgent(desired_speed=11.0)
     assert _goes(_decide(fixed, _scene(-30.0, 5.0, *far)), 11.0)

@@ -12,6 +12,7 @@ from gtp_env.config import load_scenario
 from gtp_env.envs.lattice import build_lattice
 from gtp_env.model.metrics import episode_summary
 from gtp_env.model.scene import Scene, VehicleState, evaluate, initial_scene
+from gtp_env.model.strategy import TAU, V_C, WAYPOINTS
 
 
 def _played(name: str):
@@ -44,7 +45,7 @@ def test_case1_both_cross_without_stopping_or_collision(case1):
     assert not s["collision"]
     assert s["stops"] == {"ego": [], "opponent": []}
     assert s["conflict_zone"]["ego"] and s["conflict_zone"]["opponent"]  # both cross
-    moved = np.abs(eq.ego[:4] - scene.nominal("ego")[:4]).max()
+    moved = np.abs(eq.ego[WAYPOINTS] - scene.nominal("ego")[WAYPOINTS]).max()
     assert moved > 0.05, "the ego's waypoints are adjusted from the nominal ones"
 
 
@@ -154,7 +155,7 @@ def test_no_nan_for_odd_scenes(ego, opp):
     assert np.all(np.isfinite(eq.ego)) and np.all(np.isfinite(eq.opponent))
     assert np.isfinite(eq.J) and all(np.isfinite(v) for v in eq.Q.values())
     if ego.waypoints is not None:
-        np.testing.assert_allclose(eq.ego[:4], ego.waypoints)  # committed waypoints kept
+        np.testing.assert_allclose(eq.ego[WAYPOINTS], ego.waypoints)  # committed waypoints kept
 
 
 @pytest.mark.parametrize("seed", range(6))
@@ -251,8 +252,8 @@ def test_gtp_agent_on_a_lattice_plays_the_nearest_row(seed):
     solver.act(obs["ego"], infos["ego"])
     s = solver.last_equilibrium.ego
     wait, slower = s.copy(), s.copy()
-    wait[5] += 1.0 if s[5] + 1.0 <= high[5] else -1.0
-    slower[4] += -1.5 if s[4] - 1.5 >= low[4] else 1.5
+    wait[TAU] += 1.0 if s[TAU] + 1.0 <= high[TAU] else -1.0
+    slower[V_C] += -1.5 if s[V_C] - 1.5 >= low[V_C] else 1.5
     rows = np.stack([low, wait, slower])
     assert nearest(rows, s, low, high) == 2
     assert int(np.argmin(np.linalg.norm(rows - s, axis=1))) == 1
@@ -291,7 +292,7 @@ def test_memoized_payoffs_equal_fresh_evaluations():
     batch = np.concatenate([batch, batch[:4]])  # duplicates inside the batch
     game = Game(scene, None)
     waiting = scene.nominal("opponent")
-    waiting[5] = 2.0
+    waiting[TAU] = 2.0
     opponents = [scene.nominal("opponent"), waiting]
     for so in opponents + opponents:  # the second pass is served from the memo
         q = game.payoffs_against("ego", batch, game.rollout("opponent", so))
@@ -383,8 +384,9 @@ def test_a_reference_solve_cut_by_its_budget_does_not_claim_an_equilibrium(monke
 
     scene = initial_scene(load_scenario("default"), 5)
     monkeypatch.setattr(gtp_solver.time, "perf_counter", _Ticks())
-    eq = solve(scene, mode="reference", budget_ms=1_000.0, swarm=4, iters=2, inner_swarm=4,
-               inner_iters=2)  # fmt: skip
+    eq = solve(
+        scene, mode="reference", budget_ms=1_000.0, swarm=4, iters=2, inner_swarm=4, inner_iters=2
+    )
     assert eq.info["budget_hit"]
     cert = equilibrium_gap(scene, eq.ego, eq.opponent)
     assert eq.J == np.inf or eq.J >= 0.5 * cert.J, (eq.J, cert.J)
