@@ -2,7 +2,15 @@
 
 The agents are found by name (``opponent="<name>"``) through the package's
 ``gtp_env.agents`` entry point, :func:`agents.registry.register_agents`, which holds
-the one list of names.
+the one list of names; importing this package registers nothing.
+
+Rooms: :mod:`agents.base` (the interface), :mod:`agents.registry` (the names),
+:mod:`agents.resolve` (name, alias or model file -> agent), :mod:`agents.cached`
+(one-shot decisions computed once per scene), :mod:`agents.nominal`,
+:mod:`agents.human` (gap acceptance, random), :mod:`agents.sb3_agent` (trained
+stable-baselines3 models), :mod:`agents.gtp` (the GTP-UDrive solver and agent) and
+:mod:`agents.highway` (the bridge to highway-env's intersection; needs the ``highway``
+extra, so it is not imported here).
 """
 
 from __future__ import annotations
