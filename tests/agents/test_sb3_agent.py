@@ -30,11 +30,18 @@ def tiny_models(tmp_path_factory):
 
     out = tmp_path_factory.mktemp("models")
     paths = {}
-    for cls, env_id in ((PPO, "gtp_env/UnprotectedLeftTurnOneShot-v0"),
-                        (SAC, "gtp_env/UnprotectedLeftTurnOneShot-v0"),
-                        (DQN, "gtp_env/UnprotectedLeftTurnOneShotDiscrete-v0")):  # fmt: skip
-        model = cls("MlpPolicy", gymnasium.make(env_id), policy_kwargs={"net_arch": [8]},
-                    device="cpu", **({"buffer_size": 100} if cls is not PPO else {}))  # fmt: skip
+    for cls, env_id in (
+        (PPO, "gtp_env/UnprotectedLeftTurnOneShot-v0"),
+        (SAC, "gtp_env/UnprotectedLeftTurnOneShot-v0"),
+        (DQN, "gtp_env/UnprotectedLeftTurnOneShotDiscrete-v0"),
+    ):
+        model = cls(
+            "MlpPolicy",
+            gymnasium.make(env_id),
+            policy_kwargs={"net_arch": [8]},
+            device="cpu",
+            **({"buffer_size": 100} if cls is not PPO else {}),
+        )
         paths[cls.__name__] = out / f"{cls.__name__.lower()}.zip"
         model.save(paths[cls.__name__])
     return paths
@@ -155,8 +162,11 @@ def test_shipped_model_beats_random_against_nominal(path):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("path", [p for p in MODELS if "_vs_gtp" in p.name],
-                         ids=[p.stem for p in MODELS if "_vs_gtp" in p.name])  # fmt: skip
+@pytest.mark.parametrize(
+    "path",
+    [p for p in MODELS if "_vs_gtp" in p.name],
+    ids=[p.stem for p in MODELS if "_vs_gtp" in p.name],
+)
 def test_shipped_model_beats_random_against_its_training_opponent(path):
     """Against ``gtp`` as in training: one-shot decisions solved once per scene (exact),
     receding re-solves with the training budget (20 ms)."""
