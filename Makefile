@@ -6,13 +6,18 @@ STAMP  := $(VENV)/.installed-stamp
 
 .PHONY: install demo test test-all lint bench clean
 
-# Create the venv and install the package with every extra. torch==2.13.0 first: it is
-# the CPU build (a plain `torch` requirement could pull a CUDA build of several GB).
+# Create the venv and install the package (editable) with every extra. torch==2.13.0
+# first: it is the CPU build (a plain `torch` requirement could pull a CUDA build of
+# several GB). A venv made before the render extra moved to pygame-ce holds both pygame
+# and pygame-ce, whose files overwrite each other: drop pygame, reinstall pygame-ce.
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
 	$(BIN)/python -m pip install --quiet torch==2.13.0
 	$(BIN)/python -m pip install --quiet -e '.[rl,render,games,highway,dev]'
+	if $(BIN)/python -m pip show --quiet pygame 2>/dev/null; then \
+	    $(BIN)/python -m pip uninstall --quiet --yes pygame && \
+	    $(BIN)/python -m pip install --quiet --force-reinstall --no-deps pygame-ce; fi
 	touch $(STAMP)
 
 install: $(STAMP)
@@ -22,6 +27,7 @@ demo: install
 
 test: install
 	$(BIN)/python -m ruff check .
+	$(BIN)/python -m ruff format --check .
 	$(BIN)/python -m pytest -q
 
 test-all: install
@@ -35,4 +41,4 @@ bench: install
 	$(BIN)/python benchmarks/bench_payoff.py
 
 clean:
-	rm -rf $(VENV) build *.egg-info .pytest_cache
+	rm -rf $(VENV) build dist *.egg-info .pytest_cache
