@@ -28,8 +28,9 @@ class Game:
     The searches of a solve revisit strategies (the confirming round of the
     alternating best responses repeats the previous search, pattern moves come back,
     moves clipped at the box collapse onto the centre): many candidates of a solve are
-    a strategy already evaluated against the same trajectory of the other player. Their payoffs are looked up, not recomputed; a row's payoff
-    does not depend on the batch it is computed in, so the answer is unchanged.
+    a strategy already evaluated against the same trajectory of the other player.
+    Their payoffs are looked up, not recomputed; a row's payoff does not depend on the
+    batch it is computed in, so the answer is unchanged.
     """
 
     def __init__(self, scene: Scene, deadline: float | None) -> None:

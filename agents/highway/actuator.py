@@ -163,7 +163,7 @@ class Actuator:
         accel: float | None = None,
         allowed: set[int] | None = None,
     ) -> Any:
-        """highway-env's action for a speed profile ``(t, v)``, a meta action name or an acceleration.
+        """highway-env's action for a speed profile ``(t, v)``, a meta action or an acceleration.
 
         Exactly one of ``profile``, ``meta`` and ``accel`` is given. ``meta`` on
         a continuous env means: IDLE = zero acceleration. ``allowed``: the meta

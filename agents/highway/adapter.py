@@ -96,14 +96,15 @@ class Decision:
 class HighwayAdapter:
     """Lets an agent of the shared interface drive highway-env's intersection ego.
 
-    At each decision: one game per leading threat (:func:`find_threats`,
-    :func:`threat_scene`) and the agent's strategy in each; then every
+    At each decision: one game per leading threat
+    (:func:`~agents.highway.threats.find_threats`,
+    :func:`~agents.highway.threats.threat_scene`) and the agent's strategy in each; then every
     candidate plan (the agent's plans, "go" at ``v_max``, and "yield" plans:
     brake to rest before a strip or at once, wait, pull away) is checked
     against every threat in highway-env's own geometry **[choice: a safety
     shield; our compact intersection is not highway-env's, so a gap in our
     geometry does not guarantee one there]**: the plan's occupancy of each
-    threat's lane strip (:class:`Conflict`) must be ``margin`` seconds apart
+    threat's lane strip (:class:`~agents.highway.road.Conflict`) must be ``margin`` seconds apart
     from the threat's occupancy of the ego's strip, the threat predicted as in
     its game (a car with the right of way at its speed limit, a negotiating
     car as in the agent's ``last_equilibrium`` when the agent has one, else
@@ -123,7 +124,7 @@ class HighwayAdapter:
             fast-mode :class:`agents.GTPAgent`. One copy (``copy.deepcopy``) is
             kept per threat car, so each game is warm-started from its own
             previous equilibrium.
-        scenario: our scenario (default :func:`highway_scenario`).
+        scenario: our scenario (default :func:`~agents.highway.scenario.highway_scenario`).
         route: the ego's route (``"left"``, ``"straight"``, ``"right"``); None:
             the route highway-env planned for the ego (or its ``destination``).
         n_threats: games solved per decision (one per car, most threatening first).
@@ -131,8 +132,9 @@ class HighwayAdapter:
             clipped to [0.5, 1] s).
         follow_leader: cap the plan with highway-env's IDM behind a car ahead.
         right_of_way: a threat with highway-env's right of way keeps its speed
-            limit in the game instead of negotiating (see :func:`threat_scene`);
-            False plays the paper's symmetric game with every car.
+            limit in the game instead of negotiating (see
+            :func:`~agents.highway.threats.threat_scene`); False plays the paper's
+            symmetric game with every car.
         shield: check the plans in highway-env's geometry (above); False drives
             the agent's plan with the best worst-case payoff, unchecked.
         margin: time separation the shield asks for [s].

@@ -87,7 +87,7 @@ class IDMPolicy:
 
 
 class ConstantSpeedPolicy:
-    """Keeps its speed: the ``IDLE`` meta action, or zero acceleration (route-following steering)."""
+    """Keeps its speed: the ``IDLE`` meta action, or zero acceleration (steering on the route)."""
 
     def __init__(self, route: str | None = None, actuator: Actuator | None = None) -> None:
         self._route_name = route

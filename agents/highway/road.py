@@ -234,7 +234,7 @@ class HighwayGeometry:
         return _model_polyline(route, approach, nominal, road.lane_width, road.R)
 
     def conflict(self, ego: RoutePath, other: RoutePath) -> Conflict | None:
-        """Conflict of two routes (:class:`Conflict`), None when neither body enters the other's strip."""
+        """Conflict of two routes (:class:`Conflict`); None when no body enters another's strip."""
         key = (ego.arm, ego.dest, other.arm, other.dest)
         if key not in self._conflicts:
             self._conflicts[key] = self._compute(ego, other)

@@ -57,7 +57,7 @@ class Candidate:
 
 
 def occupancy_window(t: np.ndarray, s: np.ndarray, enter: float, clear: float) -> Window | None:
-    """``[t_in, t_out]`` while ``s`` (T,) lies in ``[enter, clear]``; t_out = inf if it never leaves."""
+    """``(t_in, t_out)`` while ``s`` (T,) lies in ``[enter, clear]`` (t_out inf: never leaves)."""
     inside = (s >= enter) & (s <= clear)
     idx = np.flatnonzero(inside)
     if idx.size == 0:

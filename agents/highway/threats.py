@@ -57,7 +57,7 @@ def has_right_of_way(
 ) -> bool:
     """Whether highway-env's rule makes the ego yield to ``car`` at their conflict point.
 
-    :meth:`RegulatedRoad.respect_priorities <highway_env.road.regulation.RegulatedRoad.respect_priorities>`
+    highway-env's :meth:`~highway_env.road.regulation.RegulatedRoad.respect_priorities`
     on the lanes where the two routes meet: the higher lane priority goes first
     (horizontal straight and right 3, horizontal left 2, vertical straight and
     right 1, vertical left 0); at equal priority the car behind yields. Only the
@@ -76,9 +76,9 @@ def find_threats(
     """Cars whose route conflicts with the ego's (:class:`Conflict`), most threatening first.
 
     Cars from the ego's own arm are left out (the car ahead is followed, see
-    :func:`leader_acceleration`). A car counts until it or the ego is more
-    than :data:`PASSED_MARGIN` past clearing the other's lane strip; cars are
-    ranked by their predicted time to enter the ego's strip at constant speed
+    :func:`~agents.highway.actuator.leader_acceleration`). A car counts until it or the
+    ego is more than :data:`PASSED_MARGIN` past clearing the other's lane strip; cars
+    are ranked by their predicted time to enter the ego's strip at constant speed
     (speed floored at 0.1 m/s).
     """
     out = []

@@ -7,7 +7,12 @@ import pytest
 
 pytest.importorskip("highway_env")
 
-from agents.highway import Actuator, ConstantSpeedPolicy, HighwayAdapter, make_highway_env  # noqa: E402
+from agents.highway import (  # noqa: E402
+    Actuator,
+    ConstantSpeedPolicy,
+    HighwayAdapter,
+    make_highway_env,
+)
 
 
 def test_meta_action_tracks_the_plan(env_v0, stage):
