@@ -1,21 +1,21 @@
-"""``FlatVecEnv``: the training stack of :mod:`baselines.train` as one in-process VecEnv.
+"""``FlatVecEnv``: the training env stack of :mod:`baselines.envs` as one in-process VecEnv.
 
-:func:`baselines.train.train` gives each worker env the stack
-``UnprotectedLeftTurnEnv -> ScenePool -> Monitor -> LogPayoff`` and runs N of
-them in ``DummyVecEnv``. In one-shot mode every step is a whole episode, so
-the stack's per-step Python calls (four wrappers, an auto-reset through all of
-them, a deep copy of every info and observation) cost about a quarter of the
-environment's time. ``FlatVecEnv`` does the same work in one loop over the
+:func:`baselines.envs.make_single_env` gives each env the stack
+``UnprotectedLeftTurnEnv -> ScenePool -> Monitor -> LogPayoff``, and ``DummyVecEnv``
+runs N of them. In one-shot mode every step is a whole episode, so the stack's
+per-step Python calls (four wrappers, an auto-reset through all of them, a deep
+copy of every info and observation) cost a large share of the environment's
+time (``benchmarks/bench_rl.py``). ``FlatVecEnv`` does the same work in one loop over the
 unwrapped envs:
 
-- resets draw their scene seed as :class:`baselines.common.ScenePool` does
+- resets draw their scene seed as :class:`baselines.wrappers.ScenePool` does
   (when a pool is given), with ``VecEnv.seed`` seeds used once as in
   ``DummyVecEnv``;
 - episode bookkeeping as SB3's ``Monitor``: ``info["episode"]`` (raw reward sum
   ``r``, length ``l``, time ``t``) and the same CSV rows (written through SB3's
   ``ResultsWriter``, flushed at most once a second as
-  :class:`baselines.common.PeriodicFlushMonitor`);
-- the reward transform of :class:`baselines.common.LogPayoff`
+  :class:`baselines.wrappers.PeriodicFlushMonitor`);
+- the reward transform of :class:`baselines.wrappers.LogPayoff`
   (``info["raw_reward"]`` keeps the raw one);
 - ``info["terminal_observation"]`` and ``info["TimeLimit.truncated"]`` as ``DummyVecEnv``.
 
@@ -37,7 +37,7 @@ import numpy as np
 from stable_baselines3.common.monitor import ResultsWriter
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices
 
-from baselines.common import (
+from baselines.wrappers import (
     LogPayoff,
     PeriodicFlushMonitor,
     PeriodicFlushWriter,
@@ -53,9 +53,9 @@ class FlatVecEnv(VecEnv):
 
     Args:
         envs: the unwrapped single-agent envs (one object each).
-        scene_seeds: the :class:`~baselines.common.ScenePool` seeds, or None (each env's
+        scene_seeds: the :class:`~baselines.wrappers.ScenePool` seeds, or None (each env's
             own generator draws its scenes).
-        reward_transform: ``None`` or ``"log1p"`` (:func:`baselines.common.log_payoff`).
+        reward_transform: ``None`` or ``"log1p"`` (:func:`baselines.wrappers.log_payoff`).
         monitor_files: one Monitor CSV path per env (``.monitor.csv`` appended as SB3
             does), or None for no files.
     """
@@ -102,8 +102,9 @@ class FlatVecEnv(VecEnv):
                 None if path is None else PeriodicFlushWriter(ResultsWriter(path, header=header))
             )
         self._rewards: list[list[float]] = [[] for _ in self.envs]  # this episode's, per env
-        self._obs = np.zeros((self.num_envs, *env.observation_space.shape),
-                             dtype=env.observation_space.dtype)  # fmt: skip
+        self._obs = np.zeros(
+            (self.num_envs, *env.observation_space.shape), dtype=env.observation_space.dtype
+        )
         self._actions: np.ndarray | None = None
 
     # ------------------------------------------------------------------ VecEnv API
@@ -181,8 +182,11 @@ class FlatVecEnv(VecEnv):
             done = terminated or truncated
             if done:  # Monitor.step
                 ep_rew = sum(rewards)
-                ep_info = {"r": round(ep_rew, 6), "l": len(rewards),
-                           "t": round(time.time() - self._t_start, 6)}  # fmt: skip
+                ep_info = {
+                    "r": round(ep_rew, 6),
+                    "l": len(rewards),
+                    "t": round(time.time() - self._t_start, 6),
+                }
                 if self._writers[i] is not None:
                     self._writers[i].write_row(ep_info)
                 info["episode"] = ep_info
@@ -217,14 +221,20 @@ class FlatVecEnv(VecEnv):
         for e in self._targets(indices):
             setattr(e, attr_name, value)
 
-    def env_method(self, method_name: str, *method_args: Any, indices: VecEnvIndices = None,
-                   **method_kwargs: Any) -> list[Any]:  # fmt: skip
+    def env_method(
+        self,
+        method_name: str,
+        *method_args: Any,
+        indices: VecEnvIndices = None,
+        **method_kwargs: Any,
+    ) -> list[Any]:
         return [
             getattr(e, method_name)(*method_args, **method_kwargs) for e in self._targets(indices)
         ]
 
-    def env_is_wrapped(self, wrapper_class: type[gymnasium.Wrapper],
-                       indices: VecEnvIndices = None) -> list[bool]:  # fmt: skip
+    def env_is_wrapped(
+        self, wrapper_class: type[gymnasium.Wrapper], indices: VecEnvIndices = None
+    ) -> list[bool]:
         # the built-in Monitor and LogPayoff count as wrappers
         built_in = (
             issubclass(PeriodicFlushMonitor, wrapper_class)

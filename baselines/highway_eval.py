@@ -21,9 +21,10 @@ one seed). Output: a Markdown table (printed), and in ``out``
 ``highway_eval_episodes.csv`` (one row per episode) and ``run.json`` (the
 arguments and the command line), each written atomically.
 
-Usage::
+Usage (``gtp-udrive highway-eval`` is the entry point; ``python -m baselines.highway_eval``
+runs the same :func:`main`)::
 
-    python -m baselines.highway_eval --episodes 100 --seed 0 --env intersection-v0 \\
+    gtp-udrive highway-eval --episodes 100 --seed 0 --env intersection-v0 \\
         --out runs/highway --policies gtp,idm,constant,random
 """
 
@@ -36,7 +37,6 @@ import json
 import math
 import os
 import sys
-import tempfile
 import time
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -46,17 +46,44 @@ from typing import Any
 import numpy as np
 from tqdm import tqdm
 
+from gtp_env.io import atomic_path
+
 DEFAULT_POLICIES = ("gtp", "idm", "constant", "random")
 """Policies evaluated by default (names of :data:`agents.highway.POLICIES`)."""
 ENV_IDS = ("intersection-v0", "intersection-v1")
 """highway-env ids the command line accepts."""
 
-EPISODE_FIELDS = ("policy", "episode", "seed", "success", "crashed", "arrived", "timeout",
-                  "return", "steps", "time", "time_to_arrive", "decision_ms_median",
-                  "shield_rate")  # fmt: skip
-SUMMARY_FIELDS = ("policy", "episodes", "success_rate", "success_se", "crash_rate", "crash_se",
-                  "timeout_rate", "return_mean", "return_std", "arrive_time_mean",
-                  "arrive_time_std", "arrived", "decision_ms_median", "shield_rate")  # fmt: skip
+EPISODE_FIELDS = (
+    "policy",
+    "episode",
+    "seed",
+    "success",
+    "crashed",
+    "arrived",
+    "timeout",
+    "return",
+    "steps",
+    "time",
+    "time_to_arrive",
+    "decision_ms_median",
+    "shield_rate",
+)
+SUMMARY_FIELDS = (
+    "policy",
+    "episodes",
+    "success_rate",
+    "success_se",
+    "crash_rate",
+    "crash_se",
+    "timeout_rate",
+    "return_mean",
+    "return_std",
+    "arrive_time_mean",
+    "arrive_time_std",
+    "arrived",
+    "decision_ms_median",
+    "shield_rate",
+)
 
 
 @dataclass
@@ -248,8 +275,13 @@ def run_highway_eval(
     t0 = time.perf_counter()
     rows: list[dict[str, Any]] = []
     summary: list[dict[str, Any]] = []
-    bar = tqdm(total=episodes * len(names), desc="highway-eval", disable=not progress,
-               unit="episode", dynamic_ncols=True)  # fmt: skip
+    bar = tqdm(
+        total=episodes * len(names),
+        desc="highway-eval",
+        disable=not progress,
+        unit="episode",
+        dynamic_ncols=True,
+    )
     try:
         for name in names:
             env = make_highway_env(env_id, route=route, config=dict(env_config or {}))
@@ -267,14 +299,28 @@ def run_highway_eval(
             summary.append(summarize(name, mine, decisions))
     finally:
         bar.close()
-    res = HighwayEvalResults(env_id=env_id, seed=seed, episodes=episodes, summary=summary,
-                             rows=rows, wall_time=time.perf_counter() - t0)  # fmt: skip
+    res = HighwayEvalResults(
+        env_id=env_id,
+        seed=seed,
+        episodes=episodes,
+        summary=summary,
+        rows=rows,
+        wall_time=time.perf_counter() - t0,
+    )
     if out is not None:
-        write_results(res, out, args={"episodes": episodes, "seed": seed, "env_id": env_id,
-                                      "policies": names, "route": route,
-                                      "env_config": dict(env_config or {}),
-                                      "policy_kwargs": {k: dict(v) for k, v in
-                                                        (policy_kwargs or {}).items()}})  # fmt: skip
+        write_results(
+            res,
+            out,
+            args={
+                "episodes": episodes,
+                "seed": seed,
+                "env_id": env_id,
+                "policies": names,
+                "route": route,
+                "env_config": dict(env_config or {}),
+                "policy_kwargs": {k: dict(v) for k, v in (policy_kwargs or {}).items()},
+            },
+        )
     return res
 
 
@@ -289,8 +335,10 @@ def _fmt(x: float, digits: int = 2) -> str:
 
 def markdown_table(res: HighwayEvalResults) -> str:
     """The summary as a Markdown table, with a caption line."""
-    head = ("| policy | episodes | success | crash | timeout | return | time to arrive [s] "
-            "| decision [ms] |")  # fmt: skip
+    head = (
+        "| policy | episodes | success | crash | timeout | return | time to arrive [s] "
+        "| decision [ms] |"
+    )
     lines = [
         f"`{res.env_id}`, seeds {res.seed}..{res.seed + res.episodes - 1} (one episode per "
         "seed); rates +- standard error, return and time to arrive mean +- sd over episodes, "
@@ -323,20 +371,10 @@ def _csv_text(rows: Sequence[Mapping[str, Any]], fields: Sequence[str]) -> str:
     return buf.getvalue()
 
 
-def atomic_write(path: str | os.PathLike, text: str) -> Path:
-    """Write ``text`` to ``path`` through a temporary file in the same folder and ``os.replace``."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8", newline="") as fh:
-            fh.write(text)
-        os.chmod(tmp, 0o644)  # mkstemp creates 0600
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+def _write_text(path: Path, text: str) -> Path:
+    """Write ``text`` to ``path`` atomically (:func:`gtp_env.io.atomic_path`); the path."""
+    with atomic_path(path) as tmp:
+        tmp.write_text(text, encoding="utf-8", newline="")
     return path
 
 
@@ -347,12 +385,12 @@ def write_results(
     out = Path(out)
     run = {"args": dict(args or {}), "command": sys.argv, "wall_time_s": res.wall_time}
     return {
-        "markdown": atomic_write(out / "highway_eval.md", res.markdown()),
-        "summary": atomic_write(out / "highway_eval.csv", _csv_text(res.summary, SUMMARY_FIELDS)),
-        "episodes": atomic_write(
+        "markdown": _write_text(out / "highway_eval.md", res.markdown()),
+        "summary": _write_text(out / "highway_eval.csv", _csv_text(res.summary, SUMMARY_FIELDS)),
+        "episodes": _write_text(
             out / "highway_eval_episodes.csv", _csv_text(res.rows, EPISODE_FIELDS)
         ),
-        "run": atomic_write(out / "run.json", json.dumps(run, indent=2, default=str) + "\n"),
+        "run": _write_text(out / "run.json", json.dumps(run, indent=2, default=str) + "\n"),
     }
 
 
@@ -372,12 +410,23 @@ def build_parser(parser: argparse.ArgumentParser | None = None) -> argparse.Argu
     p.add_argument("--seed", type=int, default=0, help="first episode seed, >= 0 (default 0)")
     p.add_argument("--env", default="intersection-v0", choices=ENV_IDS, help="highway-env id")
     p.add_argument("--out", default=None, help="folder for the table, CSVs and run.json")
-    p.add_argument("--policies", default=",".join(DEFAULT_POLICIES),
-                   help="comma-separated policies (default gtp,idm,constant,random)")  # fmt: skip
-    p.add_argument("--route", default="left", choices=("left", "straight", "right", "random"),
-                   help="the ego's route (default left; random: highway-env draws it)")  # fmt: skip
-    p.add_argument("--duration", type=float, default=None,
-                   help="highway-env episode duration [s], > 0 (default: the env's, 13 s)")  # fmt: skip
+    p.add_argument(
+        "--policies",
+        default=",".join(DEFAULT_POLICIES),
+        help="comma-separated policies (default gtp,idm,constant,random)",
+    )
+    p.add_argument(
+        "--route",
+        default="left",
+        choices=("left", "straight", "right", "random"),
+        help="the ego's route (default left; random: highway-env draws it)",
+    )
+    p.add_argument(
+        "--duration",
+        type=float,
+        default=None,
+        help="highway-env episode duration [s], > 0 (default: the env's, 13 s)",
+    )
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     return p
 
@@ -392,10 +441,15 @@ def run_from_args(args: argparse.Namespace) -> int:
     """Run the evaluation for parsed :func:`build_parser` arguments; print the table."""
     cfg = {} if args.duration is None else {"duration": args.duration}
     res = run_highway_eval(
-        episodes=args.episodes, seed=args.seed, env_id=args.env, policies=args.policies,
-        out=args.out, progress=not args.no_progress,
-        route=None if args.route == "random" else args.route, env_config=cfg,
-    )  # fmt: skip
+        episodes=args.episodes,
+        seed=args.seed,
+        env_id=args.env,
+        policies=args.policies,
+        out=args.out,
+        progress=not args.no_progress,
+        route=None if args.route == "random" else args.route,
+        env_config=cfg,
+    )
     print(res.markdown(), end="")
     if args.out:
         print(f"\nwritten to {Path(args.out) / 'highway_eval.md'} (+ CSVs, run.json)")
@@ -403,6 +457,4 @@ def run_from_args(args: argparse.Namespace) -> int:
 
 
 if __name__ == "__main__":
-    from gtp_udrive.cli import run_cli  # one-line errors, as gtp-udrive
-
-    sys.exit(run_cli("python -m baselines.highway_eval", main, sys.argv[1:]))
+    sys.exit(main())

@@ -97,8 +97,9 @@ def _dumps(msg: tuple, dispatch_table: dict[type, Callable]) -> bytes:
 def _step_message(actions: np.ndarray) -> bytes:
     """A step's actions as raw bytes (the hot path; no pickle): ``_STEP dtype|shape|bytes``."""
     shape = ",".join(map(str, actions.shape))
-    return b"".join((_STEP, actions.dtype.str.encode(), b"|", shape.encode(), b"|",
-                     actions.tobytes()))  # fmt: skip
+    return b"".join(
+        (_STEP, actions.dtype.str.encode(), b"|", shape.encode(), b"|", actions.tobytes())
+    )
 
 
 def _step_actions(message: bytes) -> np.ndarray:
@@ -129,8 +130,18 @@ def _worker(conn: Any, factory: Callable[[], Any], depth: int, token: str) -> No
         def send(*msg: Any) -> None:
             conn.send_bytes(_dumps(msg, dispatch_table))
 
-        conn.send_bytes(pickle.dumps(("ready", flat.num_envs, flat.observation_space,
-                                      flat.action_space, flat.metadata, configs)))  # fmt: skip
+        conn.send_bytes(
+            pickle.dumps(
+                (
+                    "ready",
+                    flat.num_envs,
+                    flat.observation_space,
+                    flat.action_space,
+                    flat.metadata,
+                    configs,
+                )
+            )
+        )
         _warm_up(flat)
         # the learner runs at most `depth` steps ahead of the worker; their messages must fit
         # in the pipe, or the learner could block sending while the worker blocks sending
@@ -189,8 +200,7 @@ class _WorkerHandle:
     def __init__(self, ctx: Any, factory: Callable[[], Any], depth: int, token: str) -> None:
         self.conn, child = ctx.Pipe()
         self.token = token
-        self.process = ctx.Process(target=_worker, args=(child, factory, depth, token),
-                                   daemon=True)  # fmt: skip
+        self.process = ctx.Process(target=_worker, args=(child, factory, depth, token), daemon=True)
         self.process.start()
         child.close()
         self.obs: collections.deque[np.ndarray] = collections.deque()  # sent ahead
@@ -376,8 +386,13 @@ class PipelinedVecEnv(VecEnv):
             w, local = self._worker_of(i)
             w.call("set_attr", attr_name, value, indices=[local])
 
-    def env_method(self, method_name: str, *method_args: Any, indices: VecEnvIndices = None,
-                   **method_kwargs: Any) -> list[Any]:  # fmt: skip
+    def env_method(
+        self,
+        method_name: str,
+        *method_args: Any,
+        indices: VecEnvIndices = None,
+        **method_kwargs: Any,
+    ) -> list[Any]:
         return self._each(indices, "env_method", method_name, *method_args, **method_kwargs)
 
     def env_is_wrapped(self, wrapper_class: type, indices: VecEnvIndices = None) -> list[bool]:
@@ -389,7 +404,7 @@ class PipelinedVecEnv(VecEnv):
 
 def pipelined_env(env: VecEnv) -> PipelinedVecEnv | None:
     """The :class:`PipelinedVecEnv` under ``env``'s VecEnv wrappers, if each wrapper between
-    defines ``next_observations`` itself (as :class:`baselines.common.VecEnvTimer`); else
+    defines ``next_observations`` itself (as :class:`baselines.wrappers.VecEnvTimer`); else
     None. A wrapper that does not (``VecNormalize``, say) would pass the observations on
     untouched through SB3's attribute forwarding."""
     while not isinstance(env, PipelinedVecEnv):
@@ -441,14 +456,18 @@ class PipelinedPPO(PPO):
             if isinstance(self.action_space, spaces.Discrete):
                 actions = actions.reshape(-1, 1)
             for idx, done in enumerate(dones):
-                if (done and infos[idx].get("terminal_observation") is not None
-                        and infos[idx].get("TimeLimit.truncated", False)):  # fmt: skip
+                if (
+                    done
+                    and infos[idx].get("terminal_observation") is not None
+                    and infos[idx].get("TimeLimit.truncated", False)
+                ):
                     terminal_obs = self.policy.obs_to_tensor(infos[idx]["terminal_observation"])[0]
                     with th.no_grad():
                         terminal_value = self.policy.predict_values(terminal_obs)[0]
                     rewards[idx] += self.gamma * terminal_value
-            rollout_buffer.add(last_obs, actions, rewards, self._last_episode_starts, values,
-                               log_probs)  # fmt: skip
+            rollout_buffer.add(
+                last_obs, actions, rewards, self._last_episode_starts, values, log_probs
+            )
             self._last_episode_starts = dones
         with th.no_grad():
             values = self.policy.predict_values(obs_as_tensor(new_obs, self.device))

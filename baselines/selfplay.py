@@ -19,7 +19,7 @@ equilibrium of the game; the tournament's best-response gap measures how far
 from a best response it ends up.
 
 Train with ``gtp-udrive train --algo ppo --env oneshot --opponent self``
-(:func:`baselines.train.train` dispatches here for the venv). The trained
+(:func:`baselines.train.train` builds its VecEnv here). The trained
 model plays either role through :class:`agents.SB3Agent` (it appends the role).
 """
 
@@ -34,7 +34,7 @@ from stable_baselines3.common.vec_env import VecEnv
 
 import gtp_env
 from agents.sb3_agent import ROLE_INDICATOR
-from baselines.common import log_payoff, uses_log1p, with_role_space
+from baselines.wrappers import log_payoff, uses_log1p, with_role_space
 
 AGENTS = ("ego", "opponent")
 
@@ -44,7 +44,7 @@ class SelfPlayVecEnv(VecEnv):
 
     Args:
         env_fns: factories of :class:`gtp_env.envs.parallel.UnprotectedLeftTurnParallelEnv`.
-        reward_transform: ``None``, ``"none"`` or ``"log1p"`` (:func:`baselines.common.log_payoff`).
+        reward_transform: ``None``, ``"none"`` or ``"log1p"`` (:func:`baselines.wrappers.log_payoff`).
 
     Raises:
         ValueError: the two agents' action spaces differ (one policy cannot drive both), or
@@ -197,19 +197,3 @@ class LivePolicy:
         if hasattr(self.model.action_space, "n"):
             return int(np.asarray(action).reshape(()))
         return np.asarray(action, dtype=np.float32)
-
-
-def main(argv: list[str] | None = None) -> int:
-    """``python -m baselines.selfplay ARGS`` = ``python -m baselines.train --opponent self ARGS``."""
-    from baselines.train import main as train_main
-
-    argv = list(argv or [])
-    if "--opponent" not in argv:
-        argv += ["--opponent", "self"]
-    return train_main(argv)
-
-
-if __name__ == "__main__":
-    import sys
-
-    sys.exit(main(sys.argv[1:]))

@@ -31,7 +31,7 @@ split into chunks of scenes over a ``spawn`` process pool (``--workers``, 2 by
 default; one torch thread each); inside a worker, one-shot decisions of the
 deterministic ``gtp`` agent and best responses to the same opponent strategy
 are computed once per scene and reused across pairs (exact, see
-:class:`baselines.common.CachedAgent`).
+:class:`agents.cached.CachedAgent`).
 
 Every argument and agent is checked (agents built once) before anything is played.
 Outputs in ``--out`` (written only once every episode was played, each
@@ -47,8 +47,6 @@ episode), ``heatmap_<metric>.png`` (ego x opponent, per metric),
 from __future__ import annotations
 
 import argparse
-import csv
-import io
 import json
 import math
 import multiprocessing
@@ -63,8 +61,10 @@ from typing import Any
 
 import numpy as np
 
+from agents.cached import CachedAgent
 from agents.resolve import build_agent, resolve_agent
-from baselines.metrics import METRICS, aggregate, episode_metrics
+from baselines.metrics import episode_metrics
+from baselines.tournament_report import render, write_files
 
 MODES = ("one_shot", "receding")
 OTHER_SEED = 0x5BD1E995
@@ -78,8 +78,6 @@ OTHER_SEED = 0x5BD1E995
 
 def _build_agent(spec: Mapping[str, Any], mode: str, gtp_kwargs: Mapping[str, Any]) -> Any:
     """:func:`agents.resolve.build_agent`, the one-shot ``gtp`` agent memoized per scene."""
-    from baselines.common import CachedAgent
-
     agent = build_agent(spec, **gtp_kwargs)
     # one-shot: the decision depends on the scene alone (deterministic solver, no warm
     # start at t = 0), so it is solved once per (role, scene) and reused across pairs
@@ -133,7 +131,6 @@ def _setup_worker(setup: dict[str, Any]) -> None:
     _W["setup"] = setup
     _W["egos"], _W["opps"] = _build_all(setup)
     _W["envs"] = {}
-    _W["br"] = {}
 
 
 def _init_worker(setup: dict[str, Any]) -> None:
@@ -156,9 +153,10 @@ def _env(ego_type: str, opp_type: str) -> Any:
     if key not in _W["envs"]:
         setup = _W["setup"]
         _W["envs"][key] = gtp_env.parallel_env(
-            setup["scenario"], mode=setup["mode"],
+            setup["scenario"],
+            mode=setup["mode"],
             action_type={"ego": ego_type, "opponent": opp_type},
-        )  # fmt: skip
+        )
     return _W["envs"][key]
 
 
@@ -175,15 +173,26 @@ def play_episode(env: Any, ego: Any, opp: Any, scene_seed: int) -> dict[str, Any
     ego.reset(seed=int(scene_seed))
     opp.reset(seed=int(scene_seed) ^ OTHER_SEED)
     while env.agents:
-        actions = {"ego": ego.act(obs["ego"], infos["ego"]),
-                   "opponent": opp.act(obs["opponent"], infos["opponent"])}  # fmt: skip
+        actions = {
+            "ego": ego.act(obs["ego"], infos["ego"]),
+            "opponent": opp.act(obs["opponent"], infos["opponent"]),
+        }
         obs, _, _, _, infos = env.step(actions)
     trajs = env.trajectories()
-    metrics = episode_metrics(trajs["ego"], trajs["opponent"], infos["ego"]["payoff_terms"],
-                              infos["opponent"]["payoff_terms"], env.cfg)  # fmt: skip
+    metrics = episode_metrics(
+        trajs["ego"],
+        trajs["opponent"],
+        infos["ego"]["payoff_terms"],
+        infos["opponent"]["payoff_terms"],
+        env.cfg,
+    )
     strategies = {a: np.asarray(infos[a]["strategy"], dtype=float) for a in ("ego", "opponent")}
-    return {"metrics": metrics, "scene": scene, "strategies": strategies,
-            "outcome": infos["ego"].get("outcome")}  # fmt: skip
+    return {
+        "metrics": metrics,
+        "scene": scene,
+        "strategies": strategies,
+        "outcome": infos["ego"].get("outcome"),
+    }
 
 
 def best_response_gap(
@@ -201,8 +210,9 @@ def best_response_gap(
     if memo is not None and key in memo:
         best_q = memo[key]
     else:
-        _, best_q, _ = best_response_search(scene, "ego", opponent_strategy, budget=budget,
-                                            starts=4, descent_iters=8)  # fmt: skip
+        _, best_q, _ = best_response_search(
+            scene, "ego", opponent_strategy, budget=budget, starts=4, descent_iters=8
+        )
         if memo is not None:
             memo[key] = best_q
     return max(float(q_ego) - float(best_q), 0.0)
@@ -228,136 +238,32 @@ def _run_chunk(task: tuple[int, list[tuple[int, int]]]) -> list[dict[str, Any]]:
                 ep = play_episode(env, ego, opp, scene_seed)
                 m = ep["metrics"]
                 if setup["mode"] == "one_shot" and setup["br_budget"] > 0:
-                    m["br_gap"] = best_response_gap(ep["scene"], m["Q_ego"],
-                                                    ep["strategies"]["opponent"],
-                                                    setup["br_budget"], memo_br)  # fmt: skip
+                    m["br_gap"] = best_response_gap(
+                        ep["scene"],
+                        m["Q_ego"],
+                        ep["strategies"]["opponent"],
+                        setup["br_budget"],
+                        memo_br,
+                    )
                 else:
                     m["br_gap"] = math.nan
-                out.append({"ego": ego_label, "opponent": opp_label, "seed": k, "episode": i,
-                            "scene_seed": int(scene_seed), "outcome": ep["outcome"], **m,
-                            "wall_time_s": time.perf_counter() - t0})  # fmt: skip
+                out.append(
+                    {
+                        "ego": ego_label,
+                        "opponent": opp_label,
+                        "seed": k,
+                        "episode": i,
+                        "scene_seed": int(scene_seed),
+                        "outcome": ep["outcome"],
+                        **m,
+                        "wall_time_s": time.perf_counter() - t0,
+                    }
+                )
     return out
 
 
 # --------------------------------------------------------------------------- #
 # Outputs
-# --------------------------------------------------------------------------- #
-
-
-def _write_files(out: Path, files: Mapping[str, bytes]) -> None:
-    """Write each ``name -> content`` into ``out`` atomically."""
-    from gtp_env.io import atomic_path
-
-    for name, data in files.items():
-        with atomic_path(out / name) as tmp:
-            Path(tmp).write_bytes(data)
-
-
-def _csv_text(rows: Sequence[Mapping[str, Any]]) -> str:
-    buf = io.StringIO()
-    if rows:
-        w = csv.DictWriter(buf, fieldnames=list(rows[0]), lineterminator="\n")
-        w.writeheader()
-        for r in rows:
-            w.writerow(
-                {k: ("" if isinstance(v, float) and math.isnan(v) else v) for k, v in r.items()}
-            )
-    return buf.getvalue()
-
-
-def _fmt(mean: float, ci: float, digits: int = 3) -> str:
-    if mean is None or (isinstance(mean, float) and math.isnan(mean)):
-        return "n/a"
-    s = f"{mean:.{digits}g}" if abs(mean) >= 1000 else f"{mean:.{digits}f}"
-    if ci is not None and not math.isnan(ci):
-        s += f" ± {ci:.{digits}g}" if abs(ci) >= 1000 else f" ± {ci:.{digits}f}"
-    return s
-
-
-def markdown_table(
-    rows: Sequence[Mapping[str, Any]], metrics: Sequence[str] = tuple(METRICS)
-) -> str:
-    """The results as a Markdown table (mean ± 95% CI over seeds)."""
-    head = ["ego", "opponent", *[METRICS[m] for m in metrics]]
-    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
-    for r in rows:
-        cells = [str(r["ego"]), str(r["opponent"])]
-        cells += [_fmt(r[m], r[f"{m}_ci95"], 2 if m.startswith(("min_gtc", "clear", "stop_time")) else 3)
-                  for m in metrics]  # fmt: skip
-        lines.append("| " + " | ".join(cells) + " |")
-    return "\n".join(lines) + "\n"
-
-
-def _png(fig: Any) -> bytes:
-    """``fig`` as PNG bytes (the figure is closed)."""
-    import matplotlib.pyplot as plt
-
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png")
-    plt.close(fig)
-    return buf.getvalue()
-
-
-def _plots(rows: Sequence[Mapping[str, Any]], egos: list[str], opps: list[str]) -> dict[str, bytes]:
-    """The heatmaps and the payoff scatter, rendered in memory: ``file name -> PNG``."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    index = {(r["ego"], r["opponent"]): r for r in rows}
-    pngs = {}
-    for m, label in METRICS.items():
-        grid = np.array([[index[(e, o)][m] for o in opps] for e in egos], dtype=float)
-        if np.all(np.isnan(grid)):
-            continue
-        fig, ax = plt.subplots(figsize=(1.3 * len(opps) + 2.5, 0.6 * len(egos) + 1.8), dpi=100)
-        shown = np.sign(grid) * np.log10(1.0 + np.abs(grid)) if m.startswith("Q_") else grid
-        im = ax.imshow(np.ma.masked_invalid(shown), cmap="viridis", aspect="auto")
-        ax.set_xticks(range(len(opps)), opps, rotation=30, ha="right")
-        ax.set_yticks(range(len(egos)), egos)
-        ax.set_xlabel("opponent")
-        ax.set_ylabel("ego")
-        ax.set_title(label + (" (colour: log10(1 + Q))" if m.startswith("Q_") else ""), fontsize=9)
-        lo, hi = np.nanmin(shown), np.nanmax(shown)
-        for (a, b), v in np.ndenumerate(grid):
-            bright = hi > lo and (shown[a, b] - lo) / (hi - lo) > 0.6  # viridis turns yellow
-            ax.text(b, a, "n/a" if np.isnan(v) else f"{v:.3g}", ha="center", va="center",
-                    color="k" if bright else "w", fontsize=8)  # fmt: skip
-        fig.colorbar(im, ax=ax)
-        fig.tight_layout()
-        pngs[f"heatmap_{m}.png"] = _png(fig)
-    # payoff scatter: colour = ego, marker = opponent, log axes (Q > 0), 95% CI bars
-    fig, ax = plt.subplots(figsize=(8, 5.5), dpi=100)
-    colours = plt.get_cmap("tab10")
-    markers = "osD^vP*Xh<>"
-    for r in rows:
-        c = colours(egos.index(r["ego"]) % 10)
-        mk = markers[opps.index(r["opponent"]) % len(markers)]
-        x, y = max(r["Q_ego"], 1e-3), max(r["Q_opponent"], 1e-3)
-        xerr = [[min(_nz(r["Q_ego_ci95"]), 0.999 * x)], [_nz(r["Q_ego_ci95"])]]
-        yerr = [[min(_nz(r["Q_opponent_ci95"]), 0.999 * y)], [_nz(r["Q_opponent_ci95"])]]
-        ax.errorbar(x, y, xerr=xerr, yerr=yerr, fmt=mk, color=c, ms=6, capsize=2, alpha=0.85)
-    ax.set_xscale("log")
-    ax.set_yscale("log")
-    handles = [plt.Line2D([], [], color=colours(i % 10), marker="o", ls="", label=e)
-               for i, e in enumerate(egos)]  # fmt: skip
-    handles += [plt.Line2D([], [], color="k", marker=markers[i % len(markers)], ls="",
-                           label=f"vs {o}") for i, o in enumerate(opps)]  # fmt: skip
-    ax.legend(handles=handles, fontsize=7, loc="center left", bbox_to_anchor=(1.01, 0.5))
-    ax.set_xlabel("ego mean payoff Q (lower is better, log)")
-    ax.set_ylabel("opponent mean payoff Q (log)")
-    ax.set_title("mean payoff per pair (colour: ego, marker: opponent; 95% CI over seeds)",
-                 fontsize=9)  # fmt: skip
-    ax.grid(alpha=0.3, which="both")
-    fig.tight_layout()
-    pngs["payoff_scatter.png"] = _png(fig)
-    return pngs
-
-
-def _nz(x: float) -> float:
-    return 0.0 if x is None or math.isnan(x) else x
-
 
 # --------------------------------------------------------------------------- #
 # Entry points
@@ -450,26 +356,6 @@ def _play(setup: dict[str, Any], tasks: list, workers: int, bar: Any) -> list[di
     return records
 
 
-def _outputs(
-    records: list[dict[str, Any]], expected: int, egos: list[str], opps: list[str], header: str
-) -> tuple[list[dict[str, Any]], dict[str, bytes]]:
-    """The per-pair rows and every output file but ``tournament.json``, rendered in memory.
-
-    Raises:
-        RuntimeError: not exactly ``expected`` episodes were played (nothing is rendered).
-    """
-    if len(records) != expected or not records:
-        raise RuntimeError(f"played {len(records)} of {expected} episodes: no results written")
-    order = {pair: n for n, pair in enumerate((e, o) for e in egos for o in opps)}
-    records.sort(key=lambda r: (order[(r["ego"], r["opponent"])], r["seed"], r["episode"]))
-    rows = aggregate(records)
-    rows.sort(key=lambda r: order[(r["ego"], r["opponent"])])
-    files = {"results.csv": _csv_text(rows).encode(), "episodes.csv": _csv_text(records).encode(),
-             "results.md": (header + markdown_table(rows)).encode()}  # fmt: skip
-    files.update(_plots(rows, egos, opps))
-    return rows, files
-
-
 def run_tournament(
     egos: Sequence[str],
     opponents: Sequence[str],
@@ -520,44 +406,80 @@ def run_tournament(
     from gtp_env.config import load_scenario
 
     t0 = time.perf_counter()
-    ints = {"episodes": episodes, "seeds": seeds, "workers": workers, "br_budget": br_budget,
-            "base_seed": base_seed, "chunk": chunk}  # fmt: skip
+    ints = {
+        "episodes": episodes,
+        "seeds": seeds,
+        "workers": workers,
+        "br_budget": br_budget,
+        "base_seed": base_seed,
+        "chunk": chunk,
+    }
     mode = _check_options(mode, gtp_budget_ms, ints)
     load_scenario(scenario)  # a bad scenario fails here, not in a worker
     ego_specs = _resolve_all(egos, "ego", mode)
     opp_specs = _resolve_all(opponents, "opponent", mode)
     out = check_out_dir(out_dir)
     gtp_kwargs = {} if gtp_budget_ms is None else {"budget_ms": float(gtp_budget_ms)}
-    setup = {"egos": ego_specs, "opponents": opp_specs, "mode": mode, "scenario": scenario,
-             "br_budget": int(br_budget), "gtp_kwargs": gtp_kwargs}  # fmt: skip
+    setup = {
+        "egos": ego_specs,
+        "opponents": opp_specs,
+        "mode": mode,
+        "scenario": scenario,
+        "br_budget": int(br_budget),
+        "gtp_kwargs": gtp_kwargs,
+    }
     if workers == 1:
         _setup_worker(setup)  # the agents, built (and checked) once here
     else:
         _build_all(setup)  # one clear error here, not one per pool worker
     _make_out(out)
-    scene_seeds = {k: np.random.SeedSequence([base_seed, k]).generate_state(episodes).tolist()
-                   for k in range(seeds)}  # fmt: skip
-    tasks = [(k, [(i, scene_seeds[k][i]) for i in range(j, min(j + chunk, episodes))])
-             for k in range(seeds) for j in range(0, episodes, chunk)]  # fmt: skip
+    scene_seeds = {
+        k: np.random.SeedSequence([base_seed, k]).generate_state(episodes).tolist()
+        for k in range(seeds)
+    }
+    tasks = [
+        (k, [(i, scene_seeds[k][i]) for i in range(j, min(j + chunk, episodes))])
+        for k in range(seeds)
+        for j in range(0, episodes, chunk)
+    ]
     n_pairs = len(ego_specs) * len(opp_specs)
     bar = tqdm(total=n_pairs * episodes * seeds, desc="tournament", unit="ep", disable=not progress)
     records = _play(setup, tasks, workers, bar)
     bar.close()
 
     # ---------------------------------------------------------------- aggregate, write
-    header = (f"Tournament: {mode} mode, scenario {scenario!r}, {episodes} episodes x {seeds} seeds "
-              f"per pair; mean ± 95% CI over seeds (Student's t). Lower Q is better.\n\n")  # fmt: skip
-    rows, files = _outputs(records, n_pairs * episodes * seeds, [s["label"] for s in ego_specs],
-                           [s["label"] for s in opp_specs], header)  # fmt: skip
+    header = (
+        f"Tournament: {mode} mode, scenario {scenario!r}, {episodes} episodes x {seeds} seeds "
+        f"per pair; mean ± 95% CI over seeds (Student's t). Lower Q is better.\n\n"
+    )
+    rows, files = render(
+        records,
+        n_pairs * episodes * seeds,
+        [s["label"] for s in ego_specs],
+        [s["label"] for s in opp_specs],
+        header,
+    )
     wall = time.perf_counter() - t0
-    meta = {"command": command or shlex.join([sys.executable, *sys.argv]), "cwd": os.getcwd(),
-            "egos": ego_specs, "opponents": opp_specs, "episodes": episodes, "seeds": seeds,
-            "mode": mode, "scenario": scenario, "workers": workers, "br_budget": br_budget,
-            "gtp_budget_ms": gtp_budget_ms, "base_seed": base_seed, "chunk": chunk,
-            "wall_time_s": round(wall, 2), "files": [*files, "tournament.json"],
-            "cpu_count": os.cpu_count()}  # fmt: skip
+    meta = {
+        "command": command or shlex.join([sys.executable, *sys.argv]),
+        "cwd": os.getcwd(),
+        "egos": ego_specs,
+        "opponents": opp_specs,
+        "episodes": episodes,
+        "seeds": seeds,
+        "mode": mode,
+        "scenario": scenario,
+        "workers": workers,
+        "br_budget": br_budget,
+        "gtp_budget_ms": gtp_budget_ms,
+        "base_seed": base_seed,
+        "chunk": chunk,
+        "wall_time_s": round(wall, 2),
+        "files": [*files, "tournament.json"],
+        "cpu_count": os.cpu_count(),
+    }
     files["tournament.json"] = (json.dumps(meta, indent=2) + "\n").encode()
-    _write_files(out, files)
+    write_files(out, files)
     return {"rows": rows, "files": meta["files"], "wall_time_s": wall, "out_dir": str(out)}
 
 
@@ -600,22 +522,31 @@ def build_parser(prog: str = "gtp-udrive evaluate") -> argparse.ArgumentParser:
     p.add_argument("--base-seed", type=int, default=0, help="seed of the scene seeds")
     p.add_argument("--chunk", type=int, default=10, help="scenes per worker task")
     p.add_argument("--no-progress", dest="progress", action="store_false", help="no progress bar")
-    return p  # fmt: skip
+    return p
 
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of ``gtp-udrive evaluate``; prints the Markdown table."""
     a = build_parser().parse_args(argv)
-    res = run_tournament(a.ego.split(","), a.opponent.split(","), a.episodes, a.seeds, a.out,
-                         mode=a.mode, scenario=a.scenario, workers=a.workers,
-                         br_budget=a.br_budget, gtp_budget_ms=a.gtp_budget_ms,
-                         base_seed=a.base_seed, chunk=a.chunk, progress=a.progress)  # fmt: skip
+    res = run_tournament(
+        a.ego.split(","),
+        a.opponent.split(","),
+        a.episodes,
+        a.seeds,
+        a.out,
+        mode=a.mode,
+        scenario=a.scenario,
+        workers=a.workers,
+        br_budget=a.br_budget,
+        gtp_budget_ms=a.gtp_budget_ms,
+        base_seed=a.base_seed,
+        chunk=a.chunk,
+        progress=a.progress,
+    )
     print((Path(res["out_dir"]) / "results.md").read_text(encoding="utf-8"))
     print(f"wrote {', '.join(res['files'])} to {res['out_dir']} in {res['wall_time_s']:.1f} s")
     return 0
 
 
 if __name__ == "__main__":
-    from gtp_udrive.cli import run_cli  # one-line errors, as gtp-udrive
-
-    sys.exit(run_cli("python -m baselines.tournament", main, sys.argv[1:]))
+    sys.exit(main())

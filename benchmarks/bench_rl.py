@@ -11,7 +11,7 @@ and no checkpoints) for ``--steps`` environment steps through
 
 - environment steps per second of ``model.learn`` (rollouts and updates),
 - the share of that wall time the learner waits on the vectorized env
-  (:class:`baselines.common.VecEnvTimer`: ``reset`` + ``step_async`` + ``step_wait``),
+  (:class:`baselines.wrappers.VecEnvTimer`: ``reset`` + ``step_async`` + ``step_wait``),
   and the steady share without the first reset (it loads the compiled kernels, a
   one-time cost of about 0.3-0.6 s, left out of both the env time and the wall time),
 - the bare env speed (one env, random actions, no learner) for reference.
@@ -35,7 +35,8 @@ import gymnasium
 import numpy as np
 
 import gtp_env  # noqa: F401  (registers the ids)
-from baselines.common import ENV_ALIASES, load_hyperparams
+from baselines.envs import ENV_ALIASES
+from baselines.hyperparams import load_hyperparams
 from baselines.train import train
 
 
@@ -84,14 +85,31 @@ def main() -> None:
                 if vec == "pipelined" and short != "oneshot":
                     continue  # episodes of one step only (baselines/pipeline.py)
                 s = ppo_speed(env_id, vec, args.steps, args.torch_threads, Path(tmp))
-                rows.append({"env": short, "vec_env": vec, "bare_env_steps_per_s": round(bare, 1),
-                             **{k: s[k] for k in ("steps_per_s", "env_time_share", "env_time_share_steady",
-                                                  "env_first_reset_s", "learn_time_s",
-                                                  "num_timesteps", "torch_threads")}})  # fmt: skip
-                print(f"{short:10s} PPO {vec:8s} 2 envs: {s['steps_per_s']:8.0f} steps/s, "
-                      f"env {100 * s['env_time_share']:.1f}% of the wall time, "
-                      f"{100 * s['env_time_share_steady']:.1f}% steady "
-                      f"({s['num_timesteps']} steps in {s['learn_time_s']} s)")  # fmt: skip
+                rows.append(
+                    {
+                        "env": short,
+                        "vec_env": vec,
+                        "bare_env_steps_per_s": round(bare, 1),
+                        **{
+                            k: s[k]
+                            for k in (
+                                "steps_per_s",
+                                "env_time_share",
+                                "env_time_share_steady",
+                                "env_first_reset_s",
+                                "learn_time_s",
+                                "num_timesteps",
+                                "torch_threads",
+                            )
+                        },
+                    }
+                )
+                print(
+                    f"{short:10s} PPO {vec:8s} 2 envs: {s['steps_per_s']:8.0f} steps/s, "
+                    f"env {100 * s['env_time_share']:.1f}% of the wall time, "
+                    f"{100 * s['env_time_share_steady']:.1f}% steady "
+                    f"({s['num_timesteps']} steps in {s['learn_time_s']} s)"
+                )
     print(f"load average after: {os.getloadavg()}")
     if args.json:
         Path(args.json).write_text(json.dumps(rows, indent=2) + "\n")

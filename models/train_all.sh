@@ -9,7 +9,7 @@
 # folder is runs/shipped/<run>/ (see baselines/train.py). models/<name>.zip is the
 # run's best_model.zip (self-play runs: model.zip), and models/<name>/ keeps its
 # config.yml, args.yml, command.txt, summary.json (wall time, steps/s) and evaluation
-# curve. `python -m baselines.train` is what `gtp-udrive train` runs. Seed 0 everywhere.
+# curve. `python -m gtp_udrive train` is `gtp-udrive train`. Seed 0 everywhere.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 PY=${PY:-.venv/bin/python}
@@ -20,7 +20,7 @@ train() {  # train <ship name> <args...>
   local name=$1; shift
   local log="$OUT/logs/$name.log"
   echo "[$(date +%T)] start $name: $*"
-  "$PY" -m baselines.train --out "$OUT" --seed 0 "$@" > "$log" 2>&1
+  "$PY" -m gtp_udrive train --out "$OUT" --seed 0 "$@" > "$log" 2>&1
   local run
   run=$(tail -n 1 "$log" | cut -d' ' -f1)
   # fixed opponent: the best evaluated checkpoint (EvalCallback's best_model.zip, 20 fixed

@@ -1,9 +1,10 @@
 # PPO hyper-parameters, rl-baselines3-zoo layout: keyed by Gymnasium id, with a `default:`.
-# Each env entry is merged over `default` (baselines.common.load_hyperparams); an entry's
+# Each env entry is merged over `default` (baselines.hyperparams.load_hyperparams); an entry's
 # `opponents: {<name>: {...}}` is merged last for that opponent (`self` = self-play).
-# Training keys (read by baselines/train.py): n_timesteps, policy, n_envs, vec_env,
-# reward_transform, env_kwargs, opponent_kwargs, scene_pool, eval_freq, n_eval_episodes,
-# save_freq, torch_threads, log_std_init_per_dim. Every other key goes to stable_baselines3.PPO.
+# Training keys (baselines.train_args.TrainArgs): n_timesteps, policy, n_envs, vec_env,
+# pipeline_workers, reward_transform, env_kwargs, opponent_kwargs, scene_pool, eval_freq,
+# n_eval_episodes, save_freq, torch_threads, log_std_init_per_dim. Every other key goes to
+# stable_baselines3.PPO.
 default:
   policy: MlpPolicy
   policy_kwargs: {net_arch: [64, 64]}

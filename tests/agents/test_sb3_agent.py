@@ -171,7 +171,7 @@ def test_shipped_model_beats_random_against_its_training_opponent(path):
     """Against ``gtp`` as in training: one-shot decisions solved once per scene (exact),
     receding re-solves with the training budget (20 ms)."""
     from agents import GTPAgent
-    from baselines.common import CachedAgent
+    from agents.cached import CachedAgent
 
     gtp = GTPAgent(budget_ms=20) if "_receding_" in path.name else CachedAgent(GTPAgent())
     agent = SB3Agent(path)

@@ -2,30 +2,40 @@
 
 from __future__ import annotations
 
+from functools import partial
+
 import numpy as np
 import pytest
 from stable_baselines3.common.monitor import Monitor, load_results
 from stable_baselines3.common.vec_env import DummyVecEnv
 
-from baselines.common import LogPayoff
+from baselines.envs import make_base_env, make_single_env
 from baselines.flat_vec_env import FlatVecEnv
-from baselines.train import _make_base_env, _make_single_env
+from baselines.wrappers import LogPayoff
 
 ONE_SHOT = "gtp_env/UnprotectedLeftTurnOneShot-v0"
 
 
 def _pair(tmp_path, env_id, pool=None, n=2):
-    dummy = DummyVecEnv([
-        (lambda i=i: _make_single_env(env_id, {"name": "nominal"}, {}, seeds=pool,
-                                      reward_transform="log1p",
-                                      monitor_file=str(tmp_path / "dummy" / str(i))))
-        for i in range(n)
-    ])  # fmt: skip
+    """(the DummyVecEnv of the train stack, a FlatVecEnv) of ``n`` envs against nominal."""
+
+    def wrapped(i: int):
+        return make_single_env(
+            env_id,
+            {"name": "nominal"},
+            {},
+            seeds=pool,
+            reward_transform="log1p",
+            monitor_file=str(tmp_path / "dummy" / str(i)),
+        )
+
+    dummy = DummyVecEnv([partial(wrapped, i) for i in range(n)])
     flat = FlatVecEnv(
-        [_make_base_env(env_id, {"name": "nominal"}, {}, None) for _ in range(n)],
-        scene_seeds=pool, reward_transform="log1p",
+        [make_base_env(env_id, {"name": "nominal"}, {}, None) for _ in range(n)],
+        scene_seeds=pool,
+        reward_transform="log1p",
         monitor_files=[str(tmp_path / "flat" / str(i)) for i in range(n)],
-    )  # fmt: skip
+    )
     return dummy, flat
 
 
@@ -75,7 +85,7 @@ def test_reports_its_built_in_wrappers_and_reaches_the_envs(tmp_path):
 
 
 def test_bad_arguments_are_named():
-    env = _make_base_env(ONE_SHOT, {"name": "nominal"}, {}, None)
+    env = make_base_env(ONE_SHOT, {"name": "nominal"}, {}, None)
     with pytest.raises(ValueError, match="reward_transform"):
         FlatVecEnv([env], reward_transform="exp")
     with pytest.raises(ValueError, match="distinct env object"):

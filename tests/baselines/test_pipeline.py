@@ -9,19 +9,25 @@ import pytest
 import torch
 from stable_baselines3 import PPO
 
-from baselines.common import load_hyperparams
+from baselines.envs import FlatVecEnvFactory
+from baselines.hyperparams import load_hyperparams
 from baselines.pipeline import PipelinedVecEnv, pipelined_env
-from baselines.train import _FlatVecEnvFactory, train
+from baselines.train import train
 
 ONE_SHOT = "gtp_env/UnprotectedLeftTurnOneShot-v0"
 
 
 def _factory(tmp_path, name, prepared, pool=None, env_id=ONE_SHOT):
-    return _FlatVecEnvFactory(
-        env_id=env_id, opponent={"name": "nominal"}, env_kwargs={}, cache=None,
-        scene_seeds=pool, reward_transform="log1p",
-        monitor_files=[str(tmp_path / name / str(i)) for i in range(2)], prepared=prepared,
-    )  # fmt: skip
+    return FlatVecEnvFactory(
+        env_id=env_id,
+        opponent={"name": "nominal"},
+        env_kwargs={},
+        cache=None,
+        scene_seeds=pool,
+        reward_transform="log1p",
+        monitor_files=[str(tmp_path / name / str(i)) for i in range(2)],
+        prepared=prepared,
+    )
 
 
 @pytest.mark.parametrize("pool", [None, [3, 11, 42]])
@@ -79,8 +85,16 @@ def test_pipelined_ppo_learns_the_model_flat_ppo_learns(tmp_path):
     for vec in ("flat", "pipelined"):
         hp = load_hyperparams("ppo", ONE_SHOT)
         hp.update(vec_env=vec, eval_freq=256, n_eval_episodes=3, save_freq=256)
-        run = train("ppo", ONE_SHOT, "nominal", 512, 0, tmp_path / vec, config={"default": hp},
-                    progress=False)  # fmt: skip
+        run = train(
+            "ppo",
+            ONE_SHOT,
+            "nominal",
+            512,
+            0,
+            tmp_path / vec,
+            config={"default": hp},
+            progress=False,
+        )
         summary = json.loads((run / "summary.json").read_text())
         assert summary["vec_env"] == vec and summary["num_timesteps"] == 512
         params[vec] = PPO.load(run / "model.zip").policy.state_dict()
@@ -110,7 +124,7 @@ def test_one_core_trains_flat(tmp_path, monkeypatch):
 def test_pipelining_needs_every_wrapper_between_to_pass_the_observations_on(tmp_path):
     from stable_baselines3.common.vec_env import VecNormalize
 
-    from baselines.common import VecEnvTimer
+    from baselines.wrappers import VecEnvTimer
 
     pipe = PipelinedVecEnv([_factory(tmp_path, "pipe", True)])
     try:

@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from baselines.common import log_payoff
 from baselines.selfplay import make_selfplay_venv
+from baselines.wrappers import log_payoff
 
 ONE_SHOT = "gtp_env/UnprotectedLeftTurnOneShot-v0"
 

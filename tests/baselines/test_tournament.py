@@ -18,7 +18,7 @@ from baselines.tournament import play_episode, run_tournament
 from gtp_env.config import load_scenario
 from gtp_env.model.rollout import Trajectory
 from gtp_env.model.scene import Scene, VehicleState, evaluate, initial_scene
-from gtp_env.model.strategy import agent_bounds, strategy_to_action
+from gtp_env.model.strategy import TAU, V_C, WAYPOINTS, agent_bounds, strategy_to_action
 
 REPO = Path(__file__).resolve().parents[2]
 
@@ -62,12 +62,13 @@ def test_known_collision_nominal_scenario():
 
 def test_known_stop_interval_and_clear_time():
     """The ego stops at the line and waits tau = 2 s; far opponent: no interaction."""
-    cfg = load_scenario("default", ego={"distance": 20.0, "speed": 6.0},
-                        opponent={"distance": 130.0, "speed": 8.0})  # fmt: skip
+    cfg = load_scenario(
+        "default", ego={"distance": 20.0, "speed": 6.0}, opponent={"distance": 130.0, "speed": 8.0}
+    )
     env = gtp_env.parallel_env(cfg, mode="one_shot")
     scene = initial_scene(cfg, 0)
     wait = scene.nominal("ego")
-    wait[4], wait[5] = 8.0, 2.0
+    wait[V_C], wait[TAU] = 8.0, 2.0
     ep = play_episode(env, Fixed(wait), Nominal(), 0)
     m = ep["metrics"]
     assert m["stop"] == 1.0
@@ -77,7 +78,7 @@ def test_known_stop_interval_and_clear_time():
     assert 0.0 < m["clear_time"] < cfg.time.horizon
     # going without the wait clears sooner, by about the wait
     go = wait.copy()
-    go[5] = 0.0
+    go[TAU] = 0.0
     m_go = play_episode(env, Fixed(go), Nominal(), 0)["metrics"]
     assert m_go["stop"] == 0.0 and m_go["clear_time"] < m["clear_time"] - 1.5
 
@@ -88,11 +89,25 @@ def _traj(v: np.ndarray, dt: float, cfg) -> Trajectory:
     s = -60.0 + np.concatenate([[0.0], np.cumsum(v[:-1] * dt)])
     z = np.zeros((1, v.size))
     veh = cfg.ego.vehicle
-    return Trajectory(t=t, s=s[None], v=v[None], a=z, x=z + 1.75, y=s[None] + 80.0,
-                      theta=z + np.pi / 2, xc=z + 1.75, yc=s[None] + 80.0, thetac=z + np.pi / 2,
-                      kappa=z, feasible=np.array([True]), max_abs_kappa=np.zeros(1),
-                      stop_skipped=np.array([False]), route="left", approach="south",
-                      vehicle=veh)  # fmt: skip
+    return Trajectory(
+        t=t,
+        s=s[None],
+        v=v[None],
+        a=z,
+        x=z + 1.75,
+        y=s[None] + 80.0,
+        theta=z + np.pi / 2,
+        xc=z + 1.75,
+        yc=s[None] + 80.0,
+        thetac=z + np.pi / 2,
+        kappa=z,
+        feasible=np.array([True]),
+        max_abs_kappa=np.zeros(1),
+        stop_skipped=np.array([False]),
+        route="left",
+        approach="south",
+        vehicle=veh,
+    )
 
 
 def test_hand_made_stop_interval_exact():
@@ -122,8 +137,17 @@ def test_aggregate_mean_and_ci_over_seeds():
     recs = []
     for seed, vals in enumerate([[0.0, 1.0], [1.0, 1.0], [0.0, 0.0]]):
         for i, c in enumerate(vals):
-            recs.append({"ego": "a", "opponent": "b", "seed": seed, "episode": i, "collision": c,
-                         "min_gtc": float(10 * seed + i), "stop_time": math.nan if c else 1.0})  # fmt: skip
+            recs.append(
+                {
+                    "ego": "a",
+                    "opponent": "b",
+                    "seed": seed,
+                    "episode": i,
+                    "collision": c,
+                    "min_gtc": float(10 * seed + i),
+                    "stop_time": math.nan if c else 1.0,
+                }
+            )
     (row,) = aggregate(recs, metrics=("collision", "min_gtc_p5", "stop_time"))
     seed_means = np.array([0.5, 1.0, 0.0])
     assert row["episodes"] == 6 and row["seeds"] == 3
@@ -141,15 +165,33 @@ def test_aggregate_mean_and_ci_over_seeds():
 
 def test_tournament_writes_every_output(tmp_path):
     out = tmp_path / "t"
-    res = run_tournament(["nominal", "cautious"], ["gap_acceptance"], episodes=3, seeds=2,
-                         out_dir=out, workers=2, br_budget=32, chunk=2, progress=False)  # fmt: skip
-    for name in ("results.csv", "results.md", "episodes.csv", "tournament.json",
-                 "payoff_scatter.png", "heatmap_collision.png", "heatmap_br_gap.png"):  # fmt: skip
+    res = run_tournament(
+        ["nominal", "cautious"],
+        ["gap_acceptance"],
+        episodes=3,
+        seeds=2,
+        out_dir=out,
+        workers=2,
+        br_budget=32,
+        chunk=2,
+        progress=False,
+    )
+    for name in (
+        "results.csv",
+        "results.md",
+        "episodes.csv",
+        "tournament.json",
+        "payoff_scatter.png",
+        "heatmap_collision.png",
+        "heatmap_br_gap.png",
+    ):
         assert (out / name).is_file() and (out / name).stat().st_size > 0, name
     assert not list(out.glob(".*tmp*")), "temporary files left behind"
     rows = list(csv.DictReader((out / "results.csv").open()))
-    assert [(r["ego"], r["opponent"]) for r in rows] == [("nominal", "gap_acceptance"),
-                                                         ("cautious", "gap_acceptance")]  # fmt: skip
+    assert [(r["ego"], r["opponent"]) for r in rows] == [
+        ("nominal", "gap_acceptance"),
+        ("cautious", "gap_acceptance"),
+    ]
     assert all(r["episodes"] == "6" and r["seeds"] == "2" for r in rows)
     for m in METRICS:
         assert m in rows[0] and f"{m}_ci95" in rows[0]
@@ -197,17 +239,24 @@ def test_best_response_gap_against_a_brute_force_best_response(seed):
 
     cfg = load_scenario("default")
     start = initial_scene(cfg, seed)
-    wp = tuple(start.nominal("ego")[:4])
-    scene = Scene(config=cfg, ego=VehicleState(start.ego.s, start.ego.v, waypoints=wp),
-                  opponent=start.opponent, time=start.time)  # fmt: skip
+    wp = tuple(start.nominal("ego")[WAYPOINTS])
+    scene = Scene(
+        config=cfg,
+        ego=VehicleState(start.ego.s, start.ego.v, waypoints=wp),
+        opponent=start.opponent,
+        time=start.time,
+    )
     opp = start.nominal("opponent")
     low, high = agent_bounds(cfg, "ego")
-    spec = {"waypoints": "nominal", "v_c": np.linspace(low[4], high[4], 521).tolist(),
-            "tau": [0.0, 0.5, 1.0, 2.0, 4.0]}  # fmt: skip
+    spec = {
+        "waypoints": "nominal",
+        "v_c": np.linspace(low[V_C], high[V_C], 521).tolist(),
+        "tau": [0.0, 0.5, 1.0, 2.0, 4.0],
+    }
     plans = build_lattice(cfg, "ego", spec)
     q = evaluate(scene, plans, opp[None])[0].ego.Q[:, 0]
     best = float(q.min())
-    assert low[4] < plans[q.argmin(), 4] < high[4]  # not a corner of the box
+    assert low[V_C] < plans[q.argmin(), V_C] < high[V_C]  # not a corner of the box
 
     def gap(q_ego):
         return best_response_gap(scene, q_ego, opp, budget=64)
@@ -221,9 +270,9 @@ def test_best_response_gap_against_a_brute_force_best_response(seed):
 
 def test_evaluate_command_line(tmp_path):
     out = tmp_path / "cli"
-    cmd = [sys.executable, "-m", "baselines.tournament", "--ego", "nominal", "--opponent",
-           "nominal,cautious", "--episodes", "2", "--seeds", "1", "--out", str(out),
-           "--workers", "1", "--br-budget", "0", "--no-progress"]  # fmt: skip
+    options = "--ego nominal --opponent nominal,cautious --episodes 2 --seeds 1 --workers 1"
+    cmd = [sys.executable, "-m", "gtp_udrive", "evaluate", *options.split(), "--out", str(out)]
+    cmd += ["--br-budget", "0", "--no-progress"]
     res = subprocess.run(cmd, capture_output=True, text=True, cwd=REPO, timeout=300)
     assert res.returncode == 0, res.stderr
     assert "| nominal | cautious |" in res.stdout

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pytest
 
-from baselines import tournament
+from baselines import tournament, tournament_report
 from baselines.tournament import main, run_tournament
 
 REPO = Path(__file__).resolve().parents[2]
@@ -42,9 +42,9 @@ def old_results(tmp_path):
 
 
 def _evaluate(args: list[str], timeout: float = 60) -> subprocess.CompletedProcess:
-    cmd = [sys.executable, "-m", "baselines.tournament", "--opponent", "nominal", "--episodes",
-           "1", "--seeds", "1", "--br-budget", "0", "--no-progress", *args]  # fmt: skip
-    # the traceback's last line names the exception type (gtp_udrive.cli.run_cli)
+    options = "--opponent nominal --episodes 1 --seeds 1 --br-budget 0 --no-progress"
+    cmd = [sys.executable, "-m", "gtp_udrive", "evaluate", *options.split(), *args]
+    # the traceback's last line names the exception type (gtp_udrive.errors.run_cli)
     env = {**os.environ, "GTP_UDRIVE_TRACEBACK": "1"}
     return subprocess.run(cmd, capture_output=True, text=True, cwd=REPO, timeout=timeout, env=env)
 
@@ -62,10 +62,12 @@ def _bad_model(kind: str, folder: Path) -> str:
 
 @pytest.mark.parametrize(
     "kind, error",
-    [("missing", "FileNotFoundError: ego agent 'nope'"),
-     ("not_a_zip", "ValueError: ego agent 'text' cannot be built"),
-     ("label_missing", "FileNotFoundError: ego agent 'mine'")],
-)  # fmt: skip
+    [
+        ("missing", "FileNotFoundError: ego agent 'nope'"),
+        ("not_a_zip", "ValueError: ego agent 'text' cannot be built"),
+        ("label_missing", "FileNotFoundError: ego agent 'mine'"),
+    ],
+)
 def test_unbuildable_model_fails_at_once_with_two_workers(tmp_path, kind, error):
     """Was: every pool worker's initializer failed and was restarted forever."""
     out = tmp_path / "out"
@@ -77,17 +79,23 @@ def test_unbuildable_model_fails_at_once_with_two_workers(tmp_path, kind, error)
 
 
 def test_bad_gtp_budget_fails_at_once_with_two_workers(tmp_path):
-    res = _evaluate(["--ego", "gtp", "--gtp-budget-ms", "0", "--workers", "2",
-                     "--out", str(tmp_path / "out")])  # fmt: skip
+    res = _evaluate(
+        ["--ego", "gtp", "--gtp-budget-ms", "0", "--workers", "2", "--out", str(tmp_path / "out")]
+    )
     assert res.returncode != 0
     last = res.stderr.strip().splitlines()[-1]
     assert last.startswith("ValueError: --gtp-budget-ms (gtp_budget_ms)") and "got 0.0" in last
 
 
 def test_failing_worker_initializer_raises_from_the_first_task():
-    setup = {"egos": [{"label": "nope", "kind": "model", "path": "/nonexistent/nope.zip"}],
-             "opponents": [{"label": "nominal", "kind": "registered", "name": "nominal"}],
-             "mode": "one_shot", "scenario": "default", "br_budget": 0, "gtp_kwargs": {}}  # fmt: skip
+    setup = {
+        "egos": [{"label": "nope", "kind": "model", "path": "/nonexistent/nope.zip"}],
+        "opponents": [{"label": "nominal", "kind": "registered", "name": "nominal"}],
+        "mode": "one_shot",
+        "scenario": "default",
+        "br_budget": 0,
+        "gtp_kwargs": {},
+    }
     try:
         tournament._init_worker(setup)  # keeps the error instead of raising it
         with pytest.raises(FileNotFoundError, match="nope.zip"):
@@ -99,7 +107,8 @@ def test_failing_worker_initializer_raises_from_the_first_task():
 def test_pool_with_a_failing_initializer_does_not_hang(tmp_path):
     """A spawn pool whose initializer fails (past the main-process check) raises the error."""
     script = tmp_path / "pool.py"
-    script.write_text(textwrap.dedent("""
+    script.write_text(
+        textwrap.dedent("""
         import multiprocessing
         from baselines.tournament import _init_worker, _run_chunk
 
@@ -113,13 +122,15 @@ def test_pool_with_a_failing_initializer_does_not_hang(tmp_path):
                     list(pool.imap_unordered(_run_chunk, tasks))
                 except FileNotFoundError as err:
                     print("raised:", err)
-    """))  # fmt: skip
+    """)
+    )
     env = {
         **os.environ,
         "PYTHONPATH": os.pathsep.join([str(REPO), os.environ.get("PYTHONPATH", "")]),
     }
-    res = subprocess.run([sys.executable, str(script)], capture_output=True, text=True,
-                         cwd=REPO, env=env, timeout=60)  # fmt: skip
+    res = subprocess.run(
+        [sys.executable, str(script)], capture_output=True, text=True, cwd=REPO, env=env, timeout=60
+    )
     assert res.returncode == 0, res.stderr
     assert "raised: ego agent 'nope'" in res.stdout
 
@@ -156,11 +167,17 @@ def test_out_folder_is_created_before_playing(tmp_path, no_play):
 
 @pytest.mark.parametrize(
     "name, value, option, minimum",
-    [("chunk", -1, "--chunk", 1), ("chunk", 0, "--chunk", 1), ("chunk", 2.5, "--chunk", 1),
-     ("base_seed", -1, "--base-seed", 0), ("br_budget", -1, "--br-budget", 0),
-     ("workers", 0, "--workers", 1), ("episodes", 0, "--episodes", 1),
-     ("seeds", 0, "--seeds", 1)],
-)  # fmt: skip
+    [
+        ("chunk", -1, "--chunk", 1),
+        ("chunk", 0, "--chunk", 1),
+        ("chunk", 2.5, "--chunk", 1),
+        ("base_seed", -1, "--base-seed", 0),
+        ("br_budget", -1, "--br-budget", 0),
+        ("workers", 0, "--workers", 1),
+        ("episodes", 0, "--episodes", 1),
+        ("seeds", 0, "--seeds", 1),
+    ],
+)
 def test_bad_numbers_are_rejected_up_front(old_results, no_play, name, value, option, minimum):
     kw = {**FAST, name: value}
     msg = rf"{option} \({name}\) must be an integer >= {minimum}, got {value}"
@@ -178,8 +195,23 @@ def test_bad_gtp_budget_is_rejected_up_front(tmp_path, no_play, value):
 
 def test_command_line_names_the_option(tmp_path):
     with pytest.raises(ValueError, match=r"--chunk \(chunk\) must be an integer >= 1, got -1"):
-        main(["--ego", "nominal", "--opponent", "nominal", "--episodes", "1", "--seeds", "1",
-              "--chunk", "-1", "--out", str(tmp_path), "--no-progress"])  # fmt: skip
+        main(
+            [
+                "--ego",
+                "nominal",
+                "--opponent",
+                "nominal",
+                "--episodes",
+                "1",
+                "--seeds",
+                "1",
+                "--chunk",
+                "-1",
+                "--out",
+                str(tmp_path),
+                "--no-progress",
+            ]
+        )
 
 
 def test_empty_agent_list_is_rejected(tmp_path, no_play):
@@ -211,7 +243,7 @@ def test_failing_plot_writes_nothing(old_results, monkeypatch):
     def broken(*args, **kwargs):
         raise RuntimeError("plotting failed")
 
-    monkeypatch.setattr(tournament, "_plots", broken)
+    monkeypatch.setattr(tournament_report, "plots", broken)
     with pytest.raises(RuntimeError, match="plotting failed"):
         run_tournament(["nominal"], ["nominal"], out_dir=old_results, **FAST)
     assert [p.name for p in old_results.iterdir()] == ["results.csv"]

@@ -11,8 +11,16 @@ import pytest
 from baselines.train import train
 
 REPO = Path(__file__).resolve().parents[2]
-TINY = {"policy_kwargs": {"net_arch": [8]}, "n_envs": 1, "n_steps": 32, "batch_size": 32,
-        "n_epochs": 1, "eval_freq": 10**6, "save_freq": 10**6, "n_eval_episodes": 1}  # fmt: skip
+TINY = {
+    "policy_kwargs": {"net_arch": [8]},
+    "n_envs": 1,
+    "n_steps": 32,
+    "batch_size": 32,
+    "n_epochs": 1,
+    "eval_freq": 10**6,
+    "save_freq": 10**6,
+    "n_eval_episodes": 1,
+}
 
 
 def _config(**entry):

@@ -32,12 +32,24 @@ TINY = {
 ALGO_TINY = {
     "ppo": {"n_steps": 64, "batch_size": 32, "n_epochs": 1},
     "sac": {"learning_starts": 50, "batch_size": 32, "buffer_size": 1000},
-    "dqn": {"learning_starts": 50, "batch_size": 32, "buffer_size": 1000,
-            "target_update_interval": 50},
-}  # fmt: skip
+    "dqn": {
+        "learning_starts": 50,
+        "batch_size": 32,
+        "buffer_size": 1000,
+        "target_update_interval": 50,
+    },
+}
 
-RUN_FILES = ["model.zip", "best_model.zip", "config.yml", "args.yml", "command.txt",
-             "evaluations.npz", "evaluations.png", "summary.json"]  # fmt: skip
+RUN_FILES = [
+    "model.zip",
+    "best_model.zip",
+    "config.yml",
+    "args.yml",
+    "command.txt",
+    "evaluations.npz",
+    "evaluations.png",
+    "summary.json",
+]
 
 
 def _config(tmp_path: Path, algo: str, **extra) -> Path:
@@ -47,10 +59,16 @@ def _config(tmp_path: Path, algo: str, **extra) -> Path:
     return path
 
 
-def _train(tmp_path: Path, *args: str) -> Path:
-    out = tmp_path / "runs"
-    cmd = [sys.executable, "-m", "baselines.train", "--out", str(out), "--no-progress", *args]
-    res = subprocess.run(cmd, capture_output=True, text=True, cwd=REPO, timeout=300)
+def _run(tmp_path: Path, options: str, config: Path, *extra: str) -> subprocess.CompletedProcess:
+    """``gtp-udrive train OPTIONS --config CONFIG EXTRA`` into ``tmp_path/runs``."""
+    cmd = [sys.executable, "-m", "gtp_udrive", "train", *options.split(), "--config", str(config)]
+    cmd += ["--out", str(tmp_path / "runs"), "--no-progress", *extra]
+    return subprocess.run(cmd, capture_output=True, text=True, cwd=REPO, timeout=300)
+
+
+def _train(tmp_path: Path, options: str, config: Path, *extra: str) -> Path:
+    """:func:`_run`, which must succeed; the run folder it printed."""
+    res = _run(tmp_path, options, config, *extra)
     assert res.returncode == 0, res.stdout + res.stderr
     return Path(res.stdout.strip().splitlines()[-1].split()[0])
 
@@ -70,7 +88,8 @@ def _check_run(run: Path, algo: str, steps: int) -> dict:
     assert 0.0 < summary["env_time_share"] <= 1.0
     args = yaml.safe_load((run / "args.yml").read_text())
     assert args["algo"] == algo and "gtp-udrive train" in args["reproduce"]
-    assert "baselines" in (run / "command.txt").read_text()
+    command = (run / "command.txt").read_text()  # the command line that ran
+    assert "gtp_udrive" in command and " train --algo " in command
     return summary
 
 
@@ -80,7 +99,7 @@ def _check_run(run: Path, algo: str, steps: int) -> dict:
 )
 def test_train_writes_a_complete_run_folder(tmp_path, algo, env):
     cfg = _config(tmp_path, algo)
-    run = _train(tmp_path, "--algo", algo, "--env", env, "--timesteps", "200", "--config", str(cfg))
+    run = _train(tmp_path, f"--algo {algo} --env {env} --timesteps 200", cfg)
     _check_run(run, algo, 200)
     config = yaml.safe_load((run / "config.yml").read_text())
     (entry,) = config.values()
@@ -89,8 +108,7 @@ def test_train_writes_a_complete_run_folder(tmp_path, algo, env):
 
 def test_selfplay_trains_one_shared_policy(tmp_path):
     cfg = _config(tmp_path, "ppo")
-    run = _train(tmp_path, "--algo", "ppo", "--env", "oneshot", "--opponent", "self",
-                 "--timesteps", "256", "--config", str(cfg))  # fmt: skip
+    run = _train(tmp_path, "--algo ppo --env oneshot --opponent self --timesteps 256", cfg)
     _check_run(run, "ppo", 256)
     assert run.name.startswith("ppo_oneshot_vs_self")
     from agents.sb3_agent import SB3Agent
@@ -102,8 +120,7 @@ def test_selfplay_trains_one_shared_policy(tmp_path):
 def test_gtp_opponent_one_shot_is_solved_once_per_scene(tmp_path):
     """scene_pool: the GTP decisions of the pool (and eval) scenes are pre-solved and reused."""
     cfg = _config(tmp_path, "ppo", scene_pool=3, n_envs=1)
-    run = _train(tmp_path, "--algo", "ppo", "--env", "oneshot", "--opponent", "gtp",
-                 "--timesteps", "64", "--config", str(cfg))  # fmt: skip
+    run = _train(tmp_path, "--algo ppo --env oneshot --opponent gtp --timesteps 64", cfg)
     table = json.loads((run / "opponent_cache.json").read_text())
     assert len(table) == 3 + 2  # pool scenes + eval scenes
     assert all(len(a) == 6 for a in table.values())
@@ -111,15 +128,15 @@ def test_gtp_opponent_one_shot_is_solved_once_per_scene(tmp_path):
 
 def test_resume_continues_the_step_count(tmp_path):
     cfg = _config(tmp_path, "sac")
-    first = _train(tmp_path, "--algo", "sac", "--env", "oneshot", "--timesteps", "200",
-                   "--config", str(cfg))  # fmt: skip
+    first = _train(tmp_path, "--algo sac --env oneshot --timesteps 200", cfg)
     ckpt = first / "checkpoints" / "rl_model_200_steps.zip"
     assert (
         ckpt.is_file()
         and (first / "checkpoints" / "rl_model_replay_buffer_200_steps.pkl").is_file()
     )
-    second = _train(tmp_path, "--algo", "sac", "--env", "oneshot", "--timesteps", "400",
-                    "--config", str(cfg), "--resume", str(ckpt))  # fmt: skip
+    second = _train(
+        tmp_path, "--algo sac --env oneshot --timesteps 400", cfg, "--resume", str(ckpt)
+    )
     assert second != first
     summary = _check_run(second, "sac", 400)
     assert summary["start_timesteps"] == 200 and summary["num_timesteps"] == 400
@@ -132,18 +149,14 @@ def test_resume_continues_the_step_count(tmp_path):
 
 def test_resume_refuses_nothing_left_to_train(tmp_path):
     cfg = _config(tmp_path, "ppo")
-    first = _train(tmp_path, "--algo", "ppo", "--env", "oneshot", "--timesteps", "128",
-                   "--config", str(cfg))  # fmt: skip
+    first = _train(tmp_path, "--algo ppo --env oneshot --timesteps 128", cfg)
     ckpt = sorted((first / "checkpoints").glob("*.zip"))[-1]
-    cmd = [sys.executable, "-m", "baselines.train", "--algo", "ppo", "--env", "oneshot",
-           "--timesteps", "64", "--config", str(cfg), "--out", str(tmp_path / "runs"),
-           "--resume", str(ckpt), "--no-progress"]  # fmt: skip
-    res = subprocess.run(cmd, capture_output=True, text=True, cwd=REPO, timeout=300)
-    assert res.returncode != 0 and "nothing left to train" in res.stderr
+    res = _run(tmp_path, "--algo ppo --env oneshot --timesteps 64", cfg, "--resume", str(ckpt))
+    assert res.returncode == 2 and "error:" in res.stderr and "nothing left to train" in res.stderr
 
 
 def test_hyperparams_are_keyed_by_env_id_with_a_default():
-    from baselines.common import load_hyperparams
+    from baselines.hyperparams import load_hyperparams
 
     for algo in ("ppo", "sac", "dqn"):
         data = yaml.safe_load((REPO / "configs" / "baselines" / f"{algo}.yml").read_text())

@@ -1,0 +1,113 @@
+"""Training hyper-parameters: ``configs/baselines/<algo>.yml`` read the rl-baselines3-zoo way.
+
+Each file maps Gymnasium ids to entries and has a ``default:`` entry
+(:func:`load_hyperparams`); a merged entry holds the training keys of
+:data:`TRAIN_KEYS`, read by :mod:`baselines.train_args`, and the keyword
+arguments of the stable-baselines3 algorithm (:func:`split_hyperparams`).
+"""
+
+from __future__ import annotations
+
+import copy
+import os
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+REPO_ROOT = Path(__file__).resolve().parents[1]
+"""The repository (``configs/``, ``models/`` live there in a source checkout)."""
+CONFIG_DIR = REPO_ROOT / "configs" / "baselines"
+"""Default folder of the hyper-parameter files."""
+
+TRAIN_KEYS = (
+    "n_timesteps",
+    "policy",
+    "n_envs",
+    "vec_env",
+    "pipeline_workers",
+    "reward_transform",
+    "env_kwargs",
+    "opponent_kwargs",
+    "scene_pool",
+    "eval_freq",
+    "n_eval_episodes",
+    "save_freq",
+    "torch_threads",
+    "log_std_init_per_dim",
+)
+"""Keys of a hyper-parameter entry read by the training script; the others go to the algorithm."""
+
+
+def opponent_key(opponent: str) -> str:
+    """The name an opponent is known by in configs and run names (a model path -> its stem)."""
+    return Path(opponent).stem if opponent.endswith(".zip") else opponent
+
+
+def load_hyperparams(
+    algo: str,
+    env_id: str,
+    opponent: str = "nominal",
+    config: str | os.PathLike | Mapping | None = None,
+) -> dict[str, Any]:
+    """The hyper-parameters of one run, rl-baselines3-zoo style.
+
+    The file (default ``configs/baselines/<algo>.yml``) maps Gymnasium ids to
+    entries and has a ``default:`` entry. **[choice]** Unlike rl-zoo, which takes
+    the env's entry *instead of* the default, the env's entry is merged *over*
+    ``default`` (so each entry lists only what differs). An entry may hold
+    ``opponents: {<name>: {...}}``, merged last for that opponent (e.g. fewer
+    timesteps against the slow ``gtp``); an env entry's ``opponents`` replaces
+    the default's.
+
+    Args:
+        algo: ``"ppo"``, ``"sac"`` or ``"dqn"``.
+        env_id: a Gymnasium id.
+        opponent: the opponent's name (``"self"`` for self-play).
+        config: a YAML path, an already-loaded mapping, or None for the default file.
+
+    Returns:
+        A flat dict: training keys (:data:`TRAIN_KEYS`) and algorithm kwargs.
+
+    Raises:
+        ValueError: no ``default`` and no entry for ``env_id``, or a malformed file.
+    """
+    if config is None:
+        config = CONFIG_DIR / f"{algo}.yml"
+    if isinstance(config, Mapping):
+        data = copy.deepcopy(dict(config))
+        where = "<mapping>"
+    else:
+        where = str(config)
+        try:
+            with open(config, encoding="utf-8") as fh:
+                data = yaml.safe_load(fh) or {}
+        except (yaml.YAMLError, UnicodeDecodeError, IsADirectoryError) as err:
+            raise ValueError(
+                f"{where}: not a readable YAML file of hyper-parameters ({err})"
+            ) from err
+    if not isinstance(data, Mapping):
+        raise ValueError(
+            f"{where}: must map env ids to hyper-parameters, got {type(data).__name__}"
+        )
+    if "default" not in data and env_id not in data:
+        raise ValueError(f"{where}: no entry for {env_id!r} and no 'default' entry")
+    merged: dict[str, Any] = {}
+    for key in ("default", env_id):
+        entry = data.get(key) or {}
+        if not isinstance(entry, Mapping):
+            raise ValueError(f"{where}: {key} must be a mapping, got {type(entry).__name__}")
+        merged.update(copy.deepcopy(dict(entry)))
+    overrides = merged.pop("opponents", None) or {}
+    if not isinstance(overrides, Mapping):
+        raise ValueError(f"{where}: opponents must be a mapping of opponent names")
+    merged.update(copy.deepcopy(dict(overrides.get(opponent_key(opponent), None) or {})))
+    return merged
+
+
+def split_hyperparams(hp: Mapping[str, Any]) -> tuple[dict[str, Any], dict[str, Any]]:
+    """(training keys, algorithm kwargs) of a merged entry."""
+    train = {k: v for k, v in hp.items() if k in TRAIN_KEYS}
+    algo = {k: v for k, v in hp.items() if k not in TRAIN_KEYS}
+    return train, algo
