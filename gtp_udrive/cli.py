@@ -11,19 +11,30 @@ Commands::
 
 Bad input (a ValueError, ConfigError or missing / misplaced file) is reported as one
 line ``gtp-udrive <command>: error: <message>`` on stderr, exit status 2; set
-``GTP_UDRIVE_TRACEBACK=1`` to get the traceback instead (see :func:`run_cli`).
+``GTP_UDRIVE_TRACEBACK=1`` to get the traceback instead (:mod:`gtp_udrive.errors`).
 """
 
 from __future__ import annotations
 
 import argparse
-import os
 import sys
-from collections.abc import Callable, Sequence
 from pathlib import Path
 
-TERMS = ("Q", "f", "penalty", "I_safe", "I_eff", "safety_zone", "lane_boundary", "off_road",
-         "curvature_excess", "infeasible")  # fmt: skip
+from gtp_udrive.errors import TRACEBACK_ENV, run_cli
+
+TERMS = (
+    "Q",
+    "f",
+    "penalty",
+    "I_safe",
+    "I_eff",
+    "safety_zone",
+    "lane_boundary",
+    "off_road",
+    "curvature_excess",
+    "infeasible",
+)
+"""The payoff terms ``gtp-udrive payoffs`` prints, in order (names of ``Payoff.terms``)."""
 
 
 def payoff_report(scenario: str) -> str:
@@ -35,9 +46,11 @@ def payoff_report(scenario: str) -> str:
     scene = initial_scene(cfg, 0)
     pay, _, _ = evaluate(scene, scene.nominal("ego"), scene.nominal("opponent"))
     t = pay.t_min_gtc[0, 0]
-    lines = [f"scenario {cfg.name!r}: nominal strategies (lane centre, cruise, no stop)",
-             f"  collision: {bool(pay.collision[0, 0])}   min GTC (interaction): "
-             f"{pay.min_gtc[0, 0]:.3f} m at t = {t:.2f} s"]  # fmt: skip
+    lines = [
+        f"scenario {cfg.name!r}: nominal strategies (lane centre, cruise, no stop)",
+        f"  collision: {bool(pay.collision[0, 0])}   min GTC (interaction): "
+        f"{pay.min_gtc[0, 0]:.3f} m at t = {t:.2f} s",
+    ]
     lines.append(f"  {'term':18s}{'ego':>14s}{'opponent':>14s}")
     e, o = pay.terms("ego"), pay.terms("opponent")
     for k in TERMS:
@@ -53,8 +66,15 @@ def cmd_payoffs(args: argparse.Namespace) -> int:
 def cmd_simulate(args: argparse.Namespace) -> int:
     from gtp_udrive.simulate import describe, simulate
 
-    summary = simulate(args.scenario, args.ego, args.opponent, args.out, args.mode, args.seed,
-                       certify_budget=args.certify_budget)  # fmt: skip
+    summary = simulate(
+        args.scenario,
+        args.ego,
+        args.opponent,
+        args.out,
+        args.mode,
+        args.seed,
+        certify_budget=args.certify_budget,
+    )
     print(describe(summary))
     print(f"  figures and summary.json in {Path(args.out).resolve()}")
     return 0
@@ -91,13 +111,10 @@ FORWARDED = {
 }
 """Commands whose arguments belong to another module's ``main(argv)``."""
 
-TRACEBACK_ENV = "GTP_UDRIVE_TRACEBACK"
-"""Set to ``1`` to re-raise errors with their traceback instead of the one-line message."""
-USER_ERRORS = (ValueError, FileNotFoundError, FileExistsError, NotADirectoryError,
-               IsADirectoryError)  # fmt: skip
-"""Errors of bad input (ConfigError is a ValueError): one line, no traceback."""
-EPILOG = (f"Bad input is reported in one line (exit status 2); set {TRACEBACK_ENV}=1 for the "
-          "full traceback.")  # fmt: skip
+EPILOG = (
+    f"Bad input is reported in one line (exit status 2); set {TRACEBACK_ENV}=1 for the "
+    "full traceback."
+)
 
 
 def simulate_agents_help() -> str:
@@ -115,22 +132,39 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("demo", help="the paper's nominal case, case 1 and case 2, with figures")
     p.add_argument("--out", default="out/demo", help="output folder (default: out/demo)")
-    p.add_argument("--certify-budget", type=int, default=1024,
-                   help="samples per player of the J certificate (0: skip)")  # fmt: skip
+    p.add_argument(
+        "--certify-budget",
+        type=int,
+        default=1024,
+        help="samples per player of the J certificate (0: skip)",
+    )
     p.set_defaults(func=cmd_demo)
 
-    p = sub.add_parser("simulate", help="play two agents in a scenario, write figures + summary",
-                       epilog=f"{simulate_agents_help()} {EPILOG}")  # fmt: skip
+    p = sub.add_parser(
+        "simulate",
+        help="play two agents in a scenario, write figures + summary",
+        epilog=f"{simulate_agents_help()} {EPILOG}",
+    )
     p.add_argument("--scenario", default="case1", help="scenario name or YAML path")
-    p.add_argument("--ego", default=None,
-                   help="ego agent: name, shipped model or path.zip (default: the scenario's)")  # fmt: skip
-    p.add_argument("--opponent", default=None,
-                   help="opponent agent: name, shipped model or path.zip (default: the scenario's)")  # fmt: skip
+    p.add_argument(
+        "--ego",
+        default=None,
+        help="ego agent: name, shipped model or path.zip (default: the scenario's)",
+    )
+    p.add_argument(
+        "--opponent",
+        default=None,
+        help="opponent agent: name, shipped model or path.zip (default: the scenario's)",
+    )
     p.add_argument("--out", default="out/simulate", help="output folder")
     p.add_argument("--mode", default="one_shot", choices=("one_shot", "receding"))
     p.add_argument("--seed", type=int, default=0, help="episode seed, >= 0 (default 0)")
-    p.add_argument("--certify-budget", type=int, default=1024,
-                   help="samples per player of the J certificate (0: skip)")  # fmt: skip
+    p.add_argument(
+        "--certify-budget",
+        type=int,
+        default=1024,
+        help="samples per player of the J certificate (0: skip)",
+    )
     p.set_defaults(func=cmd_simulate)
 
     p = sub.add_parser("payoffs", help="payoff terms of the nominal strategies")
@@ -140,36 +174,6 @@ def build_parser() -> argparse.ArgumentParser:
     for name, (_module, text) in FORWARDED.items():
         sub.add_parser(name, help=f"{text} (see: gtp-udrive {name} --help)", add_help=False)
     return parser
-
-
-def _message(err: BaseException) -> str:
-    """The error's text; an OSError as ``<reason>: <file>`` without ``[Errno N]``."""
-    if isinstance(err, OSError) and err.strerror and err.filename is not None:
-        return f"{err.strerror}: {err.filename}"
-    return str(err)
-
-
-def run_cli(name: str, fn: Callable[[list[str]], int | None], argv: Sequence[str]) -> int:
-    """Run ``fn(argv)`` as the command ``name``; its exit status.
-
-    A user-input error (:data:`USER_ERRORS`) prints ``<name>: error: <message>`` and a
-    hint on stderr and gives 2; Ctrl-C prints ``<name>: interrupted`` and gives 130.
-    With ``GTP_UDRIVE_TRACEBACK=1`` both are re-raised (full traceback).
-    """
-    debug = os.environ.get(TRACEBACK_ENV) == "1"
-    try:
-        return int(fn(list(argv)) or 0)
-    except KeyboardInterrupt:
-        if debug:
-            raise
-        print(f"{name}: interrupted", file=sys.stderr)
-        return 130
-    except USER_ERRORS as err:
-        if debug:
-            raise
-        print(f"{name}: error: {_message(err)}", file=sys.stderr)
-        print(f"{name}: (set {TRACEBACK_ENV}=1 to see the traceback)", file=sys.stderr)
-        return 2
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -10,9 +10,10 @@ import pytest
 
 import gtp_udrive.simulate as sim
 from gtp_env.config import ConfigError
-from gtp_udrive.cli import TRACEBACK_ENV, main, run_cli
+from gtp_udrive.cli import main
+from gtp_udrive.errors import TRACEBACK_ENV
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 
 
 @pytest.fixture(autouse=True)
@@ -37,7 +38,7 @@ def _error(capsys, argv: list[str]) -> str:
 
 
 # --------------------------------------------------------------------------- #
-# run_cli
+# One line per error (gtp_udrive.errors.run_cli)
 # --------------------------------------------------------------------------- #
 
 
@@ -50,37 +51,6 @@ def test_traceback_env_reraises(capsys, monkeypatch):
     monkeypatch.setenv(TRACEBACK_ENV, "1")
     with pytest.raises(ConfigError, match="unknown scenario"):
         main(["payoffs", "--scenario", "nope"])
-
-
-@pytest.mark.parametrize(
-    ("exc", "message"),
-    [
-        (FileNotFoundError(2, "No such file or directory", "m.zip"), "No such file or directory: m.zip"),
-        (FileExistsError(17, "File exists", "m.zip"), "File exists: m.zip"),
-        (NotADirectoryError(20, "Not a directory", "m.zip"), "Not a directory: m.zip"),
-        (IsADirectoryError(21, "Is a directory", "m.zip"), "Is a directory: m.zip"),
-        (ValueError("bad value 7; expected 3"), "bad value 7; expected 3"),
-    ],
-)  # fmt: skip
-def test_run_cli_user_errors(exc, message, capsys):
-    def fn(argv):
-        raise exc
-
-    assert run_cli("tool", fn, []) == 2
-    assert capsys.readouterr().err.splitlines()[0] == f"tool: error: {message}"
-
-
-def test_run_cli_keyboard_interrupt(capsys):
-    def fn(argv):
-        raise KeyboardInterrupt
-
-    assert run_cli("tool", fn, []) == 130
-    assert capsys.readouterr().err == "tool: interrupted\n"
-
-
-def test_run_cli_passes_argv_and_status():
-    assert run_cli("tool", lambda argv: None, ["a"]) == 0
-    assert run_cli("tool", lambda argv: len(argv), ["a", "b", "c"]) == 3
 
 
 def test_help_mentions_the_traceback_switch(capsys):
@@ -99,8 +69,11 @@ def test_simulate_help_documents_model_paths(capsys):
 def test_no_traceback_through_python_m(tmp_path):
     res = subprocess.run(
         [sys.executable, "-m", "gtp_udrive", "simulate", "--seed", "-1", "--out", str(tmp_path)],
-        capture_output=True, text=True, cwd=REPO, timeout=120,
-    )  # fmt: skip
+        capture_output=True,
+        text=True,
+        cwd=REPO,
+        timeout=120,
+    )
     assert res.returncode == 2, res.stderr
     assert "Traceback" not in res.stderr
     assert "gtp-udrive simulate: error: seed (--seed)" in res.stderr
@@ -161,9 +134,13 @@ def test_negative_counts(argv, needle, tmp_path, capsys, no_work):
 
 @pytest.mark.parametrize(
     ("kwargs", "needle"),
-    [({"seed": -1}, r"--seed"), ({"certify_budget": -3}, r"--certify-budget"),
-     ({"seed": 1.5}, r"--seed"), ({"mode": "twice"}, r"--mode")],
-)  # fmt: skip
+    [
+        ({"seed": -1}, r"--seed"),
+        ({"certify_budget": -3}, r"--certify-budget"),
+        ({"seed": 1.5}, r"--seed"),
+        ({"mode": "twice"}, r"--mode"),
+    ],
+)
 def test_simulate_api_validates_up_front(kwargs, needle, tmp_path, no_work):
     with pytest.raises(ValueError, match=needle):
         sim.simulate("case1", out=tmp_path / "out", **kwargs)
@@ -216,7 +193,16 @@ def test_simulate_plays_a_model_file(tmp_path, capsys):
     if not model.is_file():
         pytest.skip(f"{model} not shipped")
     out = tmp_path / "out"
-    argv = ["simulate", "--ego", str(model), "--opponent", "nominal", "--out", str(out),
-            "--certify-budget", "0"]  # fmt: skip
+    argv = [
+        "simulate",
+        "--ego",
+        str(model),
+        "--opponent",
+        "nominal",
+        "--out",
+        str(out),
+        "--certify-budget",
+        "0",
+    ]
     assert main(argv) == 0, capsys.readouterr().err
     assert (out / "summary.json").is_file()
