@@ -11,15 +11,17 @@ from __future__ import annotations
 import copy
 import os
 from collections.abc import Mapping
+from importlib import resources
 from pathlib import Path
 from typing import Any
 
 import yaml
 
-REPO_ROOT = Path(__file__).resolve().parents[1]
-"""The repository (``configs/``, ``models/`` live there in a source checkout)."""
-CONFIG_DIR = REPO_ROOT / "configs" / "baselines"
-"""Default folder of the hyper-parameter files."""
+CONFIG_PACKAGE = "baselines.configs"
+"""Data package of the shipped hyper-parameter files (``pyproject.toml`` maps the
+repository's ``configs/baselines/`` onto it, for the editable install and the wheel alike)."""
+CONFIG_DIR = Path(resources.files(CONFIG_PACKAGE))
+"""Default folder of the hyper-parameter files, where :data:`CONFIG_PACKAGE` is installed."""
 
 TRAIN_KEYS = (
     "n_timesteps",

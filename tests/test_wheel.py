@@ -162,12 +162,14 @@ def test_wheel_carries_the_data(wheel):
     assert any(n.endswith(".dist-info/licenses/LICENSE") for n in names)
 
 
-def test_gymnasium_make_from_any_folder(user, venv):
+def test_gymnasium_make_and_hyperparams_from_any_folder(user, venv):
     code = (
         "import gymnasium, gtp_env, agents, baselines, gtp_udrive\n"
         "for m in (gtp_env, agents, baselines, gtp_udrive):\n"
         f"    assert m.__file__.startswith({str(venv)!r}), m.__file__\n"
         "gymnasium.make('gtp_env/UnprotectedLeftTurn-v0').reset(seed=0)\n"
+        "from baselines.hyperparams import load_hyperparams\n"  # the shipped RL configs
+        "assert load_hyperparams('ppo', 'gtp_env/UnprotectedLeftTurnOneShot-v0')\n"
     )
     _run([user["bin"] / "python", "-c", code], user["cwd"], user["env"])
 
