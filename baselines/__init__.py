@@ -15,7 +15,8 @@ Training (``gtp-udrive train``):
 Evaluation:
 
 - :mod:`baselines.tournament` (``gtp-udrive evaluate``): every ego against every
-  opponent, with :mod:`baselines.metrics` (per-episode metrics, CIs over seeds) and
+  opponent, with :mod:`baselines.tournament_play` (a chunk of scenes in a worker),
+  :mod:`baselines.metrics` (per-episode metrics, CIs over seeds) and
   :mod:`baselines.tournament_report` (tables and figures);
 - :mod:`baselines.highway_eval` (``gtp-udrive highway-eval``): GTP-UDrive in
   highway-env's intersection.

@@ -31,7 +31,7 @@ split into chunks of scenes over a ``spawn`` process pool (``--workers``, 2 by
 default; one torch thread each); inside a worker, one-shot decisions of the
 deterministic ``gtp`` agent and best responses to the same opponent strategy
 are computed once per scene and reused across pairs (exact, see
-:class:`agents.cached.CachedAgent`).
+:class:`agents.cached.CachedAgent`). A chunk's play: :mod:`baselines.tournament_play`.
 
 Every argument and agent is checked (agents built once) before anything is played.
 Outputs in ``--out`` (written only once every episode was played, each
@@ -41,7 +41,7 @@ pair, each metric's mean over seeds and its 95% CI half-width),
 episode), ``heatmap_<metric>.png`` (ego x opponent, per metric),
 ``payoff_scatter.png`` (mean payoff of each player per pair) and
 ``tournament.json`` (arguments, command, agent files, wall time). Metrics:
-:mod:`baselines.metrics`.
+:mod:`baselines.metrics`; tables and figures: :mod:`baselines.tournament_report`.
 """
 
 from __future__ import annotations
@@ -61,213 +61,12 @@ from typing import Any
 
 import numpy as np
 
-from agents.cached import CachedAgent
-from agents.resolve import build_agent, resolve_agent
-from baselines.metrics import episode_metrics
+from agents.resolve import resolve_agent
+from baselines import tournament_play
 from baselines.tournament_report import render, write_files
 
 MODES = ("one_shot", "receding")
-OTHER_SEED = 0x5BD1E995
-"""XOR-ed into the scene seed to seed the opponent agent (the ego gets the scene seed)."""
-
-
-# --------------------------------------------------------------------------- #
-# Agent specs (resolved by agents.resolve)
-# --------------------------------------------------------------------------- #
-
-
-def _build_agent(spec: Mapping[str, Any], mode: str, gtp_kwargs: Mapping[str, Any]) -> Any:
-    """:func:`agents.resolve.build_agent`, the one-shot ``gtp`` agent memoized per scene."""
-    agent = build_agent(spec, **gtp_kwargs)
-    # one-shot: the decision depends on the scene alone (deterministic solver, no warm
-    # start at t = 0), so it is solved once per (role, scene) and reused across pairs
-    gtp = spec["kind"] == "registered" and spec["name"] == "gtp"
-    exact = gtp and mode == "one_shot" and gtp_kwargs.get("budget_ms") is None
-    return CachedAgent(agent) if exact else agent
-
-
-def _build_checked(spec: Mapping[str, Any], role: str, setup: Mapping[str, Any]) -> Any:
-    """:func:`_build_agent`, its error re-raised naming the role and the agent.
-
-    Raises:
-        FileNotFoundError: a model file does not exist.
-        ValueError: any other reason the agent cannot be built (bad file, bad option).
-    """
-    what = f"{role} agent {spec['label']!r}"
-    expected = "; expected a stable-baselines3 model file (.zip)" if spec["kind"] == "model" else ""
-    try:
-        return _build_agent(spec, setup["mode"], setup["gtp_kwargs"])
-    except FileNotFoundError as err:
-        raise FileNotFoundError(f"{what}: {err}{expected}") from err
-    except Exception as err:
-        raise ValueError(f"{what} cannot be built: {err}{expected}") from err
-
-
-def _build_all(setup: Mapping[str, Any]) -> tuple[dict[str, Any], dict[str, Any]]:
-    """Every ego and opponent agent of ``setup``, by label."""
-    egos = {s["label"]: _build_checked(s, "ego", setup) for s in setup["egos"]}
-    opps = {s["label"]: _build_checked(s, "opponent", setup) for s in setup["opponents"]}
-    return egos, opps
-
-
-def _action_type(agent: Any) -> str:
-    return getattr(agent, "action_type", "continuous")
-
-
-# --------------------------------------------------------------------------- #
-# Worker
-# --------------------------------------------------------------------------- #
-
-_W: dict[str, Any] = {}
-
-
-def _setup_worker(setup: dict[str, Any]) -> None:
-    """One torch thread, agents built once per process (environments on first use)."""
-    _W.clear()
-    if any(s["kind"] == "model" for s in setup["egos"] + setup["opponents"]):
-        import torch  # only when a model plays: the import alone takes seconds
-
-        torch.set_num_threads(1)
-    _W["setup"] = setup
-    _W["egos"], _W["opps"] = _build_all(setup)
-    _W["envs"] = {}
-
-
-def _init_worker(setup: dict[str, Any]) -> None:
-    """Pool initializer: :func:`_setup_worker`, its error kept for the first task to raise.
-
-    A raising initializer makes the pool restart the worker forever; a raising task
-    reaches the parent like any task error.
-    """
-    try:
-        _setup_worker(setup)
-    except Exception as err:
-        _W.clear()
-        _W["init_error"] = err
-
-
-def _env(ego_type: str, opp_type: str) -> Any:
-    import gtp_env
-
-    key = (ego_type, opp_type)
-    if key not in _W["envs"]:
-        setup = _W["setup"]
-        _W["envs"][key] = gtp_env.parallel_env(
-            setup["scenario"],
-            mode=setup["mode"],
-            action_type={"ego": ego_type, "opponent": opp_type},
-        )
-    return _W["envs"][key]
-
-
-def play_episode(env: Any, ego: Any, opp: Any, scene_seed: int) -> dict[str, Any]:
-    """Play one episode of ``env`` (a parallel env) from ``scene_seed``.
-
-    Returns:
-        ``{"metrics", "scene", "strategies", "outcome"}``: the per-episode metrics
-        (:func:`baselines.metrics.episode_metrics`), the initial Scene, each agent's
-        last applied strategy (6,) and the outcome.
-    """
-    obs, infos = env.reset(seed=int(scene_seed))
-    scene = env.state()
-    ego.reset(seed=int(scene_seed))
-    opp.reset(seed=int(scene_seed) ^ OTHER_SEED)
-    while env.agents:
-        actions = {
-            "ego": ego.act(obs["ego"], infos["ego"]),
-            "opponent": opp.act(obs["opponent"], infos["opponent"]),
-        }
-        obs, _, _, _, infos = env.step(actions)
-    trajs = env.trajectories()
-    metrics = episode_metrics(
-        trajs["ego"],
-        trajs["opponent"],
-        infos["ego"]["payoff_terms"],
-        infos["opponent"]["payoff_terms"],
-        env.cfg,
-    )
-    strategies = {a: np.asarray(infos[a]["strategy"], dtype=float) for a in ("ego", "opponent")}
-    return {
-        "metrics": metrics,
-        "scene": scene,
-        "strategies": strategies,
-        "outcome": infos["ego"].get("outcome"),
-    }
-
-
-def best_response_gap(
-    scene: Any, q_ego: float, opponent_strategy: np.ndarray, budget: int, memo: dict | None = None
-) -> float:
-    """``Q_ego`` minus the payoff of the ego's best response to ``opponent_strategy`` (>= 0).
-
-    The best response is :func:`agents.gtp.certificate.best_response_search` with
-    ``budget`` uniform samples (plus its speed-plan grid), 4 starts and 8 rounds of
-    coordinate descent. ``memo`` caches it per (scene, opponent strategy).
-    """
-    from agents.gtp.certificate import best_response_search
-
-    key = (id(scene) if memo is None else _scene_id(scene), tuple(np.round(opponent_strategy, 12)))
-    if memo is not None and key in memo:
-        best_q = memo[key]
-    else:
-        _, best_q, _ = best_response_search(
-            scene, "ego", opponent_strategy, budget=budget, starts=4, descent_iters=8
-        )
-        if memo is not None:
-            memo[key] = best_q
-    return max(float(q_ego) - float(best_q), 0.0)
-
-
-def _scene_id(scene: Any) -> tuple:
-    return (scene.time, scene.ego.s, scene.ego.v, scene.opponent.s, scene.opponent.v)
-
-
-def _run_chunk(task: tuple[int, list[tuple[int, int]]]) -> list[dict[str, Any]]:
-    """All pairs on a chunk of scenes: ``(seed index, [(episode index, scene seed), ...])``."""
-    if "init_error" in _W:
-        raise _W["init_error"]
-    k, scenes = task
-    setup = _W["setup"]
-    out = []
-    for i, scene_seed in scenes:
-        memo_br: dict = {}
-        for ego_label, ego in _W["egos"].items():
-            for opp_label, opp in _W["opps"].items():
-                env = _env(_action_type(ego), _action_type(opp))
-                t0 = time.perf_counter()
-                ep = play_episode(env, ego, opp, scene_seed)
-                m = ep["metrics"]
-                if setup["mode"] == "one_shot" and setup["br_budget"] > 0:
-                    m["br_gap"] = best_response_gap(
-                        ep["scene"],
-                        m["Q_ego"],
-                        ep["strategies"]["opponent"],
-                        setup["br_budget"],
-                        memo_br,
-                    )
-                else:
-                    m["br_gap"] = math.nan
-                out.append(
-                    {
-                        "ego": ego_label,
-                        "opponent": opp_label,
-                        "seed": k,
-                        "episode": i,
-                        "scene_seed": int(scene_seed),
-                        "outcome": ep["outcome"],
-                        **m,
-                        "wall_time_s": time.perf_counter() - t0,
-                    }
-                )
-    return out
-
-
-# --------------------------------------------------------------------------- #
-# Outputs
-
-# --------------------------------------------------------------------------- #
-# Entry points
-# --------------------------------------------------------------------------- #
+"""The game's modes: the paper's static game, or a new decision every 0.5 s."""
 
 
 INT_OPTIONS: dict[str, tuple[str, int]] = {
@@ -340,17 +139,17 @@ def _make_out(out: Path) -> None:
 
 def _play(setup: dict[str, Any], tasks: list, workers: int, bar: Any) -> list[dict[str, Any]]:
     """Every task's episode records: in this process (``workers == 1``; it must have run
-    :func:`_setup_worker`) or over a spawn pool of ``workers`` processes."""
+    :func:`~baselines.tournament_play.setup_worker`) or over a spawn pool of ``workers`` processes."""
     records: list[dict[str, Any]] = []
     if workers == 1:
         for task in tasks:
-            res = _run_chunk(task)
+            res = tournament_play.run_chunk(task)
             records += res
             bar.update(len(res))
         return records
     ctx = multiprocessing.get_context("spawn")
-    with ctx.Pool(workers, initializer=_init_worker, initargs=(setup,)) as pool:
-        for res in pool.imap_unordered(_run_chunk, tasks):
+    with ctx.Pool(workers, initializer=tournament_play.init_worker, initargs=(setup,)) as pool:
+        for res in pool.imap_unordered(tournament_play.run_chunk, tasks):
             records += res
             bar.update(len(res))
     return records
@@ -429,9 +228,9 @@ def run_tournament(
         "gtp_kwargs": gtp_kwargs,
     }
     if workers == 1:
-        _setup_worker(setup)  # the agents, built (and checked) once here
+        tournament_play.setup_worker(setup)  # the agents, built (and checked) once here
     else:
-        _build_all(setup)  # one clear error here, not one per pool worker
+        tournament_play.build_all(setup)  # one clear error here, not one per pool worker
     _make_out(out)
     scene_seeds = {
         k: np.random.SeedSequence([base_seed, k]).generate_state(episodes).tolist()

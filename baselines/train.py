@@ -47,7 +47,6 @@ runs the same :func:`main`.
 
 from __future__ import annotations
 
-import argparse
 import contextlib
 import hashlib
 import json
@@ -62,7 +61,7 @@ from typing import Any
 
 import numpy as np
 
-from baselines.envs import VEC_ENVS, env_short, make_vec_env
+from baselines.envs import env_short, make_vec_env
 from baselines.hyperparams import opponent_key
 from baselines.run_folder import (
     make_run_dir,
@@ -71,7 +70,7 @@ from baselines.run_folder import (
     write_json,
     write_yaml,
 )
-from baselines.train_args import ALGOS, TrainArgs
+from baselines.train_args import TrainArgs, build_parser
 
 EVAL_SEED0 = 1_000_000_007
 """First scene seed of the evaluation episodes (disjoint from training seeds in practice)."""
@@ -503,66 +502,6 @@ def _summary(
 # --------------------------------------------------------------------------- #
 # Command line
 # --------------------------------------------------------------------------- #
-
-
-def build_parser(prog: str = "gtp-udrive train") -> argparse.ArgumentParser:
-    """The arguments of ``gtp-udrive train``: the keyword arguments of :func:`train`."""
-    p = argparse.ArgumentParser(
-        prog=prog,
-        description=__doc__.split("\n\n")[0],
-        formatter_class=argparse.RawDescriptionHelpFormatter,
-    )
-    p.add_argument("--algo", required=True, choices=ALGOS, help="RL algorithm")
-    p.add_argument(
-        "--env",
-        "--env-id",
-        dest="env_id",
-        default="oneshot",
-        help="Gymnasium id or short name: oneshot, receding, discrete, oneshot_discrete",
-    )
-    p.add_argument(
-        "--opponent",
-        default="nominal",
-        help="nominal, gap_acceptance, cautious, aggressive, gtp, random, "
-        "an opponent-role model .zip, or 'self' (self-play)",
-    )
-    p.add_argument(
-        "-n",
-        "--timesteps",
-        type=int,
-        default=None,
-        help="total environment steps (default: n_timesteps of the config; PPO rounds it up "
-        "to whole rollouts of n_steps x n_envs)",
-    )
-    p.add_argument("--seed", type=int, default=0, help="random seed")
-    p.add_argument(
-        "-f", "--out", dest="out_dir", default="runs", help="parent folder of the run folder"
-    )
-    p.add_argument(
-        "-c",
-        "--config",
-        default=None,
-        help="hyper-parameter YAML (default: configs/baselines/<algo>.yml)",
-    )
-    p.add_argument(
-        "--resume",
-        default=None,
-        metavar="PATH",
-        help="checkpoint .zip to continue from (keeps the step count)",
-    )
-    p.add_argument(
-        "--n-envs", type=int, default=None, help="parallel environments (default: config)"
-    )
-    p.add_argument(
-        "--vec-env",
-        choices=VEC_ENVS,
-        default=None,
-        help="vectorized env class: flat (in-process, no per-env wrappers), dummy, subproc, or "
-        "pipelined (PPO on one-shot envs: the envs in a worker process a step ahead, the same "
-        "model as flat) (default: the config's, else flat)",
-    )
-    p.add_argument("--no-progress", dest="progress", action="store_false", help="no progress bar")
-    return p
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -9,6 +9,7 @@ arguments :func:`baselines.train.train` runs from, as cleanrl's ``Args``.
 
 from __future__ import annotations
 
+import argparse
 import inspect
 import os
 import shlex
@@ -258,6 +259,74 @@ class TrainArgs:
             algo_kwargs=algo_kwargs,
             hyperparams=hp,
         )
+
+
+# --------------------------------------------------------------------------- #
+# Command line
+# --------------------------------------------------------------------------- #
+
+DESCRIPTION = "Train a stable-baselines3 baseline (PPO, SAC, DQN) on a GTP-UDrive environment."
+"""The first line of ``gtp-udrive train --help``."""
+
+
+def build_parser(prog: str = "gtp-udrive train") -> argparse.ArgumentParser:
+    """The options of ``gtp-udrive train``: the arguments of :meth:`TrainArgs.resolve`."""
+    p = argparse.ArgumentParser(
+        prog=prog,
+        description=DESCRIPTION,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument("--algo", required=True, choices=ALGOS, help="RL algorithm")
+    p.add_argument(
+        "--env",
+        "--env-id",
+        dest="env_id",
+        default="oneshot",
+        help="Gymnasium id or short name: oneshot, receding, discrete, oneshot_discrete",
+    )
+    p.add_argument(
+        "--opponent",
+        default="nominal",
+        help="nominal, gap_acceptance, cautious, aggressive, gtp, random, "
+        "an opponent-role model .zip, or 'self' (self-play)",
+    )
+    p.add_argument(
+        "-n",
+        "--timesteps",
+        type=int,
+        default=None,
+        help="total environment steps (default: n_timesteps of the config; PPO rounds it up "
+        "to whole rollouts of n_steps x n_envs)",
+    )
+    p.add_argument("--seed", type=int, default=0, help="random seed")
+    p.add_argument(
+        "-f", "--out", dest="out_dir", default="runs", help="parent folder of the run folder"
+    )
+    p.add_argument(
+        "-c",
+        "--config",
+        default=None,
+        help="hyper-parameter YAML (default: configs/baselines/<algo>.yml)",
+    )
+    p.add_argument(
+        "--resume",
+        default=None,
+        metavar="PATH",
+        help="checkpoint .zip to continue from (keeps the step count)",
+    )
+    p.add_argument(
+        "--n-envs", type=int, default=None, help="parallel environments (default: config)"
+    )
+    p.add_argument(
+        "--vec-env",
+        choices=VEC_ENVS,
+        default=None,
+        help="vectorized env class: flat (in-process, no per-env wrappers), dummy, subproc, or "
+        "pipelined (PPO on one-shot envs: the envs in a worker process a step ahead, the same "
+        "model as flat) (default: the config's, else flat)",
+    )
+    p.add_argument("--no-progress", dest="progress", action="store_false", help="no progress bar")
+    return p
 
 
 # --------------------------------------------------------------------------- #

@@ -196,7 +196,6 @@ class VecEnvTimer(VecEnvWrapper):
     def __init__(self, venv: VecEnv) -> None:
         super().__init__(venv)
         self.env_time = 0.0
-        self.env_steps = 0
         self.first_reset_time: float | None = None
 
     def reset(self) -> Any:
@@ -224,5 +223,4 @@ class VecEnvTimer(VecEnvWrapper):
         t0 = time.perf_counter()
         out = self.venv.step_wait()
         self.env_time += time.perf_counter() - t0
-        self.env_steps += self.num_envs
         return out

@@ -14,7 +14,8 @@ import pytest
 
 import gtp_env
 from baselines.metrics import METRICS, aggregate, ego_clear_time, episode_metrics, mean_ci
-from baselines.tournament import play_episode, run_tournament
+from baselines.tournament import run_tournament
+from baselines.tournament_play import play_episode
 from gtp_env.config import load_scenario
 from gtp_env.model.rollout import Trajectory
 from gtp_env.model.scene import Scene, VehicleState, evaluate, initial_scene
@@ -234,7 +235,7 @@ def test_best_response_gap_against_a_brute_force_best_response(seed):
     cruise speed in both scenes). The lattice's best then has gap ~0, a worse plan (the
     worst, which collides, and the median) its payoff above that best, and a payoff below
     the best response's gives 0."""
-    from baselines.tournament import best_response_gap
+    from baselines.tournament_play import best_response_gap
     from gtp_env.envs.lattice import build_lattice
 
     cfg = load_scenario("default")

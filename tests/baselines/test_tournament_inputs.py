@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pytest
 
-from baselines import tournament, tournament_report
+from baselines import tournament_play, tournament_report
 from baselines.tournament import main, run_tournament
 
 REPO = Path(__file__).resolve().parents[2]
@@ -19,7 +19,7 @@ FAST = dict(episodes=1, seeds=1, workers=1, br_budget=0, chunk=1, progress=False
 
 
 class Played(Exception):
-    """Raised by a stand-in :func:`baselines.tournament._run_chunk`: an episode was started."""
+    """Raised by a stand-in :func:`baselines.tournament_play.run_chunk`: an episode was started."""
 
 
 @pytest.fixture
@@ -29,7 +29,7 @@ def no_play(monkeypatch):
     def fail(task):
         raise Played(task)
 
-    monkeypatch.setattr(tournament, "_run_chunk", fail)
+    monkeypatch.setattr(tournament_play, "run_chunk", fail)
 
 
 @pytest.fixture
@@ -97,11 +97,11 @@ def test_failing_worker_initializer_raises_from_the_first_task():
         "gtp_kwargs": {},
     }
     try:
-        tournament._init_worker(setup)  # keeps the error instead of raising it
+        tournament_play.init_worker(setup)  # keeps the error instead of raising it
         with pytest.raises(FileNotFoundError, match="nope.zip"):
-            tournament._run_chunk((0, [(0, 1)]))
+            tournament_play.run_chunk((0, [(0, 1)]))
     finally:
-        tournament._W.clear()
+        tournament_play._W.clear()
 
 
 def test_pool_with_a_failing_initializer_does_not_hang(tmp_path):
@@ -110,16 +110,16 @@ def test_pool_with_a_failing_initializer_does_not_hang(tmp_path):
     script.write_text(
         textwrap.dedent("""
         import multiprocessing
-        from baselines.tournament import _init_worker, _run_chunk
+        from baselines.tournament_play import init_worker, run_chunk
 
         if __name__ == "__main__":
             setup = {"egos": [{"label": "nope", "kind": "model", "path": "/nonexistent/a.zip"}],
                      "opponents": [{"label": "nominal", "kind": "registered", "name": "nominal"}],
                      "mode": "one_shot", "scenario": "default", "br_budget": 0, "gtp_kwargs": {}}
             tasks = [(0, [(i, i)]) for i in range(4)]
-            with multiprocessing.get_context("spawn").Pool(2, _init_worker, (setup,)) as pool:
+            with multiprocessing.get_context("spawn").Pool(2, init_worker, (setup,)) as pool:
                 try:
-                    list(pool.imap_unordered(_run_chunk, tasks))
+                    list(pool.imap_unordered(run_chunk, tasks))
                 except FileNotFoundError as err:
                     print("raised:", err)
     """)
@@ -224,13 +224,13 @@ def test_empty_agent_list_is_rejected(tmp_path, no_play):
 
 def test_missing_episodes_write_nothing(old_results, monkeypatch):
     """A chunk lost on the way: no partial results over the old ones."""
-    real, calls = tournament._run_chunk, []
+    real, calls = tournament_play.run_chunk, []
 
     def lossy(task):
         calls.append(task)
         return real(task) if len(calls) == 1 else []
 
-    monkeypatch.setattr(tournament, "_run_chunk", lossy)
+    monkeypatch.setattr(tournament_play, "run_chunk", lossy)
     with pytest.raises(RuntimeError, match="played 1 of 2 episodes"):
         run_tournament(["nominal"], ["nominal"], out_dir=old_results, **{**FAST, "episodes": 2})
     assert [p.name for p in old_results.iterdir()] == ["results.csv"]
