@@ -13,7 +13,7 @@ and no checkpoints) for ``--steps`` environment steps through
 - the share of that wall time the learner waits on the vectorized env
   (:class:`baselines.wrappers.VecEnvTimer`: ``reset`` + ``step_async`` + ``step_wait``),
   and the steady share without the first reset (it loads the compiled kernels, a
-  one-time cost of about 0.3-0.6 s, left out of both the env time and the wall time),
+  one-time cost, left out of both the env time and the wall time),
 - the bare env speed (one env, random actions, no learner) for reference.
 
 ``--torch-threads`` sets torch's intra-op threads of the learner. Numbers are
