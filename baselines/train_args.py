@@ -180,6 +180,7 @@ class TrainArgs:
             ValueError: a bad argument or config value, naming it.
             FileNotFoundError: ``config`` or ``resume`` does not exist.
         """
+        # ---- the algorithm, the env, the config entry
         algo = str(algo).lower()
         if algo not in ALGOS:
             raise ValueError(f"unknown algo {algo!r}; expected one of {list(ALGOS)}")
@@ -191,6 +192,7 @@ class TrainArgs:
             )
         hp = load_hyperparams(algo, env_id, opponent, config)
         train_hp, algo_kwargs = split_hyperparams(hp)
+        # ---- budget, vectorized envs and the config's training keys (option over config)
         timesteps = _count(
             "--timesteps (n_timesteps)",
             timesteps if timesteps is not None else train_hp.get("n_timesteps", 10_000),
@@ -215,6 +217,7 @@ class TrainArgs:
         torch_threads = _count("torch_threads", train_hp.get("torch_threads", 1))
         pipeline_workers = _count("pipeline_workers", train_hp.get("pipeline_workers", 1))
         policy = train_hp.get("policy", "MlpPolicy")
+        # ---- the algorithm fits the env, its kwargs and the machine
         _check_algo(algo, env_id, algo_kwargs, policy)
         selfplay = opponent == "self"
         if vec_env == "pipelined" and not selfplay:
@@ -225,6 +228,7 @@ class TrainArgs:
                 )
             if (os.cpu_count() or 1) < 2:
                 vec_env = "flat"  # no second core to run the worker on: the same model in-process
+        # ---- files and the opponent
         if resume:
             _check_resume(resume, algo)
         if not selfplay:
