@@ -62,14 +62,20 @@ def conflict_zone_interval(
     return float(traj.t[enter]), float(traj.t[clear])
 
 
+GAP_TIE = 1e-9
+"""Gaps closer than this to the smallest one count as equal when the summary reports the
+first instant of the smallest gap [m]."""
+
+
 def episode_summary(
     ego: Trajectory, opp: Trajectory, pay: Payoffs, cfg: ScenarioConfig, i: int = 0, j: int = 0
 ) -> dict[str, Any]:
     """The summary of one played pair (times in s, gaps in m), JSON-ready (None for absent).
 
     Keys: ``collision``, ``t_collision`` (first instant with GTC = 0, else None),
-    ``min_gtc`` and ``t_min_gtc`` (the smallest gap over the whole horizon and its first
-    instant: the curve of the paper's figures), ``min_gtc_interaction`` (the payoff's
+    ``min_gtc`` and ``t_min_gtc`` (the smallest gap over the whole horizon and the first
+    instant it is reached, to within :data:`GAP_TIE`: the curve of the paper's figures),
+    ``min_gtc_interaction`` (the payoff's
     minimum over the interaction window, eq. 9), ``stops`` (per agent,
     ``[[t_start, t_end], ...]``), ``conflict_zone`` (per agent, ``[t_enter, t_clear]`` or
     None).
@@ -92,7 +98,9 @@ def episode_summary(
         vo.width,
     )
     hit = np.flatnonzero(gtc <= 0.0)
-    k_min = int(np.argmin(gtc))
+    # the first instant within GAP_TIE of the minimum: on a plateau (cars side by side in
+    # their lanes) the last bits of the gaps must not pick the instant
+    k_min = int(np.argmax(gtc <= gtc.min() + GAP_TIE))
     zones = {
         "ego": conflict_zone_interval(ego, cfg, i),
         "opponent": conflict_zone_interval(opp, cfg, j),
