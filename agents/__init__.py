@@ -8,9 +8,10 @@ Rooms: :mod:`agents.base` (the interface), :mod:`agents.registry` (the names),
 :mod:`agents.resolve` (name, alias or model file -> agent), :mod:`agents.cached`
 (one-shot decisions computed once per scene), :mod:`agents.nominal`,
 :mod:`agents.human` (gap acceptance, random), :mod:`agents.sb3_agent` (trained
-stable-baselines3 models), :mod:`agents.gtp` (the GTP-UDrive solver and agent) and
-:mod:`agents.highway` (the bridge to highway-env's intersection; needs the ``highway``
-extra, so it is not imported here).
+stable-baselines3 models), :mod:`agents.rllib_agent` (RLlib checkpoints),
+:mod:`agents.gtp` (the GTP-UDrive solver and agent) and :mod:`agents.highway` (the
+bridge to highway-env's intersection; needs the ``highway`` extra, so it is not imported
+here).
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ from agents.gtp.certificate import Certificate, equilibrium_gap
 from agents.gtp.solver import Equilibrium, SolverConfig, solve
 from agents.human import GapAcceptanceAgent, RandomAgent
 from agents.nominal import NominalAgent
+from agents.rllib_agent import RLlibAgent
 from agents.sb3_agent import SB3Agent
 
 __all__ = [
@@ -30,6 +32,7 @@ __all__ = [
     "GTPAgent",
     "GapAcceptanceAgent",
     "NominalAgent",
+    "RLlibAgent",
     "RandomAgent",
     "SB3Agent",
     "SolverConfig",

@@ -14,6 +14,7 @@ from typing import Any
 from agents.gtp.agent import GTPAgent
 from agents.human import GapAcceptanceAgent, RandomAgent
 from agents.nominal import NominalAgent
+from agents.rllib_agent import RLlibAgent
 from agents.sb3_agent import SB3Agent
 from gtp_env.registry import register_agent
 
@@ -25,11 +26,13 @@ AGENTS: dict[str, Callable[..., Any]] = {
     "aggressive": partial(GapAcceptanceAgent, preset="aggressive"),
     "random": RandomAgent,
     "sb3": SB3Agent,  # needs path=: a model file the user trusts
+    "rllib": RLlibAgent,  # needs checkpoint=: a checkpoint folder the user trusts
 }
 """Agent name -> factory(**kwargs) -> agent."""
 
-BY_NAME_ALONE = tuple(name for name in AGENTS if name != "sb3")
-"""Agents buildable from their name alone (``sb3`` needs a model file)."""
+BY_NAME_ALONE = tuple(name for name in AGENTS if name not in ("sb3", "rllib"))
+"""Agents buildable from their name alone (``sb3`` needs a model file, ``rllib`` a
+checkpoint folder)."""
 
 
 def register_agents() -> None:

@@ -7,8 +7,11 @@ that takes an agent by name resolve it here. A name is one of:
   :data:`agents.registry.AGENTS`), built by name alone;
 - a shipped model (:data:`MODEL_ALIASES`): ``ppo``, ``sac``, ``ppo_gtp``, ...; the
   file is ``<algo>_<mode>_...zip`` in :func:`models_dir` for the role and the mode;
-- a stable-baselines3 model file: ``path/to/model.zip`` or ``label=path/to/model.zip``.
-  Model files are pickles: only load files you trust.
+- a stable-baselines3 model file: ``path/to/model.zip`` or ``label=path/to/model.zip``;
+- an RLlib checkpoint folder (:class:`agents.rllib_agent.RLlibAgent`: a run folder of
+  ``gtp-udrive train --backend rllib``, an Algorithm checkpoint or its module folder):
+  ``rllib:path/to/folder``, ``label=path/to/folder`` or just the folder's path.
+  Model files and checkpoints are pickles: only load files you trust.
 
 :func:`resolve_agent` turns the name into a spec ``{"label", "kind", "name" | "path"}``
 (plain data, so it crosses process boundaries and lands in a run's metadata);
@@ -49,6 +52,10 @@ SHIPPED_MODELS = "agents.models"
 
 MODEL_AGENT = "sb3"
 """The registered agent that needs a model file: it is given by path, never by name."""
+CHECKPOINT_AGENT = "rllib"
+"""The registered agent that needs an RLlib checkpoint folder: given by path, never by name."""
+RLLIB_PREFIX = "rllib:"
+"""Prefix of an RLlib checkpoint folder in an agent name (``rllib:runs/my_run``)."""
 
 
 def models_dir() -> Path:
@@ -59,26 +66,39 @@ def models_dir() -> Path:
 
 
 def registered_names() -> list[str]:
-    """Registered agents buildable by name alone (:data:`MODEL_AGENT` needs a path)."""
+    """Registered agents buildable by name alone (:data:`MODEL_AGENT` and
+    :data:`CHECKPOINT_AGENT` need a path)."""
     from gtp_env.registry import registered_agents
 
-    return [n for n in registered_agents() if n != MODEL_AGENT]
+    return [n for n in registered_agents() if n not in (MODEL_AGENT, CHECKPOINT_AGENT)]
+
+
+def checkpoint_label(path: str | os.PathLike) -> str:
+    """The label of an RLlib checkpoint folder: its name, or its run folder's name for a run's
+    final ``checkpoint/``."""
+    p = Path(path).expanduser().resolve()
+    return p.parent.name if p.name == "checkpoint" else p.name
 
 
 def names_help() -> str:
     """The names :func:`resolve_agent` accepts, as a sentence for ``--help``."""
     return (
         f"a registered agent ({', '.join(registered_names())}), a shipped model "
-        f"({', '.join(MODEL_ALIASES)}) or the path of a stable-baselines3 model file, e.g. "
-        "my_model.zip or label=my_model.zip (a pickle: load only files you trust)"
+        f"({', '.join(MODEL_ALIASES)}), the path of a stable-baselines3 model file, e.g. "
+        "my_model.zip or label=my_model.zip, or an RLlib checkpoint folder, e.g. "
+        "rllib:runs/my_run or label=runs/my_run (pickles: load only files you trust)"
     )
 
 
 def resolve_agent(text: str, role: str, mode: str) -> dict[str, Any]:
     """A picklable agent spec ``{"label", "kind", "name" | "path"}`` from a command-line name.
 
+    ``kind`` is ``"registered"``, ``"model"`` (an SB3 file) or ``"rllib"`` (a checkpoint
+    folder). Registered names and aliases win over a folder of the same name.
+
     Args:
-        text: a registered name, a shipped-model alias, ``path.zip`` or ``label=path.zip``.
+        text: a registered name, a shipped-model alias, ``path.zip``, ``label=path.zip``, or
+            an RLlib checkpoint folder: ``rllib:folder``, ``label=folder``, ``folder``.
         role: ``"ego"`` or ``"opponent"`` (which shipped model an alias means).
         mode: ``"one_shot"`` or ``"receding"`` (which shipped model an alias means).
 
@@ -88,7 +108,11 @@ def resolve_agent(text: str, role: str, mode: str) -> dict[str, Any]:
     text = text.strip()
     label, _, path = text.partition("=")
     if path:
+        if path.startswith(RLLIB_PREFIX) or Path(path).is_dir():
+            return _rllib_spec(path.removeprefix(RLLIB_PREFIX), label)
         return {"label": label, "kind": "model", "path": str(Path(path).resolve())}
+    if text.startswith(RLLIB_PREFIX):
+        return _rllib_spec(text.removeprefix(RLLIB_PREFIX))
     if text.endswith(".zip"):
         return {"label": Path(text).stem, "kind": "model", "path": str(Path(text).resolve())}
     if text in MODEL_ALIASES:
@@ -108,13 +132,29 @@ def resolve_agent(text: str, role: str, mode: str) -> dict[str, Any]:
             f"agent {MODEL_AGENT!r} needs a model file: give the model as path/to/model.zip or "
             "label=path/to/model.zip (or a shipped model name)"
         )
+    if text == CHECKPOINT_AGENT:
+        raise ValueError(
+            f"agent {CHECKPOINT_AGENT!r} needs a checkpoint folder: give it as "
+            "rllib:path/to/folder or label=path/to/folder"
+        )
     names = registered_names()
     if text in names:
         return {"label": text, "kind": "registered", "name": text}
+    if text and Path(text).is_dir():
+        return _rllib_spec(text)
     raise ValueError(
         f"unknown agent {text!r}: expected a registered agent {names}, a shipped "
-        f"model {sorted(MODEL_ALIASES)}, a .zip path, or label=path.zip"
+        f"model {sorted(MODEL_ALIASES)}, a .zip path, label=path.zip, or an RLlib "
+        "checkpoint folder (rllib:folder)"
     )
+
+
+def _rllib_spec(folder: str, label: str | None = None) -> dict[str, Any]:
+    """The spec of an RLlib checkpoint folder (label: :func:`checkpoint_label`)."""
+    if not folder:
+        raise ValueError("an RLlib checkpoint needs its folder: rllib:path/to/folder")
+    label = label or checkpoint_label(folder)
+    return {"label": label, "kind": "rllib", "path": str(Path(folder).resolve())}
 
 
 def build_agent(spec: Mapping[str, Any], **gtp_kwargs: Any) -> Any:
@@ -125,9 +165,13 @@ def build_agent(spec: Mapping[str, Any], **gtp_kwargs: Any) -> Any:
         **gtp_kwargs: options of the ``gtp`` agent (e.g. ``budget_ms``); ignored by the others.
 
     Raises:
-        FileNotFoundError: a model file does not exist.
-        ValueError: a bad model file or option.
+        FileNotFoundError: a model file or checkpoint folder does not exist.
+        ValueError: a bad model file, checkpoint or option.
     """
+    if spec["kind"] == "rllib":
+        from agents.rllib_agent import RLlibAgent
+
+        return RLlibAgent(spec["path"])
     if spec["kind"] == "model":
         from agents.sb3_agent import SB3Agent
 

@@ -6,6 +6,7 @@ Commands::
     gtp-udrive simulate --scenario case2 --ego gtp --opponent gtp --out DIR
     gtp-udrive payoffs --scenario nominal    # every payoff term of the nominal strategies
     gtp-udrive train ...                 # stable-baselines3 baselines (baselines.train)
+    gtp-udrive train --backend rllib ... # RLlib multi-agent PPO (baselines.rllib_train)
     gtp-udrive evaluate ...              # agent-vs-agent tournament (baselines.tournament)
     gtp-udrive highway-eval ...          # GTP-UDrive in highway-env (baselines.highway_eval)
 
@@ -105,11 +106,46 @@ def cmd_demo(args: argparse.Namespace) -> int:
 
 
 FORWARDED = {
-    "train": ("baselines.train", "train a stable-baselines3 baseline"),
+    "train": (
+        "baselines.train",
+        "train a stable-baselines3 baseline, or RLlib multi-agent PPO with --backend rllib",
+    ),
     "evaluate": ("baselines.tournament", "agent-vs-agent tournament"),
     "highway-eval": ("baselines.highway_eval", "GTP-UDrive in highway-env's intersection"),
 }
 """Commands whose arguments belong to another module's ``main(argv)``."""
+
+TRAIN_BACKENDS = {"sb3": "baselines.train", "rllib": "baselines.rllib_train"}
+"""``gtp-udrive train --backend``: the trainer's module (``sb3``, the default: PPO, SAC and
+DQN of stable-baselines3; ``rllib``: RLlib multi-agent PPO, its own options)."""
+
+
+def train_backend(argv: list[str]) -> tuple[str, list[str]]:
+    """The trainer module ``gtp-udrive train``'s ``--backend`` names, and the arguments it
+    takes (the SB3 trainer has no ``--backend`` option: the flag is dropped for it).
+
+    Raises:
+        ValueError: an unknown backend, or ``--backend`` without a value.
+    """
+    backend, rest, i = "sb3", [], 0
+    while i < len(argv):
+        arg = argv[i]
+        if arg == "--backend" or arg.startswith("--backend="):
+            if arg == "--backend":
+                if i + 1 == len(argv):
+                    raise ValueError(f"--backend needs a value: one of {list(TRAIN_BACKENDS)}")
+                backend, i = argv[i + 1], i + 2
+            else:
+                backend, i = arg.partition("=")[2], i + 1
+            continue
+        rest.append(arg)
+        i += 1
+    if backend not in TRAIN_BACKENDS:
+        raise ValueError(f"--backend must be one of {list(TRAIN_BACKENDS)}, got {backend!r}")
+    if backend == "rllib":
+        rest = ["--backend", "rllib", *rest]
+    return TRAIN_BACKENDS[backend], rest
+
 
 EPILOG = (
     f"Bad input is reported in one line (exit status 2); set {TRACEBACK_ENV}=1 for the "
@@ -149,12 +185,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--ego",
         default=None,
-        help="ego agent: name, shipped model or path.zip (default: the scenario's)",
+        help="ego agent: name, shipped model, path.zip or rllib:checkpoint "
+        "(default: the scenario's)",
     )
     p.add_argument(
         "--opponent",
         default=None,
-        help="opponent agent: name, shipped model or path.zip (default: the scenario's)",
+        help="opponent agent: name, shipped model, path.zip or rllib:checkpoint "
+        "(default: the scenario's)",
     )
     p.add_argument("--out", default="out/simulate", help="output folder")
     p.add_argument("--mode", default="one_shot", choices=("one_shot", "receding"))
@@ -182,10 +220,20 @@ def main(argv: list[str] | None = None) -> int:
     if argv and argv[0] in FORWARDED:
         import importlib
 
+        if argv[0] == "train":
+            return run_cli("gtp-udrive train", _train, argv[1:])
         module = importlib.import_module(FORWARDED[argv[0]][0])
         return run_cli(f"gtp-udrive {argv[0]}", module.main, argv[1:])
     args = build_parser().parse_args(argv)
     return run_cli(f"gtp-udrive {args.command}", lambda _: args.func(args), [])
+
+
+def _train(argv: list[str]) -> int:
+    """``gtp-udrive train``: the ``main`` of the trainer its ``--backend`` names."""
+    import importlib
+
+    module, rest = train_backend(argv)
+    return importlib.import_module(module).main(rest)
 
 
 if __name__ == "__main__":

@@ -1,0 +1,55 @@
+# RLlib multi-agent PPO (gtp-udrive train --backend rllib), rl-baselines3-zoo layout: keyed by
+# Gymnasium id, with a `default:`. Each env entry is merged over `default`
+# (baselines.hyperparams.load_hyperparams); an entry's `opponents: {<policies>: {...}}` is
+# merged last for that policies variant (`independent` or `shared`).
+# Keys (baselines.rllib_args.RLlibArgs): n_timesteps, policies, num_env_runners,
+# num_envs_per_env_runner, num_learners, torch_threads, reward_transform, env_kwargs,
+# eval_freq, n_eval_episodes, log_std_init_per_dim, model (the fields of ray.rllib's
+# DefaultModelConfig; an env entry's `model` replaces the default's whole). Every other key
+# goes to ray.rllib PPOConfig.training (checked against its arguments).
+default:
+  n_timesteps: 20000          # environment steps (one per joint action of both agents)
+  policies: independent       # one module per agent; `shared`: one module drives both
+  num_env_runners: null       # null: the free cores (CPUs of the Ray session minus one)
+  num_envs_per_env_runner: 4  # envs stepped together by each runner (one batched forward pass)
+  num_learners: 0             # 0: the learner in the driver process
+  torch_threads: 1            # torch threads of the driver (its learner)
+  reward_transform: log1p     # -Q -> -log(1 + Q), as the SB3 baselines (raw -Q in infos)
+  eval_freq: 4000             # environment steps between evaluations (and checkpoints)
+  n_eval_episodes: 20
+  # the waypoints x2, y2 are feasible (no curvature / lane penalty) in a band of a few % of
+  # their box only: small initial noise there, as the SB3 PPO config (needs free_log_std)
+  log_std_init_per_dim: [-3.0, -3.0, -2.0, -2.0, -1.0, -1.0]
+  model:
+    fcnet_hiddens: [64, 64]
+    fcnet_activation: tanh
+    vf_share_layers: false
+    free_log_std: true
+  lr: 5.0e-4
+  gamma: 0.99
+  lambda_: 0.95
+  clip_param: 0.2
+  vf_clip_param: 10.0         # returns are in [-10, 0] after the log transform
+  entropy_coeff: 0.0
+  train_batch_size_per_learner: 512   # environment steps per update (each module: its agents' steps)
+  minibatch_size: 64
+  num_epochs: 10
+
+# one step per episode: a contextual bandit per agent (gamma and GAE play no role)
+gtp_env/UnprotectedLeftTurnOneShot-v0:
+  n_timesteps: 20000
+
+gtp_env/UnprotectedLeftTurn-v0:
+  n_timesteps: 40000
+  num_envs_per_env_runner: 2
+  train_batch_size_per_learner: 1024
+
+gtp_env/UnprotectedLeftTurnOneShotDiscrete-v0:
+  log_std_init_per_dim: null
+  model: {fcnet_hiddens: [64, 64], fcnet_activation: tanh, vf_share_layers: false}
+
+gtp_env/UnprotectedLeftTurnDiscrete-v0:
+  n_timesteps: 40000
+  log_std_init_per_dim: null
+  model: {fcnet_hiddens: [64, 64], fcnet_activation: tanh, vf_share_layers: false}
+  train_batch_size_per_learner: 1024
