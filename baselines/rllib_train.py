@@ -117,7 +117,8 @@ def ray_session(address: str | None) -> Iterator[dict[str, Any]]:
     started = not ray.is_initialized()
     if started:
         if address is None:
-            ray.init(
+            ray.init(  # "local": a new session, whatever cluster `ray start` left running
+                address="local",
                 num_cpus=os.cpu_count() or 1,
                 include_dashboard=False,
                 log_to_driver=False,

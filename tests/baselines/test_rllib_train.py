@@ -13,10 +13,12 @@ from __future__ import annotations
 import csv
 import json
 import os
+import shutil
 import signal
 import socket
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -63,7 +65,13 @@ def session():
     """A local Ray session for the module's trainings (two CPUs: a driver and a runner)."""
     import ray
 
-    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False, configure_logging=False)
+    ray.init(
+        address="local",
+        num_cpus=2,
+        include_dashboard=False,
+        log_to_driver=False,
+        configure_logging=False,
+    )
     yield
     ray.shutdown()
 
@@ -263,9 +271,13 @@ def test_existing_cluster_through_ray_address(tiny_config: Path, tmp_path: Path)
     and stopped here by its process group) and runs the env runners there."""
     ray_bin = Path(sys.executable).with_name("ray")
     port = _free_port()
+    # its own temp folder (short: Ray's socket paths are limited), so that the address file
+    # `ray start` writes leaves /tmp/ray alone (ray.init() would join the cluster it names)
+    temp = Path(tempfile.mkdtemp(prefix="ray_", dir="/tmp"))
     head = subprocess.Popen(
         [str(ray_bin), "start", "--head", "--block", "--node-ip-address=127.0.0.1"]
-        + [f"--port={port}", "--num-cpus=2", "--include-dashboard=false", "--disable-usage-stats"],
+        + [f"--port={port}", "--num-cpus=2", "--include-dashboard=false", "--disable-usage-stats"]
+        + [f"--temp-dir={temp}"],
         stdout=subprocess.DEVNULL,
         stderr=subprocess.DEVNULL,
         start_new_session=True,
@@ -286,3 +298,4 @@ def test_existing_cluster_through_ray_address(tiny_config: Path, tmp_path: Path)
     finally:
         os.killpg(head.pid, signal.SIGTERM)
         head.wait(timeout=60)
+        shutil.rmtree(temp, ignore_errors=True)
