@@ -11,14 +11,18 @@ times both):
   occupy the conflict zone); the collision flag over every instant, where
   boxes can only touch when the centres are closer than both circumradii;
 - ellipses: a vertex can only be inside the ellipse when the centres are closer
-  than the semi-major axis plus the other box's circumradius.
+  than the ellipse's longest semi-axis plus the other box's circumradius. The longest
+  semi-axis is ``max(D, rear, d)``: below ``d_safe / TTC`` (0.1 m/s) the rear semi-axis
+  ``L/2 + d_safe`` is longer than ``D = L/2 + TTC v``, so a reach of ``D`` alone skipped
+  the corners just behind a (nearly) stopped car (the bug the direct-oracle test of
+  ``tests/kernels/test_pair_oracle.py`` pins).
 
 Before its instants, a block of ``BLOCK`` instants is skipped whole when none of them
 can pass one of these tests: the gap between the bounding boxes of the two vehicles'
-centres over the block bounds their distance from below, the block's largest
-semi-major axis each ellipse's reach from above. Rounding is monotone, so both bounds
-hold in floating point: a skipped instant is one the tests would have passed over, and
-the terms are the same.
+centres over the block bounds their distance from below, the block's longest semi-axis
+(``max(D, rear, d)`` over its instants) each ellipse's reach from above. Rounding is
+monotone, so both bounds hold in floating point: a skipped instant is one the tests would
+have passed over, and the terms are the same.
 
 The gap to collision is the one closed form of :mod:`gtp_env.kernels.gap`; the ellipse
 test computes what :func:`gtp_env.geometry.ellipse_value` computes; a test holds this
@@ -38,16 +42,17 @@ BLOCK = 16
 """Instants per block of the block test (module docstring)."""
 
 
-def _block_bounds(x, y, D, zone, r_other, block, out):
+def _block_bounds(x, y, D, far, zone, r_other, block, out):
     """Per row and block of ``block`` instants, into ``out`` (N, blocks, 6): the bounding
     box of the centres (x low, x high, y low, y high) [m], the squared reach of the row's
-    ellipse ``(max D + r_other)^2`` [m^2], and 1.0 if the vehicle occupies the conflict
-    zone at some instant of the block, else 0.0."""
+    ellipse ``(max(max D, far) + r_other)^2`` [m^2] (``far``: the longer of the rear and
+    lateral semi-axes [m]), and 1.0 if the vehicle occupies the conflict zone at some
+    instant of the block, else 0.0."""
     n, T = x.shape
     for i in range(n):
         for b in range(out.shape[1]):
             x_lo, x_hi, y_lo, y_hi = math.inf, -math.inf, math.inf, -math.inf
-            d_max = -math.inf
+            d_max = far
             in_zone = False
             for k in range(b * block, min(T, (b + 1) * block)):
                 x_lo, x_hi = min(x_lo, x[i, k]), max(x_hi, x[i, k])
@@ -114,8 +119,10 @@ def _pair_kernel(
     n_blocks = (T + BLOCK - 1) // BLOCK
     box_e = np.empty((n, n_blocks, 6))
     box_o = np.empty((m, n_blocks, 6))
-    _block_bounds(xe, ye, De, ze_in, r_o, BLOCK, box_e)
-    _block_bounds(xo, yo, Do, zo_in, r_e, BLOCK, box_o)
+    # an ellipse reaches max(D, rear, d) from its centre (module docstring)
+    far_e, far_o = max(re_e, de), max(re_o, do)
+    _block_bounds(xe, ye, De, far_e, ze_in, r_o, BLOCK, box_e)
+    _block_bounds(xo, yo, Do, far_o, zo_in, r_e, BLOCK, box_o)
     for i in range(n):
         for j in range(m):
             best = no_interaction
@@ -175,13 +182,13 @@ def _pair_kernel(
                             thr2 = 2.0 * t * t
                     # ego's ellipse against the opponent's vertices (eqs. 11-12)
                     D = De[i, k]
-                    reach = D + r_o
+                    reach = max(D, far_e) + r_o
                     if d2 < reach * reach:
                         ze = _ellipse_zone(a, b, C, S, hlo, hwo, D, re_e, de, ze)
                     # opponent's ellipse against the ego's vertices: the ego centre seen from
                     # the opponent is -(dx, dy) in the opponent frame, at angle theta_e - theta_o
                     D = Do[j, k]
-                    reach = D + r_e
+                    reach = max(D, far_o) + r_e
                     if d2 < reach * reach:
                         a2 = -(coj * dx + soj * dy)
                         b2 = -(-soj * dx + coj * dy)

@@ -3,10 +3,11 @@
 :func:`pair_terms_numpy` computes what :func:`gtp_env.kernels.pair.pair_terms_compiled`
 computes (min GTC over the interaction window, eqs. 7-9; both safety zones, eqs. 10-12;
 the collision flag), with numpy arrays and a cheap centre-distance pass that bounds each
-term (inscribed circles and the 45-degree face-normal bound for the GTC, semi-major axis
-plus circumradius for the ellipses), so that the exact SAT and ellipse tests run only on
-the instants that can matter. :func:`gtp_env.model.payoff.payoff_matrix` runs it with
-``kernel="numpy"``.
+term (inscribed circles and the 45-degree face-normal bound for the GTC, the longest
+semi-axis ``max(D, rear, d)`` plus the circumradius for the ellipses: the rear semi-axis
+of a nearly stopped car is longer than its ``D``), so that the exact SAT and ellipse
+tests run only on the instants that can matter. :func:`gtp_env.model.payoff.payoff_matrix`
+runs it with ``kernel="numpy"``.
 """
 
 from __future__ import annotations
@@ -85,8 +86,10 @@ def pair_terms_numpy(
     co, so = np.cos(opp.theta), np.sin(opp.theta)
     corners_e = box_corners(ego.x, ego.y, ego.theta, ve.length, ve.width)  # (N, T, 4, 2)
     corners_o = box_corners(opp.x, opp.y, opp.theta, vo.length, vo.width)  # (M, T, 4, 2)
-    reach_e2 = (De + r_o) ** 2  # ellipse reach (semi-major + circumradius)^2, (N, T)
-    reach_o2 = (Do + r_e) ** 2  # (M, T)
+    # ellipse reach (longest semi-axis + circumradius)^2, (N, T) / (M, T): behind a car
+    # slower than d_safe / TTC the rear semi-axis is longer than D
+    reach_e2 = (np.maximum(De, max(rear_e, de)) + r_o) ** 2
+    reach_o2 = (np.maximum(Do, max(rear_o, do)) + r_e) ** 2
 
     min_gtc = np.empty((n, m))
     arg_gtc = np.empty((n, m), dtype=np.int64)

@@ -244,7 +244,7 @@ def test_pair_kernel_block_skip_is_exact(seed, monkeypatch):
     (args,) = calls
     inputs, fast = args[:24], args[24:]
 
-    def no_bounds(x, y, D, zone, r_other, block, out):  # every block is looped over
+    def no_bounds(x, y, D, far, zone, r_other, block, out):  # every block is looped over
         out[:] = (-np.inf, np.inf, -np.inf, np.inf, np.inf, 1.0)
 
     monkeypatch.setattr(pair_kernel, "_block_bounds", no_bounds)
