@@ -67,7 +67,17 @@ EPISODE_FIELDS = (
     "time_to_arrive",
     "decision_ms_median",
     "shield_rate",
+    "wait_s",
+    "wait_for",
+    "wait_priority",
+    "wait_ttc",
+    "wait_by",
+    "stop_s",
+    "v_after_wait",
 )
+"""Columns of ``highway_eval_episodes.csv``; the ``wait_*``, ``stop_s`` and ``v_after_wait``
+columns are the adapter's diagnosis of its waits (:func:`agents.highway.wait_diagnosis`;
+empty for policies without one)."""
 SUMMARY_FIELDS = (
     "policy",
     "episodes",
@@ -83,6 +93,7 @@ SUMMARY_FIELDS = (
     "arrived",
     "decision_ms_median",
     "shield_rate",
+    "wait_s_mean",
 )
 
 
@@ -141,7 +152,11 @@ def play_episode(env: Any, policy: Any, seed: int) -> dict[str, Any]:
         if made and hasattr(made[0], "shielded")
         else math.nan
     )
+    diagnose = getattr(policy, "diagnosis", None)
+    period = 1.0 / float(getattr(u, "config", {}).get("policy_frequency", 1))
+    wait = diagnose(period) if callable(diagnose) else {}
     return {
+        **{k: wait.get(k, "") for k in EPISODE_FIELDS if k.startswith(("wait_", "stop_", "v_"))},
         "seed": seed,
         "success": arrived and not crashed,
         "crashed": crashed,
@@ -182,6 +197,7 @@ def summarize(policy: str, rows: Sequence[Mapping[str, Any]], decisions: Sequenc
     ret_m, ret_s = _mean_std([r["return"] for r in rows])
     arr_m, arr_s = _mean_std([r["time_to_arrive"] for r in rows])
     shield = [r["shield_rate"] for r in rows if not math.isnan(r["shield_rate"])]
+    waits = [r["wait_s"] for r in rows if isinstance(r.get("wait_s"), (int, float))]
     return {
         "policy": policy,
         "episodes": len(rows),
@@ -197,6 +213,7 @@ def summarize(policy: str, rows: Sequence[Mapping[str, Any]], decisions: Sequenc
         "arrived": int(sum(not math.isnan(r["time_to_arrive"]) for r in rows)),
         "decision_ms_median": 1e3 * float(np.median(decisions)) if decisions else math.nan,
         "shield_rate": float(np.mean(shield)) if shield else math.nan,
+        "wait_s_mean": float(np.mean(waits)) if waits else math.nan,
     }
 
 

@@ -108,7 +108,10 @@ Modules
   :func:`threat_scene`, :func:`scene_observation`;
 - :mod:`~agents.highway.actuator`: :class:`Actuator`, :func:`leader_acceleration`;
 - :mod:`~agents.highway.shield`: candidate plans and their time separation;
-- :mod:`~agents.highway.adapter`: :class:`HighwayAdapter`, :class:`Decision`;
+- :mod:`~agents.highway.plans`: the plans highway-env's actions drive exactly
+  (:func:`action_sequences`);
+- :mod:`~agents.highway.adapter`: :class:`HighwayAdapter`, :class:`Decision`, the
+  diagnosis of an episode's waits (:func:`wait_diagnosis`);
 - :mod:`~agents.highway.policies`: :class:`IDMPolicy`, :class:`ConstantSpeedPolicy`,
   :class:`RandomPolicy`, :data:`POLICIES`, :func:`make_policy`.
 """
@@ -116,7 +119,14 @@ Modules
 from __future__ import annotations
 
 from agents.highway.actuator import Actuator, leader_acceleration
-from agents.highway.adapter import Decision, HighwayAdapter, default_gtp_agent
+from agents.highway.adapter import (
+    WAIT_FIELDS,
+    Decision,
+    HighwayAdapter,
+    default_gtp_agent,
+    wait_diagnosis,
+)
+from agents.highway.plans import action_sequences
 from agents.highway.policies import (
     POLICIES,
     ConstantSpeedPolicy,
@@ -139,7 +149,9 @@ __all__ = [
     "ARM_APPROACH",
     "DESTINATION",
     "POLICIES",
+    "WAIT_FIELDS",
     "Actuator",
+    "action_sequences",
     "Candidate",
     "Conflict",
     "ConstantSpeedPolicy",
@@ -160,4 +172,5 @@ __all__ = [
     "scene_observation",
     "threat_scene",
     "vehicle_route",
+    "wait_diagnosis",
 ]

@@ -12,6 +12,7 @@ from __future__ import annotations
 import copy
 import time
 from dataclasses import dataclass
+from dataclasses import field as dataclass_field
 from typing import Any
 
 import gymnasium as gym
@@ -26,6 +27,7 @@ from agents.highway.actuator import (
     leader_acceleration,
     window_grid,
 )
+from agents.highway.plans import action_sequences
 from agents.highway.road import EgoRoute
 from agents.highway.scenario import DESTINATION, highway_scenario
 from agents.highway.shield import (
@@ -44,6 +46,11 @@ from gtp_env.model.rollout import rollout_strategies
 from gtp_env.model.scene import Scene, evaluate, rollout_agent
 from gtp_env.model.strategy import V_C, action_to_strategy, agent_bounds
 
+ARRIVE_DISTANCE = 25.0
+"""How far into its exit lane highway-env counts the ego as arrived
+(``IntersectionEnv.has_arrived``'s ``exit_distance``) [m]."""
+WAIT_SLACK = 1.0
+"""A decision *waits* when its planned speed ends this far below "go"'s [m/s]."""
 AGENT_PREFERENCE = 0.05
 """Efficiency-index margin by which the agent's own plan is preferred to the shield's
 fallbacks [-] (0.05 = 5 % of V_max in mean speed)."""
@@ -86,11 +93,102 @@ class Decision:
     """Wall time of the whole decision [s]."""
     agent_time: float
     """Wall time spent in the agents' ``act`` [s]."""
+    checked: list[Threat | None] = dataclass_field(default_factory=list)
+    """The threat of each entry of a candidate's ``separation`` (None: the stand-in)."""
+    margin: float = 0.5
+    """The shield's margin at this decision [s]."""
 
     @property
     def shielded(self) -> bool:
         """Whether the check in highway-env's geometry overruled the agent's plans."""
         return self.candidates[self.chosen].source not in ("agent",)
+
+    @property
+    def go_speed(self) -> float:
+        """Speed at the end of the window of the plan "go at full speed" [m/s] (nan: none)."""
+        go = [c for c in self.candidates if c.source == "go"]
+        return float(np.interp(self.t[-1], go[0].t, go[0].v)) if go else float("nan")
+
+    @property
+    def waiting(self) -> bool:
+        """The ego holds back: its planned speed at the window's end is more than
+        :data:`WAIT_SLACK` below the "go" plan's."""
+        return bool(float(self.v_plan[-1]) < self.go_speed - WAIT_SLACK)
+
+    @property
+    def held_by(self) -> Threat | None:
+        """The car that keeps "go" from passing the shield: the smallest separation of the
+        go plan when it is below the margin (None: go was safe, or no go plan)."""
+        go = [c for c in self.candidates if c.source == "go"]
+        if not go or not go[0].separation:
+            return None
+        j = int(np.argmin(go[0].separation))
+        if go[0].separation[j] >= self.margin or j >= len(self.checked):
+            return None
+        return self.checked[j]
+
+
+WAIT_FIELDS = (
+    "wait_s",
+    "wait_for",
+    "wait_priority",
+    "wait_ttc",
+    "wait_by",
+    "stop_s",
+    "v_after_wait",
+)
+"""The per-episode diagnosis of the ego's waits (:func:`wait_diagnosis`)."""
+
+
+def _car_name(threat: Threat) -> str:
+    """A car's name in the diagnosis: its approach and route, and highway-env's id."""
+    return f"{threat.approach}-{threat.path.route}#{id(threat.vehicle) % 1000}"
+
+
+def wait_diagnosis(decisions: list[Decision], period: float = 1.0) -> dict[str, Any]:
+    """What the ego waited for in one episode, from its decisions (:data:`WAIT_FIELDS`).
+
+    - ``wait_s``: time spent in waiting decisions (:attr:`Decision.waiting`) [s];
+    - ``wait_for``: the car that held it for the most of them (:attr:`Decision.held_by`,
+      ``"approach-route#id"``; ``""`` when it never waited, ``"none"`` when no car kept
+      "go" from passing the shield);
+    - ``wait_priority``: whether highway-env gives that car the right of way (1/0);
+    - ``wait_ttc``: that car's median time to the conflict over those decisions [s];
+    - ``wait_by``: ``"game"`` when the agent's own plan waited in most of them, else
+      ``"shield"`` (a fallback of the shield was driven);
+    - ``stop_s``: the ego's highway-env arc length when it first came to rest
+      (below 0.5 m/s; 0 = its stop line, negative before) [m];
+    - ``v_after_wait``: its mean speed over the decisions after its last wait [m/s].
+
+    Args:
+        decisions: the episode's :class:`Decision` list (``HighwayAdapter.decisions``).
+        period: time between decisions [s].
+    """
+    waits = [d for d in decisions if d.waiting]
+    out: dict[str, Any] = dict.fromkeys(WAIT_FIELDS, float("nan"))
+    out.update(wait_s=period * len(waits), wait_for="", wait_by="")
+    stops = [d.s_ego for d in decisions if d.v_ego < 0.5]
+    out["stop_s"] = float(stops[0]) if stops else float("nan")
+    if not waits:
+        return out
+    last = max(i for i, d in enumerate(decisions) if d.waiting)
+    after = [d.v_ego for d in decisions[last + 1 :]]
+    out["v_after_wait"] = float(np.mean(after)) if after else float("nan")
+    held: dict[int, list[Threat]] = {}
+    for d in waits:
+        th = d.held_by
+        if th is not None:
+            held.setdefault(id(th.vehicle), []).append(th)
+    if held:
+        car = max(held.values(), key=len)
+        out["wait_for"] = _car_name(car[0])
+        out["wait_priority"] = int(car[0].has_priority)
+        out["wait_ttc"] = float(np.median([th.time_to_conflict for th in car]))
+    else:
+        out["wait_for"] = "none"
+    by_game = sum(not d.shielded for d in waits)
+    out["wait_by"] = "game" if by_game > len(waits) / 2 else "shield"
+    return out
 
 
 class HighwayAdapter:
@@ -142,6 +240,9 @@ class HighwayAdapter:
         steady_prediction: the shield also predicts each threat at its current
             speed (the window it occupies is the union of both predictions).
         actuator: the :class:`Actuator` (default settings if None).
+        sequences: the shield also considers every short sequence of highway-env
+            actions (:func:`~agents.highway.plans.action_sequences`): plans the ego
+            drives exactly, the first action sent as it is.
 
     Attributes:
         last: the last :class:`Decision`.
@@ -162,6 +263,7 @@ class HighwayAdapter:
         stop_decel: float = 5.0,
         steady_prediction: bool = True,
         actuator: Actuator | None = None,
+        sequences: bool = True,
     ) -> None:
         if n_threats < 1:
             raise ValueError(f"n_threats must be at least 1, got {n_threats}")
@@ -178,12 +280,17 @@ class HighwayAdapter:
         self.stop_decel = float(stop_decel)
         self.steady_prediction = steady_prediction
         self.actuator = actuator or Actuator()
+        self.sequences = sequences
         self._route = EgoRoute(route)
         self._agents: dict[tuple, tuple[Any, Any]] = {}
         self._strips: list[Strip | None] = []
         self._seed: int | None = None
         self.last: Decision | None = None
         self.decisions: list[Decision] = []
+
+    def diagnosis(self, period: float = 1.0) -> dict[str, Any]:
+        """:func:`wait_diagnosis` of the current episode's decisions."""
+        return wait_diagnosis(self.decisions, period)
 
     def reset(self, seed: int | None = None) -> None:
         """Start an episode: forget the games and the ego's route."""
@@ -278,6 +385,13 @@ class HighwayAdapter:
                 c.Q.append(float(next(q)) if c.strategy is not None else np.nan)
                 c.separation.append(strip_separation(strip, c.t, c.s_hw))
 
+    def _separate(self, cands: list[Candidate]) -> None:
+        """Fill the shield separation of plans outside the games (yield plans, sequences)
+        against the strips of the last :meth:`_check`."""
+        for c in cands:
+            c.Q.extend([np.nan] * len(self._strips))
+            c.separation.extend(strip_separation(st, c.t, c.s_hw) for st in self._strips)
+
     def act(self, env: gym.Env) -> Any:
         """Decide the ego's highway-env action now (see the class docstring)."""
         t0 = time.perf_counter()
@@ -337,12 +451,14 @@ class HighwayAdapter:
         if self.shield:
             t = cands[0].t
             launch = launch_profile(u, t, self.cfg.ego.vehicle.a_max, self.cfg.safety.v_max)
-            for plan in yield_plans(
-                s_ego, v_ego, t, launch, self._strips, self.margin, self.stop_decel
-            ):
-                self._check([plan], checks)
-                cands.append(plan)
-        chosen = self._choose(cands)
+            extra = yield_plans(s_ego, v_ego, t, launch, self._strips, self.margin, self.stop_decel)
+            if self.sequences:
+                extra += action_sequences(
+                    u, t, s_ego, self.cfg.ego.vehicle.a_max, self.cfg.safety.v_max
+                )
+            self._separate(extra)
+            cands += extra
+        chosen = self._choose(cands, path.offsets[2] + ARRIVE_DISTANCE)
         c = cands[chosen]
         v_plan = np.interp(t_win, c.t, c.v)
         lead = leader_acceleration(u, path, s_ego) if self.follow_leader else None
@@ -362,7 +478,14 @@ class HighwayAdapter:
                 self.stop_decel,
                 self.cfg.safety.v_max,
             )
-        action = self.actuator.action(u, path, profile=(t_win, v_plan), allowed=allowed)
+        capped = lead is not None and bool(np.any(v_plan < np.interp(t_win, c.t, c.v) - 1e-9))
+        if c.source == "sequence" and not capped:  # a plan of highway-env actions: its first
+            if isinstance(u.action_type, DiscreteMetaAction):
+                action = int(c.first)
+            else:
+                action = self.actuator.action(u, path, accel=float(c.first))
+        else:
+            action = self.actuator.action(u, path, profile=(t_win, v_plan), allowed=allowed)
         self.last = Decision(
             time=float(u.time),
             s_ego=s_ego,
@@ -378,19 +501,23 @@ class HighwayAdapter:
             action=action,
             wall_time=time.perf_counter() - t0,
             agent_time=t_agent,
+            checked=[ch[1] for ch in checks],
+            margin=self.margin,
         )
         self.decisions.append(self.last)
         return action
 
-    def _choose(self, cands: list[Candidate]) -> int:
+    def _choose(self, cands: list[Candidate], s_goal: float | None = None) -> int:
         """Index of the plan to drive (see the class docstring).
 
         Without the shield: the agent's plan with the best worst-case payoff.
-        With it, among the plans that pass: the one with the best efficiency
-        index of eq. 6, ``|V_max - mean v| / V_max`` over the horizon (the
-        shield stands in for the safety terms), an agent plan winning ties
-        within :data:`AGENT_PREFERENCE`; if none passes, the plan with the
-        largest separation.
+        With it, among the plans that pass: the one that reaches ``s_goal`` (where
+        highway-env counts the ego as arrived, highway-env arc length [m]) first,
+        the plans that do not reach it within the horizon ranked after them by
+        eq. 6's efficiency index ``|V_max - mean v| / V_max``; an agent plan wins
+        ties within :data:`AGENT_PREFERENCE` (of the horizon, resp. of the index).
+        The shield stands in for the safety terms. If none passes: the plan with
+        the largest separation.
         """
         agent = [i for i, c in enumerate(cands) if c.source == "agent"]
         if not self.shield:
@@ -399,11 +526,17 @@ class HighwayAdapter:
         safe = [i for i, c in enumerate(cands) if c.safe(self.margin)]
         if safe:
 
-            def score(i: int) -> tuple[float, float]:
+            def score(i: int) -> tuple[float, float, float]:
                 c = cands[i]
-                i_eff = abs(v_max - float(np.mean(c.v))) / v_max  # eq. 6
                 bonus = AGENT_PREFERENCE if c.source == "agent" else 0.0
-                return (i_eff - bonus, max(c.Q) if c.source == "agent" else np.inf)
+                q = max(c.Q) if c.source == "agent" else np.inf
+                if s_goal is not None and c.s_hw[-1] >= s_goal:
+                    t_arrive = float(np.interp(s_goal, c.s_hw, c.t)) / float(c.t[-1])
+                    return (0.0, t_arrive - bonus, q)
+                # progress of the plan over the horizon (the mean of its arc length), so that
+                # of two plans that cover the same distance the one closer to the conflict wins
+                ahead = float(np.mean(c.s_hw - c.s_hw[0])) / (v_max * float(c.t[-1]))
+                return (1.0, -ahead - bonus, q)
 
             return min(safe, key=score)
         return max(range(len(cands)), key=lambda i: min(cands[i].separation))

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from dataclasses import field as dataclass_field
+from typing import Any
 
 import numpy as np
 from highway_env.vehicle.kinematics import Vehicle
@@ -35,8 +36,9 @@ class Candidate:
     """One speed plan of the ego and how it fares in each game."""
 
     source: str
-    """``"agent"`` (a game's equilibrium plan), ``"go"`` (cruise at v_max) or ``"yield"``
-    (brake to rest before a conflict strip, wait, go)."""
+    """``"agent"`` (a game's equilibrium plan), ``"go"`` (cruise at v_max), ``"yield"``
+    (brake to rest before a conflict strip, wait, go) or ``"sequence"`` (a sequence of
+    highway-env actions, :func:`agents.highway.plans.action_sequences`)."""
     t: np.ndarray
     """Time grid of the rollout [s]."""
     v: np.ndarray
@@ -50,6 +52,10 @@ class Candidate:
     separation: list[float] = dataclass_field(default_factory=list)
     """Time between the ego's and the threat's occupancy of each other's strip in
     highway-env's geometry, per game [s] (negative: they overlap; inf: no overlap)."""
+
+    first: Any = None
+    """The action a ``"sequence"`` plan sends now (meta-action index or acceleration
+    [m/s^2]); None for the other plans."""
 
     def safe(self, margin: float) -> bool:
         """No predicted overlap within ``margin`` seconds in any game."""

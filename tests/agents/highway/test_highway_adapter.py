@@ -39,12 +39,16 @@ def test_adapter_yields_to_an_oncoming_car(env_v0, adapter, stage):
     assert d.strategies[0][TAU] > 0.0 or d.strategies[0][V_C] < 9.0
 
 
-def test_adapter_stops_when_the_car_is_about_to_cross(env_v0, adapter, stage):
+def test_adapter_lets_the_car_about_to_cross_pass_first(env_v0, adapter, stage):
+    """The car crosses in front of the ego within a second: the ego does not speed up and
+    keeps the margin behind it (since issue 21 it may roll on at 4.5 m/s instead of stopping,
+    when that plan of highway-env actions keeps the margin)."""
     stage(env_v0, 8.0, 5.0, cars=[(2, 0, 5.0, 10.0)])
     adapter.reset(seed=0)
     action = adapter.act(env_v0)
     plan = adapter.last.candidates[adapter.last.chosen]
-    assert plan.v.min() < 0.5
+    assert plan.safe(adapter.margin)
+    assert plan.v[:21].max() <= 5.0 + 1e-9  # no faster over the next second
     assert action != env_v0.unwrapped.action_type.actions_indexes["FASTER"]
 
 
@@ -80,8 +84,8 @@ def test_shield_overrules_a_plan_that_runs_into_the_oncoming_car(env_v0, stage):
     agent_plan = next(c for c in d.candidates if c.source == "agent")
     assert min(agent_plan.separation) < adapter.margin  # the agent's plan overlaps the car
     plan = d.candidates[d.chosen]
-    assert d.shielded and plan.source == "yield" and plan.safe(adapter.margin)
-    assert plan.v.min() < 0.5 and action == idx["SLOWER"]
+    assert d.shielded and plan.source in ("yield", "sequence") and plan.safe(adapter.margin)
+    assert action != idx["FASTER"]
     # unshielded, the same decision drives the agent's plan: on at full speed
     adapter, action = _reckless_decision(env_v0, stage, False, oncoming)
     d = adapter.last

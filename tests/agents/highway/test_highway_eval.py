@@ -232,3 +232,28 @@ def test_main_prints_the_table(tmp_path, capsys):
 def test_unknown_policy_is_refused():
     with pytest.raises(ValueError, match="unknown policies"):
         run_highway_eval(episodes=1, policies=["nope"], progress=False)
+
+
+class DiagnosedPolicy(ScriptedPolicy):
+    """A scripted policy with a diagnosis of its waits, as HighwayAdapter has."""
+
+    def diagnosis(self, period=1.0):
+        return {"wait_s": 2.0 * period, "wait_for": "north-straight#1", "wait_by": "shield"}
+
+
+def test_episode_rows_carry_the_policy_s_wait_diagnosis(tmp_path):
+    """Issue 21: the episodes CSV tells what the ego waited for (empty for other policies)."""
+    from baselines.highway_eval import EPISODE_FIELDS, HighwayEvalResults, write_results
+
+    diagnosed = play_episode(ScriptedEnv(duration=3), DiagnosedPolicy(), seed=1)
+    plain = _row(duration=3)
+    assert (diagnosed["wait_s"], diagnosed["wait_for"]) == (2.0, "north-straight#1")
+    assert diagnosed["wait_by"] == "shield" and diagnosed["stop_s"] == ""
+    assert plain["wait_for"] == "" and plain["wait_s"] == ""
+    diagnosed.pop("_decisions")
+    res = HighwayEvalResults("intersection-v0", 1, 1, summary=[], rows=[diagnosed, plain])
+    paths = write_results(res, tmp_path)
+    lines = paths["episodes"].read_text().splitlines()
+    assert lines[0].split(",") == list(EPISODE_FIELDS)
+    row = dict(zip(EPISODE_FIELDS, lines[1].split(","), strict=True))
+    assert (row["wait_for"], row["wait_by"], row["wait_s"]) == ("north-straight#1", "shield", "2.0")
