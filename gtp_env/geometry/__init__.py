@@ -26,7 +26,12 @@ Paper equations: GTC by the Separating Axis Theorem (eqs. 7-8) in
 from __future__ import annotations
 
 from gtp_env.geometry.boxes import box_corners
-from gtp_env.geometry.ellipse import ellipse_value, rear_semi_axis, safety_zone_axes
+from gtp_env.geometry.ellipse import (
+    ellipse_value,
+    rear_semi_axis,
+    safety_zone_axes,
+    safety_zone_outline,
+)
 from gtp_env.geometry.road import (
     ROUTES,
     LaneEdges,
@@ -62,4 +67,5 @@ __all__ = [
     "off_road_distance",
     "rear_semi_axis",
     "safety_zone_axes",
+    "safety_zone_outline",
 ]

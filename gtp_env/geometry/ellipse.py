@@ -7,7 +7,11 @@ the constraint of eq. 11 holds for a point when the point lies outside:
         + [sin(th)(xp - x) - cos(th)(yp - y)]^2 / d^2 > 1        (eq. 11)
 
 with semi-axes (eq. 12) ``D = L/2 + TTC * v`` (along the heading) and
-``d = W/2 + d_safe`` (across it).
+``d = W/2 + d_safe`` (across it). The model's zone keeps ``D`` ahead of the centre
+only; behind it the semi-axis is :func:`rear_semi_axis` (``L/2 + d_safe``, **[choice:
+rear-semi-axis]**). :func:`ellipse_value` tests points against it (with
+``semi_major_rear``) and :func:`safety_zone_outline` draws its boundary, so the
+pictures show the zone the payoff tests.
 """
 
 from __future__ import annotations
@@ -23,7 +27,7 @@ from gtp_env.geometry.boxes import (
     _check_positive,
 )
 
-__all__ = ["ellipse_value", "rear_semi_axis", "safety_zone_axes"]
+__all__ = ["ellipse_value", "rear_semi_axis", "safety_zone_axes", "safety_zone_outline"]
 
 
 def _check_nonnegative(name: str, arr: NDArray[np.float64]) -> None:
@@ -45,7 +49,7 @@ def safety_zone_axes(
 
     ``D = length/2 + ttc * speed`` and ``d = width/2 + d_safe``. The paper
     names the 1.9 m of ``l_v`` the wheelbase but uses it as the vehicle's
-    width; the width is used here (DESIGN.md [choice]).
+    width; the width is used here (**[choice: width-not-wheelbase]**, DESIGN.md).
 
     Args:
         length: Vehicle length ``L_v`` [m], > 0.
@@ -178,11 +182,60 @@ def ellipse_value(
 def rear_semi_axis(length: float, d_safe: float) -> float:
     """Semi-axis of the safety zone behind the vehicle's centre: ``L_v/2 + d_safe`` [m].
 
-    **[choice]** eq. 12 stretches the ellipse by ``TTC * v``, the distance covered in
-    TTC seconds, which lies *ahead* of the vehicle. The symmetric ellipse of eq. 11
+    **[choice: rear-semi-axis]** eq. 12 stretches the ellipse by ``TTC * v``, the distance
+    covered in TTC seconds, which lies *ahead* of the vehicle. The symmetric ellipse of eq. 11
     would also reach ``TTC * v`` behind it, so a car crossing safely behind a passing
     car would violate the passing car's constraint (a constraint the crossing car does
     not pay for): the game then has no equilibrium in most yield scenes. Behind the
     centre the zone keeps the safety margin only, like its sides (``d = W/2 + d_safe``).
     """
     return 0.5 * float(length) + float(d_safe)
+
+
+def safety_zone_outline(
+    x: float,
+    y: float,
+    theta: float,
+    semi_major: float,
+    semi_minor: float,
+    semi_major_rear: float,
+    n: int = 72,
+) -> NDArray[np.float64]:
+    """The boundary of one safety zone as a closed polygon: the points where
+    :func:`ellipse_value` with ``semi_major_rear`` is 0.
+
+    Ahead of the centre (along the heading) it is the half-ellipse of semi-axes
+    ``(semi_major, semi_minor)``, behind it the half-ellipse of ``(semi_major_rear,
+    semi_minor)``: the zone of eqs. 10-12 with the rear semi-axis of
+    :func:`rear_semi_axis`. The frame renderer and the figures draw this polygon.
+
+    Args:
+        x, y: Centre [m]. theta: Heading [rad].
+        semi_major: Semi-axis ahead ``D`` [m], > 0. semi_minor: Semi-axis across ``d``
+            [m], > 0. semi_major_rear: Semi-axis behind [m], > 0.
+        n: Number of vertices, >= 8 (at angles ``2 pi k / n`` around the centre, in the
+            zone's frame: the first straight ahead).
+
+    Returns:
+        World points (n, 2) [m], counter-clockwise.
+
+    Raises:
+        ValueError: On NaN/inf, an axis not > 0, or ``n`` not an integer >= 8.
+    """
+    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 8:
+        raise ValueError(f"n must be an integer >= 8 (vertices), got {n!r}")
+    values = {"x": x, "y": y, "theta": theta}
+    axes = {"semi_major": semi_major, "semi_minor": semi_minor, "semi_major_rear": semi_major_rear}
+    for name, val in {**values, **axes}.items():
+        arr = _as_float_array(name, val)
+        _check_finite(name, arr)
+        if arr.shape != ():
+            raise ValueError(f"{name} must be a scalar, got shape {arr.shape}")
+    for name, val in axes.items():
+        _check_positive(name, _as_float_array(name, val))
+    phi = np.linspace(0.0, 2.0 * np.pi, int(n), endpoint=False)
+    cphi, sphi = np.cos(phi), np.sin(phi)
+    u = cphi * np.where(cphi >= 0.0, float(semi_major), float(semi_major_rear))  # along
+    w = sphi * float(semi_minor)  # across, to the left
+    c, s = np.cos(float(theta)), np.sin(float(theta))
+    return np.stack([x + c * u - s * w, y + s * u + c * w], axis=1)

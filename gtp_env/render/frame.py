@@ -30,7 +30,7 @@ from typing import Any
 import numpy as np
 
 from gtp_env.config import ScenarioConfig
-from gtp_env.geometry import box_corners, safety_zone_axes
+from gtp_env.geometry import box_corners, rear_semi_axis, safety_zone_axes, safety_zone_outline
 from gtp_env.geometry.frames import intersection_centre
 
 DEFAULT_VIEW_WIDTH = 70.0
@@ -51,7 +51,8 @@ _MARK = (236, 236, 236)
 _TEXT = (20, 20, 20)
 _WARN = (200, 20, 20)
 
-_ELLIPSE_POINTS = 48
+_ZONE_POINTS = 72
+"""Vertices of a drawn safety zone."""
 _PIXEL_LIMIT = 20_000.0
 """Pixel coordinates are clipped to +-this (pygame works on C ints) [px]."""
 
@@ -359,18 +360,11 @@ def render_frame(
             if view.visible(pix):
                 pg.draw.lines(surf, _mix(col, (0, 0, 0), 0.25), False, _ipts(pix), thin + 1)
 
-    # safety ellipses (eq. 12), translucent
+    # safety zones (eqs. 10-12), translucent: the zone the payoff tests, stretched by
+    # TTC * v ahead of the centre only (gtp_env.geometry.safety_zone_outline)
     if safety_zones:
-        phi = np.linspace(0.0, 2.0 * np.pi, _ELLIPSE_POINTS, endpoint=False)
-        cphi, sphi = np.cos(phi), np.sin(phi)
         for agent, (x, y, th, v) in states.items():
-            body = _body(cfg, agent)
-            D, d = safety_zone_axes(body.length, body.width, v, cfg.safety.ttc, cfg.safety.d_safe)
-            D, d = float(D), float(d)
-            c, s = math.cos(th), math.sin(th)
-            ex = x + D * cphi * c - d * sphi * s
-            ey = y + D * cphi * s + d * sphi * c
-            pix = view.px(np.stack([ex, ey], axis=1))
+            pix = view.px(zone_outline(cfg, agent, x, y, th, v))
             if not view.visible(pix):
                 continue
             col = _colour(agent)
@@ -428,6 +422,20 @@ def _to_array(surf: Any) -> np.ndarray:
     finally:
         del buf
     return out
+
+
+def zone_outline(
+    cfg: ScenarioConfig, agent: str, x: float, y: float, theta: float, v: float
+) -> np.ndarray:
+    """The boundary of ``agent``'s safety zone at pose ``(x, y, theta)`` [m, m, rad] and
+    speed ``v`` [m/s], world points (K, 2) [m]: ``D = L/2 + TTC v`` ahead, ``L/2 + d_safe``
+    behind, ``W/2 + d_safe`` across (eq. 12 with the rear semi-axis, as the payoff tests
+    it), by :func:`gtp_env.geometry.safety_zone_outline`. The figures of
+    :mod:`gtp_env.render.plots` draw the same."""
+    body = _body(cfg, agent)
+    D, d = safety_zone_axes(body.length, body.width, v, cfg.safety.ttc, cfg.safety.d_safe)
+    rear = rear_semi_axis(body.length, cfg.safety.d_safe)
+    return safety_zone_outline(x, y, theta, float(D), float(d), rear, n=_ZONE_POINTS)
 
 
 def _body(cfg: ScenarioConfig, agent: str) -> Any:

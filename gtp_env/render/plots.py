@@ -1,7 +1,8 @@
 """Publication figures as in the paper's figures 4 and 5 (matplotlib).
 
 - :func:`plot_trajectories`: the road, both paths, both vehicles' boxes and
-  elliptic safety zones (eq. 12) at one instant (the impact time
+  safety zones (eqs. 10-12, the zone the payoff tests: ``TTC * v`` ahead of the
+  centre only) at one instant (the impact time
   ``t_impact`` of the nominal case, or the critical instant ``t_crit`` when
   the vehicles are closest), with faded boxes along the way (figs. 4a, 4b, 5a);
 - :func:`plot_gtc`: the gap to collision over time against ``G_crit``, its
@@ -30,11 +31,17 @@ import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
-from matplotlib.patches import Ellipse, Patch, Polygon, Rectangle
+from matplotlib.patches import Patch, Polygon, Rectangle
 from matplotlib.ticker import FuncFormatter
 
 from gtp_env.config import ScenarioConfig
-from gtp_env.geometry import box_corners, gap_to_collision, safety_zone_axes
+from gtp_env.geometry import (
+    box_corners,
+    gap_to_collision,
+    rear_semi_axis,
+    safety_zone_axes,
+    safety_zone_outline,
+)
 from gtp_env.geometry.frames import intersection_centre
 from gtp_env.io import atomic_path
 from gtp_env.model.metrics import stop_intervals  # noqa: F401 (re-exported)
@@ -213,18 +220,21 @@ def _draw_vehicle(
         ax.add_patch(Polygon(ws, closed=True, fc="white", alpha=0.7, lw=0, zorder=zorder + 0.01))
 
 
-def _draw_ellipse(
-    ax: Axes, cfg: ScenarioConfig, traj: Trajectory, i: int, k: int, colour: str
+def _draw_zone(
+    ax: Axes, cfg: ScenarioConfig, traj: Trajectory, i: int, k: int, colour: str, name: str
 ) -> None:
+    """The safety zone the payoff tests (eqs. 10-12: ``TTC * v`` ahead of the centre only,
+    ``L/2 + d_safe`` behind), from :func:`gtp_env.geometry.safety_zone_outline` as the frame
+    renderer draws it; the patches' gids are ``zone_<name>`` and ``zone_edge_<name>``."""
     v = traj.vehicle
     D, d = safety_zone_axes(v.length, v.width, traj.v[i, k], cfg.safety.ttc, cfg.safety.d_safe)
-    xy = (traj.x[i, k], traj.y[i, k])
-    angle = np.degrees(traj.theta[i, k])
-    kw = {"angle": angle, "zorder": 3}
-    ax.add_patch(Ellipse(xy, 2 * float(D), 2 * float(d), fc=colour, alpha=0.12, lw=0, **kw))
-    ax.add_patch(
-        Ellipse(xy, 2 * float(D), 2 * float(d), fc="none", ec=colour, lw=1.0, ls="--", **kw)
+    rear = rear_semi_axis(v.length, cfg.safety.d_safe)
+    xy = safety_zone_outline(
+        traj.x[i, k], traj.y[i, k], traj.theta[i, k], float(D), float(d), rear, n=144
     )
+    kw = {"closed": True, "zorder": 3}
+    ax.add_patch(Polygon(xy, fc=colour, alpha=0.12, lw=0, gid=f"zone_{name}", **kw))
+    ax.add_patch(Polygon(xy, fc="none", ec=colour, lw=1.0, ls="--", gid=f"zone_edge_{name}", **kw))
 
 
 # --------------------------------------------------------------------------- #
@@ -248,9 +258,9 @@ def plot_trajectories(
     """Paths and vehicles at one instant (the paper's figs. 4a, 4b, 5a).
 
     Draws the road, both executed paths over the whole horizon, both boxes and
-    safety ellipses (eq. 12) at ``t_mark``, faded boxes every ``ghost_every``
-    seconds during the ``ghost_span`` seconds before it, and the GTC at that
-    instant.
+    safety zones (eqs. 10-12, stretched by ``TTC * v`` ahead only) at ``t_mark``, faded
+    boxes every ``ghost_every`` seconds during the ``ghost_span`` seconds before it, and
+    the GTC at that instant.
 
     Args:
         cfg: the scenario.
@@ -300,7 +310,7 @@ def plot_trajectories(
                     _draw_vehicle(
                         ax, traj, row, kg, colour, alpha=max(0.12, 0.4 - 0.07 * n), zorder=2.5
                     )
-        _draw_ellipse(ax, cfg, traj, row, k, colour)
+        _draw_zone(ax, cfg, traj, row, k, colour, name.split()[0])
         _draw_vehicle(ax, traj, row, k, colour, alpha=1.0, zorder=4)
 
     gtc = float(gtc_over_time(ego, opp, index)[k])

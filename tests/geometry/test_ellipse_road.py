@@ -23,6 +23,7 @@ from gtp_env.geometry import (
     lane_edges,
     off_road_distance,
     safety_zone_axes,
+    safety_zone_outline,
 )
 
 SETTINGS = settings(max_examples=300, deadline=None)
@@ -112,6 +113,47 @@ def test_ellipse_value_bad_input(kwargs: dict, match: str) -> None:
 def test_safety_zone_axes_bad_input(args: tuple, match: str) -> None:
     with pytest.raises(ValueError, match=match):
         safety_zone_axes(*args)
+
+
+@SETTINGS
+@given(
+    x=finite, y=finite, theta=st.floats(-7.0, 7.0), D=st.floats(0.5, 40.0),
+    d=st.floats(0.3, 3.0), rear=st.floats(0.3, 5.0), scale=st.floats(0.9, 0.99),
+)  # fmt: skip
+def test_safety_zone_outline_is_the_tested_boundary(x, y, theta, D, d, rear, scale) -> None:
+    """The outline's vertices lie on the zone ellipse_value tests (value 0, the front half
+    with D, the rear half with the rear semi-axis); moved towards the centre they are
+    inside, moved away outside."""
+    out = safety_zone_outline(x, y, theta, D, d, rear, n=40)
+    assert out.shape == (40, 2)
+    kw = {"semi_major_rear": rear}
+    np.testing.assert_allclose(ellipse_value(out, x, y, theta, D, d, **kw), 0.0, atol=1e-8)
+    centre = np.array([x, y])
+    inner, outer = centre + scale * (out - centre), centre + (out - centre) / scale
+    assert (ellipse_value(inner, x, y, theta, D, d, **kw) > 0).all()
+    assert (ellipse_value(outer, x, y, theta, D, d, **kw) < 0).all()
+    # the first vertex straight ahead at D, the middle one straight behind at the rear axis
+    c, s = math.cos(theta), math.sin(theta)
+    np.testing.assert_allclose(out[0], [x + D * c, y + D * s], atol=1e-9)
+    np.testing.assert_allclose(out[20], [x - rear * c, y - rear * s], atol=1e-9)
+
+
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        ({"semi_major_rear": 0.0}, "semi_major_rear must be > 0"),
+        ({"semi_minor": -1.0}, "semi_minor must be > 0"),
+        ({"x": math.nan}, "x must be finite"),
+        ({"theta": np.zeros(2)}, "theta must be a scalar"),
+        ({"n": 4}, "n must be an integer >= 8"),
+        ({"n": 8.5}, "n must be an integer >= 8"),
+    ],
+)
+def test_safety_zone_outline_bad_input(kwargs: dict, match: str) -> None:
+    args = {"x": 0.0, "y": 0.0, "theta": 0.0, "semi_major": 3.0, "semi_minor": 1.0,
+            "semi_major_rear": 2.0, **kwargs}  # fmt: skip
+    with pytest.raises(ValueError, match=match):
+        safety_zone_outline(**args)
 
 
 # --- closest points ----------------------------------------------------------

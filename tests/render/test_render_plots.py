@@ -170,12 +170,82 @@ def test_plot_trajectories(nominal):
     (ax,) = fig.axes
     gids = {line.get_gid() for line in ax.get_lines()}
     assert {"path_ego", "path_opponent"} <= gids
-    ellipses = [p for p in ax.patches if type(p).__name__ == "Ellipse"]
-    assert len(ellipses) == 4  # fill + outline per vehicle
+    zones = [p for p in ax.patches if str(p.get_gid()).startswith("zone_")]
+    assert len(zones) == 4  # fill + outline per vehicle
     assert ax.get_aspect() == 1.0
     assert ax.get_title() == "nominal"
     x0, x1 = ax.get_xlim()
     assert x1 - x0 == pytest.approx(44.0)
+
+
+# Points around a fast car (10 m/s: D = 21.95 m ahead; 2.15 m behind, 1.15 m across) in
+# its frame (along, across) [m]: inside and just outside the zone the payoff tests, on
+# every side. The old symmetric ellipse (D on both sides) covered the rear points at -5 m.
+ZONE_POINTS_INSIDE = [(10.0, 0.0), (0.0, 1.08), (-2.07, 0.0), (-2.05, 0.3), (18.0, 0.5)]
+ZONE_POINTS_OUTSIDE = [(23.0, 0.0), (2.0, 1.3), (-1.0, 1.3), (-2.35, 0.0), (-5.0, 0.0),
+                       (-12.0, 0.3)]  # fmt: skip
+
+
+def _zone_scene(v: float = 10.0):
+    """A car on the ego's approach lane at 10 m/s heading north-east, and the world points
+    of ZONE_POINTS_* with the payoff's verdict (ellipse_value > 0) for each."""
+    from gtp_env.geometry import ellipse_value, rear_semi_axis, safety_zone_axes
+
+    cfg = load_scenario("default")
+    body = cfg.ego.vehicle
+    x, y, th = 1.75, 60.0, 1.2
+    D, d = safety_zone_axes(body.length, body.width, v, cfg.safety.ttc, cfg.safety.d_safe)
+    rear = rear_semi_axis(body.length, cfg.safety.d_safe)
+    c, s = np.cos(th), np.sin(th)
+    pts = np.array(ZONE_POINTS_INSIDE + ZONE_POINTS_OUTSIDE)
+    world = np.stack([x + c * pts[:, 0] - s * pts[:, 1], y + s * pts[:, 0] + c * pts[:, 1]], 1)
+    inside = ellipse_value(world[None], x, y, th, D, d, semi_major_rear=rear)[0] > 0
+    expected = np.r_[
+        np.ones(len(ZONE_POINTS_INSIDE), bool), np.zeros(len(ZONE_POINTS_OUTSIDE), bool)
+    ]
+    np.testing.assert_array_equal(inside, expected)  # the payoff's own verdict
+    return cfg, {"x": x, "y": y, "theta": th, "v": v}, world, inside
+
+
+def test_frame_draws_the_zone_the_payoff_tests():
+    """A world point the frame tints as the ego's zone is inside the zone for the payoff
+    (ellipse_value with the rear semi-axis), and a point just outside is left untinted, on
+    every side of a fast car (behind it: 0.2 m past the rear semi-axis)."""
+    cfg, car, world, inside = _zone_scene()
+    size, view = (1200, 1200), 40.0  # 30 px/m
+    centre = (car["x"] + 5.5 * np.cos(car["theta"]), car["y"] + 5.5 * np.sin(car["theta"]))
+    kw = {"size": size, "view_width": view, "centre": centre, "text": False}
+    zones = render_frame(cfg, {"ego": car}, None, 0.0, safety_zones=True, **kw).astype(int)
+    bare = render_frame(cfg, {"ego": car}, None, 0.0, safety_zones=False, **kw).astype(int)
+    scale = size[0] / view
+    for (px, py), want in zip(world, inside, strict=True):
+        r = int(round(size[1] / 2 - (py - centre[1]) * scale))
+        c = int(round(size[0] / 2 + (px - centre[0]) * scale))
+        tinted = bool(np.abs(zones[r, c] - bare[r, c]).sum() > 6)
+        assert tinted == want, ((px, py), want, zones[r, c], bare[r, c])
+
+
+def test_figure_draws_the_zone_the_payoff_tests():
+    """The trajectories figure's zone patch contains exactly the points the payoff finds
+    inside the zone (the same points as the frame test)."""
+    from matplotlib.path import Path as MplPath
+
+    from gtp_env.model.rollout import Trajectory
+
+    cfg, car, world, inside = _zone_scene()
+    one = lambda val: np.full((1, 3), float(val))  # noqa: E731
+    tr = Trajectory(
+        t=np.arange(3) * 0.05, s=one(0), v=one(car["v"]), a=one(0), x=one(car["x"]),
+        y=one(car["y"]), theta=one(car["theta"]), xc=one(car["x"]), yc=one(car["y"]),
+        thetac=one(car["theta"]), kappa=one(0), feasible=np.ones(1, bool),
+        max_abs_kappa=np.zeros(1), stop_skipped=np.zeros(1, bool), route="left",
+        approach="south", vehicle=cfg.ego.vehicle,
+    )  # fmt: skip
+    far = Trajectory(**{**tr.__dict__, "x": one(-60.0), "y": one(200.0), "cache": {}})
+    fig = plots.plot_trajectories(cfg, tr, far, 0.05, ghost_every=0)
+    (patch,) = [p for p in fig.axes[0].patches if p.get_gid() == "zone_ego"]
+    drawn = MplPath(patch.get_xy()).contains_points(world)
+    np.testing.assert_array_equal(drawn, inside)
 
 
 def test_plot_gtc_has_threshold_and_minimum(nominal):
