@@ -27,7 +27,18 @@ _COUNT_FIELDS = (
     "inner_iters",
 )
 """Fields of :class:`SolverConfig` that count something (integers >= 1)."""
-_REAL_FIELDS = ("tol", "search_step", "warm_step", "inertia", "c_personal", "c_social")
+_REAL_FIELDS = (
+    "tol",
+    "search_step",
+    "warm_step",
+    "inertia",
+    "inertia_end",
+    "c_personal",
+    "c_social",
+    "velocity_clamp",
+    "target_J",
+    "no_wait_share",
+)
 """Fields of :class:`SolverConfig` that are finite numbers >= 0."""
 
 
@@ -80,21 +91,41 @@ class SolverConfig:
     """Initial step factor when warm-started (receding horizon) [-]."""
     warm_iters: int = 8
     """Iterations of each local search when warm-started."""
-    # reference mode
-    swarm: int = 16
+    # reference mode (the paper's nested PSO, agents.gtp.reference; the paper gives no
+    # settings: these are [choice], how they were chosen is in docs/solver.md)
+    swarm: int = 12
     """Particles of the outer PSO (joint strategies)."""
-    iters: int = 20
-    """Iterations of the outer PSO."""
-    inner_swarm: int = 16
+    iters: int = 30
+    """Iterations of the outer PSO (at most)."""
+    inner_swarm: int = 24
     """Particles of each inner best-response PSO."""
-    inner_iters: int = 12
-    """Iterations of each inner PSO."""
-    inertia: float = 0.72
-    """PSO inertia weight [-]."""
+    inner_iters: int = 50
+    """Iterations of each inner PSO (at most)."""
+    inertia: float = 0.9
+    """PSO inertia weight at the first iteration [-]."""
+    inertia_end: float = 0.4
+    """PSO inertia weight at the last iteration; it falls linearly in between [-]."""
     c_personal: float = 1.49
     """PSO cognitive coefficient [-]."""
     c_social: float = 1.49
     """PSO social coefficient [-]."""
+    velocity_clamp: float = 0.5
+    """Largest velocity component of a particle, on the normalized cube [-1, 1] [-]."""
+    patience: int | None = 8
+    """Outer iterations without a better global best after which the outer PSO stops
+    (None: run all ``iters``)."""
+    inner_patience: int | None = None
+    """The same for each inner PSO (None: run all ``inner_iters``)."""
+    target_J: float = 2e-4
+    """The outer PSO stops once its global best, scored again, has J at most this [-]."""
+    seed_rounds: int = 2
+    """Rounds of alternating best responses (opponent, then ego, each by an inner PSO)
+    from the nominal pair whose pairs start the outer swarm, beside the nominal pair
+    (0: the nominal pair alone)."""
+    no_wait_share: float = 0.5
+    """Share of the random initial particles (outer and inner) that do not wait, tau = 0
+    [-]: the strategies that do not stop are the box's face tau = 0, which uniform draws
+    never hit."""
 
     def __post_init__(self) -> None:
         if self.mode not in ("fast", "reference"):
@@ -117,6 +148,17 @@ class SolverConfig:
         ):
             raise ValueError(
                 f"pool_waits must be a non-empty list of waits >= 0 [s], got {waits!r}"
+            )
+        check_int("seed_rounds", self.seed_rounds, 0)
+        if not self.no_wait_share <= 1:
+            raise ValueError(f"no_wait_share must be in [0, 1], got {self.no_wait_share!r}")
+        for name in ("patience", "inner_patience"):
+            if getattr(self, name) is not None:
+                check_int(name, getattr(self, name), 1)
+        if not self.velocity_clamp > 0:
+            raise ValueError(
+                f"velocity_clamp must be > 0 (a step on the cube [-1, 1]), got "
+                f"{self.velocity_clamp!r}"
             )
         for name in ("search_starts", "later_starts"):
             if getattr(self, name) not in (1, 2, 3):
