@@ -33,6 +33,8 @@ import numpy as np
 import yaml
 
 ROUTES = ("left", "straight", "right")
+STRATEGY_SPACES = ("waypoints+speed", "waypoints")
+"""What a player chooses (:attr:`ScenarioConfig.strategy_space`)."""
 APPROACHES = ("south", "north", "east", "west")
 AGENTS = ("ego", "opponent")
 MAX_DISTANCE = 200.0
@@ -249,6 +251,13 @@ class ScenarioConfig:
     )
     strategy_boxes: dict[str, StrategyBox] = field(default_factory=_default_boxes)
     """Strategy box of each route (keys: left, straight, right)."""
+    strategy_space: str = "waypoints+speed"
+    """What a player chooses. ``"waypoints+speed"``: the 6-D strategy, both waypoints and
+    the speed plan (v_c, tau) in the route's box, **[choice]** (DESIGN.md section 3).
+    ``"waypoints"``: the paper's literal 4-D game, W_p = (x2, y2, x3, y3) only; the speed
+    plan cruises at the player's initial speed (its nominal cruise, which must then be one
+    number) and never waits: :meth:`box` pins v_c and tau, so the environment, the solver
+    and the certificate all play it (an action's v_c and tau entries are then ignored)."""
     players: dict[str, str] = field(default_factory=lambda: {"ego": "gtp", "opponent": "gtp"})
     """Agent names ``gtp-udrive simulate`` plays by default (registry names, see agents)."""
 
@@ -280,8 +289,14 @@ class ScenarioConfig:
         return getattr(self, agent)
 
     def box(self, agent: str) -> StrategyBox:
-        """The strategy box of the route that ``agent`` drives."""
-        return self.strategy_boxes[self.player(agent).route]
+        """The strategy box of the route that ``agent`` drives; in the 4-D game
+        (``strategy_space = "waypoints"``) with v_c pinned to the initial speed, tau to 0."""
+        player = self.player(agent)
+        box = self.strategy_boxes[player.route]
+        if self.strategy_space == "waypoints":
+            cruise = player.speed.low  # one number (checked)
+            box = dataclasses.replace(box, v_c=Interval(cruise, cruise), tau=Interval(0.0, 0.0))
+        return box
 
     def to_dict(self) -> dict[str, Any]:
         """Plain nested dict, the inverse of :func:`scenario_from_dict`."""
@@ -452,6 +467,13 @@ def scenario_from_dict(data: Mapping[str, Any], path: str = "scenario") -> Scena
                 )
             merged[route] = _box(box, f"{path}.strategy_boxes.{route}")
         out["strategy_boxes"] = merged
+    if "strategy_space" in data:
+        if data["strategy_space"] not in STRATEGY_SPACES:
+            raise ConfigError(
+                f"{path}.strategy_space must be one of {STRATEGY_SPACES}, got "
+                f"{data['strategy_space']!r}"
+            )
+        out["strategy_space"] = data["strategy_space"]
     cfg = ScenarioConfig(**out)
     _check_consistency(cfg, path)
     return cfg
@@ -496,6 +518,15 @@ def _check_consistency(cfg: ScenarioConfig, path: str) -> None:
             raise ConfigError(
                 f"{path}.strategy_boxes.{p.route}.v_c upper bound {box.v_c.high} exceeds "
                 f"safety.v_max = {cfg.safety.v_max} [m/s]"
+            )
+        if cfg.strategy_space == "waypoints" and not (
+            p.speed.fixed and box.v_c.low <= p.speed.low <= box.v_c.high
+        ):
+            raise ConfigError(
+                f"{path}.strategy_space = 'waypoints' cruises at the initial speed: "
+                f"{path}.{agent}.speed must be one number inside strategy_boxes.{p.route}.v_c "
+                f"= [{box.v_c.low}, {box.v_c.high}] [m/s], got "
+                f"{[p.speed.low, p.speed.high] if not p.speed.fixed else p.speed.low}"
             )
     if cfg.ego.approach == cfg.opponent.approach:
         raise ConfigError(

@@ -153,6 +153,8 @@ def best_response_search(
     # the speed plan on a fine grid, on the nominal and on the included waypoints
     speeds = np.linspace(low[V_C], high[V_C], 27)
     waits = np.concatenate([[0.0], np.linspace(max(low[TAU], 0.1), high[TAU], 12)])
+    # a box without waits (the 4-D game: tau in [0, 0]) keeps only tau = 0
+    waits = np.unique(np.clip(waits, low[TAU], high[TAU]))
     grid = np.array([(v, w) for v in speeds for w in waits])
     bases = [scene.nominal(agent)] + ([] if include is None else list(np.atleast_2d(include)))
     for base in bases:
