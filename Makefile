@@ -14,7 +14,7 @@ $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
 	$(BIN)/python -m pip install --quiet torch==2.13.0
-	$(BIN)/python -m pip install --quiet -e '.[rl,rllib,render,games,highway,dev]'
+	$(BIN)/python -m pip install --quiet -e '.[rl,rllib,marl,render,games,highway,dev]'
 	if $(BIN)/python -m pip show --quiet pygame 2>/dev/null; then \
 	    $(BIN)/python -m pip uninstall --quiet --yes pygame && \
 	    $(BIN)/python -m pip install --quiet --force-reinstall --no-deps pygame-ce; fi

@@ -32,7 +32,7 @@ SAVE_EVERY = 50
 
 def scene_key(info: Mapping[str, Any]) -> str:
     """A JSON key of (role, scene): exact floats, so equal scenes give equal keys."""
-    scene = info["state"]
+    scene = info["scene"]
     veh = [
         [v.s, v.v, None if v.waypoints is None else list(v.waypoints)]
         for v in (scene.ego, scene.opponent)

@@ -5,7 +5,7 @@ at every decision it plays ``Scene.nominal(agent)``, the route's configured
 lane-centre waypoints (or the waypoints it is already committed to), the
 cruise speed equal to its *current* speed (clipped into the strategy box) and
 no wait at the stop line. Deterministic; it needs ``info["agent"]`` and
-``info["state"]`` from a :mod:`gtp_env` environment.
+``info["scene"]`` from a :mod:`gtp_env` environment.
 
 Note: in receding mode "current speed" means the speed at each decision, so a
 vehicle that slowed down for the curve's lateral-acceleration cap keeps the
@@ -29,7 +29,7 @@ class NominalAgent:
         """Nothing to reset: the agent is deterministic."""
 
     def act(self, observation: np.ndarray, info: dict[str, Any]) -> np.ndarray:
-        """The normalized action of ``info["state"].nominal(info["agent"])``."""
+        """The normalized action of ``info["scene"].nominal(info["agent"])``."""
         agent, scene = role_and_scene(info)
         low, high = agent_bounds(scene.config, agent)
         action = strategy_to_action(scene.nominal(agent), low, high)

@@ -8,7 +8,7 @@ environment's payoff terms; times in s, gaps in m):
 | ``collision`` | 1 if the boxes touched (GTC = 0) at some instant |
 | ``safety_violation`` | 1 if the ego's payoff term ``safety_zone`` > 0 (the other car's box entered its safety ellipse, eqs. 10-12) |
 | ``min_gtc`` | smallest gap to collision over the interaction window [m] (100 m = the two never shared the conflict zone) |
-| ``clear_time`` | instant the ego's box has left the conflict zone after entering it [s]; **[choice]** censored at the horizon ``T_h`` when it never clears or collides |
+| ``clear_time`` | instant the ego's box has left the conflict zone after entering it [s]; **[choice]** censored at the episode's length limit (one-shot: the horizon ``T_h``; receding: the episode duration ``time.episode_duration``) when it never clears or collides |
 | ``stop`` | 1 if the ego stood still (v <= 0.05 m/s) at some point after the start |
 | ``stop_time`` | total stopped time of the ego [s], NaN in episodes without a stop (so its mean is over stopping episodes) |
 | ``Q_ego``, ``Q_opponent`` | each player's payoff Q (eq. 15; lower is better; the reward is -Q) |
@@ -61,13 +61,16 @@ def t_quantile(df: int) -> float:
     return _T975[df - 1] if df <= len(_T975) else 1.96
 
 
-def ego_clear_time(traj: Trajectory, cfg: ScenarioConfig, collision: bool = False) -> float:
+def ego_clear_time(
+    traj: Trajectory, cfg: ScenarioConfig, collision: bool = False, censor_at: float | None = None
+) -> float:
     """When the ego's box has left the conflict zone after entering it [s].
 
-    Censored at the horizon ``cfg.time.horizon`` when the ego never enters, never
-    clears within the trajectory, or ``collision`` is True.
+    Censored at ``censor_at`` [s] (default: the horizon ``cfg.time.horizon``, the length
+    of a one-shot episode; for receding episodes the episode duration) when the ego never
+    enters, never clears within the trajectory, or ``collision`` is True.
     """
-    horizon = float(cfg.time.horizon)
+    horizon = float(cfg.time.horizon if censor_at is None else censor_at)
     if collision:
         return horizon
     zone = conflict_zone_interval(traj, cfg)
@@ -85,6 +88,7 @@ def episode_metrics(
     terms_ego: Mapping[str, Any],
     terms_opponent: Mapping[str, Any],
     cfg: ScenarioConfig,
+    censor_at: float | None = None,
 ) -> dict[str, float]:
     """The per-episode metrics of the module docstring (``br_gap`` excluded).
 
@@ -92,6 +96,8 @@ def episode_metrics(
         ego, opponent: executed trajectories (one row each, ``env.trajectories()``).
         terms_ego, terms_opponent: each agent's ``info["payoff_terms"]`` at the end.
         cfg: the scenario.
+        censor_at: the clear time of an ego that never clears [s] (:func:`ego_clear_time`;
+            default the horizon).
     """
     collision = bool(terms_ego["collision"])
     stops = stop_intervals(ego)
@@ -99,7 +105,7 @@ def episode_metrics(
         "collision": float(collision),
         "safety_violation": float(terms_ego["safety_zone"] > 0.0),
         "min_gtc": float(terms_ego["min_gtc"]),
-        "clear_time": ego_clear_time(ego, cfg, collision),
+        "clear_time": ego_clear_time(ego, cfg, collision, censor_at),
         "stop": float(bool(stops)),
         "stop_time": float(sum(b - a for a, b in stops)) if stops else math.nan,
         "Q_ego": float(terms_ego["Q"]),

@@ -126,7 +126,7 @@ def play_episode(env: Any, ego: Any, opp: Any, scene_seed: int) -> dict[str, Any
         last applied strategy (6,) and the outcome.
     """
     obs, infos = env.reset(seed=int(scene_seed))
-    scene = env.state()
+    scene = env.scene
     ego.reset(seed=int(scene_seed))
     opp.reset(seed=int(scene_seed) ^ OTHER_SEED)
     while env.agents:
@@ -135,13 +135,14 @@ def play_episode(env: Any, ego: Any, opp: Any, scene_seed: int) -> dict[str, Any
             "opponent": opp.act(obs["opponent"], infos["opponent"]),
         }
         obs, _, _, _, infos = env.step(actions)
-    trajs = env.trajectories()
+    trajs, t = env.trajectories(), env.cfg.time
     metrics = episode_metrics(
         trajs["ego"],
         trajs["opponent"],
         infos["ego"]["payoff_terms"],
         infos["opponent"]["payoff_terms"],
         env.cfg,
+        censor_at=t.horizon if env.mode == "one_shot" else t.episode_duration,
     )
     strategies = {a: np.asarray(infos[a]["strategy"], dtype=float) for a in ("ego", "opponent")}
     return {

@@ -1,7 +1,9 @@
 """The wrappers of the training stack: reward transform, scene pool, monitor, role, timer.
 
 - :class:`LogPayoff` (:func:`log_payoff`, :func:`uses_log1p`): the monotone reward
-  transform ``-Q -> -log(1 + Q)``;
+  transform ``-Q -> -log(1 + Q)``, the function of the env argument
+  ``reward_transform="log1p"`` (:mod:`gtp_env.envs.rewards`); the baselines keep it in
+  a wrapper so that the Monitor below it records the raw ``-Q``;
 - :class:`ScenePool`: resets drawn from a fixed list of scene seeds;
 - :class:`PeriodicFlushMonitor` (:class:`PeriodicFlushWriter`): SB3's ``Monitor``
   writing its CSV to disk at most once a second (a one-shot episode is one step:
@@ -25,6 +27,19 @@ from stable_baselines3.common.monitor import Monitor
 from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper
 
 from agents.sb3_agent import ROLE_INDICATOR
+from gtp_env.envs.rewards import log_payoff
+
+__all__ = [
+    "LogPayoff",
+    "PeriodicFlushMonitor",
+    "PeriodicFlushWriter",
+    "RoleIndicator",
+    "ScenePool",
+    "VecEnvTimer",
+    "log_payoff",
+    "uses_log1p",
+    "with_role_space",
+]
 
 # --------------------------------------------------------------------------- #
 # Reward transform
@@ -57,11 +72,6 @@ def uses_log1p(reward_transform: str | None) -> bool:
     if reward_transform not in (None, "none", "log1p"):
         raise ValueError(f"reward_transform must be 'log1p' or None, got {reward_transform!r}")
     return reward_transform == "log1p"
-
-
-def log_payoff(reward: float) -> float:
-    """``-sign(-r) log(1 + |r|)``: ``-log(1 + Q)`` for a reward ``r = -Q <= 0``."""
-    return float(np.sign(reward) * np.log1p(abs(reward)))
 
 
 # --------------------------------------------------------------------------- #

@@ -75,7 +75,7 @@ def run_parallel(sim_seconds: float, seed: int, **kwargs) -> tuple[float, float,
         while env.agents:
             env.step({a: rng.uniform(-1, 1, 6).astype(np.float32) for a in env.agents})
             steps += 1
-        simulated += env.state().time
+        simulated += env.scene.time
     return simulated, time.perf_counter() - t0, steps
 
 
@@ -92,7 +92,7 @@ def run_single(sim_seconds: float, seed: int) -> tuple[float, float, int]:
             _, _, term, trunc, _ = env.step(env.action_space.sample())
             steps += 1
             done = term or trunc
-        simulated += env.unwrapped.state().time
+        simulated += env.unwrapped.scene.time
     return simulated, time.perf_counter() - t0, steps
 
 

@@ -218,7 +218,7 @@ def run_parallel(h: Hasher, name: str, kwargs: dict, episodes: int, opts: dict) 
         k = 0
         while env.agents:
             if reset == "midscene" and k == 8:
-                scene = env.state()
+                scene = env.scene
                 h.feed("midscene", scene)
                 h.feed("reset", env.reset(options={"scene": scene}))
             actions = {a: sample[a]() for a in env.agents}

@@ -127,14 +127,23 @@ class TimeConfig:
     dt: float = 0.05
     """Rollout step [s]."""
     horizon: float = 12.0
-    """Horizon T_h of a rollout and of an episode [s]."""
+    """Horizon T_h of a rollout: of the one-shot game, and of each decision's game in the
+    receding-horizon environment, which looks T_h ahead of the decision [s]."""
     decision_interval: float = 0.5
     """Time between two decisions in the receding-horizon environment [s]."""
+    episode_duration: float = 30.0
+    """Longest receding-horizon episode: truncated at this time if the vehicles have not
+    both cleared the intersection (or collided) [s]. One-shot episodes cover T_h."""
 
     @property
     def n_steps(self) -> int:
         """Number of steps of the grid (points minus one)."""
         return int(round(self.horizon / self.dt))
+
+    @property
+    def episode_steps(self) -> int:
+        """Number of time steps of the longest receding-horizon episode."""
+        return int(round(self.episode_duration / self.dt))
 
     @property
     def grid(self) -> np.ndarray:
@@ -333,6 +342,7 @@ _UNITS = {
     "lane_width": "m", "R": "m", "length": "m", "width": "m", "kappa_max": "1/m",
     "a_max": "m/s^2", "b_max": "m/s^2", "a_lat_max": "m/s^2", "ttc": "s", "d_safe": "m",
     "v_max": "m/s", "g_crit": "m", "dt": "s", "horizon": "s", "decision_interval": "s",
+    "episode_duration": "s",
     "distance": "m", "speed": "m/s", "v_c": "m/s", "tau": "s", "off_road_scale": "m",
 }  # fmt: skip
 _NONNEGATIVE = {"w_safe", "w_eff", "d_safe", "distance", "speed", "v_c", "tau"}
@@ -487,6 +497,16 @@ def _check_consistency(cfg: ScenarioConfig, path: str) -> None:
         )
     if abs(t.n_steps * t.dt - t.horizon) > 1e-9 * t.horizon:
         raise ConfigError(f"{path}.time.horizon = {t.horizon} must be a multiple of dt = {t.dt}")
+    if t.episode_duration / t.dt > MAX_STEPS:
+        raise ConfigError(
+            f"{path}.time: episode_duration / dt = {t.episode_duration} / {t.dt} is more than "
+            f"{MAX_STEPS} steps"
+        )
+    if abs(t.episode_steps * t.dt - t.episode_duration) > 1e-9 * t.episode_duration:
+        raise ConfigError(
+            f"{path}.time.episode_duration = {t.episode_duration} must be a multiple of "
+            f"dt = {t.dt} [s]"
+        )
     k = t.decision_interval / t.dt
     if abs(k - round(k)) > 1e-9 or round(k) < 1:
         raise ConfigError(

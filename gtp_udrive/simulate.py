@@ -122,7 +122,7 @@ def simulate(
     types = {a: getattr(players[a], "action_type", "continuous") for a in AGENTS}
     env = gtp_env.parallel_env(cfg, mode=mode, action_type=types)
     obs, infos = env.reset(seed=seed)
-    scene0 = env.state()
+    scene0 = env.scene
     for n, a in enumerate(AGENTS):
         players[a].reset(seed=seed + n)
     first: dict[str, np.ndarray] = {}

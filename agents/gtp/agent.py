@@ -57,7 +57,7 @@ class GTPAgent:
             self.config = SolverConfig(**{**self.config.__dict__, "seed": int(seed)})
 
     def act(self, observation: np.ndarray, info: dict[str, Any]) -> Any:
-        """Solve the game of ``info["state"]`` and return this agent's part as an action."""
+        """Solve the game of ``info["scene"]`` and return this agent's part as an action."""
         agent, scene = role_and_scene(info)
         warm = None
         if (

@@ -217,7 +217,7 @@ class HighwayAdapter:
     Args:
         agent: the agent (``reset(seed)``, ``act(observation, info)``), e.g.
             :class:`agents.GTPAgent`; it receives ``info = {"agent": "ego",
-            "state": Scene}`` and the 16-entry observation of our environment
+            "scene": Scene}`` and the 16-entry observation of our environment
             for that scene, and returns its normalized strategy. Default: a
             fast-mode :class:`agents.GTPAgent`. One copy (``copy.deepcopy``) is
             kept per threat car, so each game is warm-started from its own
@@ -320,7 +320,7 @@ class HighwayAdapter:
     def _solve(self, scene: Scene, key: tuple, vehicle: Any) -> tuple[np.ndarray, np.ndarray]:
         """The agent's strategy (6,) in ``scene`` and its prediction of the opponent's (6,)."""
         agent = self._agent_for(key, vehicle)
-        obs, info = scene_observation(scene), {"agent": "ego", "state": scene}
+        obs, info = scene_observation(scene), {"agent": "ego", "scene": scene}
         try:
             action = agent.act(obs, info)
         except ValueError:  # a warm start that no longer fits the game: solve afresh

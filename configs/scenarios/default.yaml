@@ -26,6 +26,7 @@ time:
   dt: 0.05             # [s]
   horizon: 12.0        # [s]
   decision_interval: 0.5   # [s] (receding mode)
+  episode_duration: 30.0   # [s] longest receding episode (each decision still looks horizon ahead)
 ego:
   approach: south
   route: left

@@ -14,13 +14,38 @@ per episode by the environment).
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
 
+from gtp_env.config import AGENTS
 from gtp_env.model.strategy import STRATEGY_DIM, STRATEGY_FIELDS
 
 ACTION_TYPES = ("continuous", "discrete")
+
+
+def action_types_of(action_type: str | Mapping[str, str]) -> dict[str, str]:
+    """``{agent: "continuous" | "discrete"}`` of the env argument ``action_type`` (one type
+    for both agents, or a dict per agent, missing agents continuous), or a ValueError."""
+    if isinstance(action_type, str):
+        types = dict.fromkeys(AGENTS, action_type)
+    elif isinstance(action_type, Mapping):
+        unknown = set(action_type) - set(AGENTS)
+        if unknown:
+            raise ValueError(f"action_type: unknown agents {sorted(unknown)}; expected {AGENTS}")
+        types = {a: action_type.get(a, "continuous") for a in AGENTS}
+    else:
+        raise ValueError(f"action_type must be a str or a dict per agent, got {action_type!r}")
+    for a, kind in types.items():
+        if kind not in ACTION_TYPES:
+            raise ValueError(f"action_type of {a!r} must be one of {ACTION_TYPES}, got {kind!r}")
+    return types
+
+
+def clipped_warning(agent: str, action: Any) -> str:
+    """The warning of ``agent``'s ``action`` clipped into ``[-1, 1]``."""
+    return f"action of {agent!r} {np.asarray(action).tolist()} clipped to [-1, 1] (reported once per episode)"
 
 
 def continuous_strategy(

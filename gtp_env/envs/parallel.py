@@ -13,15 +13,20 @@ import math
 from collections.abc import Mapping
 from typing import Any
 
-import gymnasium
 import numpy as np
 from gymnasium import spaces
 from gymnasium.utils import seeding
 from pettingzoo import ParallelEnv
 
 from gtp_env.config import AGENTS, load_scenario
-from gtp_env.envs.actions import ACTION_TYPES, continuous_strategy, discrete_index
+from gtp_env.envs.actions import (
+    action_types_of,
+    clipped_warning,
+    continuous_strategy,
+    discrete_index,
+)
 from gtp_env.envs.episode import Track
+from gtp_env.envs.infos import INFO_FORMATS, numeric_info
 from gtp_env.envs.lattice import build_lattice
 from gtp_env.envs.observation import (
     OBS_DIM,
@@ -30,12 +35,14 @@ from gtp_env.envs.observation import (
     POSITION_SCALE,
     observation_space,
 )
-from gtp_env.envs.prepared import PreparedLayout
-from gtp_env.geometry.frames import to_world
+from gtp_env.envs.prepared import PreparedEpisodes, PreparedLayout
+from gtp_env.envs.rendering import Rendering
+from gtp_env.envs.rewards import check_reward_transform, log_payoff
+from gtp_env.envs.state import build_state, signed_zone_distance, state_space
 from gtp_env.kernels import step as kernels
 from gtp_env.kernels.gap import gap_to_collision_pose
 from gtp_env.model.frozen import frozen
-from gtp_env.model.paths import PathBatch, build_path, build_paths
+from gtp_env.model.paths import PathBatch, build_path
 from gtp_env.model.payoff import ExecutedPayoff, PayoffTerms, path_terms
 from gtp_env.model.scene import Scene, VehicleState, initial_scene
 from gtp_env.model.strategy import (
@@ -46,7 +53,7 @@ from gtp_env.model.strategy import (
     agent_bounds,
     nominal_strategy,
 )
-from gtp_env.render.viewer import PATH_AHEAD, PATH_STEP, Window, render_frame
+from gtp_env.render.viewer import Window
 
 MODES = ("one_shot", "receding")
 REWARDS = ("terminal", "dense")
@@ -54,11 +61,7 @@ PATH_CACHE_SIZE = 64
 """Paths kept per environment, keyed on (agent, waypoints)."""
 
 
-def _clipped_warning(agent: str, action: Any) -> str:
-    return f"action of {agent!r} {np.asarray(action).tolist()} clipped to [-1, 1] (reported once per episode)"
-
-
-class UnprotectedLeftTurnParallelEnv(ParallelEnv):
+class UnprotectedLeftTurnParallelEnv(PreparedEpisodes, Rendering, ParallelEnv):
     """Unprotected left turn at an unsignalized intersection: a two-player game (GTP-UDrive).
 
     | Import             | `gtp_env.parallel_env(mode="receding")` (or `mode="one_shot"`) |
@@ -73,7 +76,8 @@ class UnprotectedLeftTurnParallelEnv(ParallelEnv):
     | Discrete Actions   | Discrete(36) with the default lattice                            |
     | Observation Shape  | (16,)                                                            |
     | Observation Values | [-1, 1]                                                          |
-    | State              | `gtp_env.model.scene.Scene` (structured, no state space)               |
+    | State Shape        | (27,) (`env.state()`; the structured scene is `env.scene`)       |
+    | State Values       | [-1, 1]                                                          |
 
     ## Description
 
@@ -148,8 +152,49 @@ class UnprotectedLeftTurnParallelEnv(ParallelEnv):
     | 14  | other's distance to the conflict zone (signed as 7) | 200 | -1 | 1 | m |
     | 15  | time since the start of the episode | T_h = 12 | 0 | 1 | s |
 
-    Model-based agents get the structured scene: `env.state()` and
-    `infos[agent]["state"]` (a `gtp_env.model.scene.Scene`).
+    Entry 15 reaches 1 at `T_h` and stays there in longer receding episodes (the shipped
+    receding models were trained on it); the state's clock runs to the episode duration.
+
+    ## State
+
+    `env.state()` (PettingZoo's global state, for centralized critics): `Box(low, high,
+    (27,), float32)`, `env.state_space`. Both vehicles' full state in the *world* frame,
+    positions from the intersection centre `(0, R + l)`, scaled and clipped as the
+    observation (`gtp_env.envs.state`); entries 13-25 repeat 0-12 for the opponent.
+
+    | Num | State | Scale | Min | Max | Unit |
+    |-----|-------|-------|-----|-----|------|
+    | 0   | ego world x - 0 | 200 | -1 | 1 | m |
+    | 1   | ego world y - (R + l) | 200 | -1 | 1 | m |
+    | 2   | cos of ego world heading | 1 | -1 | 1 | - |
+    | 3   | sin of ego world heading | 1 | -1 | 1 | - |
+    | 4   | ego speed | V_max = 13 | 0 | 1 | m/s |
+    | 5   | ego arc length s (0 at p1) | 200 | -1 | 1 | m |
+    | 6   | ego path curvature | 1 | -1 | 1 | 1/m |
+    | 7   | ego distance to the conflict zone (signed as observation 7) | 200 | -1 | 1 | m |
+    | 8   | ego waypoints committed | 1 | 0 | 1 | - |
+    | 9   | ego committed x2 (0 before) | 20 | -1 | 1 | m |
+    | 10  | ego committed y2, past the stop line (0 before) | 20 | -1 | 1 | m |
+    | 11  | ego committed x3 (0 before) | 20 | -1 | 1 | m |
+    | 12  | ego committed y3, past the stop line (0 before) | 20 | -1 | 1 | m |
+    | 13  | opponent world x - 0 | 200 | -1 | 1 | m |
+    | 14  | opponent world y - (R + l) | 200 | -1 | 1 | m |
+    | 15  | cos of opponent world heading | 1 | -1 | 1 | - |
+    | 16  | sin of opponent world heading | 1 | -1 | 1 | - |
+    | 17  | opponent speed | V_max = 13 | 0 | 1 | m/s |
+    | 18  | opponent arc length s (0 at p1) | 200 | -1 | 1 | m |
+    | 19  | opponent path curvature | 1 | -1 | 1 | 1/m |
+    | 20  | opponent distance to the conflict zone (signed) | 200 | -1 | 1 | m |
+    | 21  | opponent waypoints committed | 1 | 0 | 1 | - |
+    | 22  | opponent committed x2 (0 before) | 20 | -1 | 1 | m |
+    | 23  | opponent committed y2, past the stop line (0 before) | 20 | -1 | 1 | m |
+    | 24  | opponent committed x3 (0 before) | 20 | -1 | 1 | m |
+    | 25  | opponent committed y3, past the stop line (0 before) | 20 | -1 | 1 | m |
+    | 26  | time since the start of the episode | T_ep = 30 | 0 | 1 | s |
+
+    Model-based agents read the structured scene, `env.scene` and `infos[agent]["scene"]`
+    (a `gtp_env.model.scene.Scene`: both vehicles' `s`, `v`, committed waypoints, the
+    time and the scenario).
 
     ## Rewards
 
@@ -163,18 +208,43 @@ class UnprotectedLeftTurnParallelEnv(ParallelEnv):
       of the executed prefix up to decision `k` and `Q_0 = 0`; the episode's sum is
       exactly `-Q` of the executed trajectories.
 
-    `infos[agent]` holds: `"agent"` (its name), `"state"` (the Scene), `"collision"`
-    (bool, a collision so far), `"gtc"` (the gap to collision now [m]), after a step
-    `"strategy"` (the 6 strategy values applied, committed waypoints included),
-    `"payoff_terms"` (every term of `Payoffs.terms(agent)`: `Q`, `f`, `penalty`,
-    `C`, `I_safe`, `I_eff`, `safety_zone`, `lane_boundary`, `off_road`,
+    `reward_transform="log1p"` (for learners; `gtp_env.envs.rewards`) maps each reward
+    `r` to `sign(r) log(1 + |r|)`: `-log(1 + Q)` for a terminal or one-shot reward, so
+    rewards span about [-9.2, 0] instead of [-1e4, 0]; the raw reward is in
+    `infos[agent]["raw_reward"]`.
+
+    ## Infos
+
+    `infos="full"` (default), for agents and tools: `"agent"` (its name), `"scene"` (the
+    Scene), `"collision"` (bool, a collision so far), `"gtc"` (the gap to collision now
+    [m]), after a step `"strategy"` (the 6 strategy values applied, committed waypoints
+    included), `"payoff_terms"` (every term of `Payoffs.terms(agent)`: `Q`, `f`,
+    `penalty`, `C`, `I_safe`, `I_eff`, `safety_zone`, `lane_boundary`, `off_road`,
     `curvature_excess`, `infeasible`, `min_gtc`, `t_min_gtc` (None when the vehicles
     never share the conflict zone), `collision`; of the executed prefix so far; a
     read-only dict, `gtp_env.model.payoff.PayoffTerms`; present at every step with
     `reward="dense"` or `step_payoff=True`, else in the last step only), at the end
-    `"outcome"`
-    (`"collision"`, `"cleared"` or `"timeout"`), and once per episode
-    `"warnings"` (a list of messages, e.g. a clipped action).
+    `"outcome"` (`"collision"`, `"cleared"` or `"timeout"`), once per episode
+    `"warnings"` (a list of messages, e.g. a clipped action), and with a
+    `reward_transform` `"raw_reward"`.
+
+    `infos="numeric"`, for tensor libraries (TorchRL, BenchMARL): the same keys with
+    fixed shapes and numeric dtypes from `reset` on, 0 before a value exists:
+
+    | Key | Dtype, shape | Value |
+    |-----|--------------|-------|
+    | `role` | int | 0 ego, 1 opponent |
+    | `collision` | bool | a collision so far |
+    | `gtc` | float | the gap to collision now [m] |
+    | `strategy` | float64 (6,) | the strategy applied at the last step (zeros before) |
+    | `has_payoff` | bool | `payoff` holds terms (where `"payoff_terms"` would) |
+    | `payoff` | float64 (14,) | the terms in the order of `gtp_env.envs.infos.PAYOFF_TERMS` (`t_min_gtc` -1 without interaction) |
+    | `outcome` | int | `gtp_env.envs.infos.OUTCOMES`: 0 running, 1 collision, 2 cleared, 3 timeout |
+    | `clipped` | bool | this step's action was clipped into [-1, 1] |
+    | `raw_reward` | float | the reward before `reward_transform` |
+
+    In both formats the Scene is `env.scene` and the episode's warnings are
+    `env.episode_warnings` (`{agent: [message, ...]}`).
 
     ## Starting State
 
@@ -190,8 +260,11 @@ class UnprotectedLeftTurnParallelEnv(ParallelEnv):
       executed trajectories stop at that instant), or both vehicles through (each
       has entered and then cleared the conflict zone, the intersection box); in
       `"one_shot"` mode always after the single step.
-    - Truncation: at the horizon `T_h` (`scenario.time.horizon`, 12 s = 24
-      decisions), or after `max_cycles` decisions.
+    - Truncation (`"receding"`): at the episode duration (`scenario.time.episode_duration`,
+      30 s = 60 decisions), or after `max_cycles` decisions. The episode is longer than
+      the game's horizon `T_h` (12 s), which each decision's game looks ahead of *now*:
+      a car that yields can still finish. Set `time={"episode_duration": 12.0}` for the
+      episodes of the first release, which ended at `T_h`.
 
     ## Arguments
 
@@ -203,14 +276,20 @@ class UnprotectedLeftTurnParallelEnv(ParallelEnv):
     | `reward` | `"terminal"` | `"terminal"` or `"dense"` (receding mode) |
     | `action_type` | `"continuous"` | `"continuous"`, `"discrete"`, or a dict per agent |
     | `lattice` | `None` | lattice spec of the discrete strategies (`gtp_env.envs.lattice`) |
-    | `max_cycles` | `None` | truncate after this many decisions (default: the horizon) |
+    | `max_cycles` | `None` | truncate after this many decisions (default: the episode duration) |
     | `step_payoff` | `None` | payoff terms in `infos` at every step (default: only with dense reward) |
+    | `infos` | `"full"` | `"full"` (objects and text, for agents) or `"numeric"` (fixed numeric keys, for tensor libraries) |
+    | `reward_transform` | `None` | `None` (`-Q`) or `"log1p"` (`sign(r) log(1 + abs(r))`) |
     | `render_size` | `(600, 600)` | (width, height) of rendered frames [px] |
     | `**overrides` | | scenario values, validated as the YAML, e.g. `time={"dt": 0.1}` |
 
     ## Version History
 
     * v0: initial release (one-shot and receding modes, continuous and lattice actions).
+    * v0, revised 2026-12-18: `state()` is a float32 array in `state_space` (the Scene
+      moved to `env.scene` and `infos[agent]["scene"]`); receding episodes are truncated
+      at `time.episode_duration` (30 s) instead of the horizon `T_h`; `infos="numeric"`;
+      `reward_transform`. One-shot transitions are unchanged.
     """
 
     metadata = {
@@ -232,6 +311,8 @@ class UnprotectedLeftTurnParallelEnv(ParallelEnv):
         max_cycles: int | None = None,
         step_payoff: bool | None = None,
         render_size: tuple[int, int] = (600, 600),
+        infos: str = "full",
+        reward_transform: str | None = None,
         **overrides: Any,
     ) -> None:
         if mode not in MODES:
@@ -250,6 +331,10 @@ class UnprotectedLeftTurnParallelEnv(ParallelEnv):
         size = tuple(render_size)
         if len(size) != 2 or not all(isinstance(v, int) and v > 0 for v in size):
             raise ValueError(f"render_size must be (width, height) in pixels, got {render_size!r}")
+        if infos not in INFO_FORMATS:
+            raise ValueError(f"infos must be one of {INFO_FORMATS}, got {infos!r}")
+        self.reward_transform = check_reward_transform(reward_transform)
+        self.infos_format = infos
 
         self.cfg = load_scenario(scenario, **overrides)
         self.mode = mode
@@ -260,13 +345,14 @@ class UnprotectedLeftTurnParallelEnv(ParallelEnv):
         self.step_payoff = reward == "dense" or bool(step_payoff)
         self.possible_agents = list(AGENTS)
         self.agents: list[str] = []
-        self.action_types = self._action_types(action_type)
+        self.action_types = action_types_of(action_type)
         self._bounds = {a: agent_bounds(self.cfg, a) for a in AGENTS}
         self._bound_lists = {a: (lo.tolist(), hi.tolist()) for a, (lo, hi) in self._bounds.items()}
         self._lattices = {a: build_lattice(self.cfg, a, lattice) for a in AGENTS}
         for lat in self._lattices.values():
             lat.setflags(write=False)
         self._observation_spaces = {a: observation_space() for a in AGENTS}
+        self.state_space = state_space()
         self._action_spaces = {
             a: spaces.Discrete(len(self._lattices[a]))
             if self.action_types[a] == "discrete"
@@ -276,6 +362,8 @@ class UnprotectedLeftTurnParallelEnv(ParallelEnv):
         t = self.cfg.time
         self.decision_steps = int(round(t.decision_interval / t.dt))
         self.n_steps = t.n_steps
+        # time steps of the longest episode: T_h one-shot, the episode duration receding
+        self.episode_steps = t.n_steps if mode == "one_shot" else t.episode_steps
         # an instance copy: the class-level metadata is never written
         self.metadata = {**type(self).metadata, "render_fps": 1.0 / t.decision_interval}
         self._np_random: np.random.Generator | None = None
@@ -287,6 +375,7 @@ class UnprotectedLeftTurnParallelEnv(ParallelEnv):
         self._tracks: dict[str, Track] | None = None
         self._layout: PreparedLayout | None = None
         self._rolled_out: dict[str, tuple] = {}
+        self._episode_warnings: dict[str, list[str]] = {a: [] for a in AGENTS}
         self._payoff = ExecutedPayoff(self.cfg)
         self._nominal_waypoints = {a: nominal_strategy(self.cfg, a, 0.0)[WAYPOINTS] for a in AGENTS}
         # build_path's route and road arguments, per agent
@@ -295,26 +384,6 @@ class UnprotectedLeftTurnParallelEnv(ParallelEnv):
         ve, vo = self.cfg.ego.vehicle, self.cfg.opponent.vehicle
         # the boxes' half lengths and widths (ego, then opponent) of the gap to collision
         self._half_boxes = (0.5 * ve.length, 0.5 * ve.width, 0.5 * vo.length, 0.5 * vo.width)
-
-    @staticmethod
-    def _action_types(action_type: str | Mapping[str, str]) -> dict[str, str]:
-        if isinstance(action_type, str):
-            types = dict.fromkeys(AGENTS, action_type)
-        elif isinstance(action_type, Mapping):
-            unknown = set(action_type) - set(AGENTS)
-            if unknown:
-                raise ValueError(
-                    f"action_type: unknown agents {sorted(unknown)}; expected {AGENTS}"
-                )
-            types = {a: action_type.get(a, "continuous") for a in AGENTS}
-        else:
-            raise ValueError(f"action_type must be a str or a dict per agent, got {action_type!r}")
-        for a, kind in types.items():
-            if kind not in ACTION_TYPES:
-                raise ValueError(
-                    f"action_type of {a!r} must be one of {ACTION_TYPES}, got {kind!r}"
-                )
-        return types
 
     # ------------------------------------------------------------------ spaces, seeding
 
@@ -394,11 +463,14 @@ class UnprotectedLeftTurnParallelEnv(ParallelEnv):
         self.agents = self.possible_agents[:]
         self._scene = scene
         if self._tracks is None:
-            self._tracks = {a: Track(self.cfg, a, self.n_steps + 1) for a in AGENTS}
+            self._tracks = {a: Track(self.cfg, a, self.episode_steps + 1) for a in AGENTS}
         self._steps = 0
         self._decisions = 0
         self._strategies: dict[str, np.ndarray | None] = dict.fromkeys(AGENTS)
         self._warned = dict.fromkeys(AGENTS, False)
+        self._clipped = dict.fromkeys(AGENTS, False)  # this step's action was clipped
+        self._raw_rewards = dict.fromkeys(AGENTS, 0.0)  # before reward_transform
+        self._episode_warnings: dict[str, list[str]] = {a: [] for a in AGENTS}
         self._q_prev = dict.fromkeys(AGENTS, 0.0)
         self._terms: dict[str, PayoffTerms] | None = None
         self._outcome: str | None = None
@@ -406,90 +478,6 @@ class UnprotectedLeftTurnParallelEnv(ParallelEnv):
         # opponent, rolled out already (start_prepared)
         self._rolled_out: dict[str, tuple] = {}
         return self._tracks
-
-    # ------------------------------------------------------------------ prepared one-shot episodes
-
-    @property
-    def prepared_layout(self) -> PreparedLayout:
-        """The layout of this env's prepared-episode records (:mod:`gtp_env.envs.prepared`)."""
-        if self._layout is None:
-            self._layout = PreparedLayout(self.n_steps)
-        return self._layout
-
-    def pack_prepared(self, opponent_action: Any, ego_obs: np.ndarray) -> np.ndarray:
-        """Right after :meth:`reset` in one-shot mode: roll the opponent out on its action
-        (its half of the static game) and pack the episode into a record
-        (:mod:`gtp_env.envs.prepared`); :meth:`start_prepared` starts from it.
-
-        Args:
-            opponent_action: the opponent's action on its reset observation.
-            ego_obs: the ego's reset observation.
-
-        Raises:
-            ValueError: not one-shot mode, not right after a reset, a bad action, or a reset
-                scene with committed waypoints (``options={"scene": ...}``).
-        """
-        if self.mode != "one_shot":
-            raise ValueError(f"prepared episodes are for mode='one_shot', not {self.mode!r}")
-        if self._scene is None or self._steps or not self.agents or self._rolled_out:
-            raise ValueError("pack_prepared: call it right after reset()")
-        scene = self._scene
-        if scene.ego.waypoints is not None or scene.opponent.waypoints is not None:
-            raise ValueError("pack_prepared: the reset scene has committed waypoints")
-        lay = self.prepared_layout
-        rec = lay.empty()
-        strategy, warnings = self._strategy("opponent", opponent_action)
-        rec[PreparedLayout.STRATEGY] = strategy
-        rec[PreparedLayout.CLIPPED] = bool(warnings)
-        rec[PreparedLayout.PATH_TERMS] = self._roll_out_one_shot("opponent", strategy)
-        rec[PreparedLayout.SCENE] = (scene.ego.s, scene.ego.v, scene.opponent.s, scene.opponent.v)
-        rec[PreparedLayout.GTC] = self._gtc
-        if warnings:  # a clipped continuous action: kept for its warning
-            rec[PreparedLayout.ACTION] = opponent_action
-        rec[PreparedLayout.EGO_OBS] = ego_obs
-        for a in AGENTS:
-            self._tracks[a].pack(lay.track_scalars(rec, a), lay.track_buffer(rec, a))
-        # the opponent's rollout is in the record: this env's episode cannot go on
-        self._scene, self.agents = None, []
-        return rec
-
-    def start_prepared(self, record: np.ndarray) -> tuple[np.ndarray, dict[str, Any]]:
-        """Start the episode of a :meth:`pack_prepared` record (of this env or of a twin
-        built with the same arguments): the state ``reset`` left, with the opponent
-        already rolled out on the recorded action. The generator is not drawn from.
-
-        Returns:
-            ``(ego observation, ego info)``; the next :meth:`step` takes the ego's action only
-            (the opponent's strategy comes from the record).
-        """
-        if self.mode != "one_shot":
-            raise ValueError(f"prepared episodes are for mode='one_shot', not {self.mode!r}")
-        lay = self.prepared_layout
-        rec = lay.check(record)
-        se, ve, so, vo = rec[PreparedLayout.SCENE].tolist()
-        scene = frozen(
-            Scene,
-            config=self.cfg,
-            ego=frozen(VehicleState, s=se, v=ve, waypoints=None),
-            opponent=frozen(VehicleState, s=so, v=vo, waypoints=None),
-            time=0.0,
-        )
-        tracks = self._begin(scene)
-        for a in AGENTS:
-            tracks[a].unpack(lay.track_scalars(rec, a), lay.track_buffer(rec, a))
-        self._gtc = float(rec[PreparedLayout.GTC])
-        self._collision = self._gtc <= 0.0
-        feasible, kappa = rec[PreparedLayout.PATH_TERMS].tolist()
-        clipped = bool(rec[PreparedLayout.CLIPPED] > 0.5)
-        self._warned["opponent"] = clipped
-        warnings = [_clipped_warning("opponent", rec[PreparedLayout.ACTION])] if clipped else []
-        self._rolled_out["opponent"] = (
-            (feasible > 0.5, kappa),
-            rec[PreparedLayout.STRATEGY].copy(),
-            warnings,
-        )
-        obs = rec[PreparedLayout.EGO_OBS].astype(np.float32)
-        return obs, self._info("ego", [])
 
     def _check_scene(self, scene: Any) -> None:
         if not isinstance(scene, Scene):
@@ -547,6 +535,7 @@ class UnprotectedLeftTurnParallelEnv(ParallelEnv):
         for a in AGENTS:
             if a in rolled:  # a prepared episode's opponent: its strategy came with the record
                 strategies[a], warnings[a] = rolled[a][1].copy(), list(rolled[a][2])
+                self._clipped[a] = bool(warnings[a])  # its first action: warned iff clipped
             else:
                 strategies[a], warnings[a] = self._strategy(a, actions[a])
         if self.mode == "one_shot":
@@ -555,7 +544,7 @@ class UnprotectedLeftTurnParallelEnv(ParallelEnv):
             done = self._step_receding(strategies)
         terminated = done
         truncated = not terminated and (
-            self._steps >= self.n_steps
+            self._steps >= self.episode_steps
             or (self.max_cycles is not None and self._decisions >= self.max_cycles)
         )
         over = terminated or truncated
@@ -593,10 +582,11 @@ class UnprotectedLeftTurnParallelEnv(ParallelEnv):
         further check (:func:`gtp_env.model.scene.committed` without the validation).
         """
         strategy, clipped = self._mapped_action(agent, action)
+        self._clipped[agent] = clipped
         warnings: list[str] = []
         if clipped and not self._warned[agent]:
             self._warned[agent] = True
-            warnings.append(_clipped_warning(agent, action))
+            warnings.append(clipped_warning(agent, action))
         wp = getattr(self._scene, agent).waypoints
         if wp is not None:
             strategy[WAYPOINTS] = wp
@@ -631,7 +621,7 @@ class UnprotectedLeftTurnParallelEnv(ParallelEnv):
 
     def _step_receding(self, strategies: dict[str, np.ndarray]) -> bool:
         scene = self._scene
-        k = min(self.decision_steps, self.n_steps - self._steps)
+        k = min(self.decision_steps, self.episode_steps - self._steps)
         tracks = self._tracks
         paths, skipped = {}, {}
         for a in AGENTS:
@@ -697,6 +687,13 @@ class UnprotectedLeftTurnParallelEnv(ParallelEnv):
         )
 
     def _rewards(self, over: bool) -> dict[str, float]:
+        """Each agent's reward, after ``reward_transform`` (the raw ones are kept)."""
+        raw = self._raw_rewards = self._raw_rewards_of(over)
+        if self.reward_transform is None:
+            return raw
+        return {a: log_payoff(r) for a, r in raw.items()}
+
+    def _raw_rewards_of(self, over: bool) -> dict[str, float]:
         if self.mode == "one_shot":
             return {a: -self._terms[a]["Q"] for a in AGENTS}
         if self.reward_type == "dense":
@@ -748,11 +745,6 @@ class UnprotectedLeftTurnParallelEnv(ParallelEnv):
             )
         )
 
-    def _signed_zone_distance(self, agent: str) -> float:
-        """Distance to the conflict zone as observed (gtp_env.envs.observation) [m]."""
-        tr = self._tracks[agent]
-        return 0.0 if tr.inside else -tr.zone_distance if tr.cleared else tr.zone_distance
-
     def _observations(self) -> dict[str, np.ndarray]:
         e, o = self._tracks["ego"], self._tracks["opponent"]
         scene, cfg = self._scene, self.cfg
@@ -760,12 +752,12 @@ class UnprotectedLeftTurnParallelEnv(ParallelEnv):
         kernels.observation_pair(
             e._buf,
             e.n - 1,
-            self._signed_zone_distance("ego"),
+            signed_zone_distance(e),
             scene.ego.waypoints is not None,
             e.vehicle.length,
             o._buf,
             o.n - 1,
-            self._signed_zone_distance("opponent"),
+            signed_zone_distance(o),
             scene.opponent.waypoints is not None,
             o.vehicle.length,
             cfg.road.R,
@@ -779,15 +771,23 @@ class UnprotectedLeftTurnParallelEnv(ParallelEnv):
         return {"ego": out[0], "opponent": out[1]}
 
     def _info(self, agent: str, warnings: list[str]) -> dict[str, Any]:
+        """``agent``'s info in the format of ``infos`` (:mod:`gtp_env.envs.infos`);
+        ``warnings``: this step's new messages."""
+        if warnings:
+            self._episode_warnings[agent].extend(warnings)
+        if self.infos_format == "numeric":
+            return self.numeric_info(agent)
+        strategy = self._strategies[agent]
         info: dict[str, Any] = {
             "agent": agent,
-            "state": self._scene,
+            "scene": self._scene,
             "collision": bool(self._collision),
             "gtc": float(self._gtc),
         }
-        strategy = self._strategies[agent]
         if strategy is not None:
             info["strategy"] = strategy.tolist()
+            if self.reward_transform is not None:
+                info["raw_reward"] = self._raw_rewards[agent]
         if self._terms is not None:
             info["payoff_terms"] = self._terms[agent]  # read-only (PayoffTerms)
         if self._outcome is not None:
@@ -796,75 +796,47 @@ class UnprotectedLeftTurnParallelEnv(ParallelEnv):
             info["warnings"] = list(warnings)
         return info
 
-    def state(self) -> Scene:
-        """The current :class:`gtp_env.model.scene.Scene` (both vehicles' s, v, waypoints; time)."""
+    def numeric_info(self, agent: str) -> dict[str, Any]:
+        """``agent``'s info in the ``infos="numeric"`` format (:mod:`gtp_env.envs.infos`) at
+        the current instant, whatever this env's ``infos``."""
+        if self._tracks is None:
+            raise RuntimeError("call reset() before numeric_info()")
+        return numeric_info(
+            AGENTS.index(self._check_agent(agent)),
+            self._collision,
+            self._gtc,
+            self._strategies[agent],
+            None if self._terms is None else self._terms[agent],
+            self._outcome,
+            self._clipped[agent],
+            self._raw_rewards[agent],
+        )
+
+    def state(self) -> np.ndarray:
+        """PettingZoo's global state: both vehicles' full state and the clock, a new float32
+        array (27,) in :attr:`state_space` (layout: :mod:`gtp_env.envs.state`)."""
         if self._scene is None:
             raise RuntimeError("call reset() before state()")
+        return build_state(self._tracks, self._scene, self.cfg)
+
+    @property
+    def scene(self) -> Scene:
+        """The current :class:`gtp_env.model.scene.Scene` (both vehicles' s, v, committed
+        waypoints; the time; the scenario): what model-based agents read."""
+        if self._scene is None:
+            raise RuntimeError("call reset() before reading env.scene")
         return self._scene
+
+    @property
+    def episode_warnings(self) -> dict[str, list[str]]:
+        """The warnings of the episode so far (or of the last one), per agent (copies)."""
+        return {a: list(w) for a, w in self._episode_warnings.items()}
 
     def trajectories(self) -> dict[str, Any]:
         """The executed trajectories so far, one-row :class:`gtp_env.model.rollout.Trajectory` per agent."""
         if self._scene is None:
             raise RuntimeError("call reset() before trajectories()")
         return {a: self._tracks[a].trajectory() for a in AGENTS}
-
-    # ------------------------------------------------------------------ rendering
-
-    def render(self) -> np.ndarray | None:
-        """An (H, W, 3) uint8 frame in ``"rgb_array"`` mode; shows it in ``"human"`` mode."""
-        if self.render_mode is None:
-            gymnasium.logger.warn(
-                "You are calling render method without specifying any render mode "
-                "(pass render_mode='rgb_array' or 'human' to the constructor)."
-            )
-            return None
-        if self._scene is None:
-            raise RuntimeError("call reset() before render()")
-        if self.render_mode == "rgb_array":
-            return self._frame()
-        self._show(wait=False)
-        return None
-
-    def _show(self, wait: bool) -> None:
-        if self._window is None:
-            self._window = Window(f"GTP-UDrive ({self.cfg.name}, {self.mode})")
-        self._window.show(self._frame(), self.metadata["render_fps"] if wait else None)
-
-    def _frame(self) -> np.ndarray:
-        vehicles = {}
-        for a in AGENTS:
-            tr = self._tracks[a]
-            trail = np.stack([tr.column("x"), tr.column("y")], axis=1)
-            vehicles[a] = {
-                "x": tr.last("x"),
-                "y": tr.last("y"),
-                "theta": tr.last("theta"),
-                "v": tr.last("v"),
-                "path": self._planned_path(a),
-                "trail": trail,
-            }
-        return render_frame(
-            self.cfg, vehicles, float(self._gtc), float(self._scene.time), size=self.render_size
-        )
-
-    def _planned_path(self, agent: str) -> np.ndarray | None:
-        """(K, 2) world points of the path of the agent's last strategy, ahead of it [m]."""
-        strategy = self._strategies[agent]
-        if strategy is None:
-            return None
-        player, road = self.cfg.player(agent), self.cfg.road
-        path = build_paths(player.route, strategy[None, :4], road.lane_width, road.R)
-        s = self._tracks[agent].last("s") + np.arange(0.0, PATH_AHEAD + PATH_STEP, PATH_STEP)
-        s = np.minimum(s, path.s_end[0])
-        xc, yc, thc, _ = path.sample(s[None, :])
-        x, y, _ = to_world(xc[0], yc[0], thc[0], player.approach, road.lane_width, road.R)
-        return np.stack([x, y], axis=1)
-
-    def close(self) -> None:
-        """Close the window, if any (safe to call more than once)."""
-        if self._window is not None:
-            self._window.close()
-            self._window = None
 
     def __getstate__(self) -> dict[str, Any]:
         state = self.__dict__.copy()

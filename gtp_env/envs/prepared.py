@@ -29,10 +29,16 @@ A record holds (float64; booleans as 0/1; ``m = n_steps + 1`` grid points):
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
+from gtp_env.config import AGENTS
+from gtp_env.envs.actions import clipped_warning
 from gtp_env.envs.observation import OBS_DIM
 from gtp_env.kernels import step as kernels
+from gtp_env.model.frozen import frozen
+from gtp_env.model.scene import Scene, VehicleState
 from gtp_env.model.strategy import STRATEGY_DIM
 
 TRACK_SCALARS = (
@@ -100,3 +106,91 @@ class PreparedLayout:
                 f"and shape {rec.shape}"
             )
         return rec
+
+
+class PreparedEpisodes:
+    """The prepared one-shot episodes of the parallel environment: a mixin of
+    :class:`gtp_env.envs.parallel.UnprotectedLeftTurnParallelEnv` (module docstring).
+    It reads and writes the episode's bookkeeping (``_begin``, ``_tracks``, ``_gtc``, ...)."""
+
+    @property
+    def prepared_layout(self) -> PreparedLayout:
+        """The layout of this env's prepared-episode records (:mod:`gtp_env.envs.prepared`)."""
+        if self._layout is None:
+            self._layout = PreparedLayout(self.n_steps)
+        return self._layout
+
+    def pack_prepared(self, opponent_action: Any, ego_obs: np.ndarray) -> np.ndarray:
+        """Right after :meth:`reset` in one-shot mode: roll the opponent out on its action
+        (its half of the static game) and pack the episode into a record
+        (:mod:`gtp_env.envs.prepared`); :meth:`start_prepared` starts from it.
+
+        Args:
+            opponent_action: the opponent's action on its reset observation.
+            ego_obs: the ego's reset observation.
+
+        Raises:
+            ValueError: not one-shot mode, not right after a reset, a bad action, or a reset
+                scene with committed waypoints (``options={"scene": ...}``).
+        """
+        if self.mode != "one_shot":
+            raise ValueError(f"prepared episodes are for mode='one_shot', not {self.mode!r}")
+        if self._scene is None or self._steps or not self.agents or self._rolled_out:
+            raise ValueError("pack_prepared: call it right after reset()")
+        scene = self._scene
+        if scene.ego.waypoints is not None or scene.opponent.waypoints is not None:
+            raise ValueError("pack_prepared: the reset scene has committed waypoints")
+        lay = self.prepared_layout
+        rec = lay.empty()
+        strategy, warnings = self._strategy("opponent", opponent_action)
+        rec[PreparedLayout.STRATEGY] = strategy
+        rec[PreparedLayout.CLIPPED] = bool(warnings)
+        rec[PreparedLayout.PATH_TERMS] = self._roll_out_one_shot("opponent", strategy)
+        rec[PreparedLayout.SCENE] = (scene.ego.s, scene.ego.v, scene.opponent.s, scene.opponent.v)
+        rec[PreparedLayout.GTC] = self._gtc
+        if warnings:  # a clipped continuous action: kept for its warning
+            rec[PreparedLayout.ACTION] = opponent_action
+        rec[PreparedLayout.EGO_OBS] = ego_obs
+        for a in AGENTS:
+            self._tracks[a].pack(lay.track_scalars(rec, a), lay.track_buffer(rec, a))
+        # the opponent's rollout is in the record: this env's episode cannot go on
+        self._scene, self.agents = None, []
+        return rec
+
+    def start_prepared(self, record: np.ndarray) -> tuple[np.ndarray, dict[str, Any]]:
+        """Start the episode of a :meth:`pack_prepared` record (of this env or of a twin
+        built with the same arguments): the state ``reset`` left, with the opponent
+        already rolled out on the recorded action. The generator is not drawn from.
+
+        Returns:
+            ``(ego observation, ego info)``; the next :meth:`step` takes the ego's action only
+            (the opponent's strategy comes from the record).
+        """
+        if self.mode != "one_shot":
+            raise ValueError(f"prepared episodes are for mode='one_shot', not {self.mode!r}")
+        lay = self.prepared_layout
+        rec = lay.check(record)
+        se, ve, so, vo = rec[PreparedLayout.SCENE].tolist()
+        scene = frozen(
+            Scene,
+            config=self.cfg,
+            ego=frozen(VehicleState, s=se, v=ve, waypoints=None),
+            opponent=frozen(VehicleState, s=so, v=vo, waypoints=None),
+            time=0.0,
+        )
+        tracks = self._begin(scene)
+        for a in AGENTS:
+            tracks[a].unpack(lay.track_scalars(rec, a), lay.track_buffer(rec, a))
+        self._gtc = float(rec[PreparedLayout.GTC])
+        self._collision = self._gtc <= 0.0
+        feasible, kappa = rec[PreparedLayout.PATH_TERMS].tolist()
+        clipped = bool(rec[PreparedLayout.CLIPPED] > 0.5)
+        self._warned["opponent"] = clipped
+        warnings = [clipped_warning("opponent", rec[PreparedLayout.ACTION])] if clipped else []
+        self._rolled_out["opponent"] = (
+            (feasible > 0.5, kappa),
+            rec[PreparedLayout.STRATEGY].copy(),
+            warnings,
+        )
+        obs = rec[PreparedLayout.EGO_OBS].astype(np.float32)
+        return obs, self._info("ego", [])

@@ -14,6 +14,7 @@ from typing import Any
 import gymnasium
 import numpy as np
 
+from gtp_env.envs.infos import INFO_FORMATS
 from gtp_env.envs.parallel import UnprotectedLeftTurnParallelEnv
 from gtp_env.model.strategy import V_C, agent_bounds, strategy_to_action
 from gtp_env.registry import make_agent
@@ -22,7 +23,7 @@ from gtp_env.registry import make_agent
 class ScenarioNominalPolicy:
     """The scene's nominal strategy (lane centre, cruise at the current speed, no wait).
 
-    ``act`` maps ``info["state"].nominal(info["agent"])`` onto the normalized
+    ``act`` maps ``info["scene"].nominal(info["agent"])`` onto the normalized
     action; the same policy as ``agents.NominalAgent``, kept here so that the
     environment can play it without importing :mod:`agents`.
     """
@@ -35,7 +36,7 @@ class ScenarioNominalPolicy:
         """Nothing to reset (deterministic)."""
 
     def act(self, observation: np.ndarray, info: dict[str, Any]) -> np.ndarray:
-        agent, scene = info["agent"], info["state"]
+        agent, scene = info["agent"], info["scene"]
         st = scene.vehicle(agent)
         if scene.config is not self._config or len(self._cache) > 64:
             self._config, self._cache = scene.config, {}
@@ -133,9 +134,11 @@ class UnprotectedLeftTurnEnv(gymnasium.Env):
 
     The ego's reward of the parallel environment, as a Python float: `-Q` of the
     executed trajectories at the end (`reward="terminal"`), or its dense split
-    (`reward="dense"`); in one-shot mode `-Q` of the rolled-out pair. `info` is the
-    ego's info (`"agent"`, `"state"`, `"payoff_terms"`, `"collision"`, `"outcome"`,
-    ...) plus `"opponent_reward"`.
+    (`reward="dense"`); in one-shot mode `-Q` of the rolled-out pair; after
+    `reward_transform="log1p"`, if given. `info` is the ego's info (`"agent"`, `"scene"`,
+    `"payoff_terms"`, `"collision"`, `"outcome"`, ...; with `infos="numeric"` the numeric
+    keys of the parallel environment's card) plus `"opponent_reward"`. The opponent policy
+    always gets the full info (model-based opponents read its `"scene"`).
 
     ## Starting State
 
@@ -143,8 +146,8 @@ class UnprotectedLeftTurnEnv(gymnasium.Env):
 
     ## Episode End
 
-    As the parallel environment: collision or both through (terminated), horizon
-    (truncated); one step in one-shot mode.
+    As the parallel environment: collision or both through (terminated), the episode
+    duration `scenario.time.episode_duration` (truncated, 30 s); one step in one-shot mode.
 
     ## Arguments
 
@@ -156,7 +159,8 @@ class UnprotectedLeftTurnEnv(gymnasium.Env):
     | `opponent` | `"nominal"` | `"nominal"` (the scene's nominal strategy), a registered agent name or an agent object |
     | `action_type` | `"continuous"` | the ego's: `"continuous"` or `"discrete"` |
     | `opponent_action_type` | `"continuous"` | what the opponent policy returns |
-    | `**kwargs` | | passed on to the parallel environment (`reward`, `lattice`, `step_payoff`, `render_size`, scenario overrides; `opponent` is the policy here, so the opponent's scenario entry is overridden with a dotted key, `**{"opponent.speed": [5.0, 8.0]}`, or `scenario=`) |
+    | `infos` | `"full"` | the ego's info: `"full"` or `"numeric"` (as the parallel environment) |
+    | `**kwargs` | | passed on to the parallel environment (`reward`, `reward_transform`, `lattice`, `max_cycles`, `step_payoff`, `render_size`, scenario overrides; `opponent` is the policy here, so the opponent's scenario entry is overridden with a dotted key, `**{"opponent.speed": [5.0, 8.0]}`, or `scenario=`) |
 
     ## Version History
 
@@ -174,6 +178,7 @@ class UnprotectedLeftTurnEnv(gymnasium.Env):
         opponent: Any = "nominal",
         action_type: str = "continuous",
         opponent_action_type: str = "continuous",
+        infos: str = "full",
         **kwargs: Any,
     ) -> None:
         self.par = UnprotectedLeftTurnParallelEnv(
@@ -183,6 +188,9 @@ class UnprotectedLeftTurnEnv(gymnasium.Env):
             action_type={"ego": action_type, "opponent": opponent_action_type},
             **kwargs,
         )
+        if infos not in INFO_FORMATS:
+            raise ValueError(f"infos must be one of {INFO_FORMATS}, got {infos!r}")
+        self._numeric = infos == "numeric"
         self.opponent = resolve_policy(opponent)
         self.render_mode = render_mode
         self.observation_space = self.par.observation_space("ego")
@@ -201,9 +209,14 @@ class UnprotectedLeftTurnEnv(gymnasium.Env):
         """The agent's lattice of discrete strategies, (K, 6)."""
         return self.par.lattice(agent)
 
-    def state(self):
-        """The current :class:`gtp_env.model.scene.Scene`."""
+    def state(self) -> np.ndarray:
+        """The parallel environment's global state, float32 (27,) (its ``state_space``)."""
         return self.par.state()
+
+    @property
+    def scene(self):
+        """The current :class:`gtp_env.model.scene.Scene`."""
+        return self.par.scene
 
     def trajectories(self) -> dict[str, Any]:
         """The executed trajectories so far, per agent."""
@@ -218,7 +231,7 @@ class UnprotectedLeftTurnEnv(gymnasium.Env):
         self.opponent.reset(seed=seed)
         self._opp_obs, self._opp_info = obs["opponent"], infos["opponent"]
         self._prepared = False
-        return obs["ego"], infos["ego"]
+        return obs["ego"], self.par.numeric_info("ego") if self._numeric else infos["ego"]
 
     def prepare_episode(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
@@ -247,7 +260,7 @@ class UnprotectedLeftTurnEnv(gymnasium.Env):
         obs, info = self.par.start_prepared(record)
         self._opp_obs, self._opp_info = None, {}
         self._prepared = True
-        return obs, info
+        return obs, self.par.numeric_info("ego") if self._numeric else info
 
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         if self._opp_info is None:
@@ -260,7 +273,7 @@ class UnprotectedLeftTurnEnv(gymnasium.Env):
         obs, rewards, terms, truncs, infos = self.par.step(actions)
         self._prepared = False
         self._opp_obs, self._opp_info = obs["opponent"], infos["opponent"]
-        info = infos["ego"]
+        info = self.par.numeric_info("ego") if self._numeric else infos["ego"]
         info["opponent_reward"] = float(rewards["opponent"])
         return obs["ego"], float(rewards["ego"]), bool(terms["ego"]), bool(truncs["ego"]), info
 

@@ -1,7 +1,7 @@
 """The scene: both vehicles' states at one instant, and payoff evaluation from it.
 
 A :class:`Scene` is what model-based agents (the GTP-UDrive solver) receive
-from the environment (``env.state()``, ``info[agent]["state"]``): the scenario
+from the environment (``env.scene``, ``info[agent]["scene"]``): the scenario
 and, per vehicle, its arc length along its path (0 at p1, negative before),
 its speed and, once it has entered its curve, the waypoints it is committed to.
 :func:`evaluate` rolls out batches of strategies from the scene and returns

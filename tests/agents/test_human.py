@@ -61,7 +61,7 @@ def _decide(agent, scene: Scene, env=None, role: str = "ego") -> np.ndarray:
         obs, infos = env.reset(options={"scene": scene})
         observation, info = obs[role], infos[role]
     else:
-        observation, info = np.zeros(16, dtype=np.float32), {"agent": role, "state": scene}
+        observation, info = np.zeros(16, dtype=np.float32), {"agent": role, "scene": scene}
     agent.reset(seed=0)
     action = agent.act(observation, info)
     assert action.shape == (6,) and np.all(np.abs(action) <= 1.0)
@@ -164,7 +164,7 @@ def test_cruise_speed_is_the_first_decisions_until_reset():
     far = (-200.0, 0.0)
     agent.reset(seed=0)
     for v in (8.0, 5.0):  # the second decision keeps the first speed
-        action = agent.act(np.zeros(16), {"agent": "ego", "state": _scene(-30.0, v, *far)})
+        action = agent.act(np.zeros(16), {"agent": "ego", "scene": _scene(-30.0, v, *far)})
         assert action_to_strategy(action, *agent_bounds(CFG, "ego"))[V_C] == pytest.approx(8.0)
     assert _goes(_decide(agent, _scene(-30.0, 5.0, *far)), 5.0)  # reset forgets it
     fixed = GapAcceptanceAgent(desired_speed=11.0)

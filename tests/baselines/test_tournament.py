@@ -34,7 +34,7 @@ class Fixed:
         pass
 
     def act(self, observation, info):
-        low, high = agent_bounds(info["state"].config, info["agent"])
+        low, high = agent_bounds(info["scene"].config, info["agent"])
         return np.clip(strategy_to_action(self.strategy, low, high), -1, 1).astype(np.float32)
 
 
@@ -43,7 +43,7 @@ class Nominal:
         pass
 
     def act(self, observation, info):
-        return Fixed(info["state"].nominal(info["agent"])).act(observation, info)
+        return Fixed(info["scene"].nominal(info["agent"])).act(observation, info)
 
 
 # --------------------------------------------------------------------------- metrics
@@ -132,6 +132,21 @@ def test_clear_time_censoring():
     traj = _traj(np.full(241, 5.0), cfg.time.dt, cfg)
     assert ego_clear_time(traj, cfg) == cfg.time.horizon
     assert ego_clear_time(traj, cfg, collision=True) == cfg.time.horizon
+
+
+def test_receding_clear_time_is_censored_at_the_episode_duration():
+    """Regression (issue 17): receding episodes run past the horizon T_h to the episode
+    duration, so a receding ego that never clears is censored there, not at T_h."""
+    assert ego_clear_time(_traj(np.full(241, 5.0), 0.05, load_scenario("default")),
+                          load_scenario("default"), censor_at=30.0) == 30.0  # fmt: skip
+    stopped = Fixed(np.r_[load_scenario("default").strategy_boxes["left"].nominal, 0.0, 0.0])
+    env = gtp_env.parallel_env(mode="receding")
+    ep = play_episode(env, stopped, Nominal(), 0)
+    assert ep["outcome"] == "timeout"
+    assert ep["metrics"]["clear_time"] == env.cfg.time.episode_duration == 30.0
+    assert env.scene.time == pytest.approx(30.0)
+    one_shot = play_episode(gtp_env.parallel_env(mode="one_shot"), stopped, Nominal(), 0)
+    assert one_shot["metrics"]["clear_time"] == env.cfg.time.horizon  # one-shot: T_h
 
 
 def test_aggregate_mean_and_ci_over_seeds():

@@ -28,6 +28,7 @@ from pettingzoo.test import (
     parallel_api_test,
     parallel_seed_test,
     render_test,
+    state_test,
 )
 from pettingzoo.utils.conversions import parallel_to_aec
 from stable_baselines3.common.env_checker import check_env as sb3_check_env
@@ -42,6 +43,9 @@ VARIANTS = {
     "receding_discrete": {"mode": "receding", "action_type": "discrete"},
     "one_shot_discrete": {"mode": "one_shot", "action_type": "discrete"},
     "receding_dense": {"mode": "receding", "reward": "dense"},
+    # what tensor libraries are given (tests/envs/test_marl.py)
+    "receding_numeric": {"mode": "receding", "infos": "numeric", "reward_transform": "log1p"},
+    "one_shot_numeric": {"mode": "one_shot", "infos": "numeric", "reward_transform": "log1p"},
 }
 
 
@@ -83,6 +87,15 @@ def test_parallel_seed(name, strict_warnings):
     parallel_seed_test(functools.partial(gtp_env.parallel_env, **VARIANTS[name]))
 
 
+@pytest.mark.parametrize("name", list(VARIANTS))
+def test_state(name, strict_warnings):
+    """PettingZoo's state checker: ``state_space`` a bounded Box, ``state()`` a float32 array
+    inside it after every AEC step (no warning: not all zeros, no NaN, fixed shape)."""
+    kwargs = VARIANTS[name]
+    state_test(gtp_env.env(**kwargs), gtp_env.parallel_env(**kwargs), num_cycles=200)
+    assert isinstance(gtp_env.parallel_env(**kwargs).state_space, gymnasium.spaces.Box)
+
+
 @pytest.mark.parametrize("action_type", ["continuous", "discrete"])
 def test_max_cycles(action_type, strict_warnings):
     # max_cycles_test(mod) calls mod.parallel_env(max_cycles=4) and mod.env(max_cycles=4)
@@ -116,6 +129,13 @@ def test_gymnasium_check_env(env_id, strict_warnings):
     # on the unwrapped env, which keeps the spec, so the render modes are checked too
     env = gymnasium.make(env_id, render_mode="rgb_array" if _has_renderer() else None)
     gym_check_env(env.unwrapped, skip_render_check=not _has_renderer())
+    env.close()
+
+
+@pytest.mark.parametrize("env_id", list(gtp_env.ENV_IDS))
+def test_gymnasium_check_env_numeric_infos(env_id, strict_warnings):
+    env = gymnasium.make(env_id, infos="numeric", reward_transform="log1p")
+    gym_check_env(env.unwrapped, skip_render_check=True)
     env.close()
 
 

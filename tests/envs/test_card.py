@@ -11,9 +11,11 @@ import numpy as np
 import pytest
 
 import gtp_env
+from gtp_env.envs.infos import PAYOFF_TERMS
 from gtp_env.envs.observation import OBSERVATION_FIELDS
 from gtp_env.envs.parallel import UnprotectedLeftTurnParallelEnv
 from gtp_env.envs.single import UnprotectedLeftTurnEnv
+from gtp_env.envs.state import STATE_DIM
 
 SECTIONS = (
     "Description",
@@ -146,3 +148,43 @@ def test_arguments_table_lists_the_constructor_arguments():
         params = inspect.signature(cls.__init__).parameters
         named = {p for p, v in params.items() if p != "self" and v.kind is not v.VAR_KEYWORD}
         assert named <= documented, named - documented
+
+
+def test_state_table_and_summary_match_the_state_space():
+    card = _card(UnprotectedLeftTurnParallelEnv)
+    section = _section(card, "State")
+    rows = _table_rows(section)
+    header = [c.strip() for c in section.split("| Num")[1].split("\n")[0].split("|")]
+    env = gtp_env.parallel_env()
+    space = env.state_space
+    assert [int(r[0]) for r in rows] == list(range(space.shape[0])) == list(range(STATE_DIM))
+    low = np.array([float(r[header.index("Min")]) for r in rows], dtype=np.float32)
+    high = np.array([float(r[header.index("Max")]) for r in rows], dtype=np.float32)
+    np.testing.assert_array_equal(low, space.low)
+    np.testing.assert_array_equal(high, space.high)
+    summary = _summary(card)
+    assert _shape(summary["State Shape"]) == space.shape and space.dtype == np.float32
+    lo, hi = ast.literal_eval(summary["State Values"])
+    assert space.low.min() == lo and space.high.max() == hi
+    env.reset(seed=0)
+    assert env.state().shape == space.shape and space.contains(env.state())
+
+
+def test_numeric_infos_table_matches_the_infos():
+    """The card's table of ``infos="numeric"`` names every key, with its dtype and shape."""
+    section = _section(_card(UnprotectedLeftTurnParallelEnv), "Infos")
+    table = section.split("| Key")[1]
+    rows = _table_rows("| Key" + table)
+    documented = {r[0].strip("`"): r[1] for r in rows}
+    for mode in ("one_shot", "receding"):
+        env = gtp_env.parallel_env(mode=mode, infos="numeric")
+        _, infos = env.reset(seed=0)
+        for info in infos.values():
+            assert set(info) == set(documented)
+            for key, value in info.items():
+                kind = documented[key]
+                if "(" in kind:
+                    assert np.asarray(value).shape == _shape(kind) and value.dtype == np.float64
+                else:
+                    assert type(value).__name__ == kind, (key, type(value), kind)
+    assert len(PAYOFF_TERMS) == _shape(documented["payoff"])[0]

@@ -136,7 +136,8 @@ def test_all_64_corner_actions(mode):
 
 
 def test_stopped_vehicles():
-    """v_c = 0 for both: they stop, the episode runs to the horizon, nothing blows up."""
+    """v_c = 0 for both: they stop, the episode runs to its duration (30 s, not the horizon
+    T_h = 12 s), nothing blows up."""
     env = gtp_env.parallel_env(step_payoff=True)
     stop = np.array([0, 0, 0, 0, -1, -1], dtype=np.float32)
     steps = run_episode(env, 3, policy=lambda o, i, e: dict.fromkeys(e.agents, stop))
@@ -144,10 +145,13 @@ def test_stopped_vehicles():
     obs, _, term, trunc, infos = steps[-1]
     assert trunc == {"ego": True, "opponent": True} and not any(term.values())
     assert infos["ego"]["outcome"] == "timeout"
-    assert len(steps) - 1 == 24
-    assert env.state().ego.v == pytest.approx(0.0, abs=1e-9)
-    assert env.state().time == pytest.approx(12.0)
+    assert len(steps) - 1 == 60
+    assert env.scene.ego.v == pytest.approx(0.0, abs=1e-9)
+    assert env.scene.time == pytest.approx(30.0)
+    assert env.trajectories()["ego"].t[-1] == pytest.approx(30.0)
+    # the observed clock saturates at T_h; the state's clock runs to the episode duration
     assert obs["ego"][IDX["v"]] == 0.0 and obs["ego"][IDX["time"]] == pytest.approx(1.0)
+    assert steps[25][0]["ego"][IDX["time"]] == 1.0 and env.state()[-1] == pytest.approx(1.0)
 
 
 def test_vehicles_starting_at_the_line_and_inside_the_box():
@@ -159,8 +163,8 @@ def test_vehicles_starting_at_the_line_and_inside_the_box():
         env = gtp_env.parallel_env(mode=mode, step_payoff=True)
         env.reset(seed=0)
         cfg = env.cfg
-        wp_e = tuple(float(x) for x in env.state().nominal("ego")[:4])
-        wp_o = tuple(float(x) for x in env.state().nominal("opponent")[:4])
+        wp_e = tuple(float(x) for x in env.scene.nominal("ego")[:4])
+        wp_o = tuple(float(x) for x in env.scene.nominal("opponent")[:4])
         scene = Scene(
             config=cfg,
             ego=VehicleState(s=4.0, v=3.0, waypoints=wp_e),
@@ -203,7 +207,7 @@ def test_observations_inside_space_property(seed, actions):
 def test_observation_layout_matches_the_scene():
     env = gtp_env.parallel_env(scenario="case1")
     obs, infos = env.reset(seed=0)
-    cfg, scene = env.cfg, env.state()
+    cfg, scene = env.cfg, env.scene
     o = obs["ego"]
     assert o[IDX["v"]] == pytest.approx(13.0 / cfg.safety.v_max)
     assert o[IDX["s"]] == pytest.approx(-80.0 / 200.0)
@@ -216,7 +220,7 @@ def test_observation_layout_matches_the_scene():
     assert o[IDX["other_cos"]] == pytest.approx(-1.0)
     # the opponent sees the ego ahead of it too
     assert obs["opponent"][IDX["other_dx"]] > 0.5
-    assert infos["ego"]["state"] is scene and infos["opponent"]["state"] is scene
+    assert infos["ego"]["scene"] is scene and infos["opponent"]["scene"] is scene
     assert scene.ego.s == -80.0 and scene.opponent.s == -110.0
 
 
@@ -337,15 +341,17 @@ def test_constructor_arguments_are_validated():
 
 
 def test_scenario_overrides_and_yaml_path(tmp_path):
-    env = gtp_env.parallel_env(time={"horizon": 6.0}, ego={"distance": 30.0, "speed": 8.0})
-    assert env.cfg.time.horizon == 6.0
+    env = gtp_env.parallel_env(
+        time={"horizon": 6.0, "episode_duration": 6.0}, ego={"distance": 30.0, "speed": 8.0}
+    )
+    assert env.cfg.time.horizon == 6.0 and env.cfg.time.episode_duration == 6.0
     steps = run_episode(env, 0, policy=lambda o, i, e: dict.fromkeys(e.agents, np.full(6, -1.0)))
     assert len(steps) - 1 == 12
     path = tmp_path / "mine.yaml"
     path.write_text("name: mine\nego: {distance: 25.0, speed: 7.0}\n")
     env = gtp_env.parallel_env(scenario=str(path))
     env.reset(seed=0)
-    assert env.cfg.name == "mine" and env.state().ego.s == -25.0
+    assert env.cfg.name == "mine" and env.scene.ego.s == -25.0
 
 
 # --------------------------------------------------------------------------- rewards
@@ -386,7 +392,7 @@ def test_dense_rewards_sum_to_minus_q_and_match_terminal():
 def test_one_shot_reward_is_the_static_game():
     env = gtp_env.parallel_env(mode="one_shot")
     obs, infos = env.reset(seed=4)
-    scene = env.state()
+    scene = env.scene
     rng = np.random.default_rng(0)
     actions = {a: rng.uniform(-1, 1, 6) for a in AGENTS}
     _, rew, term, trunc, infos = env.step(actions)
@@ -397,7 +403,7 @@ def test_one_shot_reward_is_the_static_game():
     pay, _, _ = evaluate(scene, s["ego"], s["opponent"])
     assert rew["ego"] == -pay.ego.Q[0, 0] and rew["opponent"] == -pay.opponent.Q[0, 0]
     assert term == {"ego": True, "opponent": True} and trunc == {"ego": False, "opponent": False}
-    assert env.agents == [] and env.state().time == pytest.approx(env.cfg.time.horizon)
+    assert env.agents == [] and env.scene.time == pytest.approx(env.cfg.time.horizon)
     assert infos["ego"]["collision"] == bool(pay.collision[0, 0])
 
 
@@ -407,13 +413,13 @@ def test_infos_are_documented_and_stable():
     terms = {"Q", "f", "penalty", "C", "I_safe", "I_eff", "safety_zone", "lane_boundary",
              "off_road", "curvature_excess", "infeasible", "min_gtc", "t_min_gtc", "collision"}  # fmt: skip
     for a in AGENTS:
-        assert infos[a]["agent"] == a and isinstance(infos[a]["state"], Scene)
+        assert infos[a]["agent"] == a and isinstance(infos[a]["scene"], Scene)
         assert set(infos[a]["payoff_terms"]) == terms
         assert {"collision", "gtc"} <= set(infos[a])
     steps = run_episode(env, 0, "nominal")
     for _, _, _, _, infos in steps[1:]:
         for a in AGENTS:
-            assert {"agent", "state", "collision", "gtc", "strategy", "payoff_terms"} <= set(
+            assert {"agent", "scene", "collision", "gtc", "strategy", "payoff_terms"} <= set(
                 infos[a]
             )
             assert set(infos[a]["payoff_terms"]) == terms
@@ -485,7 +491,7 @@ def test_waypoints_lock_once_in_the_curve():
     def wiggle(obs, infos, env):
         acts = {}
         for a in env.agents:
-            act = strategy_to_action(infos[a]["state"].nominal(a), *agent_bounds(env.cfg, a))
+            act = strategy_to_action(infos[a]["scene"].nominal(a), *agent_bounds(env.cfg, a))
             act[:4] = rng.uniform(-1, 1, 4)  # a different path every decision
             acts[a] = act
         return acts
@@ -494,7 +500,7 @@ def test_waypoints_lock_once_in_the_curve():
     steps = run_episode(env, 0, wiggle)
     locked = None
     for obs, _, _, _, infos in steps[1:]:
-        scene = infos["ego"]["state"]
+        scene = infos["ego"]["scene"]
         if locked is None and scene.ego.waypoints is not None:
             locked = scene.ego.waypoints
             assert scene.ego.s >= 0.0 and obs["ego"][IDX["committed"]] == 1.0
@@ -511,18 +517,18 @@ def test_tau_counts_from_the_current_decision():
     low, high = agent_bounds(env.cfg, "ego")
 
     def act(v_c, tau):
-        s = env.state().nominal("ego")
+        s = env.scene.nominal("ego")
         s[4], s[5] = v_c, tau
         return strategy_to_action(s, low, high)
 
-    opp = strategy_to_action(env.state().nominal("opponent"), *agent_bounds(env.cfg, "opponent"))
+    opp = strategy_to_action(env.scene.nominal("opponent"), *agent_bounds(env.cfg, "opponent"))
     for _ in range(8):  # stop at the line and keep waiting 2 s from every decision
         env.step({"ego": act(8.0, 2.0), "opponent": opp})
-    assert env.state().ego.v == 0.0
-    assert env.state().ego.s == pytest.approx(-0.5 * env.cfg.ego.vehicle.length, abs=1.0)
+    assert env.scene.ego.v == 0.0
+    assert env.scene.ego.s == pytest.approx(-0.5 * env.cfg.ego.vehicle.length, abs=1.0)
     # a wait shorter than the decision interval, from now: it moves off within this decision
     env.step({"ego": act(8.0, 0.2), "opponent": opp})
-    assert env.state().ego.v > 0.0
+    assert env.scene.ego.v > 0.0
 
 
 def test_receding_chunks_equal_rollout_agent():
@@ -534,7 +540,7 @@ def test_receding_chunks_equal_rollout_agent():
     rng = np.random.default_rng(1)
     k = env.decision_steps
     while env.agents:
-        scene = env.state()
+        scene = env.scene
         actions = {a: rng.uniform(-1, 1, 6) for a in AGENTS}
         n_before = env._tracks["ego"].n
         obs, _, _, _, infos = env.step(actions)
@@ -634,7 +640,7 @@ def test_nominal_agent_equals_the_scenario_nominal_policy():
             np.testing.assert_array_equal(act, ref.act(obs[a], infos[a]))
             np.testing.assert_allclose(
                 gtp_env.model.strategy.action_to_strategy(act, *agent_bounds(env.cfg, a)),
-                infos[a]["state"].nominal(a),
+                infos[a]["scene"].nominal(a),
                 atol=1e-5,
             )
             acts[a] = act
@@ -716,7 +722,7 @@ def test_pickle_round_trip(mode):
     if mode == "receding":
         env.step({"ego": 3, "opponent": 7})
     clone = pickle.loads(pickle.dumps(env))
-    assert clone.state() == env.state()
+    assert clone.scene == env.scene
     while env.agents:
         a = {"ego": 30, "opponent": 1}
         assert data_equivalence(env.step(a), clone.step(a), exact=True)
@@ -843,16 +849,17 @@ def test_no_warnings_in_a_plain_episode():
 
 
 def test_time_grid_overrides_and_a_partial_last_decision():
-    """A horizon that is not a multiple of the decision interval ends with a shorter step."""
-    env = gtp_env.parallel_env(time={"horizon": 6.25, "decision_interval": 0.5})
+    """An episode duration that is not a multiple of the decision interval ends with a
+    shorter step."""
+    env = gtp_env.parallel_env(time={"episode_duration": 6.25, "decision_interval": 0.5})
     stop = np.array([0, 0, 0, 0, -1, -1], dtype=np.float32)
     steps = run_episode(env, 0, policy=lambda o, i, e: dict.fromkeys(e.agents, stop))
     assert len(steps) - 1 == 13 and all(steps[-1][3].values())
-    assert env.state().time == pytest.approx(6.25)
+    assert env.scene.time == pytest.approx(6.25)
     assert env.trajectories()["ego"].t.shape == (126,)
     env = gtp_env.parallel_env(time={"dt": 0.1, "decision_interval": 1.0})
     assert env.decision_steps == 10 and env.metadata["render_fps"] == 1.0
-    assert len(run_episode(env, 0, policy=lambda o, i, e: dict.fromkeys(e.agents, stop))) - 1 == 12
+    assert len(run_episode(env, 0, policy=lambda o, i, e: dict.fromkeys(e.agents, stop))) - 1 == 30
 
 
 def test_class_metadata_is_never_written():
@@ -868,18 +875,18 @@ def test_class_metadata_is_never_written():
 def test_reset_options_scene_is_validated():
     env = gtp_env.parallel_env()
     env.reset(seed=0)
-    scene = env.state()
+    scene = env.scene
     with pytest.raises(ValueError, match="Scene"):
         env.reset(options={"scene": "here"})
     other = gtp_env.parallel_env(scenario="case2")
     other.reset(seed=0)
     with pytest.raises(ValueError, match="another scenario"):
-        env.reset(options={"scene": other.state()})
+        env.reset(options={"scene": other.scene})
     past = Scene(config=env.cfg, ego=VehicleState(s=3.0, v=5.0), opponent=scene.opponent)
     with pytest.raises(ValueError, match="committed"):
         env.reset(options={"scene": past})
     obs, infos = env.reset(options={"scene": scene})
-    assert infos["ego"]["state"] == scene
+    assert infos["ego"]["scene"] == scene
 
 
 def test_reset_options_must_be_a_dict():
@@ -895,7 +902,7 @@ def test_starting_states_are_drawn_from_the_scenario_ranges():
     for seed in range(300):
         env.reset(seed=seed)
         for a in AGENTS:
-            st = env.state().vehicle(a)
+            st = env.scene.vehicle(a)
             drawn[a].append((-st.s, st.v))
     for a in AGENTS:
         d, v = np.array(drawn[a]).T
@@ -911,14 +918,14 @@ def test_starting_states_are_drawn_from_the_scenario_ranges():
 def test_reset_from_a_scene_restarts_the_clock():
     env = gtp_env.parallel_env()
     env.reset(seed=0)
-    late = dataclasses.replace(env.state(), time=3.0)
+    late = dataclasses.replace(env.scene, time=3.0)
     obs, _ = env.reset(options={"scene": late})
-    assert env.state().time == 0.0 and obs["ego"][15] == 0.0
+    assert env.scene.time == 0.0 and obs["ego"][15] == 0.0
     steps = 0
     while env.agents:
         _, _, term, trunc, _ = env.step({a: np.zeros(6, np.float32) for a in AGENTS})
         steps += 1
         if term["ego"]:
             break
-    # the whole horizon again (12 s = 24 decisions), unless both went through earlier
-    assert trunc["ego"] == (steps == 24) and steps <= 24
+    # the whole episode again (30 s = 60 decisions), unless both went through earlier
+    assert trunc["ego"] == (steps == 60) and steps <= 60

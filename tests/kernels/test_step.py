@@ -83,6 +83,7 @@ def test_env_observations_equal_build_observation():
     gtp_env.envs.observation.build_observation of each agent's view, along episodes."""
     import gtp_env
     from gtp_env.envs.observation import VehicleView, build_observation
+    from gtp_env.envs.state import signed_zone_distance
 
     env = gtp_env.parallel_env()
     rng = np.random.default_rng(4)
@@ -96,10 +97,10 @@ def test_env_observations_equal_build_observation():
                 views[a] = VehicleView(
                     xc=xc, yc=yc, thetac=thc, x=x, y=y, theta=th, v=v, s=s,
                     length=tr.vehicle.length,
-                    committed=env.state().vehicle(a).waypoints is not None,
-                    zone_distance=env._signed_zone_distance(a),
+                    committed=env.scene.vehicle(a).waypoints is not None,
+                    zone_distance=signed_zone_distance(tr),
                 )  # fmt: skip
-            t = env.state().time
+            t = env.scene.time
             np.testing.assert_array_equal(
                 obs["ego"], build_observation(views["ego"], views["opponent"], env.cfg, t)
             )
@@ -184,7 +185,7 @@ def test_track_extend_refuses_points_past_its_buffer():
     env = gtp_env.parallel_env(mode="one_shot")
     env.reset(seed=0)
     track = env._tracks["ego"]
-    path = env._path("ego", env.state().nominal("ego"))
+    path = env._path("ego", env.scene.nominal("ego"))
     with pytest.raises(ValueError, match="do not fit in the track's 241 points"):
         track.extend(path, 10.0, 0.0, 241)  # the start point is taken: 240 fit
     assert track.extend(path, 10.0, 0.0, 240) is False

@@ -116,6 +116,6 @@ def test_configs_and_scenes_are_immutable_values_under_copy():
     scene = initial_scene(cfg, 0)
     assert copy.deepcopy(cfg) is cfg and copy.copy(cfg) is cfg
     assert copy.deepcopy(scene) is scene
-    info = {"state": scene, "gtc": 1.0}
+    info = {"scene": scene, "gtc": 1.0}
     clone = copy.deepcopy(info)
-    assert clone == info and clone is not info and clone["state"] is scene
+    assert clone == info and clone is not info and clone["scene"] is scene

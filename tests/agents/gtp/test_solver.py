@@ -200,7 +200,7 @@ def test_gtp_agent_plays_its_part_and_warm_starts():
     for a in agents.values():
         a.reset(seed=0)
     for decision in range(4):
-        scene = infos["ego"]["state"]
+        scene = infos["ego"]["scene"]
         assert scene.time == pytest.approx(0.5 * decision)
         actions = {a: agents[a].act(obs[a], infos[a]) for a in env.agents}
         eqs = {a: agents[a].last_equilibrium for a in env.agents}
@@ -238,7 +238,7 @@ def test_gtp_agent_on_a_lattice_plays_the_nearest_row(seed):
         return int(np.argmin(np.sum(((rows - s) / (high - low)) ** 2, axis=1)))
 
     for a in env.agents:
-        low, high = agent_bounds(infos[a]["state"].config, a)
+        low, high = agent_bounds(infos[a]["scene"].config, a)
         lat = env.lattice(a)
         agent = GTPAgent(lattice=lat)
         k = agent.act(obs[a], infos[a])
@@ -247,7 +247,7 @@ def test_gtp_agent_on_a_lattice_plays_the_nearest_row(seed):
     # rows 1 and 2 each move one field of the equilibrium strategy: the wait by 1 s (1/6
     # of its box), the cruise speed by 1.5 m/s (1.5/13): 2 is nearer in action units, 1 in
     # strategy units
-    low, high = agent_bounds(infos["ego"]["state"].config, "ego")
+    low, high = agent_bounds(infos["ego"]["scene"].config, "ego")
     solver = GTPAgent()
     solver.act(obs["ego"], infos["ego"])
     s = solver.last_equilibrium.ego

@@ -59,7 +59,7 @@ class RecklessAgent:
         pass
 
     def act(self, observation, info):
-        scene = info["state"]
+        scene = info["scene"]
         low, high = agent_bounds(scene.config, "ego")
         go = scene.nominal("ego")
         go[V_C] = high[V_C]
