@@ -84,7 +84,7 @@ class RLlibArgs:
     num_env_runners: int | None = None
     """``--num-env-runners`` / ``num_env_runners``: remote env runners (0: sample in the
     driver; None: the free cores, the Ray session's CPUs minus one)."""
-    num_envs_per_env_runner: int = 4
+    num_envs_per_env_runner: int = 16
     """``--envs-per-runner`` / ``num_envs_per_env_runner``: envs each runner steps together."""
     num_learners: int = 0
     """``--num-learners`` / ``num_learners``: remote learners (0: the learner in the driver)."""
@@ -242,7 +242,7 @@ class RLlibArgs:
             "--envs-per-runner (num_envs_per_env_runner)",
             num_envs_per_env_runner
             if num_envs_per_env_runner is not None
-            else own.get("num_envs_per_env_runner", 4),
+            else own.get("num_envs_per_env_runner", 16),
         )
         learners = _count(
             "--num-learners (num_learners)",

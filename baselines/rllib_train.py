@@ -36,7 +36,6 @@ baselines.rllib_train`` runs the same :func:`main`.
 
 from __future__ import annotations
 
-import contextlib
 import csv
 import io
 import json
@@ -45,12 +44,13 @@ import platform
 import shutil
 import sys
 import time
-from collections.abc import Iterator, Mapping
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from baselines.ray_session import ray_session
 from baselines.rllib_args import RLlibArgs, build_parser
 from baselines.run_folder import make_run_dir, versions, write_json, write_yaml
 from gtp_env.io import atomic_path
@@ -106,32 +106,6 @@ def train_rllib(
         command=command,
     )
     return run(args, t_start)
-
-
-@contextlib.contextmanager
-def ray_session(address: str | None) -> Iterator[dict[str, Any]]:
-    """A Ray session: the one already running, an existing cluster (``address``), or a new
-    local one on this machine's cores (shut down on exit). Yields ``{"address", "cpus"}``."""
-    import ray
-
-    started = not ray.is_initialized()
-    if started:
-        if address is None:
-            ray.init(  # "local": a new session, whatever cluster `ray start` left running
-                address="local",
-                num_cpus=os.cpu_count() or 1,
-                include_dashboard=False,
-                log_to_driver=False,
-                configure_logging=False,
-            )
-        else:
-            ray.init(address=address, log_to_driver=False, configure_logging=False)
-    try:
-        cpus = int(ray.cluster_resources().get("CPU", 1))
-        yield {"address": address or "local", "cpus": cpus}
-    finally:
-        if started:
-            ray.shutdown()
 
 
 def run(args: RLlibArgs, t_start: float | None = None) -> Path:

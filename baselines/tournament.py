@@ -15,8 +15,10 @@ Agents (``--ego`` / ``--opponent``, comma-separated):
   ``ppo_gtp``, ``sac_gtp`` (ego trained against ``gtp``), ``ppo_selfplay``,
   ``sac_selfplay`` (either role), ``dqn`` (ego on the discrete lattice); the file
   is ``models/<algo>_<mode>_...zip`` of the tournament's mode;
-- any model file: ``label=path/to/model.zip`` (or just the path). Model files are
-  pickles: only load files you trust.
+- any model file: ``label=path/to/model.zip`` (or just the path);
+- an RLlib checkpoint folder (``gtp-udrive train --backend rllib``): ``rllib:path``,
+  ``label=path`` or the folder's path. Model files and checkpoints are pickles: only
+  load files you trust.
 
 **[choice] Mode**: ``--mode one_shot`` (default) is the paper's static game:
 both players commit to a whole strategy from the initial scene, one step per
@@ -28,7 +30,8 @@ defined there and is reported as NaN.
 Scenes: seed ``k`` of ``--seeds`` draws ``--episodes`` scene seeds from
 ``SeedSequence([base_seed, k])``; every pair plays the same scenes. Work is
 split into chunks of scenes over a ``spawn`` process pool (``--workers``, 2 by
-default; one torch thread each); inside a worker, one-shot decisions of the
+default; one torch thread each), or over Ray actors (``--backend ray``, locally or on
+the cluster ``--ray-address`` names: :mod:`baselines.tournament_ray`); inside a worker, one-shot decisions of the
 deterministic ``gtp`` agent and best responses to the same opponent strategy
 are computed once per scene and reused across pairs (exact, see
 :class:`agents.cached.CachedAgent`). A chunk's play: :mod:`baselines.tournament_play`.
@@ -67,6 +70,8 @@ from baselines.tournament_report import render, write_files
 
 MODES = ("one_shot", "receding")
 """The game's modes: the paper's static game, or a new decision every 0.5 s."""
+BACKENDS = ("processes", "ray")
+"""Where the chunks are played: a spawn process pool on this machine, or Ray actors."""
 
 
 INT_OPTIONS: dict[str, tuple[str, int]] = {
@@ -88,7 +93,13 @@ def _check_int(name: str, value: Any) -> int:
     return check_int(f"{option} ({name})", value, minimum)
 
 
-def _check_options(mode: str, gtp_budget_ms: Any, ints: Mapping[str, Any]) -> str:
+def _check_options(
+    mode: str,
+    gtp_budget_ms: Any,
+    ints: Mapping[str, Any],
+    backend: str = "processes",
+    ray_address: str | None = None,
+) -> str:
     """Validate the arguments of :func:`run_tournament`; the canonical mode name.
 
     Raises:
@@ -96,6 +107,10 @@ def _check_options(mode: str, gtp_budget_ms: Any, ints: Mapping[str, Any]) -> st
     """
     for name, value in ints.items():
         _check_int(name, value)
+    if backend not in BACKENDS:
+        raise ValueError(f"--backend (backend) must be one of {BACKENDS}, got {backend!r}")
+    if ray_address is not None and backend != "ray":
+        raise ValueError(f"--ray-address ({ray_address!r}) needs --backend ray")
     canonical = {"oneshot": "one_shot"}.get(mode, mode)
     if canonical not in MODES:
         raise ValueError(f"--mode (mode) must be one of {MODES}, got {mode!r}")
@@ -137,10 +152,22 @@ def _make_out(out: Path) -> None:
         raise ValueError(f"--out (out_dir): the folder {str(out)!r} is not writable")
 
 
-def _play(setup: dict[str, Any], tasks: list, workers: int, bar: Any) -> list[dict[str, Any]]:
-    """Every task's episode records: in this process (``workers == 1``; it must have run
-    :func:`~baselines.tournament_play.setup_worker`) or over a spawn pool of ``workers`` processes."""
+def _play(
+    setup: dict[str, Any],
+    tasks: list,
+    workers: int,
+    bar: Any,
+    backend: str = "processes",
+    ray_address: str | None = None,
+) -> list[dict[str, Any]]:
+    """Every task's episode records: on ``workers`` Ray actors (``backend="ray"``), in this
+    process (``workers == 1``; it must have run :func:`~baselines.tournament_play.setup_worker`)
+    or over a spawn pool of ``workers`` processes."""
     records: list[dict[str, Any]] = []
+    if backend == "ray":
+        from baselines.tournament_ray import play_on_ray
+
+        return play_on_ray(setup, tasks, workers, bar, ray_address)
     if workers == 1:
         for task in tasks:
             res = tournament_play.run_chunk(task)
@@ -171,6 +198,8 @@ def run_tournament(
     chunk: int = 10,
     progress: bool = True,
     command: str | None = None,
+    backend: str = "processes",
+    ray_address: str | None = None,
 ) -> dict[str, Any]:
     """Play every ego against every opponent and write the outputs (module docstring).
 
@@ -184,13 +213,15 @@ def run_tournament(
         out_dir: output folder (created if needed; must not be a file).
         mode: ``"one_shot"`` or ``"receding"``.
         scenario: scenario name or YAML path.
-        workers: worker processes (>= 1; 1: in this process).
+        workers: worker processes (>= 1; 1: in this process), or Ray actors.
         br_budget: samples of the best-response search (>= 0; 0: skip the gap).
         gtp_budget_ms: per-solve budget of the ``gtp`` agent [ms] (> 0; None: to convergence).
         base_seed: seed of the scene seeds (>= 0).
         chunk: scenes per task (>= 1).
         progress: show a progress bar.
         command: the command line to record (None: ``sys.argv``).
+        backend: ``"processes"`` (a spawn pool on this machine) or ``"ray"`` (Ray actors).
+        ray_address: the Ray cluster of ``backend="ray"`` (None: a local Ray session).
 
     Returns:
         ``{"rows": per-pair aggregates, "files": written file names, "wall_time_s": ...}``.
@@ -213,7 +244,7 @@ def run_tournament(
         "base_seed": base_seed,
         "chunk": chunk,
     }
-    mode = _check_options(mode, gtp_budget_ms, ints)
+    mode = _check_options(mode, gtp_budget_ms, ints, backend, ray_address)
     load_scenario(scenario)  # a bad scenario fails here, not in a worker
     ego_specs = _resolve_all(egos, "ego", mode)
     opp_specs = _resolve_all(opponents, "opponent", mode)
@@ -227,7 +258,7 @@ def run_tournament(
         "br_budget": int(br_budget),
         "gtp_kwargs": gtp_kwargs,
     }
-    if workers == 1:
+    if workers == 1 and backend == "processes":
         tournament_play.setup_worker(setup)  # the agents, built (and checked) once here
     else:
         tournament_play.build_all(setup)  # one clear error here, not one per pool worker
@@ -243,7 +274,7 @@ def run_tournament(
     ]
     n_pairs = len(ego_specs) * len(opp_specs)
     bar = tqdm(total=n_pairs * episodes * seeds, desc="tournament", unit="ep", disable=not progress)
-    records = _play(setup, tasks, workers, bar)
+    records = _play(setup, tasks, workers, bar, backend, ray_address)
     bar.close()
 
     # ---------------------------------------------------------------- aggregate, write
@@ -269,6 +300,8 @@ def run_tournament(
         "mode": mode,
         "scenario": scenario,
         "workers": workers,
+        "backend": backend,
+        "ray_address": ray_address,
         "br_budget": br_budget,
         "gtp_budget_ms": gtp_budget_ms,
         "base_seed": base_seed,
@@ -305,7 +338,19 @@ def build_parser(prog: str = "gtp-udrive evaluate") -> argparse.ArgumentParser:
         help="one_shot (the paper's static game, default) or receding",
     )
     p.add_argument("--scenario", default="default", help="scenario name or YAML path")
-    p.add_argument("--workers", type=int, default=2, help="worker processes")
+    p.add_argument("--workers", type=int, default=2, help="worker processes (or Ray actors)")
+    p.add_argument(
+        "--backend",
+        choices=BACKENDS,
+        default="processes",
+        help="processes (a spawn pool on this machine, the default) or ray (Ray actors)",
+    )
+    p.add_argument(
+        "--ray-address",
+        default=None,
+        help="with --backend ray: an existing Ray cluster (host:port or auto; default: a "
+        "local Ray session)",
+    )
     p.add_argument(
         "--br-budget",
         type=int,
@@ -341,6 +386,8 @@ def main(argv: list[str] | None = None) -> int:
         base_seed=a.base_seed,
         chunk=a.chunk,
         progress=a.progress,
+        backend=a.backend,
+        ray_address=a.ray_address,
     )
     print((Path(res["out_dir"]) / "results.md").read_text(encoding="utf-8"))
     print(f"wrote {', '.join(res['files'])} to {res['out_dir']} in {res['wall_time_s']:.1f} s")

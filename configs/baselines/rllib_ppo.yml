@@ -11,7 +11,9 @@ default:
   n_timesteps: 20000          # environment steps (one per joint action of both agents)
   policies: independent       # one module per agent; `shared`: one module drives both
   num_env_runners: null       # null: the free cores (CPUs of the Ray session minus one)
-  num_envs_per_env_runner: 4  # envs stepped together by each runner (one batched forward pass)
+  # envs stepped together by each runner (one batched forward pass): RLlib's cost per step
+  # (connectors, episode records) is mostly per call, and a one-shot episode is one step
+  num_envs_per_env_runner: 16
   num_learners: 0             # 0: the learner in the driver process
   torch_threads: 1            # torch threads of the driver (its learner)
   reward_transform: log1p     # -Q -> -log(1 + Q), as the SB3 baselines (raw -Q in infos)
@@ -41,7 +43,7 @@ gtp_env/UnprotectedLeftTurnOneShot-v0:
 
 gtp_env/UnprotectedLeftTurn-v0:
   n_timesteps: 40000
-  num_envs_per_env_runner: 2
+  num_envs_per_env_runner: 8
   train_batch_size_per_learner: 1024
 
 gtp_env/UnprotectedLeftTurnOneShotDiscrete-v0:

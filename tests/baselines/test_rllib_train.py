@@ -4,8 +4,9 @@ One Ray session for the module (Ray's start-up is most of the cost): the command
 two policies for one iteration with a tiny batch (a remote env runner), the shared-policy
 variant trains in the driver, and a rerun with the same seed gives the same modules. The
 checkpoint then plays as an agent in ``simulate``, the tournament and the environment.
-The fresh-process run (its own local Ray session) and an existing cluster reached through
-``--ray-address`` are ``slow`` tests.
+The fresh-process run (its own local Ray session), an existing cluster reached through
+``--ray-address`` and the tournament's chunks on Ray actors (``--backend ray``) are ``slow``
+tests.
 """
 
 from __future__ import annotations
@@ -186,6 +187,36 @@ def test_checkpoint_in_simulate_and_tournament(run_dir: Path, tmp_path: Path) ->
     assert labels == {(run_dir.name, "nominal"), (run_dir.name, "mine")}
     meta = json.loads((tmp_path / "tour" / "tournament.json").read_text())
     assert meta["egos"][0]["kind"] == "rllib"
+
+
+@pytest.mark.slow
+def test_tournament_on_ray_actors(session, run_dir: Path, tmp_path: Path) -> None:
+    """``--backend ray``: the chunks played by Ray actors give the episodes of the in-process
+    run, record for record (wall times aside)."""
+    from baselines.tournament import run_tournament
+
+    def episodes(backend: str, workers: int) -> list[dict]:
+        out = tmp_path / backend
+        run_tournament(
+            [f"rllib:{run_dir}", "gap_acceptance"],
+            ["nominal"],
+            episodes=4,
+            seeds=1,
+            out_dir=out,
+            workers=workers,
+            br_budget=16,
+            chunk=2,
+            progress=False,
+            backend=backend,
+        )
+        rows = list(csv.DictReader((out / "episodes.csv").open()))
+        assert json.loads((out / "tournament.json").read_text())["backend"] == backend
+        return [{k: v for k, v in r.items() if k != "wall_time_s"} for r in rows]
+
+    on_ray = episodes("ray", 2)
+    assert len(on_ray) == 8 and on_ray == episodes("processes", 1)
+    with pytest.raises(ValueError, match="--ray-address .* needs --backend ray"):
+        run_tournament(["nominal"], ["nominal"], out_dir=tmp_path / "x", ray_address="auto")
 
 
 def test_shared_policy_and_same_seed(session, tmp_path: Path) -> None:
