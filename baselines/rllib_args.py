@@ -23,7 +23,7 @@ from typing import Any
 from baselines.envs import env_action_type, env_mode, env_short, resolve_env_id
 from baselines.hyperparams import load_hyperparams
 from baselines.rllib_env import POLICIES, module_ids
-from baselines.wrappers import uses_log1p
+from gtp_env.envs.rewards import check_reward_transform
 
 ALGO = "rllib_ppo"
 """The hyper-parameter file's stem (``configs/baselines/rllib_ppo.yml``) and run-name prefix."""
@@ -93,7 +93,8 @@ class RLlibArgs:
     torch_threads: int = 1
     """``torch_threads``: torch threads of the driver process."""
     reward_transform: str | None = "log1p"
-    """``reward_transform``: ``"log1p"`` (``-Q -> -log(1 + Q)``), ``"none"`` or None."""
+    """``reward_transform``: the env argument, ``"log1p"`` (``-Q -> -log(1 + Q)``) or None
+    (``"none"``: the raw ``-Q``)."""
     env_kwargs: dict[str, Any]
     """``env_kwargs``: keyword arguments of :func:`gtp_env.parallel_env` (scenario, ...)."""
     eval_freq: int
@@ -255,8 +256,7 @@ class RLlibArgs:
             )
 
         # ---- the config's own keys
-        reward_transform = own.get("reward_transform", "log1p")
-        uses_log1p(reward_transform)  # ValueError for an unknown transform
+        reward_transform = check_reward_transform(own.get("reward_transform", "log1p"))
         env_kwargs = _mapping("env_kwargs", own.get("env_kwargs"))
         eval_freq = _count("eval_freq", own.get("eval_freq", max(timesteps // 5, 1)))
         n_eval = _count("n_eval_episodes", own.get("n_eval_episodes", 20), low=0)

@@ -6,11 +6,12 @@ LeftTurnMultiAgentEnv, env_config={...})``): the PettingZoo
 ``ParallelPettingZooEnv`` steps it (``"__all__"`` done flags), plus what training
 needs and the wrapper lacks:
 
-- the learner's reward ``-log(1 + Q)`` (``reward_transform: log1p``, as the SB3
-  baselines: :func:`baselines.wrappers.log_payoff`), the raw ``-Q`` kept in
+- the learner's reward ``-log(1 + Q)`` (``reward_transform: log1p``: the env argument,
+  :mod:`gtp_env.envs.rewards`, the SB3 baselines' transform), the raw ``-Q`` kept in
   ``infos[agent]["raw_reward"]``;
-- infos with that number only: the env's own infos carry a ``Scene`` object per agent
-  and step, which RLlib would pickle into every episode an env runner sends back;
+- the env's numeric infos (``infos="numeric"``, :mod:`gtp_env.envs.infos`): fixed shapes,
+  numbers only, where the default infos carry a ``Scene`` object per agent and step that
+  RLlib would pickle into every episode an env runner sends back;
 - with ``role_indicator`` (the shared-policy self-play variant) the one-hot role appended
   to each observation, as :mod:`baselines.selfplay` and :class:`agents.SB3Agent` do;
 - the wall time spent inside the environment (:attr:`env_time` [s]), for the summary's
@@ -72,7 +73,8 @@ class LeftTurnMultiAgentEnv(MultiAgentEnv):
             (``"one_shot"`` or ``"receding"``), ``action_type`` (``"continuous"`` or
             ``"discrete"``), ``env_kwargs`` (keyword arguments of
             :func:`gtp_env.parallel_env`: scenario, overrides, ...), ``reward_transform``
-            (``"log1p"``, ``"none"`` or None) and ``role_indicator`` (bool).
+            (the env argument: ``"log1p"``, ``"none"`` or None) and ``role_indicator``
+            (bool).
 
     Raises:
         ValueError: an unknown key or value (the message names it).
@@ -83,18 +85,19 @@ class LeftTurnMultiAgentEnv(MultiAgentEnv):
 
     def __init__(self, config: Mapping[str, Any] | None = None) -> None:
         super().__init__()
-        from baselines.wrappers import uses_log1p, with_role_space
+        from baselines.wrappers import with_role_space
 
         config = dict(config or {})
         unknown = sorted(set(config) - set(self.KEYS))
         if unknown:
             raise ValueError(f"env_config: unknown keys {unknown}; expected {list(self.KEYS)}")
-        self._log1p = uses_log1p(config.get("reward_transform"))
         self.role_indicator = bool(config.get("role_indicator", False))
         env_kwargs = dict(config.get("env_kwargs") or {})
         self.par = gtp_env.parallel_env(
             mode=config.get("mode", "one_shot"),
             action_type=config.get("action_type", "continuous"),
+            infos="numeric",
+            reward_transform=config.get("reward_transform"),
             **env_kwargs,
         )
         self.possible_agents = list(self.par.possible_agents)
@@ -121,20 +124,15 @@ class LeftTurnMultiAgentEnv(MultiAgentEnv):
         self, *, seed: int | None = None, options: dict | None = None
     ) -> tuple[dict[str, np.ndarray], dict[str, dict]]:
         t0 = time.perf_counter()
-        obs, _ = self.par.reset(seed=seed, options=options)
+        obs, infos = self.par.reset(seed=seed, options=options)
         self.env_time += time.perf_counter() - t0
-        return self._obs(obs), {a: {} for a in obs}
+        return self._obs(obs), infos
 
     def step(self, action_dict: Mapping[str, Any]):
-        from baselines.wrappers import log_payoff
-
         t0 = time.perf_counter()
-        obs, rewards, terminated, truncated, _ = self.par.step(dict(action_dict))
+        obs, rewards, terminated, truncated, infos = self.par.step(dict(action_dict))
         self.env_time += time.perf_counter() - t0
         self.env_steps += 1
-        infos = {a: {"raw_reward": float(r)} for a, r in rewards.items()}
-        if self._log1p:
-            rewards = {a: log_payoff(r) for a, r in rewards.items()}
         terminated = dict(terminated, __all__=all(terminated.values()))
         truncated = dict(truncated, __all__=all(truncated.values()))
         return self._obs(obs), dict(rewards), terminated, truncated, infos

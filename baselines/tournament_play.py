@@ -48,7 +48,10 @@ def _build_checked(spec: Mapping[str, Any], role: str, setup: Mapping[str, Any])
         ValueError: any other reason the agent cannot be built (bad file, bad option).
     """
     what = f"{role} agent {spec['label']!r}"
-    expected = "; expected a stable-baselines3 model file (.zip)" if spec["kind"] == "model" else ""
+    expected = {
+        "model": "; expected a stable-baselines3 model file (.zip)",
+        "rllib": "; expected an RLlib checkpoint folder (gtp-udrive train --backend rllib)",
+    }.get(spec["kind"], "")
     try:
         return _build_agent(spec, setup["mode"], setup["gtp_kwargs"])
     except FileNotFoundError as err:
@@ -81,7 +84,7 @@ _W: dict[str, Any] = {}
 def setup_worker(setup: dict[str, Any]) -> None:
     """One torch thread, agents built once per process (environments on first use)."""
     _W.clear()
-    if any(s["kind"] == "model" for s in setup["egos"] + setup["opponents"]):
+    if any(s["kind"] in ("model", "rllib") for s in setup["egos"] + setup["opponents"]):
         import torch  # only when a model plays: the import alone takes seconds
 
         torch.set_num_threads(1)

@@ -108,7 +108,7 @@ def test_adapter_passes_rllibs_checker(role_indicator: bool) -> None:
     check_multiagent_environments(env)
     steps = env.env_steps  # (the checker steps it too)
     obs, infos = env.reset(seed=3)
-    assert infos == {"ego": {}, "opponent": {}}
+    assert [infos[a]["role"] for a in ("ego", "opponent")] == [0, 1]  # numeric infos
     for agent, o in obs.items():
         assert env.observation_spaces[agent].contains(o)
         assert o.shape == ((18,) if role_indicator else (16,))
@@ -122,7 +122,7 @@ def test_adapter_passes_rllibs_checker(role_indicator: bool) -> None:
     raw.reset(seed=3)
     _, raw_rewards, *_ = raw.step(actions)
     for a in obs:
-        assert infos[a] == {"raw_reward": raw_rewards[a]}
+        assert infos[a]["raw_reward"] == raw_rewards[a] and infos[a]["outcome"] > 0
         assert rewards[a] == pytest.approx(-np.log1p(-raw_rewards[a]))
     assert env.env_steps == steps + 1 and env.env_time > 0
 
@@ -135,3 +135,20 @@ def test_adapter_refuses_unknown_keys() -> None:
 def test_policy_mappings() -> None:
     assert [map_by_role(a) for a in ("ego", "opponent")] == ["ego", "opponent"]
     assert {map_shared(a, None) for a in ("ego", "opponent")} == {"shared"}
+
+
+def test_tournament_refuses_a_bad_checkpoint(tmp_path) -> None:
+    """A missing or non-checkpoint folder fails before anything is played, naming the agent."""
+    from baselines.tournament import run_tournament
+
+    (tmp_path / "not_a_run").mkdir()
+    kwargs = {"episodes": 1, "seeds": 1, "workers": 1, "progress": False}
+    with pytest.raises(FileNotFoundError, match="ego agent 'gone': .*expected an RLlib checkpoint"):
+        run_tournament(
+            [f"rllib:{tmp_path / 'gone'}"], ["nominal"], out_dir=tmp_path / "a", **kwargs
+        )
+    with pytest.raises(
+        ValueError, match="opponent agent 'not_a_run' cannot be built: .*not an RLlib"
+    ):
+        run_tournament(["nominal"], [str(tmp_path / "not_a_run")], out_dir=tmp_path / "b", **kwargs)
+    assert not (tmp_path / "a").exists() and not (tmp_path / "b").exists()
