@@ -329,7 +329,7 @@ def plot_trajectories(
     handles = [
         Line2D([], [], color=EGO_COLOUR, lw=1.2, label="ego (AV) path"),
         Line2D([], [], color=OPPONENT_COLOUR, lw=1.2, label="opponent path"),
-        Patch(fc="none", ec="0.3", ls="--", label="safety zone (eq. 12)"),
+        Patch(fc="none", ec="0.3", ls="--", label="safety zone (eqs. 10-12)"),
         Patch(fc=_BOX, ec="#c9a227", ls="--", label="conflict zone"),
     ]
     ax.legend(handles=handles, loc="upper right", fontsize=8, framealpha=0.9)

@@ -33,7 +33,7 @@ from gtp_env.envs.observation import OBS_DIM, OBSERVATION_NAMES
 from gtp_env.envs.single import ScenarioNominalPolicy
 from gtp_env.model.paths import build_paths
 from gtp_env.model.payoff import payoff_matrix
-from gtp_env.model.scene import Scene, VehicleState, rollout_agent
+from gtp_env.model.scene import Scene, VehicleState, evaluate, initial_scene, rollout_agent
 from gtp_env.model.strategy import agent_bounds, strategy_to_action
 
 AGENTS = ("ego", "opponent")
@@ -452,11 +452,15 @@ def test_nominal_scenario_collides_and_stops_at_impact():
         env.cfg,
     )
     assert not before.collision[0, 0]
-    # the one-shot game sees the same collision at the same instant
+    # the one-shot game sees the collision of the nominal strategies (the receding agent
+    # re-plans its cruise speed at each decision, agents/nominal.py: its impact may differ)
     env1 = gtp_env.parallel_env(scenario="nominal", mode="one_shot")
     steps1 = run_episode(env1, 0, "nominal")
     assert steps1[-1][4]["ego"]["outcome"] == "collision"
-    assert steps1[-1][4]["ego"]["payoff_terms"]["t_min_gtc"] == pytest.approx(e.t[-1])
+    scene = initial_scene(env1.cfg, 0)
+    pay1, _, _ = evaluate(scene, scene.nominal("ego"), scene.nominal("opponent"))
+    assert pay1.collision[0, 0]
+    assert steps1[-1][4]["ego"]["payoff_terms"]["t_min_gtc"] == pytest.approx(pay1.t_min_gtc[0, 0])
 
 
 def test_both_through_terminates_with_cleared():

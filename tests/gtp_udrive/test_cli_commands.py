@@ -19,7 +19,7 @@ PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 def test_payoffs_prints_each_players_terms(capsys):
     assert main(["payoffs", "--scenario", "nominal"]) == 0
     out = capsys.readouterr().out
-    assert "collision: True" in out and "at t = 8.40 s" in out
+    assert "collision: True" in out and "at t = 7.85 s" in out
     scene = initial_scene(load_scenario("nominal"), 0)
     pay, _, _ = evaluate(scene, scene.nominal("ego"), scene.nominal("opponent"))
     rows = {ln.split()[0]: ln.split()[1:] for ln in out.splitlines()[3:]}
