@@ -2,9 +2,11 @@
 
 For --scenes seeded scenes drawn from the default scenario's ranges, in one run:
 
-- ``fast`` and ``reference`` (the paper's nested PSO): wall time per solve
-  (median and 95th percentile) and J of their answers as certified by
-  :func:`agents.equilibrium_gap` (an independent best-response search);
+- ``fast`` and ``reference`` (the paper's nested PSO, on the first --reference-scenes
+  scenes: each of its solves takes tens of seconds): wall time per solve (median and
+  95th percentile) and J of their answers as certified by :func:`agents.equilibrium_gap`
+  (an independent best-response search); ``benchmarks/convergence.py`` draws certified J
+  against time for both and gives the time each needs to the same certified J;
 - warm-started receding re-solves: both players execute 0.5 s of the fast
   equilibrium, then the solver re-solves the new scene from it;
 - ``--receding-episodes N``: the same re-solves in play, ``GTPAgent`` against
@@ -53,8 +55,8 @@ def main() -> None:
     parser.add_argument("--scenes", type=int, default=50)
     parser.add_argument("--first-scene", type=int, default=0,
                         help="seed of the first scene (others: held-out checks, e.g. 100)")  # fmt: skip
-    parser.add_argument("--reference-scenes", type=int, default=None,
-                        help="scenes also solved by the reference mode (default: all)")  # fmt: skip
+    parser.add_argument("--reference-scenes", type=int, default=10,
+                        help="scenes also solved by the reference mode (default 10)")  # fmt: skip
     parser.add_argument("--budget", type=int, default=2048, help="certificate samples per player")
     parser.add_argument("--out", default=None, help="write the raw results as JSON here")
     parser.add_argument("--receding-episodes", type=int, default=10,
@@ -62,7 +64,7 @@ def main() -> None:
     args = parser.parse_args()
 
     cfg = load_scenario("default")
-    n_ref = args.scenes if args.reference_scenes is None else args.reference_scenes
+    n_ref = min(args.scenes, args.reference_scenes)
     solve(initial_scene(cfg, 0))  # compile the kernels outside the timings
     rows = []
     for k, seed in enumerate(tqdm(range(args.first_scene, args.first_scene + args.scenes),
