@@ -56,7 +56,7 @@ def load_hyperparams(
     """The hyper-parameters of one run, rl-baselines3-zoo style.
 
     The file (default ``configs/baselines/<algo>.yml``) maps Gymnasium ids to
-    entries and has a ``default:`` entry. **[choice]** Unlike rl-zoo, which takes
+    entries and has a ``default:`` entry. **[choice: hyperparams-merge]** Unlike rl-zoo, which takes
     the env's entry *instead of* the default, the env's entry is merged *over*
     ``default`` (so each entry lists only what differs). An entry may hold
     ``opponents: {<name>: {...}}``, merged last for that opponent (e.g. fewer

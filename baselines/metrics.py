@@ -8,7 +8,7 @@ environment's payoff terms; times in s, gaps in m):
 | ``collision`` | 1 if the boxes touched (GTC = 0) at some instant |
 | ``safety_violation`` | 1 if the ego's payoff term ``safety_zone`` > 0 (the other car's box entered its safety ellipse, eqs. 10-12) |
 | ``min_gtc`` | smallest gap to collision over the interaction window [m] (100 m = the two never shared the conflict zone) |
-| ``clear_time`` | instant the ego's box has left the conflict zone after entering it [s]; **[choice]** censored at the episode's length limit (one-shot: the horizon ``T_h``; receding: the episode duration ``time.episode_duration``) when it never clears or collides |
+| ``clear_time`` | instant the ego's box has left the conflict zone after entering it [s]; **[choice: clear-time-censored]** censored at the episode's length limit (one-shot: the horizon ``T_h``; receding: the episode duration ``time.episode_duration``) when it never clears or collides |
 | ``stop`` | 1 if the ego stood still (v <= 0.05 m/s) at some point after the start |
 | ``stop_time`` | total stopped time of the ego [s], NaN in episodes without a stop (so its mean is over stopping episodes) |
 | ``Q_ego``, ``Q_opponent`` | each player's payoff Q (eq. 15; lower is better; the reward is -Q) |

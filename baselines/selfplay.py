@@ -1,7 +1,7 @@
 """Self-play on the parallel environment: both agents learn, with one shared policy.
 
-**[choice] Parameter sharing** (not alternating best responses): one SB3 policy
-drives both vehicles. :class:`SelfPlayVecEnv` turns ``n`` PettingZoo parallel
+**[choice: selfplay-sharing]** **Parameter sharing** (not alternating best responses):
+one SB3 policy drives both vehicles. :class:`SelfPlayVecEnv` turns ``n`` PettingZoo parallel
 environments into a VecEnv of ``2 n`` slots (slot ``2 i`` is the ego of
 environment ``i``, slot ``2 i + 1`` its opponent), the way SuperSuit's
 ``pettingzoo_env_to_vec_env_v1`` does (SuperSuit is not installed here). Each

@@ -20,7 +20,7 @@ Agents (``--ego`` / ``--opponent``, comma-separated):
   ``label=path`` or the folder's path. Model files and checkpoints are pickles: only
   load files you trust.
 
-**[choice] Mode**: ``--mode one_shot`` (default) is the paper's static game:
+**[choice: tournament-mode]** **Mode**: ``--mode one_shot`` (default) is the paper's static game:
 both players commit to a whole strategy from the initial scene, one step per
 episode; fast, and the best-response gap is exact to the search's resolution.
 ``--mode receding`` re-decides every 0.5 s (the ``gtp`` agent then solves at

@@ -262,7 +262,8 @@ class ScenarioConfig:
     """Strategy box of each route (keys: left, straight, right)."""
     strategy_space: str = "waypoints+speed"
     """What a player chooses. ``"waypoints+speed"``: the 6-D strategy, both waypoints and
-    the speed plan (v_c, tau) in the route's box, **[choice]** (DESIGN.md section 3).
+    the speed plan (v_c, tau) in the route's box, **[choice: speed-plan-strategy]** (DESIGN.md
+    section 3).
     ``"waypoints"``: the paper's literal 4-D game, W_p = (x2, y2, x3, y3) only; the speed
     plan cruises at the player's initial speed (its nominal cruise, which must then be one
     number) and never waits: :meth:`box` pins v_c and tau, so the environment, the solver
@@ -274,15 +275,15 @@ class ScenarioConfig:
         return self
 
     def __deepcopy__(self, memo: dict) -> ScenarioConfig:
-        """**[choice]** A configuration is an immutable value (nothing writes its fields,
-        the dicts included), so copies are the object itself. The environment puts the
-        scene, which holds its configuration, in every ``info``, and stable-baselines3's
-        ``DummyVecEnv`` deep-copies the infos at every step: copying the whole nested
-        configuration each time cost more than the step itself."""
+        """**[choice: config-immutable]** A configuration is an immutable value (nothing
+        writes its fields, the dicts included), so copies are the object itself. The
+        environment puts the scene, which holds its configuration, in every ``info``, and
+        stable-baselines3's ``DummyVecEnv`` deep-copies the infos at every step: copying the
+        whole nested configuration each time cost more than the step itself."""
         return self
 
     def __reduce__(self) -> tuple:
-        """**[choice]** Pickled as its plain dict, serialized once per object, and
+        """**[choice: config-pickle]** Pickled as its plain dict, serialized once per object, and
         unpickled through a per-process table of the configurations already seen, so the
         ``SubprocVecEnv`` workers' infos (each holds the scene and its configuration)
         cross the pipe without pickling the nested dataclasses each time."""

@@ -92,7 +92,7 @@ class SolverConfig:
     warm_iters: int = 8
     """Iterations of each local search when warm-started."""
     # reference mode (the paper's nested PSO, agents.gtp.reference; the paper gives no
-    # settings: these are [choice], how they were chosen is in docs/solver.md)
+    # settings: these are [choice: reference-pso-settings], see docs/solver.md)
     swarm: int = 12
     """Particles of the outer PSO (joint strategies)."""
     iters: int = 30

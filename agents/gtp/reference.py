@@ -7,9 +7,10 @@ baseline of fast mode. Seeded by ``SolverConfig.seed``.
 
 The paper names the algorithm (its reference [naidja2023interactive]) but gives none of
 its settings: ours (:class:`~agents.gtp.config.SolverConfig`, the reference-mode fields)
-are **[choice]**, chosen on default scenes 0-4 so that the answer is an equilibrium the
-independent certificate (:func:`agents.equilibrium_gap`) confirms (docs/solver.md has
-the measurements). What they change against the first literal version (16 x 20 outer,
+are **[choice: reference-pso-settings]**, chosen on default scenes 0-4 so that the
+answer is an equilibrium the independent certificate (:func:`agents.equilibrium_gap`)
+confirms (docs/solver.md has the measurements). What they change against the first
+literal version (16 x 20 outer,
 16 x 12 inner, constant inertia 0.72, every swarm drawn uniformly), which stopped at a
 certified J of 0.52 on case 1:
 

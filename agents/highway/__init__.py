@@ -46,8 +46,8 @@ right of way (priorities)  a threat with priority over the ego gets a one-point
                            strategy box: cruise at its speed limit, no wait
 =========================  ==========================================================
 
-What is approximated **[choice]**
----------------------------------
+What is approximated **[choice: highway-approximations]**
+---------------------------------------------------------
 - Geometry. highway-env's stop lines are 11 m from the centre and its turns
   are circular arcs (left radius 13 m, right 9 m); ours are clothoids in a
   box of half-width ``l`` = 4 m. Each vehicle is placed so that its distance

@@ -199,9 +199,9 @@ class HighwayAdapter:
     :func:`~agents.highway.threats.threat_scene`) and the agent's strategy in each; then every
     candidate plan (the agent's plans, "go" at ``v_max``, and "yield" plans:
     brake to rest before a strip or at once, wait, pull away) is checked
-    against every threat in highway-env's own geometry **[choice: a safety
+    against every threat in highway-env's own geometry **[choice: highway-shield]** (a safety
     shield; our compact intersection is not highway-env's, so a gap in our
-    geometry does not guarantee one there]**: the plan's occupancy of each
+    geometry does not guarantee one there): the plan's occupancy of each
     threat's lane strip (:class:`~agents.highway.road.Conflict`) must be ``margin`` seconds apart
     from the threat's occupancy of the ego's strip, the threat predicted as in
     its game (a car with the right of way at its speed limit, a negotiating
@@ -357,7 +357,8 @@ class HighwayAdapter:
             if threat is not None:
                 cf = threat.conflict
                 o_clear = min(cf.hw_other_clear, cf.hw_other + MAX_STRETCH)
-                # the threat as predicted in its game, and at its current speed **[choice]**:
+                # the threat as predicted in its game, and at its current speed
+                # **[choice: highway-threat-speed]**:
                 # a car with the right of way may still be slowed down by a third car
                 o_win = occupancy_window(
                     opp_tr.t, opp_tr.s[0] - cf.shift_other, cf.hw_other, o_clear

@@ -120,7 +120,7 @@ class Conflict:
     are arc lengths from the vehicle's highway-env stop line, ``model_*`` from
     its stop line in our model (0 at p1).
 
-    Mapping **[choice]**: the ego is placed at ``s + shift_ego``, so both models
+    Mapping **[choice: highway-mapping]**: the ego is placed at ``s + shift_ego``, so both models
     agree on its distance to its entry. Our compact box makes the stretches
     shorter than highway-env's (for the left turn against the oncoming car,
     7.8 m instead of 10.2 m for the ego and 8.0 m instead of 10.8 m for the

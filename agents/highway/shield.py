@@ -1,7 +1,7 @@
 """The shield's arithmetic: candidate plans and their time separation in highway-env's strips.
 
 Our compact intersection is not highway-env's, so a gap in our geometry does not
-guarantee one there **[choice]**. The adapter (:mod:`agents.highway.adapter`)
+guarantee one there **[choice: highway-shield]**. The adapter (:mod:`agents.highway.adapter`)
 therefore checks every :class:`Candidate` plan in highway-env's own geometry: the
 time window in which the ego occupies a threat's lane strip must be ``margin``
 seconds apart from the window in which the threat occupies the ego's strip

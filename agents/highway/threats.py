@@ -190,7 +190,7 @@ def threat_scene(
         right_of_way: a threat with the right of way (``threat.has_priority``)
             does not negotiate: its strategy box is cut to cruising at its lane's
             speed limit without a wait, so the game reduces to the ego's best
-            response to it **[choice]**. Not possible when it drives the ego's
+            response to it **[choice: highway-fixed-threat]**. Not possible when it drives the ego's
             route (both share that route's box): it then stays a full player.
     """
     v_max = cfg.safety.v_max

@@ -9,7 +9,7 @@ actually driven is :func:`gtp_env.model.payoff.payoff_matrix` of two tracks;
 :class:`gtp_env.model.payoff.ExecutedPayoff` computes the same terms straight from the
 two track buffers (:attr:`Track.buffer`), which is how the environment pays.
 
-Path-level terms of the executed trajectory **[choice]**: once the vehicle has
+Path-level terms of the executed trajectory **[choice: executed-path-terms]**: once the vehicle has
 entered its curve it is committed to that curve, so ``feasible`` and
 ``max_abs_kappa`` are those of the committed path (the whole curve, even if
 the episode ends half-way through it); a vehicle that never reached its curve

@@ -8,8 +8,8 @@ the constraint of eq. 11 holds for a point when the point lies outside:
 
 with semi-axes (eq. 12) ``D = L/2 + TTC * v`` (along the heading) and
 ``d = W/2 + d_safe`` (across it). The model's zone keeps ``D`` ahead of the centre
-only; behind it the semi-axis is :func:`rear_semi_axis` (``L/2 + d_safe``, **[choice:
-rear-semi-axis]**). :func:`ellipse_value` tests points against it (with
+only; behind it the semi-axis is :func:`rear_semi_axis` (``L/2 + d_safe``,
+**[choice: rear-semi-axis]**). :func:`ellipse_value` tests points against it (with
 ``semi_major_rear``) and :func:`safety_zone_outline` draws its boundary, so the
 pictures show the zone the payoff tests.
 """

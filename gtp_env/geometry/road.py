@@ -14,7 +14,10 @@ Lane edges are rays (half-lines) starting at the box boundary and pointing
 away from it. Outside the box the lane-boundary term substitutes the closest
 point of each edge of the vehicle's own lane for the opponent's vertices in
 eq. 11 ("respect the lane boundaries"); inside the box there are no lane
-edges and the off-road distance of the box corners is used instead.
+edges and the off-road distance of the box corners is used instead
+(**[choice: lane-off-road]**: the ellipse reaches ``TTC * v`` ahead of the car, so
+testing it against the curb corners in front of a turning car would forbid every left
+turn above walking speed).
 """
 
 from __future__ import annotations

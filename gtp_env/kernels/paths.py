@@ -282,7 +282,7 @@ def _sample(
         th_line = math.nan  # heading of the last straight segment sampled, its cos and sin
         c_line = s_line = 0.0
         for t in range(T):
-            # [choice] s outside the path is clamped onto it (L1 and L3 are long enough)
+            # [choice: clamp-to-path] s outside the path is clamped onto it (L1 and L3 are long enough)
             si = min(max(s[i, t], seg_start[i, 0]), s_end[i])
             k = 0
             for j in range(1, n_seg):

@@ -1,6 +1,6 @@
 """The speed plan of DESIGN.md section 5 as one compiled loop per vehicle.
 
-**[choice]** (the paper gives no speed law): along its path each vehicle
+**[choice: speed-law]** (the paper gives no speed law): along its path each vehicle
 tracks its cruise speed ``v_c`` with acceleration at most ``a_max`` and braking
 at most ``b_max``, and slows ahead of curves so that its lateral acceleration
 ``v^2 |kappa|`` stays under ``a_lat_max``. With a wait ``tau > 0`` it stops with

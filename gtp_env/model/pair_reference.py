@@ -18,7 +18,9 @@ from gtp_env.geometry import box_corners, ellipse_value, gap_to_collision_poses
 from gtp_env.model.rollout import Trajectory
 
 NO_INTERACTION_GTC = 100.0
-"""Gap reported when the vehicles never occupy the conflict zone in the horizon [m]."""
+"""Gap reported when the vehicles never occupy the conflict zone together in the horizon [m]
+(**[choice: no-interaction-gtc]**: I_safe = exp(-100 / G_crit), 0 in practice; at every
+shipped equilibrium the window is empty, so I_safe never shapes a decision there)."""
 PAIR_CHUNK_ELEMENTS = 1 << 21
 """Pose pairs processed per chunk of ego rows (bounds the memory of the pair pass)."""
 

@@ -22,8 +22,8 @@ Routes (DESIGN.md sections 3-4)
 -------------------------------
 - ``"left"``: headings ``(pi/2, 3pi/4, pi)``. ``S2 = G2(p1 -> p2) (+) G2(p2 -> p3)``
   with Bertolazzi's three-arc G2 solver (pyclothoids), curvature 0 at ``p1``
-  and ``p3`` and a shared curvature ``kappa2`` at ``p2`` **[choice: the signed
-  Menger curvature of p1, p2, p3]**: position, heading and curvature are
+  and ``p3`` and a shared curvature ``kappa2`` at ``p2``, the signed Menger
+  curvature of p1, p2, p3 **[choice: kappa2-menger]**: position, heading and curvature are
   continuous at every junction (eq. 1). Six clothoid arcs.
 - ``"straight"``: all headings ``pi/2`` (``p2``/``p3`` allow lateral shifts);
   same two-G2 construction (``kappa2 = 0`` when the waypoints are collinear).
@@ -34,8 +34,8 @@ Routes (DESIGN.md sections 3-4)
 A strategy's waypoint part is a float array ``(N, 4) = [x2, y2, x3, y3]``
 (canonical frame, metres).
 
-Feasibility **[choice]**
-------------------------
+Feasibility **[choice: infeasible-paths]**
+------------------------------------------
 A strategy is infeasible (``feasible = False``) when the G2 solver returns a
 negative status, any arc parameter is non-finite, a G2 fit's end pose (position,
 heading, curvature) misses its target (``p2`` or ``p3``) or a fit's start misses its
@@ -169,7 +169,7 @@ def menger_curvature(p1, p2, p3) -> np.ndarray:
 
     Returns:
         Curvature [1/m], shape ``(...)``. 0 for collinear points and where two
-        points coincide (the circle is undefined there) **[choice]**.
+        points coincide (the circle is undefined there) **[choice: menger-degenerate]**.
     """
     p1 = np.asarray(p1, dtype=float)
     p2 = np.asarray(p2, dtype=float)
@@ -382,7 +382,7 @@ class PathBatch:
         """Flat segment index and local arc length ``sigma`` for each query."""
         n, k = self.seg_start.shape
         s = self._queries(s)
-        # [choice] s outside the path is clamped onto it (L1 and L3 are long enough).
+        # [choice: clamp-to-path] s outside the path is clamped onto it (L1 and L3 are long enough).
         s = np.clip(s, self.seg_start[:, :1], self.s_end[:, None])
         idx = np.zeros(s.shape, dtype=np.intp)
         for j in range(1, k):

@@ -5,16 +5,18 @@
 It takes two batches of rolled-out trajectories and returns every term of each
 player's payoff as named (N, M) arrays:
 
-- ``I_safe`` (eq. 9, **[choice]** the *worst* instant: ``exp(-min_t GTC / G_crit)``,
-  the minimum taken over the interaction window ``[t_min, t_max]`` of eq. 9,
-  **[choice]** the instants when both vehicles occupy the conflict zone:
+- ``I_safe`` (eq. 9, **[choice: isafe-worst-instant]** the *worst* instant:
+  ``exp(-min_t GTC / G_crit)``, the minimum taken over the interaction window
+  ``[t_min, t_max]`` of eq. 9, **[choice: isafe-window]** the instants when both
+  vehicles occupy the conflict zone:
   oncoming cars passing each other on their own lanes, 1.6 m apart (also a car
   waiting at its stop line beside one crossing the box), do not interact;
   ``min_gtc`` is ``NO_INTERACTION_GTC`` (100 m) when the window is empty),
 - ``I_eff`` (eq. 6, ``|V_max - mean_t v| / V_max``),
 - ``safety_zone``: the player's own elliptic safety zone (eqs. 10-12) against the
   other vehicle's box vertices, the largest ``1 - lhs(eq. 11)`` over the horizon;
-  **[choice]** stretched by ``TTC * v`` ahead of the centre only, with semi-axis
+  **[choice: rear-semi-axis]** stretched by ``TTC * v`` ahead of the centre only, with
+  semi-axis
   ``L_v/2 + d_safe`` behind it (:func:`gtp_env.geometry.rear_semi_axis`),
 - ``lane_boundary``: the same ellipse test against the closest points of its own
   lane's edges on the approach and exit arms,
@@ -284,7 +286,7 @@ def _pair_terms(
 
 def safety_indicator(min_gtc: np.ndarray | float, g_crit: float) -> np.ndarray:
     """I_safe of eq. 9 from the smallest gap to collision [m] over the interaction window,
-    ``exp(-min_gtc / G_crit)`` (**[choice]** the worst instant, module docstring).
+    ``exp(-min_gtc / G_crit)`` (**[choice: isafe-worst-instant]**, module docstring).
 
     The one copy of eq. 9: :func:`payoff_matrix`, :func:`payoff_against` and the
     payoff of executed tracks (:class:`ExecutedPayoff`) all call it.
@@ -422,7 +424,7 @@ def payoff_matrix(
 class PayoffTerms(dict):
     """A read-only dict of one agent's payoff terms (``info["payoff_terms"]``).
 
-    **[choice]** ``copy`` and ``deepcopy`` return the object itself, as for
+    **[choice: payoff-terms-copy]** ``copy`` and ``deepcopy`` return the object itself, as for
     :class:`gtp_env.model.scene.Scene`: it cannot change, and stable-baselines3's
     ``DummyVecEnv`` deep-copies every info at every step (a fifth of a one-shot
     step's time). ``dict(terms)`` makes a mutable copy.

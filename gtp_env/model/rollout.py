@@ -21,11 +21,16 @@ from gtp_env.model.paths import PathBatch, build_paths
 from gtp_env.model.strategy import TAU, V_C, WAYPOINTS, agent_bounds, check_strategies
 
 DS = 0.25
-"""Arc-length step of the speed-limit grid [m]."""
+"""Arc-length step of the speed-limit grid [m]. **[choice: speed-grid-step]** The plan reads
+its limit from the cell at or behind the vehicle, so a planned stop comes to rest up to
+about ``DS`` past its stop position (measured: 0.04-0.30 m, tests/model/test_speed_oracle.py)."""
 BRAKE_MARGIN = 0.9
-"""Share of b_max the speed plan brakes with, keeping headroom for time discretization [-]."""
+"""Share of b_max the speed plan brakes with, keeping headroom for time discretization [-]
+(**[choice: brake-margin]**: the last 10% of b_max absorbs the step's rounding)."""
 STOP_REACH = 1.0
-"""A vehicle at rest within this distance behind its stop position counts as stopped at the line [m]."""
+"""A vehicle at rest within this distance of its stop position counts as stopped at the
+line [m] (**[choice: stop-reach]**; a stop the plan cannot make at ``BRAKE_MARGIN * b_max``
+but can at ``b_max`` may end up to this far past it)."""
 
 
 @dataclass(frozen=True)
@@ -99,7 +104,9 @@ def time_grid(n_points: int, dt: float) -> np.ndarray:
 
 
 STOP_MARGIN = 0.5
-"""Gap kept between the front bumper of a stopped vehicle and the stop line [m]."""
+"""Gap kept between the front bumper of a stopped vehicle and the stop line [m]
+(**[choice: stop-margin]**: a waiting car stays out of the conflict zone, whose edge is
+the line; the plan lands 0.20-0.46 m before it, see ``DS``)."""
 
 
 def stop_position(vehicle: VehicleConfig) -> float:

@@ -25,7 +25,8 @@ P3 = slice(X3, Y3 + 1)
 WAYPOINTS = slice(X2, Y3 + 1)
 """Columns of both waypoints, the paper's 4-D W_p = (x2, y2, x3, y3) [m]."""
 SPEED_PLAN = slice(V_C, TAU + 1)
-"""Columns of the speed plan (v_c [m/s], tau [s]), **[choice]** added to the paper's W_p."""
+"""Columns of the speed plan (v_c [m/s], tau [s]), **[choice: speed-plan-strategy]** added to
+the paper's W_p."""
 
 
 def strategy_bounds(box: StrategyBox, R: float) -> tuple[np.ndarray, np.ndarray]:
