@@ -236,7 +236,9 @@ def solve_reference(game: Game, cfg: SolverConfig) -> dict[str, Any]:
         """The global best scored again by fresh inner searches (its J can only rise),
         and recorded in the trace."""
         if not game.out_of_time() and math.isfinite(g_val):
-            g_val = max(score(g_best), g_val)
+            J = score(g_best)
+            if math.isfinite(J):  # (not cut by the deadline)
+                g_val = max(J, g_val)
         trace.append(
             {
                 "t": time.perf_counter() - t0,
