@@ -14,7 +14,8 @@ with the one-hot role appended to its observation (parameter-sharing self-play, 
 :mod:`baselines.selfplay` for SB3). The environment is
 :class:`baselines.rllib_env.LeftTurnMultiAgentEnv` (the PettingZoo parallel env, the
 learner's reward ``-log(1 + Q)``). Ray runs locally on this machine (env runners on the
-free cores, the learner in this process) unless ``--ray-address`` names an existing
+free cores (:func:`default_env_runners`), the learner in this process) unless
+``--ray-address`` names an existing
 cluster, whose nodes then need this package installed (``docs/marl.md``).
 Hyper-parameters: ``configs/baselines/rllib_ppo.yml`` (:mod:`baselines.rllib_args`).
 
@@ -121,7 +122,7 @@ def run(args: RLlibArgs, t_start: float | None = None) -> Path:
         with ray_session(args.ray_address) as session:
             # ------------------------------------------------------------ algorithm
             runners = (
-                max(session["cpus"] - 1, 0)
+                default_env_runners(session["cpus"])
                 if args.num_env_runners is None
                 else args.num_env_runners
             )
@@ -134,6 +135,14 @@ def run(args: RLlibArgs, t_start: float | None = None) -> Path:
         if not (run_dir / "checkpoint").exists():  # nothing learnt: no half-made run folder
             shutil.rmtree(run_dir, ignore_errors=True)
         raise
+
+
+def default_env_runners(cpus: int) -> int:
+    """Remote env runners on the free cores: the session's CPUs minus the driver's, when that
+    leaves two or more; else 0 (the driver samples). PPO samples, then learns: with one
+    runner nothing runs beside it, and shipping its episodes to the driver costs time
+    (``benchmarks/bench_rl.py --rllib 0,1``, docs/marl.md)."""
+    return cpus - 1 if cpus >= 3 else 0
 
 
 def ppo_config(args: RLlibArgs, num_env_runners: int) -> Any:

@@ -10,7 +10,7 @@
 default:
   n_timesteps: 20000          # environment steps (one per joint action of both agents)
   policies: independent       # one module per agent; `shared`: one module drives both
-  num_env_runners: null       # null: the free cores (CPUs of the Ray session minus one)
+  num_env_runners: null       # null: the free cores (the session's CPUs - 1 if >= 2, else 0)
   # envs stepped together by each runner (one batched forward pass): RLlib's cost per step
   # (connectors, episode records) is mostly per call, and a one-shot episode is one step
   num_envs_per_env_runner: 16

@@ -132,6 +132,13 @@ def test_adapter_refuses_unknown_keys() -> None:
         LeftTurnMultiAgentEnv({"horizon": 3})
 
 
+def test_default_env_runners() -> None:
+    """The free cores run env runners when two or more are free; else the driver samples."""
+    from baselines.rllib_train import default_env_runners
+
+    assert [default_env_runners(c) for c in (1, 2, 3, 8)] == [0, 0, 2, 7]
+
+
 def test_policy_mappings() -> None:
     assert [map_by_role(a) for a in ("ego", "opponent")] == ["ego", "opponent"]
     assert {map_shared(a, None) for a in ("ego", "opponent")} == {"shared"}

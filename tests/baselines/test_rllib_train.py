@@ -258,6 +258,27 @@ def test_shared_policy_and_same_seed(session, tmp_path: Path) -> None:
     assert env.action_space("ego").contains(ego) and not np.array_equal(ego, opp)
 
 
+def test_docs_snippet(session, tmp_path: Path, monkeypatch) -> None:
+    """docs/marl.md's RLlib snippet runs as written: two policies, one iteration, the
+    checkpoint played as an agent."""
+    import re
+
+    text = (REPO / "docs" / "marl.md").read_text()
+    section = re.search(r"^## RLlib\n(.*?)(?=^## |\Z)", text, re.S | re.M)
+    assert section, "docs/marl.md has no RLlib section"
+    code = re.search(r"```python\n(.*?)```", section.group(1), re.S).group(1)
+    assert 'infos="numeric"' in code and 'reward_transform="log1p"' in code
+    monkeypatch.chdir(tmp_path)
+    scope: dict = {"__name__": "docs_marl"}
+    exec(compile(code, "docs/marl.md", "exec"), scope)  # noqa: S102 (the repository's own docs)
+    assert set(scope["returns"]) == {"ego", "opponent"}
+    assert all(-10 < r <= 0 for r in scope["returns"].values())  # log1p scale
+    assert Path(scope["checkpoint"]) == tmp_path / "runs" / "rllib_snippet"
+    assert sorted(scope["agent"].modules) == ["ego", "opponent"]
+    for a, act in scope["actions"].items():
+        assert scope["env"].action_space(a).contains(act)
+
+
 # --------------------------------------------------------------------------- #
 # Slow: a fresh process with its own Ray session, and an existing cluster
 # --------------------------------------------------------------------------- #
@@ -276,8 +297,9 @@ def _cli(args: list[str], **kwargs) -> subprocess.CompletedProcess:
 
 @pytest.mark.slow
 def test_fresh_process_own_session(tiny_config: Path, tmp_path: Path) -> None:
-    """In a fresh process the trainer starts a local Ray session on the free cores (one env
-    runner on two CPUs) and shuts it down; receding mode, shared policy."""
+    """In a fresh process the trainer starts a local Ray session on this machine's cores
+    (env runners on the free cores: none on two CPUs) and shuts it down; receding mode,
+    shared policy."""
     out = tmp_path / "runs"
     res = _cli(
         ["train", "--backend", "rllib", "--env", "receding", "--policies", "shared"]
@@ -287,7 +309,8 @@ def test_fresh_process_own_session(tiny_config: Path, tmp_path: Path) -> None:
     (run,) = out.iterdir()
     summary = json.loads((run / "summary.json").read_text())
     assert summary["ray_address"] == "local"
-    assert summary["num_env_runners"] == max((os.cpu_count() or 1) - 1, 0)
+    cpus = os.cpu_count() or 1
+    assert summary["num_env_runners"] == (cpus - 1 if cpus >= 3 else 0)
 
 
 def _free_port() -> int:
@@ -320,6 +343,7 @@ def test_existing_cluster_through_ray_address(tiny_config: Path, tmp_path: Path)
         res = _cli(
             ["train", "--backend", "rllib", "--env", "oneshot", "--config", str(tiny_config)]
             + ["--out", str(out), "--ray-address", f"127.0.0.1:{port}", "--no-progress"]
+            + ["--num-env-runners", "1"]
         )
         assert res.returncode == 0, res.stderr[-3000:]
         (run,) = out.iterdir()
