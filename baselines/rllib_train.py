@@ -138,11 +138,9 @@ def run(args: RLlibArgs, t_start: float | None = None) -> Path:
 
 
 def default_env_runners(cpus: int) -> int:
-    """Remote env runners on the free cores: the session's CPUs minus the driver's, when that
-    leaves two or more; else 0 (the driver samples). PPO samples, then learns: with one
-    runner nothing runs beside it, and shipping its episodes to the driver costs time
-    (``benchmarks/bench_rl.py --rllib 0,1``, docs/marl.md)."""
-    return cpus - 1 if cpus >= 3 else 0
+    """Remote env runners on the free cores: the session's CPUs minus the driver's (0: the
+    driver samples). The one-shot config entries ask for 0 instead (``rllib_ppo.yml``)."""
+    return max(cpus - 1, 0)
 
 
 def ppo_config(args: RLlibArgs, num_env_runners: int) -> Any:
@@ -290,10 +288,12 @@ def _learn(
         "run_dir": str(run_dir),
         "backend": "rllib",
         "num_timesteps": steps,
+        "steps_this_run": steps - start,
         "iterations": len(rows),
+        # the wall time of the iterations, evaluations included (as the SB3 runs' learn time)
         "learn_time_s": round(learn_time, 2),
         "total_time_s": round(time.perf_counter() - t_start, 2),
-        "steps_per_s": round(steps / learn_time, 1) if learn_time > 0 else None,
+        "steps_per_s": round((steps - start) / learn_time, 1) if learn_time > 0 else None,
         # each sampling runner's time in the environment, over the wall time of learning
         "env_time_s": round(env_time, 2),
         "env_time_share": round(env_time / max(runners, 1) / learn_time, 4)

@@ -258,6 +258,38 @@ def test_shared_policy_and_same_seed(session, tmp_path: Path) -> None:
     assert env.action_space("ego").contains(ego) and not np.array_equal(ego, opp)
 
 
+def test_resume_continues_the_step_count(session, run_dir: Path, tmp_path: Path) -> None:
+    """``--resume <checkpoint>`` restores the modules and continues up to the new total."""
+    import torch
+
+    from agents import RLlibAgent
+    from baselines.rllib_train import train_rllib
+
+    resumed = train_rllib(
+        "oneshot",
+        timesteps=128,
+        config=TINY,
+        out_dir=tmp_path,
+        resume=run_dir / "checkpoint",
+        num_env_runners=0,
+        seed=3,
+        progress=False,
+    )
+    summary = json.loads((resumed / "summary.json").read_text())
+    assert summary["num_timesteps"] == 128 and summary["steps_this_run"] == 64
+    assert summary["resumed_from"] == str((run_dir / "checkpoint").resolve())
+    before, after = RLlibAgent(run_dir), RLlibAgent(resumed)
+    changed = [
+        not torch.equal(p, q)
+        for p, q in zip(
+            before.modules["ego"].state_dict().values(),
+            after.modules["ego"].state_dict().values(),
+            strict=True,
+        )
+    ]
+    assert any(changed)  # one more iteration of learning
+
+
 def test_docs_snippet(session, tmp_path: Path, monkeypatch) -> None:
     """docs/marl.md's RLlib snippet runs as written: two policies, one iteration, the
     checkpoint played as an agent."""
@@ -298,8 +330,7 @@ def _cli(args: list[str], **kwargs) -> subprocess.CompletedProcess:
 @pytest.mark.slow
 def test_fresh_process_own_session(tiny_config: Path, tmp_path: Path) -> None:
     """In a fresh process the trainer starts a local Ray session on this machine's cores
-    (env runners on the free cores: none on two CPUs) and shuts it down; receding mode,
-    shared policy."""
+    (receding: env runners on the free cores) and shuts it down; shared policy."""
     out = tmp_path / "runs"
     res = _cli(
         ["train", "--backend", "rllib", "--env", "receding", "--policies", "shared"]
@@ -309,8 +340,7 @@ def test_fresh_process_own_session(tiny_config: Path, tmp_path: Path) -> None:
     (run,) = out.iterdir()
     summary = json.loads((run / "summary.json").read_text())
     assert summary["ray_address"] == "local"
-    cpus = os.cpu_count() or 1
-    assert summary["num_env_runners"] == (cpus - 1 if cpus >= 3 else 0)
+    assert summary["num_env_runners"] == max((os.cpu_count() or 1) - 1, 0)
 
 
 def _free_port() -> int:
