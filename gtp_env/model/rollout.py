@@ -23,7 +23,7 @@ from gtp_env.model.strategy import TAU, V_C, WAYPOINTS, agent_bounds, check_stra
 DS = 0.25
 """Arc-length step of the speed-limit grid [m]. **[choice: speed-grid-step]** The plan reads
 its limit from the cell at or behind the vehicle, so a planned stop comes to rest up to
-about ``DS`` past its stop position (measured: 0.04-0.30 m, tests/model/test_speed_oracle.py)."""
+about ``DS`` past its stop position (measured: 0.04-0.30 m, benchmarks/stop_landing.py)."""
 BRAKE_MARGIN = 0.9
 """Share of b_max the speed plan brakes with, keeping headroom for time discretization [-]
 (**[choice: brake-margin]**: the last 10% of b_max absorbs the step's rounding)."""

@@ -75,7 +75,7 @@ STOP_OVERSHOOT = DS + 0.05
 """How far past its stop position a planned stop may come to rest [m]: the plan reads its
 speed limit from the grid cell at or behind the vehicle (``DS`` = 0.25 m), plus the travel
 of the last braking steps. Measured: 0.04-0.30 m past it, median 0.28 m (front bumper
-0.20-0.46 m before the line), on 4,200 random plannable stops."""
+0.20-0.46 m before the line), on 4,237 random plannable stops (benchmarks/stop_landing.py)."""
 
 
 def check_plan(tr, paths, row: int, s0: float, v0: float, v_c: float, tau: float, vehicle):
