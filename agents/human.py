@@ -21,7 +21,8 @@ from gtp_env.model.scene import rollout_agent
 from gtp_env.model.strategy import STRATEGY_DIM, TAU, V_C, agent_bounds, strategy_to_action
 
 PRESETS = {"cautious": 4.0, "normal": 2.5, "aggressive": 1.2}
-"""Accepted time gap of each preset [s]."""
+"""Accepted time gap of each preset [s] (**[choice: gap-acceptance-presets]**: the paper has
+no human-driver model; three gaps that span a cautious to an aggressive driver)."""
 
 _OTHER = {"ego": "opponent", "opponent": "ego"}
 

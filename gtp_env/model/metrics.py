@@ -16,7 +16,9 @@ from gtp_env.model.payoff import Payoffs, in_conflict_zone
 from gtp_env.model.rollout import Trajectory
 
 STOP_SPEED = 0.05
-"""Speed at or below which a vehicle counts as stopped [m/s]."""
+"""Speed at or below which a vehicle counts as stopped [m/s] (**[choice: stop-speed]**: the
+paper's stop interval [t1, t2] of case 2 has no threshold; a car crawling at under
+0.05 m/s, 18 cm per 3.6 s, counts as standing)."""
 
 
 def stop_intervals(
