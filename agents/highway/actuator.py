@@ -25,6 +25,10 @@ from gtp_env.geometry import box_corners
 
 LEADER_RANGE = 60.0
 """Look-ahead for a car ahead on the ego's own route [m]."""
+SLOW_BLOCKER = 3.0
+"""A car across the ego's route slower than this is followed like a car ahead [m/s]
+(issue 21: one turning at 2 m/s into the ego's exit lane was left to the shield, which
+had predicted it gone; 1 m/s before)."""
 
 
 def idm_class(env: Any) -> type[IDMVehicle]:
@@ -244,8 +248,8 @@ def leader_acceleration(env: Any, path: RoutePath, s_ego: float) -> float | None
     A car is in the way when its current box lies in the strip the ego's body
     sweeps along its route over the next :data:`LEADER_RANGE` metres
     (:func:`_blocking_distance`) and it drives along the route (heading within
-    60 degrees) or stands (below 1 m/s): a car ahead, or a stopped or crashed
-    car across the route; crossing cars in motion are left to the shield. Its
+    60 degrees) or crawls (below :data:`SLOW_BLOCKER`): a car ahead, or a stopped, crashed
+    or crawling car across the route; crossing cars in motion are left to the shield. Its
     speed counts along the route's heading (at least 0). None when no car is
     in the way.
     """
@@ -260,7 +264,7 @@ def leader_acceleration(env: Any, path: RoutePath, s_ego: float) -> float | None
         s_v, _, _ = path.locate(veh.position)
         _, heading = path.position_heading(s_v)
         along = abs(hw_utils.wrap_to_pi(veh.heading - heading)) <= math.radians(60)
-        if along or abs(veh.speed) < 1.0:  # crossing cars in motion are the shield's
+        if along or abs(veh.speed) < SLOW_BLOCKER:  # crossing cars in motion: the shield's
             best = (gap, veh)
     if best is None:
         return None

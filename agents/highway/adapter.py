@@ -28,10 +28,12 @@ from agents.highway.actuator import (
     window_grid,
 )
 from agents.highway.plans import action_sequences
+from agents.highway.predict import idm_arc_lengths
 from agents.highway.road import EgoRoute
 from agents.highway.scenario import DESTINATION, highway_scenario
 from agents.highway.shield import (
     MAX_STRETCH,
+    MERGE_STRETCH,
     Candidate,
     Strip,
     occupancy_window,
@@ -46,6 +48,9 @@ from gtp_env.model.rollout import rollout_strategies
 from gtp_env.model.scene import Scene, evaluate, rollout_agent
 from gtp_env.model.strategy import V_C, action_to_strategy, agent_bounds
 
+LEAD_FIRM_BRAKE = 1.0
+"""IDM deceleration behind a car ahead from which the meta actions must not cover more
+distance than the capped plan [m/s^2] (issue 21: a mild -0.7 m/s^2 forced SLOWER)."""
 ARRIVE_DISTANCE = 25.0
 """How far into its exit lane highway-env counts the ego as arrived
 (``IntersectionEnv.has_arrived``'s ``exit_distance``) [m]."""
@@ -240,6 +245,11 @@ class HighwayAdapter:
         steady_prediction: the shield also predicts each threat at its current
             speed (the window it occupies is the union of both predictions).
         actuator: the :class:`Actuator` (default settings if None).
+        threat_model: how the shield predicts each threat besides its game:
+            ``"idm"`` by highway-env's own IDM, free towards its speed limit and as it
+            drives now behind the car ahead (:func:`~agents.highway.predict.idm_arc_lengths`);
+            ``"steady"`` at its current speed (with ``steady_prediction``, the model
+            before issue 21).
         sequences: the shield also considers every short sequence of highway-env
             actions (:func:`~agents.highway.plans.action_sequences`): plans the ego
             drives exactly, the first action sent as it is.
@@ -264,6 +274,7 @@ class HighwayAdapter:
         steady_prediction: bool = True,
         actuator: Actuator | None = None,
         sequences: bool = True,
+        threat_model: str = "idm",
     ) -> None:
         if n_threats < 1:
             raise ValueError(f"n_threats must be at least 1, got {n_threats}")
@@ -281,6 +292,10 @@ class HighwayAdapter:
         self.steady_prediction = steady_prediction
         self.actuator = actuator or Actuator()
         self.sequences = sequences
+        if threat_model not in ("idm", "steady"):
+            raise ValueError(f"threat_model must be 'idm' or 'steady', got {threat_model!r}")
+        self.threat_model = threat_model
+        self._road: Any = None
         self._route = EgoRoute(route)
         self._agents: dict[tuple, tuple[Any, Any]] = {}
         self._strips: list[Strip | None] = []
@@ -356,14 +371,29 @@ class HighwayAdapter:
             strip = None
             if threat is not None:
                 cf = threat.conflict
-                o_clear = min(cf.hw_other_clear, cf.hw_other + MAX_STRETCH)
+                # merging into the ego's exit lane: past the merge the car behind follows
+                # the one ahead by IDM, so only the merge itself is checked
+                # **[choice: highway-merge-check]**
+                merge = threat.path.dest == self._route.path.dest
+                stretch = MERGE_STRETCH if merge else MAX_STRETCH
+                o_clear = min(cf.hw_other_clear, cf.hw_other + stretch)
                 # the threat as predicted in its game, and at its current speed
                 # **[choice: highway-threat-speed]**:
                 # a car with the right of way may still be slowed down by a third car
                 o_win = occupancy_window(
                     opp_tr.t, opp_tr.s[0] - cf.shift_other, cf.hw_other, o_clear
                 )
-                if self.steady_prediction:
+                if self.threat_model == "idm":
+                    # highway-env's own driver model: free towards its speed limit, and as
+                    # it drives now behind the car ahead (agents/highway/predict.py)
+                    for mode in ("free", "now"):
+                        s_pred = idm_arc_lengths(
+                            self._road, threat.vehicle, threat.s, opp_tr.t, mode
+                        )
+                        o_win = window_union(
+                            o_win, occupancy_window(opp_tr.t, s_pred, cf.hw_other, o_clear)
+                        )
+                elif self.steady_prediction:
                     steady = scene.nominal("opponent")
                     steady[V_C] = scene.opponent.v
                     st_tr = rollout_strategies(
@@ -380,7 +410,7 @@ class HighwayAdapter:
                             st_tr.t, st_tr.s[0] - cf.shift_other, cf.hw_other, o_clear
                         ),
                     )
-                strip = (o_win, cf.hw_ego, min(cf.hw_ego_clear, cf.hw_ego + MAX_STRETCH))
+                strip = (o_win, cf.hw_ego, min(cf.hw_ego_clear, cf.hw_ego + stretch))
             self._strips.append(strip)
             for c in cands:
                 c.Q.append(float(next(q)) if c.strategy is not None else np.nan)
@@ -402,6 +432,7 @@ class HighwayAdapter:
         path, s_ego, _, _ = self._route.update(u, self.cfg)
         t_win = window_grid(u, self.window, self.cfg.time.dt)
         threats = find_threats(u.road, ego, path, self._route.geometry, s_ego)
+        self._road = u.road
         leading: list[Threat | None] = list(threats[: self.n_threats]) or [None]
         # one game per leading threat: the agent's plan there and its prediction of the threat
         games, strategies, t_agent, live = [], [], 0.0, set()
@@ -467,7 +498,10 @@ class HighwayAdapter:
             v_plan = np.minimum(v_plan, np.maximum(v_ego + lead * t_win, 0.0))
         allowed = None
         if self.shield and isinstance(u.action_type, DiscreteMetaAction):
-            d_max = distance_travelled(v_plan, t_win) if lead is not None and lead < 0 else None
+            # a car ahead caps the distance only when its IDM asks for firm braking: below
+            # that, SLOWER (a 4.5 m/s step) would serve a mild deceleration far too much
+            firm = lead is not None and lead < -LEAD_FIRM_BRAKE
+            d_max = distance_travelled(v_plan, t_win) if firm else None
             allowed = safe_meta_actions(
                 Actuator.meta_responses(u, t_win),
                 c,

@@ -29,6 +29,9 @@ strip, and where the ego enters and clears the threat's strip (highway-env arc l
 MAX_STRETCH = float(Vehicle.LENGTH) + CONFLICT_GAP + 5.0
 """Longest strip occupancy checked by the shield (merging routes share the exit lane
 over tens of metres: after the merge, car following takes over) [m]."""
+MERGE_STRETCH = float(Vehicle.LENGTH) + CONFLICT_GAP
+"""Strip occupancy checked for a car merging into the ego's exit lane: one body length
+past the merge point (then the one behind follows the one ahead) [m]."""
 
 
 @dataclass

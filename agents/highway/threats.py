@@ -49,7 +49,11 @@ class Threat:
     has_priority: bool = False
     """highway-env gives it the right of way over the ego (see :func:`has_right_of_way`)."""
     speed_limit: float = 10.0
-    """Speed its IDM tracks: its lane's speed limit [m/s]."""
+    """Its lane's speed limit [m/s]."""
+    target_speed: float = 10.0
+    """Speed its IDM tracks [m/s]: highway-env's cars keep the speed they were spawned with
+    (about 8 m/s) until its priority rule stops them once; then they resume to the speed
+    limit. While it yields (target 0): the speed limit it resumes to."""
 
 
 def has_right_of_way(
@@ -98,6 +102,8 @@ def find_threats(
         v = max(float(veh.speed), 0.0)
         ttc = max(c.hw_other - s, 0.0) / max(v, 0.1)
         limit = getattr(veh.lane, "speed_limit", None) or 10.0
+        target = float(getattr(veh, "target_speed", limit) or 0.0)
+        target = min(target, limit) if target > 0.0 else limit
         out.append(
             Threat(
                 veh,
@@ -109,6 +115,7 @@ def find_threats(
                 ARM_APPROACH[(ad[0] - ego_path.arm) % 4],
                 has_priority=has_right_of_way(ego, ego_path, veh, path, c),
                 speed_limit=float(limit),
+                target_speed=float(target),
             )
         )
     out.sort(key=lambda t: (t.time_to_conflict, t.s))
@@ -188,8 +195,9 @@ def threat_scene(
             :data:`FAR_AWAY` metres before the north stop line.
         time_s: highway-env's episode time [s].
         right_of_way: a threat with the right of way (``threat.has_priority``)
-            does not negotiate: its strategy box is cut to cruising at its lane's
-            speed limit without a wait, so the game reduces to the ego's best
+            does not negotiate: its strategy box is cut to cruising at the speed its
+            IDM tracks (``threat.target_speed``; its lane's speed limit before issue 21)
+            without a wait, so the game reduces to the ego's best
             response to it **[choice: highway-fixed-threat]**. Not possible when it drives the ego's
             route (both share that route's box): it then stays a full player.
     """
@@ -200,7 +208,7 @@ def threat_scene(
     else:
         fixed = None
         if right_of_way and threat.has_priority and threat.path.route != ego_route:
-            fixed = min(threat.speed_limit, v_max)
+            fixed = min(threat.target_speed, v_max)
         pair = _pair_config(
             cfg,
             ego_route,

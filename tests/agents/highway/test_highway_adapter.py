@@ -22,7 +22,7 @@ def test_adapter_replays_a_seeded_episode(env_v0, adapter, play):
 
 
 def test_adapter_yields_to_an_oncoming_car(env_v0, adapter, stage):
-    """The oncoming car reaches the conflict when the ego would: the ego plans to stop."""
+    """The oncoming car reaches the conflict when the ego would: the ego plans to let it pass."""
     stage(env_v0, 25.0, 9.0)
     adapter.reset(seed=0)
     adapter.act(env_v0)
@@ -34,7 +34,9 @@ def test_adapter_yields_to_an_oncoming_car(env_v0, adapter, stage):
     plan = d.candidates[d.chosen]
     assert [t.approach for t in d.threats] == ["north"]
     assert plan.v[:61].mean() < free.v[:61].mean() - 1.0  # slower over the next 3 s
-    assert plan.v.min() < 0.5  # and comes to a stop
+    # and comes to a stop, or to a crawl when a plan of highway-env actions then just
+    # keeps the margin behind the car (issue 21)
+    assert plan.v.min() < 1.0 and plan.safe(adapter.margin)
     # the agent's own equilibrium strategy: a lower cruise speed or a wait at the line
     assert d.strategies[0][TAU] > 0.0 or d.strategies[0][V_C] < 9.0
 

@@ -74,3 +74,27 @@ def test_no_wait_on_an_empty_road(env_v0, adapter, stage):
     env_v0.step(adapter.act(env_v0))
     diag = adapter.diagnosis()
     assert diag["wait_s"] == 0.0 and diag["wait_for"] == "" and math.isnan(diag["wait_ttc"])
+
+
+@pytest.mark.parametrize("mode", ["free", "now"])
+def test_idm_prediction_follows_highway_env_s_own_car(env_v0, stage, mode):
+    """The threat model's IDM prediction (agents/highway/predict.py) against highway-env
+    itself: a lone car keeps its target speed; a car behind a slower one closes up by IDM."""
+    from agents.highway.predict import idm_arc_lengths
+
+    u = stage(env_v0, 90.0, 0.0, cars=[(1, 3, 60.0, 6.0), (1, 3, 45.0, 3.0)])
+    car, front = u.road.vehicles[1], u.road.vehicles[2]
+    car.target_speed = 9.0
+    t = np.arange(0, 41) * 0.05
+    lane = car.lane
+    x0 = lane.local_coordinates(car.position)[0]
+    pred = idm_arc_lengths(u.road, car, 0.0, t, mode)
+    for _ in range(2):
+        env_v0.step(u.action_type.actions_indexes["IDLE"])
+    moved = lane.local_coordinates(car.position)[0] - x0
+    if mode == "now":  # behind the slower car, as highway-env drives it
+        assert moved == pytest.approx(float(pred[-1]), abs=0.3)
+        assert moved < 9.0 * 2.0 - 2.0
+    else:  # the road ahead clear: the earliest it can be there, so never behind the car
+        assert float(pred[-1]) >= moved - 1e-6
+    assert front.speed < car.target_speed
