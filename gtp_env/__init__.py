@@ -73,8 +73,9 @@ def parallel_env(
         mode: ``"receding"`` (a decision every 0.5 s) or ``"one_shot"`` (one step).
         render_mode: ``None``, ``"rgb_array"`` or ``"human"``.
         **kwargs: environment options (``reward``, ``action_type``, ``lattice``,
-            ``max_cycles``, ``step_payoff``, ``render_size``) and scenario overrides,
-            validated as the YAML (e.g. ``time={"dt": 0.1}``).
+            ``max_cycles``, ``step_payoff``, ``render_size``, ``infos``,
+            ``reward_transform``) and scenario overrides, validated as the YAML (e.g.
+            ``time={"dt": 0.1}``).
     """
     from gtp_env.envs.parallel import UnprotectedLeftTurnParallelEnv
 

@@ -113,13 +113,17 @@ def _meta(path: Path) -> dict:
 
 def _mean_payoff(path: Path, agent, opponent, role: str = "ego") -> float:
     """Mean Q of ``agent`` playing ``role`` against ``opponent`` (a name or an agent)
-    over 50 seeded episodes, in the mode and action type of the model ``path``."""
+    over 50 seeded episodes, in the mode, action type and episode length of the model
+    ``path``: the shipped receding models were trained on the first release's episodes,
+    which ended at the horizon T_h = 12 s (receding episodes now run to 30 s)."""
     from gtp_env.registry import make_agent
 
     mode = "receding" if "_receding_" in path.name else "one_shot"
     action_type = "discrete" if path.name.startswith("dqn") else "continuous"
     other = make_agent(opponent) if isinstance(opponent, str) else opponent
-    env = gtp_env.parallel_env(mode=mode, action_type={role: action_type})
+    env = gtp_env.parallel_env(
+        mode=mode, action_type={role: action_type}, time={"episode_duration": 12.0}
+    )
     qs = []
     for seed in range(N_EPISODES):
         obs, infos = env.reset(seed=seed)
