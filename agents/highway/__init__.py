@@ -43,7 +43,7 @@ position on its lanes      arc length ``s`` from the stop line, shifted per pair
                            (:class:`Conflict`)
 speed                      speed, clipped into ``[0, v_max]``
 right of way (priorities)  a threat with priority over the ego gets a one-point
-                           strategy box: cruise at its speed limit, no wait
+                           strategy box: cruise at the speed its IDM tracks, no wait
 =========================  ==========================================================
 
 What is approximated **[choice: highway-approximations]**
@@ -110,6 +110,8 @@ Modules
 - :mod:`~agents.highway.shield`: candidate plans and their time separation;
 - :mod:`~agents.highway.plans`: the plans highway-env's actions drive exactly
   (:func:`action_sequences`);
+- :mod:`~agents.highway.predict`: the shield's threat model, each car by highway-env's
+  own IDM (:func:`~agents.highway.predict.idm_arc_lengths`);
 - :mod:`~agents.highway.adapter`: :class:`HighwayAdapter`, :class:`Decision`, the
   diagnosis of an episode's waits (:func:`wait_diagnosis`);
 - :mod:`~agents.highway.policies`: :class:`IDMPolicy`, :class:`ConstantSpeedPolicy`,

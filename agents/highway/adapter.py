@@ -209,10 +209,10 @@ class HighwayAdapter:
     geometry does not guarantee one there): the plan's occupancy of each
     threat's lane strip (:class:`~agents.highway.road.Conflict`) must be ``margin`` seconds apart
     from the threat's occupancy of the ego's strip, the threat predicted as in
-    its game (a car with the right of way at its speed limit, a negotiating
-    car as in the agent's ``last_equilibrium`` when the agent has one, else
-    at constant speed) and, with ``steady_prediction``, also at its current
-    speed. Of the plans that pass, the one with the best efficiency index of
+    its game (a car with the right of way at the speed its IDM tracks, a
+    negotiating car as in the agent's ``last_equilibrium`` when the agent has
+    one, else at constant speed) and by ``threat_model`` (default: highway-env's
+    IDM, :mod:`agents.highway.predict`). Of the plans that pass, the one with the best efficiency index of
     eq. 6 over the horizon is driven, the agent's own plan winning ties within
     :data:`AGENT_PREFERENCE` (the shield stands in for the safety terms of the
     payoff); when none passes, the one with the largest separation. Meta
