@@ -5,6 +5,9 @@ cluster (``address``: ``host:port``, ``ray://host:port`` or ``auto``), or starts
 one on this machine's cores and shuts it down on exit. A cluster's nodes need this package
 installed (the same environment as the driver): its workers import ``gtp_env``,
 ``agents`` and ``baselines`` (``docs/marl.md``, the cluster recipe).
+
+Ray's usage-stats reporting (on by default, it sends to the internet) is turned off for the
+sessions started here unless the user set ``RAY_USAGE_STATS_ENABLED`` (:data:`USAGE_STATS`).
 """
 
 from __future__ import annotations
@@ -13,6 +16,9 @@ import contextlib
 import os
 from collections.abc import Iterator
 from typing import Any
+
+USAGE_STATS = "RAY_USAGE_STATS_ENABLED"
+"""Ray's switch of its usage-stats reporting: ``"0"`` here unless the user set it."""
 
 
 @contextlib.contextmanager
@@ -23,6 +29,7 @@ def ray_session(address: str | None = None) -> Iterator[dict[str, Any]]:
 
     started = not ray.is_initialized()
     if started:
+        os.environ.setdefault(USAGE_STATS, "0")
         if address is None:
             ray.init(  # "local": a new session, whatever cluster `ray start` left running
                 address="local",

@@ -98,6 +98,7 @@ def rllib_rows(args: argparse.Namespace, out: Path) -> list[dict]:
     """The RLlib rows: each env, each number of remote env runners, in one Ray session."""
     import ray
 
+    os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")  # no usage-stats reporting
     ray.init(address="local", num_cpus=os.cpu_count(), include_dashboard=False, log_to_driver=False)
     rows = []
     try:

@@ -29,6 +29,9 @@ import yaml
 
 pytest.importorskip("ray.rllib")
 
+# no usage-stats reporting from the Ray sessions of these tests (nor their subprocesses)
+os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")
+
 # RLlib registers its env id anew in each env runner it builds (here: in the driver, per run)
 pytestmark = pytest.mark.filterwarnings("ignore:.*Overriding environment rllib-multi-agent-env")
 
