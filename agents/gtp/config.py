@@ -91,6 +91,10 @@ class SolverConfig:
     """Initial step factor when warm-started (receding horizon) [-]."""
     warm_iters: int = 8
     """Iterations of each local search when warm-started."""
+    warm_shrink: float = 4.0
+    """Factor a warm-started search divides its step by when no move gains [-] (> 1; cold
+    searches halve it): a warm search starts at the step of the check's winning move, near
+    the last equilibrium, and each failed poll of a left turn fits 32 new paths."""
     # reference mode (the paper's nested PSO, agents.gtp.reference; the paper gives no
     # settings: these are [choice: reference-pso-settings], see docs/solver.md)
     swarm: int = 12
@@ -149,6 +153,8 @@ class SolverConfig:
             raise ValueError(
                 f"pool_waits must be a non-empty list of waits >= 0 [s], got {waits!r}"
             )
+        if not (_is_real(self.warm_shrink) and 1 < self.warm_shrink < math.inf):
+            raise ValueError(f"warm_shrink must be a finite number > 1, got {self.warm_shrink!r}")
         check_int("seed_rounds", self.seed_rounds, 0)
         if not self.no_wait_share <= 1:
             raise ValueError(f"no_wait_share must be in [0, 1], got {self.no_wait_share!r}")

@@ -9,9 +9,13 @@
    by more than ``tol``: a generalized Nash equilibrium (eq. 4), its gap J (eq. 5)
    the sum of the last improvements.
 
-Warm-started (receding horizon), the refinement starts from the last equilibrium and
-the pool game is skipped unless that does not converge. Deterministic: fixed search
-directions, no seed.
+Warm-started (receding horizon, :func:`refine_warm`), the last equilibrium is first
+shifted to the new scene (:func:`shift_plans`: a wait already served is taken off) and
+checked for each player (:func:`agents.gtp.search.best_deviation`, one batch of moves at
+three scales, the other basins and the pool): most decisions end there, the last
+equilibrium still holds. A player who gains searches from the best row the check found;
+the pool game runs only when the warm refinement does not converge. Deterministic: fixed
+search directions and poll order (never what is cached), no seed.
 """
 
 from __future__ import annotations
@@ -23,9 +27,11 @@ import numpy as np
 from agents.gtp.config import SolverConfig
 from agents.gtp.game import OTHER, Game
 from agents.gtp.pool import pool_equilibria, pool_strategies
-from agents.gtp.search import local_best_response
+from agents.gtp.search import best_deviation, local_best_response
 from gtp_env.config import AGENTS
-from gtp_env.model.rollout import Trajectory
+from gtp_env.model.rollout import STOP_REACH, Trajectory, stop_position
+from gtp_env.model.scene import Scene, rollout_agent
+from gtp_env.model.strategy import TAU
 
 
 def refine(
@@ -91,14 +97,81 @@ def refine(
     return strat["ego"], strat["opponent"], gaps, rounds
 
 
+def refine_warm(
+    game: Game,
+    cfg: SolverConfig,
+    se: np.ndarray,
+    so: np.ndarray,
+    pools: dict[str, np.ndarray],
+) -> tuple[np.ndarray, np.ndarray, dict[str, float], int, bool]:
+    """Alternating best responses from the shifted last equilibrium, each one checked first.
+
+    Each player in turn (opponent, then ego) is checked against the other's current
+    strategy (:func:`~agents.gtp.search.best_deviation`); only a player who gains more than
+    ``tol`` searches (:func:`~agents.gtp.search.local_best_response` from the best row the
+    check found, from the step of the move that found it, the cheap moves polled first,
+    the step shrinking by ``warm_shrink``). A search ends where no move at its smallest
+    step gains, so its answer needs no check; the other player's does again. It ends when
+    both are verified against each other's final strategy: the gaps are those of the
+    returned pair (eq. 5), 0 for an answer a search just verified.
+
+    Returns:
+        ``(ego, opponent, gaps, rounds, moved)``: the pair, each player's gap (inf when
+        ``max_rounds`` ran out first), the rounds, and whether anyone moved (False: the
+        shifted last equilibrium held).
+    """
+    strat = {"ego": se, "opponent": so}
+    gaps = {"ego": np.inf, "opponent": np.inf}
+    verified = {"ego": False, "opponent": False}  # against the other's current strategy
+    moved = False
+    rounds = 0
+    for rounds in range(1, cfg.max_rounds + 1):  # noqa: B007 (read after the loop)
+        for agent in ("opponent", "ego"):
+            if verified[agent]:
+                continue
+            other = game.rollout(OTHER[agent], strat[OTHER[agent]])
+            best, q, q0, step = best_deviation(
+                game, agent, strat[agent], other, step=cfg.later_step, tol=cfg.tol,
+                pool=pools[agent],
+            )  # fmt: skip
+            gaps[agent] = max(q0 - q, 0.0)
+            if gaps[agent] > cfg.tol:
+                strat[agent], _, _ = local_best_response(
+                    game,
+                    agent,
+                    best,
+                    other,
+                    iters=cfg.warm_iters,
+                    step=cfg.warm_step if step is None else step,
+                    min_step=cfg.search_min_step,
+                    n_starts=1,
+                    explore=False,
+                    cheap_first=True,
+                    shrink=cfg.warm_shrink,
+                )
+                # the search ends when no move at its smallest step gains: its point is
+                # verified; the other player's answer is not any more
+                gaps[agent] = 0.0
+                verified[OTHER[agent]] = False
+                moved = True
+            verified[agent] = True
+            if game.out_of_time():
+                return strat["ego"], strat["opponent"], gaps, rounds, moved
+        if all(verified.values()):
+            break
+    else:
+        gaps = {a: np.inf for a in AGENTS}  # not converged: no gap of the final pair known
+    return strat["ego"], strat["opponent"], gaps, rounds, moved
+
+
 def solve_fast(
     game: Game, cfg: SolverConfig, warm: tuple[np.ndarray, np.ndarray] | None
 ) -> dict[str, Any]:
     """Pool game, then refinement of the ranked candidates until one converges.
 
-    Warm-started, it first refines the previous equilibrium alone (one search start,
-    ``warm_step``, the pools tried first so that a better basin is still seen); only if
-    that does not converge does it solve cold.
+    Warm-started, it first refines the shifted previous equilibrium alone
+    (:func:`refine_warm`, the pools among each check's rows so that a better basin is
+    still seen); only if that does not converge does it solve cold.
 
     Args:
         game: the scene's evaluations; cfg: the solver settings.
@@ -110,17 +183,8 @@ def solve_fast(
     """
     info: dict[str, Any] = {}
     strategies = {agent: pool_strategies(game, agent, cfg) for agent in AGENTS}
-    if warm is not None:  # the pools are tried in each search, rolled out as needed
-        se, so, gaps, rounds = refine(
-            game,
-            cfg,
-            warm[0],
-            warm[1],
-            cfg.warm_step,
-            {a: (strategies[a], None) for a in AGENTS},
-            iters=cfg.warm_iters,
-            n_starts=1,
-        )
+    if warm is not None:
+        se, so, gaps, rounds, moved = refine_warm(game, cfg, warm[0], warm[1], strategies)
         J = float(sum(gaps.values()))
         if J <= cfg.tol or game.out_of_time():
             return {
@@ -129,7 +193,7 @@ def solve_fast(
                 "gaps": gaps,
                 "J": J,
                 "iterations": rounds,
-                "info": {"warm": True},
+                "info": {"warm": True, "held": not moved},
             }
         info["warm_fallback"] = True
     pools = {a: (strategies[a], game.rollout(a, strategies[a])) for a in AGENTS}
@@ -158,3 +222,30 @@ def solve_fast(
     info["candidate"] = out.pop("candidate")
     out["info"] = info
     return out
+
+
+def shift_plans(
+    before: Scene | None, scene: Scene, se: np.ndarray, so: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """The plans ``se``, ``so`` (each (6,)) made at ``before`` as seen from ``scene``: each
+    wait ``tau`` shortened by the time the vehicle has waited at its line since [s].
+
+    A scene keeps no wait clock (a vehicle at rest at its line with ``tau`` left waits
+    ``tau`` from now), so the plan that goes on where it was is the one with the wait
+    served taken off: the steps of ``before``'s rollout of the plan over the interval in
+    which the vehicle stays at rest at its line. ``before`` None: the plans unchanged.
+    """
+    out = []
+    for agent, s in (("ego", se), ("opponent", so)):
+        s = np.array(s, dtype=np.float64)
+        k = 0 if before is None else int(round((scene.time - before.time) / scene.config.time.dt))
+        if s[TAU] > 0.0 and k > 0:
+            tr = rollout_agent(before, agent, s[None, :], n_steps=k)
+            v, pos = tr.v[0], tr.s[0]
+            near = pos[1:] >= stop_position(tr.vehicle) - STOP_REACH
+            waited = int(np.count_nonzero((v[1:] == 0.0) & (v[:-1] == 0.0) & near))
+            s[TAU] = max(s[TAU] - waited * scene.config.time.dt, 0.0)
+            if s[TAU] <= 1e-9:
+                s[TAU] = 0.0
+        out.append(s)
+    return out[0], out[1]

@@ -2,7 +2,9 @@
 
 :class:`Game` holds the scene, both players' strategy boxes and the solve's deadline,
 and answers "Q^p of these strategies against that trajectory of the other player"
-(eq. 15) for every search of a solve, fast or reference mode.
+(eq. 15) for every search of a solve, fast or reference mode. :class:`PathStore` keeps
+the fitted paths of a road's route for every solve of the process (fits are the costliest
+step of a search, and a pure function of the waypoints).
 """
 
 from __future__ import annotations
@@ -13,10 +15,19 @@ import time
 import numpy as np
 
 from gtp_env.config import AGENTS
-from gtp_env.model.payoff import payoff_against, payoff_lower_bound
-from gtp_env.model.rollout import Trajectory, trajectory_of
-from gtp_env.model.scene import Scene, plan_agent, rollout_agent
-from gtp_env.model.strategy import action_to_strategy, agent_bounds, strategy_to_action
+from gtp_env.model.frozen import frozen
+from gtp_env.model.paths import PathBatch, build_paths
+from gtp_env.model.payoff import payoff_against, respond_params, strategy_payoffs_against
+from gtp_env.model.rollout import Trajectory
+from gtp_env.model.scene import Scene, committed, rollout_agent
+from gtp_env.model.strategy import (
+    TAU,
+    V_C,
+    WAYPOINTS,
+    action_to_strategy,
+    agent_bounds,
+    strategy_to_action,
+)
 
 OTHER = {"ego": "opponent", "opponent": "ego"}
 """The other player of each player."""
@@ -43,6 +54,13 @@ class Game:
         self._memo: dict[tuple[str, bytes], dict[bytes, float]] = {}
         self._bounds: dict[str, dict[bytes, float]] = {}
         """Per player: lower bounds of Q by strategy (they hold against any other player)."""
+        self._params = {a: respond_params(self.cfg, a) for a in AGENTS}
+        """Per player: the constants of its payoff evaluations."""
+        road = self.cfg.road
+        self._stores = {
+            a: path_store(self.cfg.player(a).route, road.lane_width, road.R) for a in AGENTS
+        }
+        """Per player: the fitted paths of its route, shared by every solve on this road."""
         self._rollouts: dict[tuple[str, bytes], Trajectory] = {}
         """One-strategy rollouts by player and strategy: each best response rolls the other
         player out, who often has not moved since (and the answer is rolled out again)."""
@@ -80,10 +98,14 @@ class Game:
         """Q of ``agent``'s strategies (N, 6) against the other's one trajectory, shape (N,).
 
         ``above`` (N,): the payoff each row must get under to matter (a search's current
-        best). A row whose lower bound (:func:`gtp_env.model.payoff.payoff_lower_bound`, from its
-        path and speed profile) already reaches it gets that bound instead of Q, without
-        the sampling and the pair terms: then both are ``>= above``, so which move
-        improves, and by how much, is the same as with Q (the search's path is unchanged).
+        best). A row whose lower bound of Q already reaches it gets that bound instead of
+        Q: then both are ``>= above``, so which move improves, and by how much, is the same
+        as with Q (the search's path is unchanged). The bound is
+        :func:`gtp_env.model.payoff.payoff_lower_bound` from the row's speed plan, or a
+        weaker one from its speed limits alone when that already reaches ``above`` (the
+        plan is then skipped too: :mod:`gtp_env.kernels.respond`). The paths come from the
+        process's :class:`PathStore`, the payoffs from one compiled call
+        (:func:`gtp_env.model.payoff.strategy_payoffs_against`).
         """
         strategies = np.ascontiguousarray(np.atleast_2d(strategies), dtype=np.float64)
         memo = self._memo.setdefault((agent, trajectory_key(other)), {})
@@ -96,9 +118,9 @@ class Game:
             for i, k in enumerate(keys):
                 if q[i] != q[i] and bounds.get(k, -math.inf) >= bars[i]:
                     q[i] = bounds[k]
+        self.evaluations += len(strategies)
         todo = [i for i, qi in enumerate(q) if qi != qi]  # NaN: not known yet
         if not todo:
-            self.evaluations += len(strategies)
             return np.array(q, dtype=np.float64)
         first: dict[bytes, int] = {}  # distinct strategies, by first occurrence
         need: dict[bytes, float] = {}  # the highest payoff each must be compared with
@@ -106,30 +128,31 @@ class Game:
             first.setdefault(keys[i], i)
             if bars is not None:
                 need[keys[i]] = max(need.get(keys[i], -math.inf), bars[i])
-        rows = np.array(list(first.values()))
-        profiles = plan_agent(self.scene, agent, strategies[rows], check=False)  # in the box
-        if bars is not None:
-            veh = self.cfg.player(agent).vehicle
-            bound = payoff_lower_bound(
-                profiles.v, profiles.paths.max_abs_kappa, profiles.paths.feasible, veh, self.cfg
-            )
-            low = bound < np.array([need[keys[i]] for i in rows.tolist()])
-            for i, b in zip(rows[~low].tolist(), bound[~low].tolist(), strict=True):
-                bounds[keys[i]] = b
-            self.evaluations += int((~low).sum())
-            rows = rows[low]
-            if not low.all():
-                profiles = profiles.take(low)
-        if rows.size:
-            traj = trajectory_of(self.cfg, agent, profiles)
-            for i, qi in zip(
-                rows.tolist(), self.payoffs_of(agent, traj, other).tolist(), strict=True
-            ):
-                memo[keys[i]] = qi
+        rows = list(first.values())
+        s = committed(self.scene, agent, strategies[rows], check=False)  # in the box
+        thresholds = None if bars is None else np.array([need[keys[i]] for i in rows])
+        st = self.scene.vehicle(agent)
+        values, exact = strategy_payoffs_against(
+            agent,
+            self._paths(agent, s[:, WAYPOINTS]),
+            s[:, V_C],
+            s[:, TAU],
+            st.s,
+            st.v,
+            other,
+            self.cfg,
+            thresholds,
+            self._params[agent],
+        )
+        for i, qi, e in zip(rows, values.tolist(), exact.tolist(), strict=True):
+            (memo if e else bounds)[keys[i]] = qi
         for i in todo:
             q[i] = memo[keys[i]] if keys[i] in memo else bounds[keys[i]]
-        self.evaluations += len(strategies) - len(first)
         return np.array(q, dtype=np.float64)
+
+    def _paths(self, agent: str, waypoints: np.ndarray) -> PathBatch:
+        """The paths of waypoint rows (N, 4), from the store of fitted paths."""
+        return self._stores[agent].paths(waypoints)
 
     def payoffs_of(self, agent: str, own: Trajectory, other: Trajectory) -> np.ndarray:
         """Q of ``agent``'s rolled-out trajectories (N) against the other's one, shape (N,)."""
@@ -146,3 +169,88 @@ def trajectory_key(traj: Trajectory) -> bytes:
             np.ascontiguousarray(a).tobytes() for a in (traj.x, traj.y, traj.theta, traj.v)
         )
     return key
+
+
+class PathStore:
+    """Fitted paths of one route and road, by waypoints: the solver's costliest step.
+
+    A left turn's two G2 fits take tens of microseconds; the searches of a solve, and of
+    the solves after it in an episode, visit the same waypoints again (their steps are
+    fixed fractions of a fixed unit). The store keeps up to ``capacity`` paths (then
+    starts over): a pure cache, so a solve's answer does not depend on what it holds.
+    """
+
+    def __init__(self, route: str, lane_width: float, R: float, capacity: int = 32768) -> None:
+        self.route, self.lane_width, self.R, self.capacity = route, lane_width, R, capacity
+        self._index: dict[bytes, int] = {}
+        self._seg: np.ndarray | None = None  # (capacity, 7, K)
+        self._rows = np.empty((4, capacity))  # s_end, feasible, max_abs_kappa, curve_end
+
+    def known(self, waypoints: np.ndarray) -> np.ndarray:
+        """(N,) bool: each row of ``waypoints`` (N, 4) is in the store."""
+        raw = np.ascontiguousarray(waypoints, dtype=np.float64).tobytes()
+        index = self._index
+        return np.array([raw[k : k + 32] in index for k in range(0, len(raw), 32)], dtype=bool)
+
+    def paths(self, waypoints: np.ndarray) -> PathBatch:
+        """The :class:`~gtp_env.model.paths.PathBatch` of waypoint rows (N, 4) [m]; the rows
+        not in the store are fitted (:func:`gtp_env.model.paths.build_paths`) and kept."""
+        waypoints = np.ascontiguousarray(waypoints, dtype=np.float64)
+        raw = waypoints.tobytes()
+        keys = [raw[k : k + 32] for k in range(0, len(raw), 32)]
+        index = self._index
+        missing: dict[bytes, int] = {}
+        for i, k in enumerate(keys):
+            if k not in index:
+                missing.setdefault(k, i)
+        if missing:
+            if len(index) + len(missing) > self.capacity:  # full: start over
+                index.clear()
+                missing = {}
+                for i, k in enumerate(keys):
+                    missing.setdefault(k, i)
+            rows = list(missing.values())
+            new = build_paths(self.route, waypoints[rows], self.lane_width, self.R)
+            if self._seg is None:
+                self._seg = np.empty((self.capacity, 7, new.n_segments))
+            at = len(index)
+            self._seg[at : at + len(rows)] = new.packed.transpose(1, 0, 2)
+            self._rows[:, at : at + len(rows)] = (
+                new.s_end,
+                new.feasible,
+                new.max_abs_kappa,
+                new.curve_end,
+            )
+            for j, k in enumerate(missing):
+                index[k] = at + j
+        idx = np.array([index[k] for k in keys])
+        seg = np.ascontiguousarray(self._seg[idx].transpose(1, 0, 2))
+        s_end, feasible, kappa, curve_end = self._rows[:, idx]
+        return frozen(
+            PathBatch,
+            seg_start=seg[0],
+            x0=seg[1],
+            y0=seg[2],
+            theta0=seg[3],
+            kappa0=seg[4],
+            dk=seg[5],
+            length=seg[6],
+            feasible=feasible > 0.5,
+            max_abs_kappa=kappa,
+            curve_end=curve_end,
+            s_end=s_end,
+            packed=seg,
+        )
+
+
+_STORES: dict[tuple, PathStore] = {}
+
+
+def path_store(route: str, lane_width: float, R: float) -> PathStore:
+    """The process's :class:`PathStore` of a route on a road (one per road: solves of
+    different scenes on the same road share it)."""
+    key = (route, float(lane_width), float(R))
+    store = _STORES.get(key)
+    if store is None:
+        store = _STORES[key] = PathStore(route, float(lane_width), float(R))
+    return store

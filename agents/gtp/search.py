@@ -72,6 +72,35 @@ STEP_SCALE[WAYPOINTS] = 0.25
 STEP_SCALE[SPEED_PLAN] = 0.5
 
 
+SPEED_MOVES = {route: m[~np.any(m[:, WAYPOINTS] != 0.0, axis=1)] for route, m in MOVES.items()}
+"""The moves of :data:`MOVES` that change the speed plan only (a player whose waypoints are
+committed has no others: its waypoint moves would evaluate its committed path again)."""
+
+
+COORDINATE_MOVES = {
+    route: m[np.count_nonzero(m[:, WAYPOINTS], axis=1) <= 1] for route, m in MOVES.items()
+}
+"""The moves of :data:`MOVES` that change one coordinate at a time."""
+
+
+def player_moves(game: Game, agent: str) -> np.ndarray:
+    """The pattern-search moves of ``agent`` in ``game``'s scene: its route's, or the speed
+    plan's alone once its waypoints are committed."""
+    route = game.cfg.player(agent).route
+    return MOVES[route] if game.scene.vehicle(agent).waypoints is None else SPEED_MOVES[route]
+
+
+def canonical(game: Game, agent: str, strategy: np.ndarray) -> np.ndarray:
+    """``strategy`` (6,) clipped into ``agent``'s box, with its committed waypoints if any
+    (what its rollout drives), as a new array."""
+    low, high = game.bounds[agent]
+    x = np.clip(np.asarray(strategy, dtype=np.float64), low, high)
+    wp = game.scene.vehicle(agent).waypoints
+    if wp is not None:
+        x[WAYPOINTS] = wp
+    return x
+
+
 _WAYPOINT_CACHE: dict[tuple, np.ndarray] = {}
 
 
@@ -128,6 +157,9 @@ def local_best_response(
     race_step: float = SolverConfig.race_step,
     pool: tuple[np.ndarray, Trajectory | None] | None = None,
     n_starts: int = SolverConfig.search_starts,
+    explore: bool = True,
+    cheap_first: bool = False,
+    shrink: float = 2.0,
 ) -> tuple[np.ndarray, float, float]:
     """Batched pattern search for ``agent``'s best response (eqs. 3.a/3.b).
 
@@ -135,8 +167,9 @@ def local_best_response(
     the route's moves (:data:`MOVES`: every coordinate; on a left turn also waypoint
     diagonals and valley moves, since the curvature limit leaves narrow valleys across
     several coordinates, see :func:`compass_moves`) and pattern moves along the last
-    improvement; the step halves on failure. Several starts are searched side by side
-    until every step is below ``race_step``; the best of them is then refined alone.
+    improvement; the step shrinks (halves, by default) on failure. Several starts are
+    searched side by side until every step is below ``race_step``; the best of them is
+    then refined alone.
 
     Args:
         game: the scene's evaluations.
@@ -152,19 +185,28 @@ def local_best_response(
         n_starts: searches run side by side (1: the best candidate only; 2: also the best
             of the other wait basin, stopping or not; 3: also the best candidate on other
             waypoints than those two).
+        explore: try the other side of the wait, other cruise speeds and the gentlest
+            waypoints as starts too (False: ``start`` alone, e.g. the best row of a
+            :func:`best_deviation` that already tried them).
+        cheap_first: poll the moves that keep the current path (the speed plan's) and the
+            pattern moves first, the others (each a new path to fit) only when none of
+            those gains: an opportunistic poll; a step still shrinks only after every
+            move failed. Which moves are polled depends on the search alone, never on
+            what is cached, so two agents solving one game take the same steps.
+        shrink: factor the step is divided by after a failed poll (> 1).
 
     Returns:
         ``(strategy, Q, Q_start)``: the best strategy found, its payoff, and the payoff
         of ``start`` (so ``Q_start - Q`` is the improvement).
     """
     low, high = game.bounds[agent]
-    moves = MOVES[game.cfg.player(agent).route]
-    x0 = np.clip(np.asarray(start, dtype=np.float64), low, high)
+    moves = player_moves(game, agent)
+    x0 = canonical(game, agent, start)
     # the wait is discontinuous at 0 (tau = 0 means no stop): always try the other side
     hop = x0.copy()
     hop[TAU] = 0.0 if x0[TAU] > 0.0 else min(high[TAU], 0.3)
-    cand = [x0, hop]
-    if n_starts == 1:
+    cand = [x0, hop] if explore else [x0]
+    if n_starts == 1 and explore:
         # one search only (warm starts): both sides of the wait at a few cruise speeds,
         # since leaving a stop may pay only together with a slower cruise, two moves a
         # local search does not make at once
@@ -173,7 +215,7 @@ def local_best_response(
                 c = base.copy()
                 c[V_C] = v
                 cand.append(c)
-    if game.scene.vehicle(agent).waypoints is None:  # waypoints still free: try the fast ones
+    if explore and game.scene.vehicle(agent).waypoints is None:  # free waypoints: the fast ones
         for wp in good_waypoints(game.scene, agent):
             for base in (x0, hop):
                 c = base.copy()
@@ -226,18 +268,114 @@ def local_best_response(
             if last[i].any():
                 t = np.concatenate([t, x[i] + last[i][None, :] * pattern])
             trials.append((i, t.clip(low, high)))  # (the methods: less call overhead)
-        above = np.concatenate([np.full(len(t), fx[i]) for i, t in trials])
-        q = game.payoffs_against(agent, np.concatenate([t for _, t in trials]), other, above)
-        at = 0
-        for i, t in trials:
-            qi = q[at : at + len(t)]
-            at += len(t)
-            k = int(qi.argmin())
-            if qi[k] < fx[i] - 1e-12:
-                last[i] = t[k] - x[i]
-                x[i], fx[i] = t[k], float(qi[k])
-            else:
+        if cheap_first:  # the moves on the current path (no new fit) and the pattern first
+            known = []
+            for i, t in trials:
+                k = np.all(t[:, WAYPOINTS] == x[i][WAYPOINTS], axis=1)
+                if last[i].any():
+                    k[-len(pattern) :] = True
+                known.append(k)
+            polls = [
+                [(i, t[k]) for (i, t), k in zip(trials, known, strict=True)],
+                [(i, t[~k]) for (i, t), k in zip(trials, known, strict=True)],
+            ]
+        else:
+            polls = [trials]
+        failed = {i: True for i, _ in trials}
+        for poll in polls:
+            poll = [(i, t) for i, t in poll if failed[i] and len(t)]
+            if not poll:
+                continue
+            above = np.concatenate([np.full(len(t), fx[i]) for i, t in poll])
+            q = game.payoffs_against(agent, np.concatenate([t for _, t in poll]), other, above)
+            at = 0
+            for i, t in poll:
+                qi = q[at : at + len(t)]
+                at += len(t)
+                k = int(qi.argmin())
+                if qi[k] < fx[i] - 1e-12:
+                    last[i] = t[k] - x[i]
+                    x[i], fx[i] = t[k], float(qi[k])
+                    failed[i] = False
+        for i, fail in failed.items():
+            if fail:
                 last[i] = 0.0
-                steps[i] /= 2.0
+                steps[i] /= shrink
     best = int(np.argmin(fx))
     return x[best], float(fx[best]), q_start
+
+
+CHECK_SCALES = (1.0, 4.0, 16.0)
+"""Step factors of the moves of :func:`best_deviation`, times its ``step`` (fast mode's
+``later_step``: 1/32, 1/8 and 1/2 of :data:`STEP_SCALE`)."""
+
+
+def best_deviation(
+    game: Game,
+    agent: str,
+    x0: np.ndarray,
+    other: Trajectory,
+    *,
+    step: float,
+    tol: float,
+    pool: np.ndarray | None = None,
+) -> tuple[np.ndarray, float, float, float | None]:
+    """Whether ``agent`` gains more than ``tol`` by leaving ``x0``: a cheap check of eq. 4
+    for one player, before any search.
+
+    The rows: the route's moves around ``x0`` at step factors :data:`CHECK_SCALES` times
+    ``step``; the other side of the wait (no wait, or a wait of one time step and of
+    0.3 s), each at five cruise speeds; the gentlest waypoints (:func:`good_waypoints`)
+    with ``x0``'s speed plan and with each other side; and ``pool``. The rows on ``x0``'s
+    path and the pool's are evaluated first; the rows with new paths (fitted, the costly
+    part) only when those gain no more than ``tol``. A row whose lower bound of Q cannot
+    get ``tol`` under ``Q(x0)`` keeps its bound.
+
+    Args:
+        game: the scene's evaluations; agent: the player; x0: its strategy (6,);
+        other: the other player's one trajectory; step: the moves' base step factor;
+        tol: the gain that counts; pool: (P, 6) strategies tried too.
+
+    Returns:
+        ``(strategy, Q, Q_start, step)``: the best row found, its payoff (exact when it
+        gains more than ``tol``), the payoff of ``x0``, and the step factor of the move
+        that found it (None: another basin, or no gain).
+    """
+    low, high = game.bounds[agent]
+    moves = player_moves(game, agent)
+    x0 = canonical(game, agent, x0)
+    q0 = float(game.payoffs_against(agent, x0[None, :], other)[0])
+    hops = []  # the other side of the wait: stopping is discontinuous at tau = 0
+    for w in (0.0,) if x0[TAU] > 0.0 else (game.cfg.time.dt, 0.3):
+        h = x0.copy()
+        h[TAU] = min(high[TAU], w)
+        hops.append(h)
+    scaled = [x0 + f * step * STEP_SCALE * moves for f in CHECK_SCALES]
+    cand = [*scaled, np.stack(hops)]
+    for base in [x0, *hops]:
+        c = np.tile(base, (5, 1))
+        c[:, V_C] = np.linspace(low[V_C], high[V_C], 5)
+        cand.append(c)
+    if game.scene.vehicle(agent).waypoints is None:
+        good = good_waypoints(game.scene, agent)
+        for base in [x0, *hops]:
+            c = np.tile(base, (len(good), 1))
+            c[:, WAYPOINTS] = good
+            cand.append(c)
+    n_pool = 0 if pool is None else len(pool)
+    if pool is not None:
+        cand.append(pool)
+    cand = np.concatenate(cand).clip(low, high)
+    cheap = np.all(cand[:, WAYPOINTS] == x0[WAYPOINTS], axis=1)
+    cheap[len(cand) - n_pool :] = True
+    q = np.full(len(cand), np.inf)
+    for rows in (np.flatnonzero(cheap), np.flatnonzero(~cheap)):
+        if rows.size:
+            q[rows] = game.payoffs_against(agent, cand[rows], other, np.full(rows.size, q0 - tol))
+        if q0 - q.min() > tol:  # a gain already: the rows with new paths can wait
+            break
+    k = int(np.argmin(q))
+    if q[k] >= q0:
+        return x0, q0, q0, None
+    scale = np.searchsorted(np.cumsum([len(c) for c in scaled]), k, side="right")
+    return cand[k], float(q[k]), q0, CHECK_SCALES[scale] * step if scale < len(scaled) else None

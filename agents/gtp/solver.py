@@ -48,7 +48,7 @@ from typing import Any
 import numpy as np
 
 from agents.gtp.config import SolverConfig
-from agents.gtp.fast import solve_fast
+from agents.gtp.fast import shift_plans, solve_fast
 from agents.gtp.game import Game
 from agents.gtp.pool import check_lattice, solve_lattice
 from agents.gtp.reference import solve_reference
@@ -88,6 +88,8 @@ class Equilibrium:
     """Who yields: ``"ego yields"``, ``"opponent yields"`` or ``"no conflict"``."""
     info: dict[str, Any] = field(default_factory=dict)
     """Extra diagnostics (pool equilibria found, budget hit, ...)."""
+    scene: Scene | None = None
+    """The scene it was solved from (a warm start shifts its plans from there)."""
 
     def strategy(self, agent: str) -> np.ndarray:
         """The strategy (6,) of ``agent`` ("ego" or "opponent")."""
@@ -147,7 +149,9 @@ def solve(
     elif cfg.mode == "reference":
         raw = solve_reference(game, cfg)
     else:
-        warm = None if warm_start is None else (warm_start.ego, warm_start.opponent)
+        warm = None
+        if warm_start is not None:
+            warm = shift_plans(warm_start.scene, scene, warm_start.ego, warm_start.opponent)
         raw = solve_fast(game, cfg, warm)
     # -- the answer: both payoffs (eq. 15) and their terms at the pair -------------
     se, so = raw["ego"], raw["opponent"]
@@ -166,4 +170,5 @@ def solve(
         mode=cfg.mode,
         label=_label(terms, se, so),
         info={**raw.get("info", {}), "budget_hit": game.out_of_time()},
+        scene=scene,
     )

@@ -55,14 +55,14 @@ from gtp_env.config import ScenarioConfig, VehicleConfig
 from gtp_env.geometry import (
     rear_semi_axis,
 )
-from gtp_env.geometry.frames import APPROACH_ANGLE
-from gtp_env.kernels import assembly
+from gtp_env.geometry.frames import APPROACH_ANGLE, intersection_centre
+from gtp_env.kernels import assembly, respond
 from gtp_env.kernels import step as kernels
 from gtp_env.kernels.own_terms import ROUTE_CODE, own_terms
 from gtp_env.kernels.pair import pair_terms_compiled
 from gtp_env.model.pair_reference import NO_INTERACTION_GTC, pair_terms_numpy
 from gtp_env.model.paths import PathBatch
-from gtp_env.model.rollout import Trajectory
+from gtp_env.model.rollout import BRAKE_MARGIN, DS, STOP_REACH, Trajectory, stop_position
 
 
 @dataclass(frozen=True)
@@ -385,6 +385,121 @@ def payoff_against(
     if agent == "ego":
         return _assembled(_own(ego, cfg), i_safe, zone_e, cfg, axis=0)[assembly.Q_ROW, :, 0]
     return _assembled(_own(opp, cfg), i_safe, zone_o, cfg, axis=1)[assembly.Q_ROW, 0, :]
+
+
+def respond_params(cfg: ScenarioConfig, agent: str) -> np.ndarray:
+    """The constants of ``agent``'s :func:`strategy_payoffs_against` in ``cfg``
+    (:data:`gtp_env.kernels.respond.PARAMS`; a solver computes them once per scene)."""
+    player, pay, safety, road = cfg.player(agent), cfg.payoff, cfg.safety, cfg.road
+    veh = player.vehicle
+    phi = APPROACH_ANGLE[player.approach]
+    cx, cy = intersection_centre(road.lane_width, road.R)
+    values = {
+        "a_max": veh.a_max,
+        "b_max": veh.b_max,
+        "b_plan": BRAKE_MARGIN * veh.b_max,
+        "a_lat": veh.a_lat_max,
+        "dt": cfg.time.dt,
+        "ds": DS,
+        "s_stop": stop_position(veh),
+        "stop_reach": STOP_REACH,
+        "kappa_max": veh.kappa_max,
+        "w_eff": pay.w_eff,
+        "penalty_lambda": pay.penalty_lambda,
+        "infeasible_violation": pay.infeasible_violation,
+        "v_max": safety.v_max,
+        "ttc": safety.ttc,
+        "half_length": 0.5 * veh.length,
+        "length": veh.length,
+        "width": veh.width,
+        "d": 0.5 * veh.width + safety.d_safe,
+        "lane_width": road.lane_width,
+        "R": road.R,
+        "phi": phi,
+        "cos_phi": math.cos(phi),
+        "sin_phi": math.sin(phi),
+        "cx": cx,
+        "cy": cy,
+        "off_road_scale": pay.off_road_scale,
+    }
+    return np.array([float(values[k]) for k in respond.PARAMS])
+
+
+def strategy_payoffs_against(
+    agent: str,
+    paths: PathBatch,
+    v_c: np.ndarray,
+    tau: np.ndarray,
+    s0: float,
+    v0: float,
+    other: Trajectory,
+    cfg: ScenarioConfig,
+    above: np.ndarray | None = None,
+    params: np.ndarray | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Q (eq. 15) of ``agent``'s N strategies against the other player's one trajectory,
+    from their paths and speed plans: :func:`payoff_against` of their rollouts from
+    ``(s0, v0)``, to the last bit, without building the trajectories of rows that
+    cannot matter (the solver's searches; :mod:`gtp_env.kernels.respond`).
+
+    Args:
+        agent: the player; paths: its N paths; v_c, tau: (N,) cruise speeds [m/s] and
+            waits [s]; s0, v0: its arc length [m] and speed [m/s] now.
+        other: the other player's one trajectory (on the scenario's time grid).
+        above: (N,) a row whose lower bound of Q (:func:`payoff_lower_bound`) reaches its
+            entry gets the bound instead of Q (then both are ``>= above``); None: Q for all.
+        params: :func:`respond_params` of ``(cfg, agent)``, if already computed.
+
+    Returns:
+        ``(q, exact)``, (N,) each: Q, or the bound where ``exact`` is False.
+    """
+    n = len(paths)
+    params = respond_params(cfg, agent) if params is None else params
+    above = np.full(n, np.inf) if above is None else np.ascontiguousarray(above, dtype=np.float64)
+    f = np.ascontiguousarray
+    bound, kept, own = respond.plan_own(
+        paths.packed,
+        f(paths.s_end, dtype=np.float64),
+        f(paths.feasible, dtype=np.bool_),
+        f(paths.max_abs_kappa, dtype=np.float64),
+        np.full(n, float(s0)),
+        np.full(n, float(v0)),
+        f(v_c, dtype=np.float64),
+        f(tau, dtype=np.float64),
+        above,
+        params,
+        ROUTE_CODE[cfg.player(agent).route],
+        cfg.time.n_steps,
+    )
+    exact = np.zeros(n, dtype=bool)
+    exact[kept] = True
+    if not kept.size:
+        return bound, exact
+    other_own = _own(other, cfg)
+    mine = (own["x"], own["y"], own["cos"], own["sin"], own["D"], own["in_zone"])
+    theirs = (other.x, other.y, other_own["cos"], other_own["sin"], other_own["D"])
+    theirs += (other_own["in_zone"],)
+    veh, oveh, safety = cfg.player(agent).vehicle, other.vehicle, cfg.safety
+    sizes_e, sizes_o = (veh.length, veh.width), (oveh.length, oveh.width)
+    d_e, d_o = 0.5 * veh.width + safety.d_safe, other_own["d"]
+    rear_e = rear_semi_axis(veh.length, safety.d_safe)
+    rear_o = rear_semi_axis(oveh.length, safety.d_safe)
+    if agent == "ego":
+        min_gtc, _, zone, _, _ = pair_terms_compiled(
+            *mine, *theirs, *sizes_e, *sizes_o, d_e, float(d_o), rear_e, rear_o, NO_INTERACTION_GTC
+        )
+    else:
+        min_gtc, _, _, zone, _ = pair_terms_compiled(
+            *theirs, *mine, *sizes_o, *sizes_e, float(d_o), d_e, rear_o, rear_e, NO_INTERACTION_GTC
+        )
+    m = kept.size
+    i_safe = safety_indicator(min_gtc.reshape(m, 1), safety.g_crit)  # eq. 9
+    out = np.empty((len(assembly.OUT_ROWS), m, 1))
+    assembly.assemble_player(
+        f(zone.reshape(m, 1)), own["rows"], f(i_safe), assembly_weights(cfg), True, out
+    )
+    bound[kept] = out[assembly.Q_ROW, :, 0]
+    return bound, exact
 
 
 def payoff_matrix(
