@@ -24,8 +24,9 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import platform
+import sys
 import time
+from pathlib import Path
 
 import numpy as np
 from tqdm import tqdm
@@ -33,6 +34,9 @@ from tqdm import tqdm
 from agents import equilibrium_gap, solve
 from gtp_env.config import load_scenario
 from gtp_env.model.scene import Scene, VehicleState, initial_scene, rollout_agent
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from convergence import cpu_model, payoff_yardstick  # noqa: E402 (a sibling script)
 
 
 def advance(scene: Scene, se: np.ndarray, so: np.ndarray, seconds: float) -> Scene:
@@ -88,18 +92,23 @@ def main() -> None:
     def col(k):
         return [r[k] for r in rows if k in r]
 
-    print(f"machine: {platform.machine()}, {os.cpu_count()} cores, affinity "
+    yard = payoff_yardstick()
+    print(f"machine: {cpu_model()}, {os.cpu_count()} cores, affinity "
           f"{len(os.sched_getaffinity(0))} core(s); {args.scenes} scenes of 'default' from seed "
           f"{args.first_scene}; "
           f"certificate budget {args.budget}")  # fmt: skip
-    print(f"{'':12s}{'median ms':>10s}{'p95 ms':>10s}{'J med':>10s}{'J p95':>10s}{'J<=1e-3':>9s}")
+    print(f"yardstick (same run): one batched 256 x 256 payoff {1e3 * yard:.1f} ms (median of "
+          f"5); each median below is also given in yardsticks")  # fmt: skip
+    print(f"{'':12s}{'median ms':>10s}{'p95 ms':>10s}{'J med':>10s}{'J p95':>10s}{'J<=1e-3':>9s}"
+          f"{'yardsticks':>11s}")  # fmt: skip
     for name, t, J in (("fast", "fast_s", "fast_J"), ("warm", "warm_s", "warm_J"),
                        ("reference", "ref_s", "ref_J")):  # fmt: skip
         if not col(t):
             continue
         ok = np.mean(np.asarray(col(J)) <= 1e-3)
         print(f"{name:12s}{1e3 * np.median(col(t)):10.1f}{1e3 * pct(col(t), 95):10.1f}"
-              f"{np.median(col(J)):10.2e}{pct(col(J), 95):10.2e}{ok:9.0%}")  # fmt: skip
+              f"{np.median(col(J)):10.2e}{pct(col(J), 95):10.2e}{ok:9.0%}"
+              f"{np.median(col(t)) / yard:11.3f}")  # fmt: skip
     if col("ref_s"):
         both = [r for r in rows if "ref_s" in r]
         ratio = np.median([r["ref_s"] for r in both]) / np.median([r["fast_s"] for r in both])
@@ -111,7 +120,9 @@ def main() -> None:
         print(f"in play, {args.receding_episodes} GTP vs GTP receding episodes from seed "
               f"{args.first_scene}: cold first solves median {1e3 * np.median(cold):.1f} ms "
               f"(n={len(cold)}); warm re-solves median {1e3 * np.median(warm):.1f} ms, p95 "
-              f"{1e3 * pct(warm, 95):.1f} ms (n={len(warm)})")  # fmt: skip
+              f"{1e3 * pct(warm, 95):.1f} ms (n={len(warm)}; {np.median(warm) / yard:.3f} "
+              f"yardsticks); benchmarks/bench_play.py certifies them and times one agent "
+              f"alone")  # fmt: skip
     if args.out:
         with open(args.out, "w") as fh:
             json.dump(rows, fh, indent=1)

@@ -1,0 +1,214 @@
+"""Benchmark: the GTP-UDrive agent as an opponent in play, beside a same-run yardstick.
+
+In one run, pinned to one core (``taskset -c 1``):
+
+- **the yardstick**: one batched 256 x 256 payoff (``benchmarks/bench_payoff.py``'s,
+  median of 5), so that figures from different machines compare: each time below is
+  also given in yardsticks;
+- **in play**: ``GTPAgent`` against ``GTPAgent`` in the receding environment
+  (``--episodes`` episodes from seed ``--first-seed``, a decision every 0.5 s, no
+  budget): wall time of each agent's first solve of an episode (cold) and of every
+  later one (warm, cold fallbacks included), median and 95th percentile. Both agents
+  solve the same game, the opponent's agent right after the ego's, with the paths the
+  ego's solve fitted already in the process's store (:class:`agents.gtp.game.PathStore`);
+  the ego agent's solves alone are what a single GTP opponent costs, and are reported
+  too. Every game's answer is certified (:func:`agents.equilibrium_gap`, budget
+  ``--budget``): the share with J <= 1e-3, cold and warm;
+- **the environment's rate**: ``gymnasium.make("gtp_env/UnprotectedLeftTurn-v0")``
+  with a random ego against the ``gtp`` opponent and against ``nominal``, steps per
+  second of wall time, each for ``--env-seconds``, and their ratio.
+
+The solver's choices were tuned on in-play seeds 0-19 and scenes 0-99; the default
+``--first-seed 31000`` is a range no choice was made on. ``--out`` writes the raw
+records as JSON (atomically).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import sys
+import time
+from pathlib import Path
+
+import gymnasium
+import numpy as np
+from tqdm import tqdm
+
+import gtp_env
+from agents import GTPAgent, equilibrium_gap, solve
+from gtp_env.config import load_scenario
+from gtp_env.io import atomic_path
+from gtp_env.model.scene import initial_scene
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from convergence import cpu_model, payoff_yardstick  # noqa: E402 (a sibling script)
+
+
+def play(episodes: int, first_seed: int) -> list[dict]:
+    """Every solve of GTP against GTP over receding episodes of the default scenario."""
+    env = gtp_env.parallel_env(mode="receding")
+    players = {a: GTPAgent() for a in env.possible_agents}
+    records = []
+    for seed in tqdm(range(first_seed, first_seed + episodes), desc="episodes in play"):
+        obs, infos = env.reset(seed=seed)
+        for p in players.values():
+            p.reset(seed=seed)
+        while env.agents:
+            actions = {}
+            for name in env.agents:
+                cold = players[name].last_equilibrium is None
+                actions[name] = players[name].act(obs[name], infos[name])
+                eq = players[name].last_equilibrium
+                scene = infos[name]["scene"]
+                records.append(
+                    {
+                        "seed": seed,
+                        "agent": name,
+                        "time": scene.time,
+                        "scene": scene,
+                        "cold": cold,
+                        "ms": 1e3 * eq.wall_time,
+                        "held": bool(eq.info.get("held")),
+                        "fallback": bool(eq.info.get("warm_fallback")),
+                        "J": eq.J,
+                        "eq": eq,
+                    }
+                )
+            obs, _, _, _, infos = env.step(actions)
+    return records
+
+
+def certify(records: list[dict], budget: int) -> None:
+    """Certified J of each game's answer, in ``record["certified_J"]`` (the opponent agent's
+    solve of a game is the ego agent's, checked)."""
+    games = [r for r in records if r["agent"] == "ego"]
+    twins = {(r["seed"], r["time"]): r for r in records if r["agent"] == "opponent"}
+    for r in tqdm(games, desc="certificates"):
+        eq = r["eq"]
+        twin = twins.get((r["seed"], r["time"]))
+        if twin is not None and not (
+            np.array_equal(twin["eq"].ego, eq.ego)
+            and np.array_equal(twin["eq"].opponent, eq.opponent)
+        ):
+            raise AssertionError(f"the two agents disagree on the game of {r['seed'], r['time']}")
+        r["certified_J"] = equilibrium_gap(r["scene"], eq.ego, eq.opponent, budget=budget).J
+
+
+def env_rate(opponent: str, seconds: float, seed: int = 0) -> dict:
+    """Random-ego steps per second of wall time against ``opponent``, for ``seconds``."""
+    env = gymnasium.make("gtp_env/UnprotectedLeftTurn-v0", opponent=opponent)
+    rng = np.random.default_rng(seed)
+    env.reset(seed=seed)  # compiles outside the timing
+    steps, episodes = 0, 0
+    env.reset(seed=seed)
+    t0 = time.perf_counter()
+    while time.perf_counter() - t0 < seconds:
+        _, _, term, trunc, _ = env.step(rng.uniform(-1, 1, 6).astype(np.float32))
+        steps += 1
+        if term or trunc:
+            episodes += 1
+            env.reset(seed=seed + episodes)
+    wall = time.perf_counter() - t0
+    return {"steps": steps, "episodes": episodes, "wall_s": wall, "rate": steps / wall}
+
+
+def _stats(ms: list[float]) -> str:
+    if not ms:
+        return "n=0"
+    return f"median {np.median(ms):.2f} ms, p95 {np.percentile(ms, 95):.2f} ms (n={len(ms)})"
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--episodes", type=int, default=20, help="GTP vs GTP episodes in play")
+    parser.add_argument(
+        "--first-seed",
+        type=int,
+        default=31000,
+        help="seed of the first episode (default: held out)",
+    )
+    parser.add_argument(
+        "--budget",
+        type=int,
+        default=2048,
+        help="certificate samples per player (0: no certificates)",
+    )
+    parser.add_argument(
+        "--env-seconds",
+        type=float,
+        default=20.0,
+        help="wall time of each environment-rate run (0: skip)",
+    )
+    parser.add_argument("--out", default=None, help="write the raw records as JSON here")
+    args = parser.parse_args()
+    if args.episodes < 1 or args.budget < 0 or args.env_seconds < 0:
+        parser.error("--episodes must be >= 1, --budget and --env-seconds >= 0")
+
+    solve(initial_scene(load_scenario("default"), 0))  # compile the kernels outside timings
+    yard = payoff_yardstick()
+    print(
+        f"machine: {cpu_model()}, {os.cpu_count()} cores, affinity "
+        f"{len(os.sched_getaffinity(0))} core(s); numpy {np.__version__}, python "
+        f"{platform.python_version()}"
+    )
+    print(f"yardstick: one batched 256 x 256 payoff {1e3 * yard:.1f} ms (median of 5)")
+
+    def in_yards(ms: list[float]) -> str:
+        return f"{np.median(ms) / (1e3 * yard):.3f} yardsticks" if ms else ""
+
+    records = play(args.episodes, args.first_seed)
+    if args.budget:
+        certify(records, args.budget)
+    print(f"in play: {args.episodes} GTP vs GTP receding episodes from seed {args.first_seed}")
+    for who, rs in (
+        ("both agents", records),
+        ("ego agent", [r for r in records if r["agent"] == "ego"]),
+    ):
+        cold = [r["ms"] for r in rs if r["cold"]]
+        warm = [r["ms"] for r in rs if not r["cold"]]
+        print(f"  {who:12s} cold: {_stats(cold)} = {in_yards(cold)}")
+        print(f"  {who:12s} warm: {_stats(warm)} = {in_yards(warm)}")
+    warm = [r for r in records if not r["cold"] and r["agent"] == "ego"]
+    held = np.mean([r["held"] for r in warm]) if warm else float("nan")
+    fallbacks = sum(r["fallback"] for r in warm)
+    print(
+        f"  warm games: the shifted last equilibrium held in {held:.0%}; cold fallbacks {fallbacks}"
+    )
+    if args.budget:
+        for kind in ("cold", "warm"):
+            js = [
+                r["certified_J"]
+                for r in records
+                if "certified_J" in r and r["cold"] == (kind == "cold")
+            ]
+            ok = np.mean(np.asarray(js) <= 1e-3)
+            print(
+                f"  certified J <= 1e-3 on {ok:.1%} of {len(js)} {kind} games "
+                f"(median J {np.median(js):.1e}, worst {max(js):.1e})"
+            )
+    rates = {}
+    if args.env_seconds:
+        for opponent in ("nominal", "gtp"):
+            rates[opponent] = env_rate(opponent, args.env_seconds)
+        ratio = rates["gtp"]["rate"] / rates["nominal"]["rate"]
+        print(
+            f"environment, random ego, receding: {rates['gtp']['rate']:,.0f} steps/s against "
+            f"gtp, {rates['nominal']['rate']:,.0f} against nominal: {ratio:.2%} of its rate"
+        )
+    if args.out:
+        keep = [{k: v for k, v in r.items() if k not in ("eq", "scene")} for r in records]
+        with atomic_path(args.out) as tmp, open(tmp, "w") as fh:
+            json.dump(
+                {"yardstick_s": yard, "cpu": cpu_model(), "records": keep, "env": rates},
+                fh,
+                indent=1,
+            )
+
+
+if __name__ == "__main__":
+    t0 = time.perf_counter()
+    main()
+    print(f"total {time.perf_counter() - t0:.0f} s")
