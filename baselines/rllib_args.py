@@ -83,8 +83,8 @@ class RLlibArgs:
     RLlib stops at the first iteration that reaches it."""
     num_env_runners: int | None = None
     """``--num-env-runners`` / ``num_env_runners``: remote env runners (0: sample in the
-    driver; None: the free cores, the Ray session's CPUs minus one,
-    :func:`baselines.rllib_train.default_env_runners`)."""
+    driver; None: the free cores, the Ray session's CPUs minus one when that is 2 or more,
+    else 0: :func:`baselines.rllib_train.default_env_runners`)."""
     num_envs_per_env_runner: int = 16
     """``--envs-per-runner`` / ``num_envs_per_env_runner``: envs each runner steps together."""
     num_learners: int = 0
@@ -361,7 +361,7 @@ def build_parser(prog: str = "gtp-udrive train --backend rllib") -> argparse.Arg
         type=int,
         default=None,
         help="remote env runners (0: sample in the driver; default: the config's, else the "
-        "free cores, the session's CPUs minus one)",
+        "free cores, the session's CPUs minus one when that is 2 or more, else 0)",
     )
     p.add_argument(
         "--envs-per-runner",

@@ -138,9 +138,11 @@ def run(args: RLlibArgs, t_start: float | None = None) -> Path:
 
 
 def default_env_runners(cpus: int) -> int:
-    """Remote env runners on the free cores: the session's CPUs minus the driver's (0: the
-    driver samples). The one-shot config entries ask for 0 instead (``rllib_ppo.yml``)."""
-    return max(cpus - 1, 0)
+    """Remote env runners on the free cores: the session's CPUs minus the driver's when that
+    leaves two or more, else 0 (the driver samples). PPO samples, then learns: one runner
+    beside the driver runs alone and adds the shipping of its episodes
+    (``benchmarks/bench_rl.py --rllib 0,1``: the driver sampling was faster on 2 cores)."""
+    return cpus - 1 if cpus >= 3 else 0
 
 
 def ppo_config(args: RLlibArgs, num_env_runners: int) -> Any:

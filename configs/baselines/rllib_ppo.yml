@@ -10,7 +10,7 @@
 default:
   n_timesteps: 20000          # environment steps (one per joint action of both agents)
   policies: independent       # one module per agent; `shared`: one module drives both
-  num_env_runners: null       # null: the free cores (the Ray session's CPUs minus one)
+  num_env_runners: null       # null: the free cores (the session's CPUs - 1 if >= 2, else 0)
   # envs stepped together by each runner (one batched forward pass): RLlib's cost per step
   # (connectors, episode records) is mostly per call, and a one-shot episode is one step
   num_envs_per_env_runner: 16
@@ -40,10 +40,6 @@ default:
 # one step per episode: a contextual bandit per agent (gamma and GAE play no role)
 gtp_env/UnprotectedLeftTurnOneShot-v0:
   n_timesteps: 20000
-  # the driver samples: every step is an episode, and shipping them from a remote runner
-  # cost more than it saved on 2 cores (bench_rl --rllib 0,1: medians of 3 runs, 150 against
-  # 97 env steps/s; receding went the other way, 127 against 234)
-  num_env_runners: 0
 
 gtp_env/UnprotectedLeftTurn-v0:
   n_timesteps: 40000
@@ -51,7 +47,6 @@ gtp_env/UnprotectedLeftTurn-v0:
   train_batch_size_per_learner: 1024
 
 gtp_env/UnprotectedLeftTurnOneShotDiscrete-v0:
-  num_env_runners: 0
   log_std_init_per_dim: null
   model: {fcnet_hiddens: [64, 64], fcnet_activation: tanh, vf_share_layers: false}
 

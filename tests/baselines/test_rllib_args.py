@@ -133,12 +133,11 @@ def test_adapter_refuses_unknown_keys() -> None:
 
 
 def test_default_env_runners() -> None:
-    """The free cores run env runners (receding); the one-shot entries sample in the driver."""
+    """The free cores run env runners when two or more are free; else the driver samples."""
     from baselines.rllib_train import default_env_runners
 
-    assert [default_env_runners(c) for c in (1, 2, 8)] == [0, 1, 7]
-    assert RLlibArgs.resolve("oneshot").num_env_runners == 0
-    assert RLlibArgs.resolve("receding").num_env_runners is None
+    assert [default_env_runners(c) for c in (1, 2, 3, 8)] == [0, 0, 2, 7]
+    assert RLlibArgs.resolve("oneshot").num_env_runners is None  # (the rule decides)
 
 
 def test_policy_mappings() -> None:

@@ -333,7 +333,8 @@ def _cli(args: list[str], **kwargs) -> subprocess.CompletedProcess:
 @pytest.mark.slow
 def test_fresh_process_own_session(tiny_config: Path, tmp_path: Path) -> None:
     """In a fresh process the trainer starts a local Ray session on this machine's cores
-    (receding: env runners on the free cores) and shuts it down; shared policy."""
+    (env runners on the free cores: none with two CPUs) and shuts it down; receding mode,
+    shared policy."""
     out = tmp_path / "runs"
     res = _cli(
         ["train", "--backend", "rllib", "--env", "receding", "--policies", "shared"]
@@ -343,7 +344,8 @@ def test_fresh_process_own_session(tiny_config: Path, tmp_path: Path) -> None:
     (run,) = out.iterdir()
     summary = json.loads((run / "summary.json").read_text())
     assert summary["ray_address"] == "local"
-    assert summary["num_env_runners"] == max((os.cpu_count() or 1) - 1, 0)
+    cpus = os.cpu_count() or 1
+    assert summary["num_env_runners"] == (cpus - 1 if cpus >= 3 else 0)
 
 
 def _free_port() -> int:
