@@ -29,6 +29,7 @@ _COUNT_FIELDS = (
 """Fields of :class:`SolverConfig` that count something (integers >= 1)."""
 _REAL_FIELDS = (
     "tol",
+    "warm_stale",
     "search_step",
     "warm_step",
     "inertia",
@@ -95,6 +96,9 @@ class SolverConfig:
     """Factor a warm-started search divides its step by when no move gains [-] (> 1; cold
     searches halve it): a warm search starts at the step of the check's winning move, near
     the last equilibrium, and each failed poll of a left turn fits 32 new paths."""
+    warm_stale: float = 0.05
+    """Gain of a warm check above which the last equilibrium counts as stale [-]: the warm
+    start is then refined in full (every player searches), not from its best local move."""
     # reference mode (the paper's nested PSO, agents.gtp.reference; the paper gives no
     # settings: these are [choice: reference-pso-settings], see docs/solver.md)
     swarm: int = 12

@@ -16,6 +16,13 @@ three scales, the other basins and the pool): most decisions end there, the last
 equilibrium still holds. A player who gains searches from the best row the check found;
 the pool game runs only when the warm refinement does not converge. Deterministic: fixed
 search directions and poll order (never what is cached), no seed.
+
+A check that finds a player gaining more than ``warm_stale`` ends the checks: the last
+equilibrium has gone stale (a waypoint corner whose turn the new speed no longer allows),
+and a search from the best local move would stay in its basin. The shifted pair is then
+refined in full (:func:`refine`: each player searches, its pool and other basins among the
+starts). Without that, 90% of the first re-solves after a cold solve were certified on the
+scenes 0-99 (95% with it, 96% refining every re-solve in full).
 """
 
 from __future__ import annotations
@@ -135,6 +142,8 @@ def refine_warm(
                 pool=pools[agent],
             )  # fmt: skip
             gaps[agent] = max(q0 - q, 0.0)
+            if gaps[agent] > cfg.warm_stale:  # the last equilibrium has gone stale
+                return strat["ego"], strat["opponent"], {a: np.inf for a in AGENTS}, rounds, True
             if gaps[agent] > cfg.tol:
                 strat[agent], _, _ = local_best_response(
                     game,
@@ -171,7 +180,8 @@ def solve_fast(
 
     Warm-started, it first refines the shifted previous equilibrium alone
     (:func:`refine_warm`, the pools among each check's rows so that a better basin is
-    still seen); only if that does not converge does it solve cold.
+    still seen; when it has gone stale or that does not converge, :func:`refine` from it,
+    every player searching); only if that does not converge either does it solve cold.
 
     Args:
         game: the scene's evaluations; cfg: the solver settings.
@@ -185,6 +195,12 @@ def solve_fast(
     strategies = {agent: pool_strategies(game, agent, cfg) for agent in AGENTS}
     if warm is not None:
         se, so, gaps, rounds, moved = refine_warm(game, cfg, warm[0], warm[1], strategies)
+        if not np.isfinite(sum(gaps.values())) and not game.out_of_time():
+            lazy = {a: (strategies[a], None) for a in AGENTS}  # stale: refined in full
+            se, so, gaps, rounds = refine(
+                game, cfg, warm[0], warm[1], cfg.warm_step, lazy, iters=cfg.warm_iters, n_starts=1
+            )
+            moved = True
         J = float(sum(gaps.values()))
         if J <= cfg.tol or game.out_of_time():
             return {
