@@ -165,6 +165,9 @@ class UnprotectedLeftTurnEnv(gymnasium.Env):
     ## Version History
 
     * v0: initial release.
+    * v0, revised 2026-12-18: `infos` (`"numeric"` for the ego's info), `reward_transform`,
+      receding episodes truncated at `time.episode_duration` (30 s) instead of `T_h`;
+      `state()` is the parallel env's state array, the Scene is `env.scene`.
     """
 
     metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 2}
