@@ -204,7 +204,7 @@ def equilibrium_gap(
     """Certify a pair of strategies: J of eq. 5 with an independent best-response search.
 
     Args:
-        scene: the scene (``env.state()``, or ``initial_scene(cfg, seed)``).
+        scene: the scene (``env.scene``, or ``initial_scene(cfg, seed)``).
         ego_strategy, opponent_strategy: the pair, each (6,) (x2, y2, x3, y3, v_c, tau).
         budget: uniform samples per player (larger = a stronger certificate).
         starts: samples refined by coordinate descent per player.

@@ -114,7 +114,7 @@ def solve(
     """Find a generalized Nash equilibrium of the game played from ``scene``.
 
     Args:
-        scene: both vehicles' states and the scenario (``env.state()``).
+        scene: both vehicles' states and the scenario (``env.scene``).
         config: solver settings (defaults: :class:`SolverConfig`).
         warm_start: the previous equilibrium (receding horizon): fast mode starts there.
         lattice: ``{"ego": (K, 6), "opponent": (L, 6)}`` strategies: solve the finite
@@ -127,7 +127,10 @@ def solve(
     """
     # -- the inputs ----------------------------------------------------------------
     if not isinstance(scene, Scene):
-        raise ValueError(f"scene must be a gtp_env.model.scene.Scene (env.state()), got {scene!r}")
+        raise ValueError(
+            "scene must be a gtp_env.model.scene.Scene (env.scene or infos[agent]['scene'];"
+            f" env.state() is the flat array), got {scene!r}"
+        )
     if config is not None and not isinstance(config, SolverConfig):
         raise ValueError(f"config must be a SolverConfig or None, got {config!r}")
     if warm_start is not None and not isinstance(warm_start, Equilibrium):

@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+import gtp_env
 from agents import GTPAgent, SolverConfig, equilibrium_gap, solve
 from agents.gtp.certificate import best_response_search
 from gtp_env import initial_scene, load_scenario
@@ -37,6 +38,12 @@ def test_bad_solver_settings(kwargs, message):
 def test_bad_solve_arguments(scene):
     with pytest.raises(ValueError, match=r"scene must be a gtp_env.model.scene.Scene"):
         solve(None)
+    env = gtp_env.parallel_env()
+    env.reset(seed=0)
+    # The PettingZoo state is the flat array; the error names where the Scene is.
+    with pytest.raises(ValueError, match=r"env\.scene or infos\[agent\]\['scene'\]"):
+        solve(env.state())
+    assert solve(env.scene).J >= 0.0
     with pytest.raises(ValueError, match=r"config must be a SolverConfig or None, got \{"):
         solve(scene, config={"budget_ms": 10})
     with pytest.raises(ValueError, match=r"warm_start must be an Equilibrium"):
