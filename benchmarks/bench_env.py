@@ -27,33 +27,19 @@ import argparse
 import os
 import platform
 import statistics
+import sys
 import time
 import warnings
 from collections.abc import Callable
-from importlib import metadata
+from pathlib import Path
 
 import gymnasium
 import numpy as np
 
 import gtp_env
 
-
-def _cpu_model() -> str:
-    try:
-        with open("/proc/cpuinfo") as fh:
-            for line in fh:
-                if line.startswith("model name"):
-                    return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or "unknown"
-
-
-def _version(dist: str) -> str:
-    try:
-        return metadata.version(dist)
-    except metadata.PackageNotFoundError:
-        return "not installed"
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from machine import cpu_model, package_version  # noqa: E402 (a sibling script)
 
 
 def _median_range(values: list[float]) -> tuple[float, float, float]:
@@ -233,12 +219,12 @@ def main() -> None:
 
     # ---- print
     print("GTP-UDrive environment benchmark (random actions, no rendering)")
-    print(f"  machine : {_cpu_model()}, {os.cpu_count()} logical CPUs, {platform.machine()}")
+    print(f"  machine : {cpu_model()}, {os.cpu_count()} logical CPUs, {platform.machine()}")
     affinity = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else "?"
     print(f"  process : {affinity} usable CPUs; {platform.system()} {platform.release()}")
     print(f"  python  : {platform.python_version()}; numpy {np.__version__}; gymnasium "
-          f"{_version('gymnasium')}; pettingzoo {_version('pettingzoo')}; highway-env "
-          f"{_version('highway-env')}; numba {_version('numba')}")  # fmt: skip
+          f"{package_version('gymnasium')}; pettingzoo {package_version('pettingzoo')}; highway-env "
+          f"{package_version('highway-env')}; numba {package_version('numba')}")  # fmt: skip
     print(f"  runs    : median of {args.runs}; our runs {args.sim_seconds:g} simulated s, "
           f"highway-env {args.highway_seconds:g} simulated s")  # fmt: skip
     cfg = gtp_env.load_scenario("default")

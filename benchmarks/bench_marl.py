@@ -24,32 +24,18 @@ import argparse
 import os
 import platform
 import statistics
+import sys
 import time
 import warnings
 from collections.abc import Callable
-from importlib import metadata
+from pathlib import Path
 
 import numpy as np
 
 import gtp_env
 
-
-def _cpu_model() -> str:
-    try:
-        with open("/proc/cpuinfo") as fh:
-            for line in fh:
-                if line.startswith("model name"):
-                    return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or "unknown"
-
-
-def _version(dist: str) -> str:
-    try:
-        return metadata.version(dist)
-    except metadata.PackageNotFoundError:
-        return "not installed"
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from machine import cpu_model, package_version  # noqa: E402 (a sibling script)
 
 
 class _Timed:
@@ -146,10 +132,10 @@ def main(argv: list[str] | None = None) -> None:
     args = p.parse_args(argv)
     if args.steps < 10 or args.runs < 1:
         p.error(f"--steps must be >= 10 and --runs >= 1, got {args.steps} and {args.runs}")
-    print(f"  machine : {_cpu_model()}, {os.cpu_count()} logical CPUs, {platform.machine()}")
+    print(f"  machine : {cpu_model()}, {os.cpu_count()} logical CPUs, {platform.machine()}")
     print(
-        f"  versions: torch {_version('torch')}, torchrl {_version('torchrl')}, "
-        f"supersuit {_version('SuperSuit')}, pettingzoo {_version('pettingzoo')}"
+        f"  versions: torch {package_version('torch')}, torchrl {package_version('torchrl')}, "
+        f"supersuit {package_version('SuperSuit')}, pettingzoo {package_version('pettingzoo')}"
     )
     for mode in ("one_shot", "receding"):
         cases = {

@@ -17,10 +17,10 @@ Pin to one core for the headline figure: ``taskset -c 0 python benchmarks/bench_
 from __future__ import annotations
 
 import argparse
-import os
-import platform
 import statistics
+import sys
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -28,6 +28,9 @@ from gtp_env.config import load_scenario
 from gtp_env.model.payoff import payoff_matrix
 from gtp_env.model.scene import evaluate, initial_scene, rollout_agent
 from gtp_env.model.strategy import action_to_strategy, agent_bounds
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from machine import machine_line  # noqa: E402 (a sibling script)
 
 
 def main() -> None:
@@ -82,8 +85,7 @@ def main() -> None:
         evaluate(scene, se[i], so[j])
     t_full = (time.perf_counter() - t0) * len(pairs) / len(full)
 
-    print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
-          f"affinity {len(os.sched_getaffinity(0))} core(s), numpy {np.__version__}")  # fmt: skip
+    print(machine_line("numpy", "numba"))
     print(f"grid: {ego.t.shape[0]} instants (dt = {cfg.time.dt} s), {n} x {n} pairs, "
           f"collisions in {pay.collision.mean():.1%} of pairs")  # fmt: skip
     print(f"rollouts of both batches (paths + speed plans): {t_roll * 1e3:8.1f} ms")

@@ -38,6 +38,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -49,6 +50,9 @@ import gtp_env  # noqa: F401  (registers the ids)
 from baselines.envs import ENV_ALIASES
 from baselines.hyperparams import load_hyperparams
 from baselines.train import train
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from machine import machine_line  # noqa: E402 (a sibling script)
 
 
 def bare_env_speed(env_id: str, seconds: float = 3.0) -> float:
@@ -148,7 +152,8 @@ def main() -> None:
     )
     p.add_argument("--json", default=None, help="write the results here")
     args = p.parse_args()
-    print(f"cpus: {os.cpu_count()}  load average: {os.getloadavg()}")
+    print(machine_line("torch", "stable-baselines3", "ray"))
+    print(f"load average: {os.getloadavg()}")
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         for short in args.envs.split(","):

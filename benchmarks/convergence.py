@@ -26,9 +26,10 @@ import argparse
 import json
 import math
 import os
-import platform
 import statistics
+import sys
 import time
+from pathlib import Path
 
 import numpy as np
 from tqdm import tqdm
@@ -40,20 +41,11 @@ from gtp_env.model.payoff import payoff_matrix
 from gtp_env.model.scene import initial_scene, rollout_agent
 from gtp_env.model.strategy import action_to_strategy, agent_bounds
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from machine import cpu_model  # noqa: E402, F401 (a sibling script; bench_play and bench_solver import it from here)
+
 FLOOR = 1e-6
 """Certified J drawn at this value when it is 0 (log axis) [-]."""
-
-
-def cpu_model() -> str:
-    """The CPU model name (``lscpu``'s "Model name"), or the platform's processor."""
-    try:
-        with open("/proc/cpuinfo") as fh:
-            for line in fh:
-                if line.startswith("model name"):
-                    return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or platform.machine()
 
 
 def payoff_yardstick(repeats: int = 5, n: int = 256) -> float:

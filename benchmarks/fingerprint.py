@@ -60,7 +60,6 @@ import sys
 import tempfile
 import time
 from collections.abc import Callable, Mapping
-from importlib import metadata
 from pathlib import Path
 from typing import Any
 
@@ -69,6 +68,9 @@ import numpy as np
 
 import agents
 import gtp_env
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from machine import cpu_model, package_version  # noqa: E402 (a sibling script)
 
 ROOT = Path(__file__).resolve().parents[1]
 """The repository (``models/``)."""
@@ -648,24 +650,6 @@ def section_models() -> dict[str, Any]:
 # --------------------------------------------------------------------------- main
 
 
-def _cpu_model() -> str:
-    try:
-        with open("/proc/cpuinfo") as fh:
-            for line in fh:
-                if line.startswith("model name"):
-                    return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or "unknown"
-
-
-def _version(dist: str) -> str:
-    try:
-        return metadata.version(dist)
-    except metadata.PackageNotFoundError:
-        return "not installed"
-
-
 def _write_atomic(path: Path, text: str) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
@@ -692,12 +676,12 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--quick", action="store_true", help="the transitions section only")
     args = p.parse_args(argv)
 
-    cpu = _cpu_model()
+    cpu = cpu_model()
     print(f"cpu: {cpu} ({os.cpu_count()} cores)")
     print(f"code: {PACKAGE_ROOT}")
     dists = ("numpy", "numba", "gymnasium", "pettingzoo", "stable-baselines3", "torch", "pygame")
     environment = {"cpu": cpu, "python": platform.python_version(),
-                   **{d: _version(d) for d in dists}}  # fmt: skip
+                   **{d: package_version(d) for d in dists}}  # fmt: skip
     result: dict[str, Any] = {"fingerprint_version": 1, "quick": args.quick,
                               "environment": environment}  # fmt: skip
     names = ["transitions"] if args.quick else list(SECTIONS)

@@ -35,7 +35,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import platform
 import sys
 import time
 from collections.abc import Mapping, Sequence
@@ -51,6 +50,9 @@ from gtp_env.config import ScenarioConfig, load_scenario
 from gtp_env.io import atomic_path
 from gtp_env.model.scene import Scene, evaluate, initial_scene
 from gtp_env.model.strategy import TAU, V_C, WAYPOINTS
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from machine import cpu_model  # noqa: E402 (a sibling script)
 
 TERMS = (
     "I_safe",
@@ -424,7 +426,7 @@ def main(argv: list[str] | None = None) -> int:
 
     result = {
         "command": " ".join([sys.executable, *sys.argv]),
-        "machine": platform.processor() or platform.machine(),
+        "machine": cpu_model(),
         "args": {k: str(v) for k, v in vars(args).items()},
         "aggregates": aggregates(rows),
         "deciding": {
