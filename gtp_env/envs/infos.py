@@ -41,6 +41,7 @@ from typing import Any
 
 import numpy as np
 
+from gtp_env.model.payoff import EXECUTED_TERM_NAMES
 from gtp_env.model.strategy import STRATEGY_DIM
 
 INFO_FORMATS = ("full", "numeric")
@@ -51,22 +52,7 @@ OUTCOMES = ("running", "collision", "cleared", "timeout")
 OUTCOME_CODES = {name: code for code, name in enumerate(OUTCOMES)}
 """Code of each outcome name."""
 
-PAYOFF_TERMS = (
-    "Q",
-    "f",
-    "penalty",
-    "C",
-    "I_safe",
-    "I_eff",
-    "safety_zone",
-    "lane_boundary",
-    "off_road",
-    "curvature_excess",
-    "infeasible",
-    "min_gtc",
-    "t_min_gtc",
-    "collision",
-)
+PAYOFF_TERMS = EXECUTED_TERM_NAMES
 """The payoff terms of ``info["payoff"]`` (numeric infos), in order: the keys of
 :class:`gtp_env.model.payoff.PayoffTerms`."""
 

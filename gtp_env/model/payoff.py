@@ -655,3 +655,5 @@ def path_terms(path: PathBatch) -> tuple[bool, float]:
 _TERM_NAMES = kernels.PAIR_PAYOFF_TERMS[: kernels.T_MIN_GTC + 1]
 """Payoff terms read from the kernel's row, in order (``infeasible`` is then replaced by
 a bool; ``t_min_gtc`` and ``collision`` are set after)."""
+EXECUTED_TERM_NAMES = (*_TERM_NAMES, "t_min_gtc", "collision")
+"""The keys of :meth:`ExecutedPayoff.terms`' :class:`PayoffTerms`, in order."""
