@@ -2,13 +2,15 @@
 
 - :func:`plot_evaluations`: ``evaluations.png`` from SB3's ``evaluations.npz``;
 - :class:`PlotEvaluations`: an ``EvalCallback``'s ``callback_after_eval`` that
-  redraws it;
+  redraws it and records the wall time of each evaluation (``eval_clock.npz``, the
+  learning curves' time axis, :mod:`baselines.curves`);
 - :class:`TqdmCallback`: a plain-tqdm progress bar (SB3's own needs ``rich``).
 """
 
 from __future__ import annotations
 
 import os
+import time
 from pathlib import Path
 
 import numpy as np
@@ -48,7 +50,12 @@ def plot_evaluations(
 
 
 class PlotEvaluations(BaseCallback):
-    """After each evaluation: redraw ``evaluations.png`` from ``evaluations.npz``.
+    """After each evaluation: redraw ``evaluations.png`` from ``evaluations.npz`` and
+    append the evaluation's step count and wall time to ``eval_clock.npz``.
+
+    ``eval_clock.npz`` holds ``timesteps`` (the model's step count at each evaluation)
+    and ``wall_s`` (wall time since the callback was initialised, i.e. since
+    ``learn`` started, including the evaluations themselves) [s].
 
     Args:
         run_dir: the run folder (the ``log_path`` of the ``EvalCallback``).
@@ -58,8 +65,18 @@ class PlotEvaluations(BaseCallback):
     def __init__(self, run_dir: Path, title: str) -> None:
         super().__init__()
         self.run_dir, self.title = Path(run_dir), title
+        self.t0 = time.perf_counter()
+        self.clock: list[tuple[int, float]] = []
+
+    def _init_callback(self) -> None:
+        self.t0 = time.perf_counter()
 
     def _on_step(self) -> bool:
+        self.clock.append((int(self.model.num_timesteps), time.perf_counter() - self.t0))
+        steps, wall = (np.array(v) for v in zip(*self.clock, strict=True))
+        with atomic_path(self.run_dir / "eval_clock.npz") as tmp:
+            with open(tmp, "wb") as fh:
+                np.savez(fh, timesteps=steps, wall_s=wall)
         npz = self.run_dir / "evaluations.npz"
         if npz.exists():
             plot_evaluations(npz, self.run_dir / "evaluations.png", self.title)

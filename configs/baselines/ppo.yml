@@ -39,6 +39,11 @@ gtp_env/UnprotectedLeftTurnOneShot-v0:
   opponents:
     gtp:
       scene_pool: 1000      # GTP decisions pre-solved once on these scenes (exact in one-shot)
+      # issue 18: 300k steps x 3 seeds (about 500 steps/s on one loaded core: 10 min a
+      # seed; 1M did not fit the session), a curve point every 10k steps on 50 scenes
+      n_timesteps: 300000
+      eval_freq: 10000
+      n_eval_episodes: 50
     self:
       n_timesteps: 40000    # slot steps: 2 per simulated crossing
 

@@ -1,0 +1,179 @@
+"""Learning curves over training seeds: evaluation ``-Q`` against steps and wall time.
+
+::
+
+    python -m baselines.curves runs/h18/ppo_oneshot_vs_gtp_seed{0,1,2} --out curves.png
+    python -m baselines.curves runs/h18/ppo_oneshot_vs_gtp_seeds.json --out curves.png
+
+Each run folder gives its evaluation curve (``evaluations.npz``: the mean
+episode reward ``-Q`` over its fixed evaluation scenes at each evaluation) and
+the wall time of each evaluation (``eval_clock.npz``, written by
+:class:`baselines.callbacks.PlotEvaluations`; the pre-solving time of
+``summary.json`` is added, so the time axis is the run's whole wall time). The
+figure has two panels, against environment steps and against wall time [s]:
+the mean over seeds and its 95% confidence band (Student's t over the seeds,
+:func:`baselines.metrics.t_quantile`), each seed as a thin line. Wall times
+are interpolated onto a common grid up to the shortest run's end.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+from baselines.metrics import t_quantile
+from gtp_env.io import atomic_path
+
+
+def load_curve(run_dir: str | Path) -> dict[str, np.ndarray]:
+    """One run's curve: ``steps``, ``wall_s`` (NaN without ``eval_clock.npz``) and
+    ``mean`` (mean ``-Q`` per evaluation).
+
+    Raises:
+        FileNotFoundError: no ``evaluations.npz`` in ``run_dir``.
+    """
+    run_dir = Path(run_dir)
+    npz = run_dir / "evaluations.npz"
+    if not npz.exists():
+        raise FileNotFoundError(f"{run_dir}: no evaluations.npz (not a training run folder)")
+    ev = np.load(npz)
+    steps, mean = ev["timesteps"].astype(float), ev["results"].mean(axis=1)
+    wall = np.full_like(steps, np.nan)
+    clock = run_dir / "eval_clock.npz"
+    if clock.exists():
+        c = np.load(clock)
+        offset = 0.0
+        summary = run_dir / "summary.json"
+        if summary.exists():
+            offset = float(json.loads(summary.read_text()).get("precompute_time_s") or 0.0)
+        # evaluations and clock entries are written by the same callback, one each
+        n = min(len(c["wall_s"]), len(steps))
+        wall[:n] = c["wall_s"][:n] + offset
+    return {"steps": steps, "wall_s": wall, "mean": mean}
+
+
+def band(curves: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Mean over seeds (rows) and the 95% CI half-width (Student's t; 0 for one seed)."""
+    curves = np.asarray(curves, dtype=float)
+    n = curves.shape[0]
+    mean = curves.mean(axis=0)
+    if n < 2:
+        return mean, np.zeros_like(mean)
+    return mean, t_quantile(n - 1) * curves.std(axis=0, ddof=1) / math.sqrt(n)
+
+
+def on_common_steps(curves: Sequence[dict[str, np.ndarray]]) -> tuple[np.ndarray, np.ndarray]:
+    """The seeds' curves on the evaluation steps they share (the first ``min`` length)."""
+    n = min(len(c["steps"]) for c in curves)
+    return curves[0]["steps"][:n], np.stack([c["mean"][:n] for c in curves])
+
+
+def on_common_wall(
+    curves: Sequence[dict[str, np.ndarray]], points: int = 200
+) -> tuple[np.ndarray, np.ndarray] | None:
+    """The seeds' curves interpolated onto a wall-time grid [s] up to the shortest run's
+    end; None when a run has no wall times."""
+    if any(np.isnan(c["wall_s"]).all() for c in curves):
+        return None
+    ok = [~np.isnan(c["wall_s"]) for c in curves]
+    start = max(c["wall_s"][m][0] for c, m in zip(curves, ok, strict=True))
+    end = min(c["wall_s"][m][-1] for c, m in zip(curves, ok, strict=True))
+    if end <= start:
+        return None
+    grid = np.linspace(start, end, points)
+    ys = [np.interp(grid, c["wall_s"][m], c["mean"][m]) for c, m in zip(curves, ok, strict=True)]
+    return grid, np.stack(ys)
+
+
+def plot_learning_curves(
+    run_dirs: Sequence[str | Path],
+    png_path: str | Path,
+    title: str = "",
+    reference: float | None = None,
+    reference_label: str = "reference",
+) -> None:
+    """Draw the seeds' learning curves (module docstring) into ``png_path`` (atomically).
+
+    Args:
+        run_dirs: the runs (one per seed) of one configuration.
+        png_path: the PNG to write.
+        title: the figure's title.
+        reference: a horizontal line at this ``-Q`` (e.g. GTP-UDrive's own mean on the
+            same evaluation scenes), or None.
+        reference_label: its legend label.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    if not run_dirs:
+        raise ValueError("plot_learning_curves needs at least one run folder")
+    curves = [load_curve(r) for r in run_dirs]
+    n = len(curves)
+    fig, axes = plt.subplots(1, 2, figsize=(11.0, 4.0), dpi=100, sharey=True)
+    steps, ys = on_common_steps(curves)
+    panels = [(axes[0], steps, ys, "environment steps")]
+    wall = on_common_wall(curves)
+    if wall is not None:
+        panels.append((axes[1], wall[0], wall[1], "wall time [s] (pre-solving included)"))
+    else:
+        axes[1].text(0.5, 0.5, "no eval_clock.npz", ha="center", transform=axes[1].transAxes)
+    for ax, x, y, xlabel in panels:
+        mean, half = band(y)
+        for row in y:
+            ax.plot(x, row, lw=0.6, alpha=0.4, color="gray")
+        ax.fill_between(x, mean - half, mean + half, alpha=0.25, label="95% CI over seeds")
+        ax.plot(x, mean, lw=1.8, label=f"mean of {n} seed{'s' if n > 1 else ''}")
+        if reference is not None:
+            ax.axhline(reference, color="k", ls="--", lw=1.0, label=reference_label)
+        ax.set_xlabel(xlabel)
+        ax.grid(alpha=0.3)
+    axes[0].set_ylabel("evaluation mean reward -Q")
+    axes[0].legend(fontsize=8)
+    fig.suptitle(title or "learning curves")
+    fig.tight_layout()
+    with atomic_path(png_path) as tmp:
+        fig.savefig(tmp)
+    plt.close(fig)
+
+
+def _run_dirs(paths: Sequence[str]) -> list[Path]:
+    """Run folders, or a seeds manifest (``*_seeds.json``) naming them."""
+    out: list[Path] = []
+    for p in paths:
+        if p.endswith(".json"):
+            manifest = json.loads(Path(p).read_text())
+            out += [Path(r["run_dir"]) for r in manifest["seeds"].values()]
+        else:
+            out.append(Path(p))
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(
+        prog="python -m baselines.curves", description=__doc__.split("\n")[0]
+    )
+    p.add_argument("runs", nargs="+", help="run folders or a *_seeds.json manifest")
+    p.add_argument("--out", required=True, help="PNG to write")
+    p.add_argument("--title", default="")
+    p.add_argument("--reference", type=float, default=None, help="a -Q line (e.g. GTP's)")
+    p.add_argument("--reference-label", default="reference")
+    a = p.parse_args(argv)
+    try:
+        plot_learning_curves(_run_dirs(a.runs), a.out, a.title, a.reference, a.reference_label)
+    except (FileNotFoundError, ValueError) as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 2
+    print(a.out)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

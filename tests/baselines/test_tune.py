@@ -1,0 +1,60 @@
+"""Optuna studies (baselines.tune): trials are real training runs, the study resumes, and
+its records (chosen values, every trial) are written."""
+
+from __future__ import annotations
+
+import csv
+from pathlib import Path
+
+import pytest
+import yaml
+
+pytest.importorskip("optuna")
+
+from baselines.tune import run_study, suggest  # noqa: E402
+
+TINY = {
+    "default": {
+        "policy_kwargs": {"net_arch": [16, 16]},
+        "n_envs": 2,
+        "vec_env": "flat",
+        "reward_transform": "log1p",
+        "eval_freq": 64,
+        "n_eval_episodes": 2,
+        "save_freq": 1000,
+        "log_std_init_per_dim": [-3.0, -3.0, -2.0, -2.0, -1.0, -1.0],
+    }
+}
+
+
+def test_study_trains_each_trial_resumes_and_records(tmp_path: Path):
+    cfg = tmp_path / "tiny.yml"
+    cfg.write_text(yaml.safe_dump(TINY))
+    kw = dict(config=cfg, records_dir=tmp_path / "records", startup=1)
+    study = run_study("ppo", "oneshot", "nominal", 2, 192, tmp_path / "study", **kw)
+    assert len(study.trials) == 2
+    # the same command with a larger total adds trials to the stored study
+    study = run_study("ppo", "oneshot", "nominal", 3, 192, tmp_path / "study", **kw)
+    assert [t.number for t in study.trials] == [0, 1, 2]
+    runs = {t.user_attrs["run_dir"] for t in study.trials}
+    assert len(runs) == 3 and all((Path(r) / "evaluations.npz").exists() for r in runs)
+    doc = yaml.safe_load((tmp_path / "records" / "ppo_oneshot_vs_nominal.yml").read_text())
+    assert doc["trials_complete"] == 3 and doc["best_value"] == pytest.approx(
+        study.best_value, abs=1e-5
+    )
+    shift = study.best_params["log_std_shift"]
+    assert doc["chosen"]["log_std_init_per_dim"][0] == pytest.approx(-3.0 + shift, abs=1e-4)
+    assert doc["chosen"]["batch_size"] <= doc["chosen"]["n_steps"] * 2
+    with open(tmp_path / "records" / "ppo_oneshot_vs_nominal_trials.csv") as fh:
+        rows = list(csv.DictReader(fh))
+    assert [r["number"] for r in rows] == ["0", "1", "2"]
+    assert {"value", "params_learning_rate", "user_attrs_run_dir"} <= set(rows[0])
+
+
+def test_bad_arguments_are_named(tmp_path: Path):
+    import optuna
+
+    with pytest.raises(ValueError, match="no search space for algo 'sac'"):
+        suggest(optuna.trial.FixedTrial({}), "sac", {})
+    with pytest.raises(ValueError, match="--trials and --timesteps"):
+        run_study("ppo", "oneshot", "nominal", 0, 100, tmp_path)
