@@ -17,13 +17,16 @@ every training scene from its environment's random stream, not from a seed.
 The tournament plays ``seed<k>`` (each run's final ``model.zip``) and the
 ``--reference`` agents as egos against ``--opponent``; ``heldout.json`` in
 ``--out`` gathers, per training seed, the mean payoff ``Q``, best-response
-gap, collision rate, stop rate and clear time, and their median over the
+gap, collision rate, stop rate, clear time and ``cleared`` (the share of
+episodes in which the ego left the conflict zone before the episode's end,
+without a collision: the receding target), and their median over the
 training seeds, next to the references'.
 """
 
 from __future__ import annotations
 
 import argparse
+import csv
 import json
 import sys
 from collections.abc import Sequence
@@ -40,6 +43,8 @@ HELDOUT_BASE_SEED = 18
 uses base seed 0)."""
 REPORTED = ("Q_ego", "br_gap", "collision", "safety_violation", "stop", "clear_time", "Q_opponent")
 """The tournament metrics ``heldout.json`` gathers per training seed."""
+METRICS = (*REPORTED, "cleared")
+"""Those and the cleared share (:func:`cleared_rate`)."""
 
 
 def heldout_seeds(episodes: int, sets: int, base_seed: int = HELDOUT_BASE_SEED) -> list[int]:
@@ -80,6 +85,16 @@ def check_disjoint(run_dirs: Sequence[str | Path], scene_seeds: Sequence[int]) -
             )
 
 
+def cleared_rate(episodes_csv: str | Path, censor: float) -> dict[str, float]:
+    """Per ego: the share of its episodes with ``clear_time < censor`` [s] and no collision."""
+    counts: dict[str, list[int]] = {}
+    with open(episodes_csv, newline="") as fh:
+        for row in csv.DictReader(fh):
+            ok = float(row["clear_time"]) < censor - 1e-9 and float(row["collision"]) == 0.0
+            counts.setdefault(row["ego"], []).append(int(ok))
+    return {ego: float(np.mean(v)) for ego, v in counts.items()}
+
+
 def evaluate_series(
     manifest_path: str | Path,
     opponent: str,
@@ -112,9 +127,14 @@ def evaluate_series(
         workers=workers,
         progress=progress,
     )
-    rows = {r["ego"]: r for r in result["rows"]}
+    from gtp_env.config import load_scenario
+
+    t = load_scenario("default").time
+    censor = t.episode_duration if mode == "receding" else t.horizon
+    cleared = cleared_rate(Path(out_dir) / "episodes.csv", censor)
+    rows = {r["ego"]: r | {"cleared": cleared[r["ego"]]} for r in result["rows"]}
     per_seed = {
-        label: {m: rows[label][m] for m in REPORTED} | {"run_dir": str(runs[label])}
+        label: {m: rows[label][m] for m in METRICS} | {"run_dir": str(runs[label])}
         for label in runs
     }
     doc = {
@@ -127,18 +147,23 @@ def evaluate_series(
         "scenes": "tournament scene seeds SeedSequence([base_seed, k]), k < sets; "
         "disjoint from every run's scene pool and evaluation scenes (checked)",
         "per_seed": per_seed,
-        "median_over_seeds": {
-            m: float(np.nanmedian([v[m] for v in per_seed.values()])) for m in REPORTED
-        },
+        "median_over_seeds": {m: _median([v[m] for v in per_seed.values()]) for m in METRICS},
         "chosen_seed": manifest.get("chosen_seed"),
         "references": {
-            ref.split("=")[0]: {m: rows[ref.split("=")[0]][m] for m in REPORTED}
+            ref.split("=")[0]: {m: rows[ref.split("=")[0]][m] for m in METRICS}
             for ref in references
         },
         "wall_time_s": round(result["wall_time_s"], 1),
     }
     write_json(Path(out_dir) / "heldout.json", doc)
     return doc
+
+
+def _median(values: Sequence[float]) -> float:
+    """The median of the finite values (NaN if none: the gap in receding mode)."""
+    v = np.asarray(values, dtype=float)
+    v = v[np.isfinite(v)]
+    return float(np.median(v)) if v.size else float("nan")
 
 
 def main(argv: list[str] | None = None) -> int:

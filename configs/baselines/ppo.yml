@@ -52,6 +52,11 @@ gtp_env/UnprotectedLeftTurn-v0:
   n_steps: 256              # ~10 episodes per env per update
   eval_freq: 4000
   opponents:
+    nominal:
+      # issue 18: 150k steps x 3 seeds on the shipped env (30 s episodes), about 200
+      # steps/s on one loaded core: 12-13 min a seed
+      n_timesteps: 150000
+      eval_freq: 10000
     gtp:
       n_timesteps: 6000
       eval_freq: 2000

@@ -112,7 +112,16 @@ def test_seeds_series_resumes_ships_the_median_and_draws_curves(tmp_path: Path):
     qs = [v["Q_ego"] for v in doc["per_seed"].values()]
     assert doc["median_over_seeds"]["Q_ego"] == pytest.approx(float(np.median(qs)))
     assert np.isfinite(doc["references"]["nominal"]["Q_ego"])
+    assert 0.0 <= doc["references"]["nominal"]["cleared"] <= 1.0
     assert json.loads((tmp_path / "heldout" / "heldout.json").read_text()) == doc
+
+
+def test_cleared_rate_counts_clears_before_the_censor_without_collision(tmp_path: Path):
+    from baselines.heldout import cleared_rate
+
+    rows = ["ego,clear_time,collision", "a,6.0,0.0", "a,30.0,0.0", "a,7.0,1.0", "b,5.0,0.0"]
+    (tmp_path / "e.csv").write_text("\n".join(rows) + "\n")
+    assert cleared_rate(tmp_path / "e.csv", 30.0) == {"a": pytest.approx(1 / 3), "b": 1.0}
 
 
 def test_heldout_scenes_must_miss_the_runs_scenes(tmp_path: Path):
