@@ -39,7 +39,7 @@ gtp_env/UnprotectedLeftTurnOneShot-v0:
   opponents:
     gtp:
       scene_pool: 1000      # GTP decisions pre-solved once on these scenes (exact in one-shot)
-      # issue 18: 300k steps x 3 seeds (about 500 steps/s on one loaded core: 10 min a
+      # issue 18: 300k steps x 3 seeds (200-900 steps/s on one shared core: 6-25 min a
       # seed; 1M did not fit the session), a curve point every 10k steps on 50 scenes
       n_timesteps: 300000
       eval_freq: 10000
@@ -53,9 +53,9 @@ gtp_env/UnprotectedLeftTurn-v0:
   eval_freq: 4000
   opponents:
     nominal:
-      # issue 18: 150k steps x 3 seeds on the shipped env (30 s episodes), about 200
-      # steps/s on one loaded core: 12-13 min a seed
-      n_timesteps: 150000
+      # issue 18: 300k steps x 3 seeds on the shipped env (30 s episodes), 400-1,100
+      # steps/s on one shared core: 5-13 min a seed
+      n_timesteps: 300000
       eval_freq: 10000
     gtp:
       n_timesteps: 6000
