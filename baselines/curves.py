@@ -14,6 +14,10 @@ figure has two panels, against environment steps and against wall time [s]:
 the mean over seeds and its 95% confidence band (Student's t over the seeds,
 :func:`baselines.metrics.t_quantile`), each seed as a thin line. Wall times
 are interpolated onto a common grid up to the shortest run's end.
+
+``--reference-agent gtp`` adds a horizontal line: that agent's own mean ``-Q`` as
+the ego against the runs' opponent on the same evaluation scenes
+(:func:`scene_reference`), the level a learned ego is measured against.
 """
 
 from __future__ import annotations
@@ -144,6 +148,45 @@ def plot_learning_curves(
     plt.close(fig)
 
 
+def scene_reference(run_dir: str | Path, agent: str = "gtp") -> float:
+    """Mean ``-Q`` of the registered ``agent`` as the ego against the run's opponent on
+    the run's evaluation scenes (seeds from :data:`baselines.train.EVAL_SEED0`, as many
+    as its ``n_eval_episodes``), in the run's mode, with the shipped env.
+
+    Raises:
+        ValueError: a self-play run (its evaluation opponent is the learner itself).
+    """
+    import yaml
+
+    import gtp_env
+    from baselines.envs import env_mode
+    from baselines.train import EVAL_SEED0
+    from gtp_env.registry import make_agent
+
+    run_dir = Path(run_dir)
+    args = yaml.safe_load((run_dir / "args.yml").read_text())
+    config = yaml.safe_load((run_dir / "config.yml").read_text())
+    env_id, entry = next(iter(config.items()))
+    if args["opponent"] == "self":
+        raise ValueError(f"{run_dir}: a self-play run has no fixed opponent to play against")
+    env = gtp_env.parallel_env(mode=env_mode(env_id), **(entry.get("env_kwargs") or {}))
+    ego = make_agent(agent)
+    opponent = make_agent(args["opponent"], **(entry.get("opponent_kwargs") or {}))
+    qs = []
+    for seed in range(EVAL_SEED0, EVAL_SEED0 + int(entry.get("n_eval_episodes", 20))):
+        obs, infos = env.reset(seed=seed)
+        ego.reset(seed=seed)
+        opponent.reset(seed=seed)
+        while env.agents:
+            acts = {
+                "ego": ego.act(obs["ego"], infos["ego"]),
+                "opponent": opponent.act(obs["opponent"], infos["opponent"]),
+            }
+            obs, _, _, _, infos = env.step(acts)
+        qs.append(infos["ego"]["payoff_terms"]["Q"])
+    return -float(np.mean(qs))
+
+
 def _run_dirs(paths: Sequence[str]) -> list[Path]:
     """Run folders, or a seeds manifest (``*_seeds.json``) naming them."""
     out: list[Path] = []
@@ -165,9 +208,18 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--title", default="")
     p.add_argument("--reference", type=float, default=None, help="a -Q line (e.g. GTP's)")
     p.add_argument("--reference-label", default="reference")
+    p.add_argument(
+        "--reference-agent", default=None, help="draw this agent's -Q on the same scenes"
+    )
     a = p.parse_args(argv)
     try:
-        plot_learning_curves(_run_dirs(a.runs), a.out, a.title, a.reference, a.reference_label)
+        runs = _run_dirs(a.runs)
+        reference, label = a.reference, a.reference_label
+        if a.reference_agent:
+            reference = scene_reference(runs[0], a.reference_agent)
+            label = f"{a.reference_agent} as the ego, same scenes ({reference:.3f})"
+            print(f"reference {a.reference_agent}: {reference:.4f}")
+        plot_learning_curves(runs, a.out, a.title, reference, label)
     except (FileNotFoundError, ValueError) as err:
         print(f"error: {err}", file=sys.stderr)
         return 2

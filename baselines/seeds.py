@@ -203,11 +203,18 @@ def _manifest(
     }
 
 
-def ship(manifest: Mapping[str, Any], ship_name: str, models_dir: str | Path = "models") -> Path:
+def ship(
+    manifest: Mapping[str, Any],
+    ship_name: str,
+    models_dir: str | Path = "models",
+    reference_agent: str | None = None,
+) -> Path:
     """Copy the chosen seed's final ``model.zip`` to ``models_dir/<ship_name>.zip``, its
     records and the seeds' manifest to ``models_dir/<ship_name>/``, and draw every
-    seed's learning curves into ``models_dir/<ship_name>/curves.png``; returns the zip."""
-    from baselines.curves import plot_learning_curves
+    seed's learning curves into ``models_dir/<ship_name>/curves.png`` (with
+    ``reference_agent``'s ``-Q`` on the same scenes, :func:`baselines.curves.scene_reference`);
+    returns the zip."""
+    from baselines.curves import plot_learning_curves, scene_reference
 
     models = Path(models_dir)
     chosen = manifest["seeds"][str(manifest["chosen_seed"])]
@@ -221,7 +228,11 @@ def ship(manifest: Mapping[str, Any], ship_name: str, models_dir: str | Path = "
             shutil.copyfile(run / rec, folder / rec)
     write_json(folder / "seeds.json", manifest)
     runs = [Path(r["run_dir"]) for r in manifest["seeds"].values()]
-    plot_learning_curves(runs, folder / "curves.png", title=manifest["name"])
+    reference, label = None, "reference"
+    if reference_agent:
+        reference = scene_reference(runs[0], reference_agent)
+        label = f"{reference_agent} as the ego, same scenes ({reference:.3f})"
+    plot_learning_curves(runs, folder / "curves.png", manifest["name"], reference, label)
     return target
 
 
@@ -239,6 +250,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--config", default=None, help="hyper-parameter file (default: shipped)")
     p.add_argument("--ship", default=None, help="copy the chosen seed to models/<SHIP>.zip")
     p.add_argument("--models", default="models", help="folder of the shipped models")
+    p.add_argument("--reference-agent", default=None, help="a -Q line on the curves (e.g. gtp)")
     p.add_argument("--no-progress", dest="progress", action="store_false")
     return p
 
@@ -258,7 +270,7 @@ def main(argv: list[str] | None = None) -> int:
         f"{manifest['final_eval_median']:.4f})"
     )
     if a.ship:
-        print(ship(manifest, a.ship, a.models))
+        print(ship(manifest, a.ship, a.models, a.reference_agent))
     return 0
 
 

@@ -53,9 +53,9 @@ gtp_env/UnprotectedLeftTurn-v0:
   eval_freq: 4000
   opponents:
     nominal:
-      # issue 18: 300k steps x 3 seeds on the shipped env (30 s episodes), 400-1,100
-      # steps/s on one shared core: 5-13 min a seed
-      n_timesteps: 300000
+      # issue 18: 200k steps x 3 seeds on the shipped env (30 s episodes), 200-1,000
+      # steps/s on one shared core: 4-17 min a seed
+      n_timesteps: 200000
       eval_freq: 10000
     gtp:
       n_timesteps: 6000

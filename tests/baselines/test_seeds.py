@@ -93,7 +93,7 @@ def test_seeds_series_resumes_ships_the_median_and_draws_curves(tmp_path: Path):
     assert again == manifest
     assert len([p for p in out.glob(f"{name}_seed*") if p.is_dir()]) == 3
     models = tmp_path / "models"
-    target = ship(manifest, "ppo_test", models)
+    target = ship(manifest, "ppo_test", models, reference_agent="nominal")
     chosen = Path(manifest["seeds"][str(manifest["chosen_seed"])]["run_dir"])
     assert target.read_bytes() == (chosen / "model.zip").read_bytes()
     for f in ("curves.png", "seeds.json", "summary.json", "evaluations.npz", "eval_clock.npz"):
@@ -140,6 +140,32 @@ def test_heldout_scenes_must_miss_the_runs_scenes(tmp_path: Path):
     check_disjoint([run], heldout_seeds(100, 2))  # the default held-out scenes miss them
     with pytest.raises(ValueError, match=rf"\[{EVAL_SEED0 + 2}\] were used by the run"):
         check_disjoint([run], [1, EVAL_SEED0 + 2])
+
+
+def test_scene_reference_plays_the_runs_evaluation_scenes(tmp_path: Path):
+    import gtp_env
+    from baselines.curves import scene_reference
+    from baselines.train import EVAL_SEED0
+
+    run = tmp_path / "run"
+    run.mkdir()
+    (run / "args.yml").write_text(yaml.safe_dump({"opponent": "nominal", "seed": 0}))
+    entry = {"n_eval_episodes": 2}
+    (run / "config.yml").write_text(
+        yaml.safe_dump({"gtp_env/UnprotectedLeftTurnOneShot-v0": entry})
+    )
+    from gtp_env.registry import make_agent
+
+    env, nominal = gtp_env.parallel_env(mode="one_shot"), make_agent("nominal")
+    qs = []
+    for seed in (EVAL_SEED0, EVAL_SEED0 + 1):  # the run's two evaluation scenes
+        obs, infos = env.reset(seed=seed)
+        *_, infos = env.step({a: nominal.act(obs[a], infos[a]) for a in env.agents})
+        qs.append(infos["ego"]["payoff_terms"]["Q"])
+    assert scene_reference(run, "nominal") == pytest.approx(-np.mean(qs))
+    (run / "args.yml").write_text(yaml.safe_dump({"opponent": "self", "seed": 0}))
+    with pytest.raises(ValueError, match="self-play run"):
+        scene_reference(run, "nominal")
 
 
 def test_curves_refuse_a_folder_that_is_not_a_run(tmp_path: Path):

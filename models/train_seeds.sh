@@ -1,0 +1,30 @@
+#!/usr/bin/env bash
+# Issue 18: the retrained shipped models, three training seeds each, one run at a time.
+#
+#   bash models/train_seeds.sh            # from the repository root
+#
+# Each configuration trains seeds 0, 1, 2 (python -m baselines.seeds: a seed whose run
+# already finished is kept), ships the median seed's final model.zip by final
+# evaluation into models/<name>.zip, its records, the seeds' manifest (seeds.json) and
+# the learning curves of all seeds (curves.png) into models/<name>/, then evaluates
+# every seed on held-out scenes (python -m baselines.heldout: tournament scenes of
+# base seed 18, checked disjoint from the runs' scene pools and evaluation scenes)
+# into models/<name>/heldout.json. CORE pins every process (default: core 0).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+PY=${PY:-.venv/bin/python}
+OUT=${OUT:-runs/h18}
+CORE=${CORE:-0}
+run() { taskset -c "$CORE" nice -n 5 "$PY" "$@"; }
+
+series() {  # series <ship name> <opponent of the held-out games> <references> <train args...>
+  local name=$1 opponent=$2 refs=$3; shift 3
+  echo "[$(date -u +%T)] $name: $*"
+  run -m baselines.seeds "$@" --seeds 0,1,2 --out "$OUT" --ship "$name" --reference-agent "${refs%%,*}" --no-progress
+  run -m baselines.heldout "$OUT/${name}_seeds.json" --opponent "$opponent" --reference "$refs" \
+    --episodes 100 --sets 2 --out "$OUT/heldout_$name"
+  cp "$OUT/heldout_$name/heldout.json" "models/$name/heldout.json"
+}
+
+series ppo_oneshot_vs_gtp gtp gtp --algo ppo --env oneshot --opponent gtp
+series ppo_receding_vs_nominal nominal nominal,gap_acceptance --algo ppo --env receding --opponent nominal
