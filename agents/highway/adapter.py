@@ -42,6 +42,7 @@ from agents.highway.shield import (
     window_union,
     yield_plans,
 )
+from agents.highway.simulate import SIM_HORIZON, road_rollout, rollout_arc_lengths
 from agents.highway.threats import Threat, find_threats, scene_observation, threat_scene
 from gtp_env.config import ScenarioConfig
 from gtp_env.model.rollout import rollout_strategies
@@ -208,11 +209,12 @@ class HighwayAdapter:
     shield; our compact intersection is not highway-env's, so a gap in our
     geometry does not guarantee one there): the plan's occupancy of each
     threat's lane strip (:class:`~agents.highway.road.Conflict`) must be ``margin`` seconds apart
-    from the threat's occupancy of the ego's strip, the threat predicted as in
-    its game (a car with the right of way at the speed its IDM tracks, a
-    negotiating car as in the agent's ``last_equilibrium`` when the agent has
-    one, else at constant speed) and by ``threat_model`` (default: highway-env's
-    IDM, :mod:`agents.highway.predict`). Of the plans that pass, the one with the best efficiency index of
+    from the threat's occupancy of the ego's strip, the threat predicted by
+    ``threat_model``: by default highway-env's road rolled forward without the
+    ego (:mod:`agents.highway.simulate`); else as in its game (a car with the
+    right of way at the speed its IDM tracks, a negotiating car as in the
+    agent's ``last_equilibrium``) together with highway-env's IDM
+    (:mod:`agents.highway.predict`). Of the plans that pass, the one with the best efficiency index of
     eq. 6 over the horizon is driven, the agent's own plan winning ties within
     :data:`AGENT_PREFERENCE` (the shield stands in for the safety terms of the
     payoff); when none passes, the one with the largest separation. Meta
@@ -245,11 +247,18 @@ class HighwayAdapter:
         steady_prediction: the shield also predicts each threat at its current
             speed (the window it occupies is the union of both predictions).
         actuator: the :class:`Actuator` (default settings if None).
-        threat_model: how the shield predicts each threat besides its game:
+        threat_model: how the shield predicts each threat: ``"sim"`` (default, issue 21)
+            by highway-env's own road rolled forward without the ego
+            (:func:`~agents.highway.simulate.road_rollout`: every car's IDM and the
+            regulation's stops and starts, ``sim_horizon`` seconds, then at its speed
+            limit), instead of its game; besides its game:
             ``"idm"`` by highway-env's own IDM, free towards its speed limit and as it
             drives now behind the car ahead (:func:`~agents.highway.predict.idm_arc_lengths`);
             ``"steady"`` at its current speed (with ``steady_prediction``, the model
             before issue 21).
+        sim_horizon: length of the ``"sim"`` rollout [s].
+        agent_preference: margin by which the agent's own plan wins near-ties among the
+            safe plans (:meth:`_choose`) [-].
         sequences: the shield also considers every short sequence of highway-env
             actions (:func:`~agents.highway.plans.action_sequences`): plans the ego
             drives exactly, the first action sent as it is.
@@ -274,7 +283,9 @@ class HighwayAdapter:
         steady_prediction: bool = True,
         actuator: Actuator | None = None,
         sequences: bool = True,
-        threat_model: str = "idm",
+        threat_model: str = "sim",
+        sim_horizon: float = SIM_HORIZON,
+        agent_preference: float = AGENT_PREFERENCE,
     ) -> None:
         if n_threats < 1:
             raise ValueError(f"n_threats must be at least 1, got {n_threats}")
@@ -292,9 +303,12 @@ class HighwayAdapter:
         self.steady_prediction = steady_prediction
         self.actuator = actuator or Actuator()
         self.sequences = sequences
-        if threat_model not in ("idm", "steady"):
-            raise ValueError(f"threat_model must be 'idm' or 'steady', got {threat_model!r}")
+        if threat_model not in ("sim", "idm", "steady"):
+            raise ValueError(f"threat_model must be 'sim', 'idm' or 'steady', got {threat_model!r}")
         self.threat_model = threat_model
+        self.sim_horizon = float(sim_horizon)
+        self.agent_preference = float(agent_preference)
+        self._rollout: tuple[np.ndarray, dict] | None = None
         self._road: Any = None
         self._route = EgoRoute(route)
         self._agents: dict[tuple, tuple[Any, Any]] = {}
@@ -383,7 +397,19 @@ class HighwayAdapter:
                 o_win = occupancy_window(
                     opp_tr.t, opp_tr.s[0] - cf.shift_other, cf.hw_other, o_clear
                 )
-                if self.threat_model == "idm":
+                if self.threat_model == "sim":
+                    # highway-env's road rolled forward without the ego (simulate.py): its
+                    # regulation's stops and starts included; the game's prediction, a car
+                    # that never stops, is left out **[choice: highway-rollout-only]**
+                    s_pred = rollout_arc_lengths(
+                        threat.path,
+                        self._rollout[0],
+                        self._rollout[1][id(threat.vehicle)],
+                        opp_tr.t,
+                        threat.speed_limit,
+                    )
+                    o_win = occupancy_window(opp_tr.t, s_pred, cf.hw_other, o_clear)
+                elif self.threat_model == "idm":
                     # highway-env's own driver model: free towards its speed limit, and as
                     # it drives now behind the car ahead (agents/highway/predict.py)
                     for mode in ("free", "now"):
@@ -433,6 +459,10 @@ class HighwayAdapter:
         t_win = window_grid(u, self.window, self.cfg.time.dt)
         threats = find_threats(u.road, ego, path, self._route.geometry, s_ego)
         self._road = u.road
+        if self.threat_model == "sim" and threats:
+            dt = 1.0 / float(u.config["simulation_frequency"])
+            cars = [th.vehicle for th in threats]
+            self._rollout = road_rollout(u.road, ego, cars, self.sim_horizon, dt)
         leading: list[Threat | None] = list(threats[: self.n_threats]) or [None]
         # one game per leading threat: the agent's plan there and its prediction of the threat
         games, strategies, t_agent, live = [], [], 0.0, set()
@@ -563,7 +593,7 @@ class HighwayAdapter:
 
             def score(i: int) -> tuple[float, float, float]:
                 c = cands[i]
-                bonus = AGENT_PREFERENCE if c.source == "agent" else 0.0
+                bonus = self.agent_preference if c.source == "agent" else 0.0
                 q = max(c.Q) if c.source == "agent" else np.inf
                 if s_goal is not None and c.s_hw[-1] >= s_goal:
                     t_arrive = float(np.interp(s_goal, c.s_hw, c.t)) / float(c.t[-1])

@@ -18,7 +18,8 @@ highway-env's own controller gives it:
   the target;
 - :class:`~highway_env.envs.common.action.ContinuousAction`: an acceleration
   from :data:`ACCEL_LEVELS` held over each decision (clipped so that the
-  speed stops at 0 instead of reversing), then ``a_max`` up to ``v_max``.
+  speed stops at 0 instead of reversing, and at ``v_max`` instead of passing
+  it), then ``a_max`` up to ``v_max``.
 
 The shield (:mod:`agents.highway.shield`) checks each of them like any other
 candidate; when one is driven, its first action is sent as it is.
@@ -98,6 +99,8 @@ def _accel_profiles(
         v_start, a_first = v0, None
         for d in range(depth):
             a = max(seq[d], -v_start / period)  # stop at 0 rather than reverse
+            if a > 0.0:  # and never beyond the speed limit (issue 21: -v1 reached 22 m/s)
+                a = min(a, max(v_max - v_start, 0.0) / period)
             a_first = a if a_first is None else a_first
             m = (t >= d * period) & (t <= (d + 1) * period)
             v[m] = v_start + a * (t[m] - d * period)

@@ -52,6 +52,20 @@ def test_accel_sequences_stop_at_rest_instead_of_reversing():
         env.close()
 
 
+def test_accel_sequences_keep_to_the_speed_limit():
+    """Issue 21: held accelerations took the -v1 ego to 22 m/s through the turn."""
+    env = make_highway_env("intersection-v1", config={"duration": 3})
+    try:
+        env.reset(seed=0)
+        u = env.unwrapped
+        u.vehicle.speed = 8.5
+        cands = action_sequences(u, T, -10.0, 3.0, 10.0)
+        assert max(c.v.max() for c in cands) == pytest.approx(10.0)
+        assert max(c.first for c in cands) == pytest.approx(1.5)  # 3 m/s^2 clipped to the limit
+    finally:
+        env.close()
+
+
 def test_the_diagnosis_names_the_car_the_ego_waited_for(env_v0, adapter, stage):
     """An oncoming car that reaches the conflict when the ego would: the ego waits for it."""
     stage(env_v0, 25.0, 9.0, cars=[(2, 0, 22.0, 9.0)])
