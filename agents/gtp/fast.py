@@ -17,12 +17,20 @@ equilibrium still holds. A player who gains searches from the best row the check
 the pool game runs only when the warm refinement does not converge. Deterministic: fixed
 search directions and poll order (never what is cached), no seed.
 
-A check that finds a player gaining more than ``warm_stale`` ends the checks: the last
-equilibrium has gone stale (a waypoint corner whose turn the new speed no longer allows),
-and a search from the best local move would stay in its basin. The shifted pair is then
-refined in full (:func:`refine`: each player searches, its pool and other basins among the
-starts). Without that, 90% of the first re-solves after a cold solve were certified on the
-scenes 0-99 (95% with it, 96% refining every re-solve in full).
+On the first re-solve after a cold solve, a check that finds a player gaining more than
+``warm_stale`` ends the checks: the cold answer has gone stale (a waypoint corner whose
+turn the new speed no longer allows), and a search from the best local move would stay in
+its basin. The shifted pair is then refined in full (:func:`refine`: each player searches,
+its pool and other basins among the starts). Without that, 90% of the first re-solves
+after a cold solve were certified on the scenes 0-99 (95% with it, 96% refining every
+re-solve in full). On the later re-solves a large gain is searched like any other: there
+it was the safety indicator (eq. 9) switching off, the interaction gone after a slow-down
+of a centimetre per second (a gain of about 0.1), which the local search takes.
+
+The warm checks run the ego first (:data:`WARM_ORDER`): in the default scenario the
+left-turning ego, whose waypoints are free, gains at the shifted equilibrium about half
+the time and the straight-driving opponent about one time in seven (in-play seeds 0-9),
+so checking the opponent after the ego has moved saves its second check.
 """
 
 from __future__ import annotations
@@ -39,6 +47,9 @@ from gtp_env.config import AGENTS
 from gtp_env.model.rollout import STOP_REACH, Trajectory, stop_position
 from gtp_env.model.scene import Scene, rollout_agent
 from gtp_env.model.strategy import TAU
+
+WARM_ORDER = ("ego", "opponent")
+"""Order of the players' checks and searches in a warm re-solve (:func:`refine_warm`)."""
 
 
 def refine(
@@ -110,17 +121,20 @@ def refine_warm(
     se: np.ndarray,
     so: np.ndarray,
     pools: dict[str, np.ndarray],
+    stale_in_full: bool = True,
 ) -> tuple[np.ndarray, np.ndarray, dict[str, float], int, bool]:
     """Alternating best responses from the shifted last equilibrium, each one checked first.
 
-    Each player in turn (opponent, then ego) is checked against the other's current
+    Each player in turn (:data:`WARM_ORDER`) is checked against the other's current
     strategy (:func:`~agents.gtp.search.best_deviation`); only a player who gains more than
     ``tol`` searches (:func:`~agents.gtp.search.local_best_response` from the best row the
     check found, from the step of the move that found it, the cheap moves polled first,
     the step shrinking by ``warm_shrink``). A search ends where no move at its smallest
     step gains, so its answer needs no check; the other player's does again. It ends when
     both are verified against each other's final strategy: the gaps are those of the
-    returned pair (eq. 5), 0 for an answer a search just verified.
+    returned pair (eq. 5), 0 for an answer a search just verified. With ``stale_in_full``
+    (the first re-solve after a cold solve) a gain above ``warm_stale`` ends it with
+    infinite gaps (the caller then refines in full); without, that player searches too.
 
     Returns:
         ``(ego, opponent, gaps, rounds, moved)``: the pair, each player's gap (inf when
@@ -133,7 +147,7 @@ def refine_warm(
     moved = False
     rounds = 0
     for rounds in range(1, cfg.max_rounds + 1):  # noqa: B007 (read after the loop)
-        for agent in ("opponent", "ego"):
+        for agent in WARM_ORDER:
             if verified[agent]:
                 continue
             other = game.rollout(OTHER[agent], strat[OTHER[agent]])
@@ -142,7 +156,7 @@ def refine_warm(
                 pool=pools[agent],
             )  # fmt: skip
             gaps[agent] = max(q0 - q, 0.0)
-            if gaps[agent] > cfg.warm_stale:  # the last equilibrium has gone stale
+            if stale_in_full and gaps[agent] > cfg.warm_stale:  # the cold answer is stale
                 return strat["ego"], strat["opponent"], {a: np.inf for a in AGENTS}, rounds, True
             if gaps[agent] > cfg.tol:
                 strat[agent], _, _ = local_best_response(
@@ -174,7 +188,10 @@ def refine_warm(
 
 
 def solve_fast(
-    game: Game, cfg: SolverConfig, warm: tuple[np.ndarray, np.ndarray] | None
+    game: Game,
+    cfg: SolverConfig,
+    warm: tuple[np.ndarray, np.ndarray] | None,
+    stale_in_full: bool = True,
 ) -> dict[str, Any]:
     """Pool game, then refinement of the ranked candidates until one converges.
 
@@ -187,6 +204,9 @@ def solve_fast(
         game: the scene's evaluations; cfg: the solver settings.
         warm: the previous equilibrium's (ego, opponent) strategies, each (6,), or None
             (a cold solve).
+        stale_in_full: whether a warm check's gain above ``warm_stale`` sends the shifted
+            pair to a full refinement (the first re-solve after a cold solve) rather than
+            to that player's local search.
 
     Returns:
         ``{"ego", "opponent", "gaps", "J", "iterations", "info"}``.
@@ -194,7 +214,9 @@ def solve_fast(
     info: dict[str, Any] = {}
     strategies = {agent: pool_strategies(game, agent, cfg) for agent in AGENTS}
     if warm is not None:
-        se, so, gaps, rounds, moved = refine_warm(game, cfg, warm[0], warm[1], strategies)
+        se, so, gaps, rounds, moved = refine_warm(
+            game, cfg, warm[0], warm[1], strategies, stale_in_full
+        )
         if not np.isfinite(sum(gaps.values())) and not game.out_of_time():
             lazy = {a: (strategies[a], None) for a in AGENTS}  # stale: refined in full
             se, so, gaps, rounds = refine(

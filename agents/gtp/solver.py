@@ -155,7 +155,9 @@ def solve(
         warm = None
         if warm_start is not None:
             warm = shift_plans(warm_start.scene, scene, warm_start.ego, warm_start.opponent)
-        raw = solve_fast(game, cfg, warm)
+        # a stale check refines in full only on the first re-solve after a cold solve
+        after_cold = warm_start is not None and not warm_start.info.get("warm")
+        raw = solve_fast(game, cfg, warm, stale_in_full=after_cold)
     # -- the answer: both payoffs (eq. 15) and their terms at the pair -------------
     se, so = raw["ego"], raw["opponent"]
     pay = payoff_matrix(game.rollout("ego", se), game.rollout("opponent", so), scene.config)
