@@ -112,25 +112,38 @@ class Game:
         bounds = self._bounds.setdefault(agent, {})
         raw, width = strategies.tobytes(), 8 * strategies.shape[1]
         keys = [raw[k : k + width] for k in range(0, len(raw), width)]  # each row's bytes
-        q = [memo.get(k, math.nan) for k in keys]  # Python floats: no per-element numpy
-        bars = None if above is None else np.asarray(above, dtype=np.float64).tolist()
-        if bars is not None:  # bounds already known to be high enough
+        get = memo.get
+        q = [get(k, math.nan) for k in keys]  # Python floats: no per-element numpy
+        self.evaluations += len(keys)
+        # the rows not known yet (NaN), each distinct strategy once (by first occurrence)
+        # with the highest payoff it must be compared with; a row whose known bound
+        # already reaches its threshold gets the bound
+        need: dict[bytes, list] = {}  # key -> [first row, threshold]
+        if above is None:
             for i, k in enumerate(keys):
-                if q[i] != q[i] and bounds.get(k, -math.inf) >= bars[i]:
-                    q[i] = bounds[k]
-        self.evaluations += len(strategies)
-        todo = [i for i, qi in enumerate(q) if qi != qi]  # NaN: not known yet
-        if not todo:
+                if q[i] != q[i] and k not in need:
+                    need[k] = [i, -math.inf]
+        else:
+            bars = np.asarray(above, dtype=np.float64).tolist()
+            bound_of = bounds.get
+            for i, k in enumerate(keys):
+                if q[i] == q[i]:
+                    continue
+                bar = bars[i]
+                b = bound_of(k, -math.inf)
+                if b >= bar:
+                    q[i] = b
+                    continue
+                row = need.get(k)
+                if row is None:
+                    need[k] = [i, bar]
+                elif bar > row[1]:
+                    row[1] = bar
+        if not need:
             return np.array(q, dtype=np.float64)
-        first: dict[bytes, int] = {}  # distinct strategies, by first occurrence
-        need: dict[bytes, float] = {}  # the highest payoff each must be compared with
-        for i in todo:
-            first.setdefault(keys[i], i)
-            if bars is not None:
-                need[keys[i]] = max(need.get(keys[i], -math.inf), bars[i])
-        rows = list(first.values())
+        rows = [r for r, _ in need.values()]
         s = committed(self.scene, agent, strategies[rows], check=False)  # in the box
-        thresholds = None if bars is None else np.array([need[keys[i]] for i in rows])
+        thresholds = None if above is None else np.array([t for _, t in need.values()])
         st = self.scene.vehicle(agent)
         values, exact = strategy_payoffs_against(
             agent,
@@ -144,10 +157,11 @@ class Game:
             thresholds,
             self._params[agent],
         )
-        for i, qi, e in zip(rows, values.tolist(), exact.tolist(), strict=True):
-            (memo if e else bounds)[keys[i]] = qi
-        for i in todo:
-            q[i] = memo[keys[i]] if keys[i] in memo else bounds[keys[i]]
+        for k, qi, e in zip(need, values.tolist(), exact.tolist(), strict=True):
+            (memo if e else bounds)[k] = qi
+        for i, k in enumerate(keys):
+            if q[i] != q[i] and k in need:
+                q[i] = memo[k] if k in memo else bounds[k]
         return np.array(q, dtype=np.float64)
 
     def _paths(self, agent: str, waypoints: np.ndarray) -> PathBatch:
@@ -183,7 +197,7 @@ class PathStore:
     def __init__(self, route: str, lane_width: float, R: float, capacity: int = 32768) -> None:
         self.route, self.lane_width, self.R, self.capacity = route, lane_width, R, capacity
         self._index: dict[bytes, int] = {}
-        self._seg: np.ndarray | None = None  # (capacity, 7, K)
+        self._seg: np.ndarray | None = None  # (7, capacity, K)
         self._rows = np.empty((4, capacity))  # s_end, feasible, max_abs_kappa, curve_end
 
     def known(self, waypoints: np.ndarray) -> np.ndarray:
@@ -212,9 +226,9 @@ class PathStore:
             rows = list(missing.values())
             new = build_paths(self.route, waypoints[rows], self.lane_width, self.R)
             if self._seg is None:
-                self._seg = np.empty((self.capacity, 7, new.n_segments))
+                self._seg = np.empty((7, self.capacity, new.n_segments))
             at = len(index)
-            self._seg[at : at + len(rows)] = new.packed.transpose(1, 0, 2)
+            self._seg[:, at : at + len(rows)] = new.packed
             self._rows[:, at : at + len(rows)] = (
                 new.s_end,
                 new.feasible,
@@ -224,7 +238,7 @@ class PathStore:
             for j, k in enumerate(missing):
                 index[k] = at + j
         idx = np.array([index[k] for k in keys])
-        seg = np.ascontiguousarray(self._seg[idx].transpose(1, 0, 2))
+        seg = self._seg.take(idx, axis=1)  # (7, N, K), a new C-contiguous array
         s_end, feasible, kappa, curve_end = self._rows[:, idx]
         return frozen(
             PathBatch,

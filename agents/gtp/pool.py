@@ -19,18 +19,35 @@ from agents.gtp.game import Game
 from gtp_env.config import AGENTS
 from gtp_env.model.payoff import payoff_matrix
 from gtp_env.model.rollout import Trajectory
-from gtp_env.model.strategy import SPEED_PLAN, STRATEGY_DIM, TAU, V_C
+from gtp_env.model.strategy import SPEED_PLAN, STRATEGY_DIM, TAU, V_C, WAYPOINTS
+
+_POOLS: dict[tuple, np.ndarray] = {}
 
 
 def pool_strategies(game: Game, agent: str, cfg: SolverConfig) -> np.ndarray:
-    """Pool strategies: nominal waypoints x cruise speeds x waits, shape (P, 6)."""
+    """Pool strategies: nominal waypoints x cruise speeds x waits, shape (P, 6), read-only
+    (kept per nominal waypoints, box and pool settings: every solve asks for them)."""
     low, high = game.bounds[agent]
     base = game.scene.nominal(agent)
+    key = (
+        base[WAYPOINTS].tobytes(),
+        low.tobytes(),
+        high.tobytes(),
+        cfg.pool_speeds,
+        tuple(cfg.pool_waits),
+    )
+    pool = _POOLS.get(key)
+    if pool is not None:
+        return pool
     speeds = np.linspace(low[V_C], high[V_C], cfg.pool_speeds)
     waits = np.array([w for w in cfg.pool_waits if low[TAU] <= w <= high[TAU]])
     grid = np.array([(v, w) for w in waits for v in speeds])
     pool = np.tile(base, (len(grid), 1))
     pool[:, SPEED_PLAN] = grid
+    pool.flags.writeable = False
+    if len(_POOLS) >= 256:  # a bounded cache: start over
+        _POOLS.clear()
+    _POOLS[key] = pool
     return pool
 
 
@@ -56,7 +73,7 @@ def pool_equilibria(
     out = []
     for _, f in ranked:
         i, j = np.unravel_index(f, J.shape)
-        out.append((pools["ego"][i], pools["opponent"][j], float(J[i, j])))
+        out.append((pools["ego"][i].copy(), pools["opponent"][j].copy(), float(J[i, j])))
     return out
 
 
