@@ -129,8 +129,9 @@ def refine_warm(
     strategy (:func:`~agents.gtp.search.best_deviation`); only a player who gains more than
     ``tol`` searches (:func:`~agents.gtp.search.local_best_response` from the best row the
     check found, from the step of the move that found it, the cheap moves polled first,
-    the step shrinking by ``warm_shrink``). A search ends where no move at its smallest
-    step gains, so its answer needs no check; the other player's does again. It ends when
+    the step shrinking by ``warm_shrink``). A search that ends where no move at its
+    smallest step gains needs no check; one that runs out of ``warm_iters`` first is
+    checked again in the next round, and the other player's answer is. It ends when
     both are verified against each other's final strategy: the gaps are those of the
     returned pair (eq. 5), 0 for an answer a search just verified. With ``stale_in_full``
     (the first re-solve after a cold solve) a gain above ``warm_stale`` ends it with
@@ -158,7 +159,9 @@ def refine_warm(
             gaps[agent] = max(q0 - q, 0.0)
             if stale_in_full and gaps[agent] > cfg.warm_stale:  # the cold answer is stale
                 return strat["ego"], strat["opponent"], {a: np.inf for a in AGENTS}, rounds, True
+            verified[agent] = True
             if gaps[agent] > cfg.tol:
+                search: dict[str, bool] = {}
                 strat[agent], _, _ = local_best_response(
                     game,
                     agent,
@@ -171,13 +174,15 @@ def refine_warm(
                     explore=False,
                     cheap_first=True,
                     shrink=cfg.warm_shrink,
+                    report=search,
                 )
-                # the search ends when no move at its smallest step gains: its point is
-                # verified; the other player's answer is not any more
-                gaps[agent] = 0.0
+                # a search that ends because no move at its smallest step gains has its
+                # point verified; one that ran out of iterations is checked again in the
+                # next round. The other player's answer is not verified any more.
+                verified[agent] = search["converged"]
+                gaps[agent] = 0.0 if search["converged"] else np.inf
                 verified[OTHER[agent]] = False
                 moved = True
-            verified[agent] = True
             if game.out_of_time():
                 return strat["ego"], strat["opponent"], gaps, rounds, moved
         if all(verified.values()):

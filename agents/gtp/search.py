@@ -160,6 +160,7 @@ def local_best_response(
     explore: bool = True,
     cheap_first: bool = False,
     shrink: float = 2.0,
+    report: dict | None = None,
 ) -> tuple[np.ndarray, float, float]:
     """Batched pattern search for ``agent``'s best response (eqs. 3.a/3.b).
 
@@ -194,6 +195,8 @@ def local_best_response(
             move failed. Which moves are polled depends on the search alone, never on
             what is cached, so two agents solving one game take the same steps.
         shrink: factor the step is divided by after a failed poll (> 1).
+        report: a dict that gets ``"converged"``: whether the search ended because no
+            move at its smallest step gained (False: ``iters`` or the budget ran out).
 
     Returns:
         ``(strategy, Q, Q_start)``: the best strategy found, its payoff, and the payoff
@@ -301,6 +304,8 @@ def local_best_response(
             if fail:
                 last[i] = 0.0
                 steps[i] /= shrink
+    if report is not None:  # every step below the smallest: no move at it gains
+        report["converged"] = bool((steps < min_step).all())
     best = int(np.argmin(fx))
     return x[best], float(fx[best]), q_start
 

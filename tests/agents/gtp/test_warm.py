@@ -138,3 +138,66 @@ def test_the_path_store_returns_the_fits_of_build_paths():
         assert store.known(batch).all()
     assert len(store._index) <= 16
     assert not store.known(base[None] + 1.0).any()
+
+
+def test_a_stale_check_refines_in_full_only_after_a_cold_solve():
+    """A check gain above warm_stale ends refine_warm with infinite gaps (a full refinement
+    follows) when asked to (the first re-solve after a cold solve); otherwise that player
+    searches from the check's best row and the pair comes back verified (finite gaps)."""
+    from agents.gtp.config import SolverConfig
+    from agents.gtp.fast import refine_warm
+    from agents.gtp.pool import pool_strategies
+
+    scene = initial_scene(CFG, 3)
+    cold = solve(scene)
+    slow = cold.ego.copy()
+    slow[V_C] = max(slow[V_C] - 3.0, 0.0)  # a gain of about 0.02
+    cfg = SolverConfig(warm_stale=0.01)
+    game = Game(scene, None)
+    pools = {a: pool_strategies(game, a, cfg) for a in ("ego", "opponent")}
+    gain = best_deviation(
+        game, "ego", slow, game.rollout("opponent", cold.opponent), step=1 / 32, tol=2e-4
+    )
+    assert gain[2] - gain[1] > cfg.warm_stale
+    *_, gaps, _, moved = refine_warm(game, cfg, slow, cold.opponent, pools, stale_in_full=True)
+    assert moved and all(np.isinf(g) for g in gaps.values())
+    se, so, gaps, _, moved = refine_warm(
+        Game(scene, None), cfg, slow, cold.opponent, pools, stale_in_full=False
+    )
+    assert moved and np.isfinite(sum(gaps.values())) and sum(gaps.values()) <= cfg.tol
+    assert se[V_C] > slow[V_C]
+
+
+def test_a_search_reports_whether_it_converged():
+    """local_best_response's report: False when its iterations run out while a move still
+    gains, True when no move at its smallest step does."""
+    from agents.gtp.search import local_best_response
+
+    scene = initial_scene(CFG, 3)
+    eq = solve(scene)
+    game = Game(scene, None)
+    other = game.rollout("opponent", eq.opponent)
+    off = eq.ego.copy()
+    off[V_C] = max(off[V_C] - 2.0, 0.0)
+    kw = dict(step=1 / 32, n_starts=1, explore=False, cheap_first=True, shrink=4.0)
+    short: dict = {}
+    local_best_response(game, "ego", off, other, iters=1, report=short, **kw)
+    assert short == {"converged": False}
+    full: dict = {}
+    x, q, _ = local_best_response(game, "ego", eq.ego, other, iters=50, report=full, **kw)
+    assert full == {"converged": True}
+
+
+def test_a_warm_search_cut_short_is_checked_again():
+    """A warm re-solve whose searches are cut to one iteration does not claim a gap it did
+    not measure: its answer is checked again, and the J it returns is what the checks
+    found (certified within the solver's tol where it says so)."""
+    scene = initial_scene(CFG, 3)
+    cold = solve(scene)
+    slow = cold.ego.copy()
+    slow[V_C] = max(slow[V_C] - 0.5, 0.0)
+    start = type(cold)(**{**cold.__dict__, "ego": slow})
+    warm = solve(scene, warm_start=start, warm_iters=1)
+    assert not warm.info.get("held")
+    if warm.J <= 2e-4:
+        assert equilibrium_gap(scene, warm.ego, warm.opponent).J <= 1e-3
