@@ -78,8 +78,10 @@ What is approximated **[choice: highway-approximations]**
   game per leading threat and the shield checks all of them.
 - Shield. A gap in our geometry does not guarantee one in highway-env's, so
   each plan is checked there: the ego's occupancy of each threat's strip must
-  be ``margin`` seconds (0.5 s) apart from the threat's occupancy of the
-  ego's strip. When no plan of the agent passes, the adapter yields (brake to
+  be ``margin`` seconds (0.25 s; 0.5 s from a car merging into the ego's exit
+  lane, ``merge_margin``) apart from the threat's occupancy of the ego's
+  strip, each threat predicted by highway-env's own road rolled forward
+  without the ego (:func:`road_rollout`). When no plan of the agent passes, the adapter yields (brake to
   rest before a strip, wait, go) or goes at ``v_max``, whichever passes.
 
 Interface: every policy here (:class:`HighwayAdapter`, :class:`IDMPolicy`,
@@ -110,7 +112,9 @@ Modules
 - :mod:`~agents.highway.shield`: candidate plans and their time separation;
 - :mod:`~agents.highway.plans`: the plans highway-env's actions drive exactly
   (:func:`action_sequences`);
-- :mod:`~agents.highway.predict`: the shield's threat model, each car by highway-env's
+- :mod:`~agents.highway.simulate`: the shield's threat model (default since issue 21):
+  highway-env's road rolled forward without the ego (:func:`road_rollout`);
+- :mod:`~agents.highway.predict`: the threat model before it, each car by highway-env's
   own IDM (:func:`~agents.highway.predict.idm_arc_lengths`);
 - :mod:`~agents.highway.adapter`: :class:`HighwayAdapter`, :class:`Decision`, the
   diagnosis of an episode's waits (:func:`wait_diagnosis`);
@@ -139,6 +143,7 @@ from agents.highway.policies import (
 from agents.highway.road import Conflict, HighwayGeometry, RoutePath, vehicle_route
 from agents.highway.scenario import ARM_APPROACH, DESTINATION, highway_scenario, make_highway_env
 from agents.highway.shield import Candidate
+from agents.highway.simulate import road_rollout
 from agents.highway.threats import (
     Threat,
     find_threats,
@@ -171,6 +176,7 @@ __all__ = [
     "leader_acceleration",
     "make_highway_env",
     "make_policy",
+    "road_rollout",
     "scene_observation",
     "threat_scene",
     "vehicle_route",

@@ -243,7 +243,15 @@ def _blocking_distance(path: RoutePath, s_ego: float, veh: Vehicle) -> float | N
 
 
 def leader_acceleration(env: Any, path: RoutePath, s_ego: float) -> float | None:
-    """highway-env's IDM acceleration [m/s^2] behind the nearest car in the ego's way.
+    """highway-env's IDM acceleration [m/s^2] behind the nearest car in the ego's way
+    (:func:`leader_state`); None when no car is in the way."""
+    state = leader_state(env, path, s_ego)
+    return None if state is None else state[0]
+
+
+def leader_state(env: Any, path: RoutePath, s_ego: float) -> tuple[float, float] | None:
+    """``(IDM acceleration [m/s^2], its speed along the route [m/s])`` behind the nearest
+    car in the ego's way.
 
     A car is in the way when its current box lies in the strip the ego's body
     sweeps along its route over the next :data:`LEADER_RANGE` metres
@@ -279,7 +287,7 @@ def leader_acceleration(env: Any, path: RoutePath, s_ego: float) -> float | None
     ab = -idm.COMFORT_ACC_MAX * idm.COMFORT_ACC_MIN
     d_star = idm.DISTANCE_WANTED + v * idm.TIME_WANTED + v * dv / (2.0 * math.sqrt(ab))
     acc = idm.COMFORT_ACC_MAX * (1.0 - (v / v0) ** idm.DELTA - (d_star / max(gap, 1e-2)) ** 2)
-    return float(np.clip(acc, -idm.ACC_MAX, idm.ACC_MAX))
+    return float(np.clip(acc, -idm.ACC_MAX, idm.ACC_MAX)), v_lead
 
 
 def launch_profile(env: Any, t: np.ndarray, a_max: float, v_max: float) -> np.ndarray:

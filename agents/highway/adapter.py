@@ -24,7 +24,7 @@ from agents.highway.actuator import (
     Actuator,
     distance_travelled,
     launch_profile,
-    leader_acceleration,
+    leader_state,
     window_grid,
 )
 from agents.highway.plans import action_sequences
@@ -243,6 +243,8 @@ class HighwayAdapter:
         shield: check the plans in highway-env's geometry (above); False drives
             the agent's plan with the best worst-case payoff, unchecked.
         margin: time separation the shield asks for [s].
+        merge_margin: time separation asked for from a car merging into the ego's exit
+            lane, when larger than ``margin`` [s].
         stop_decel: hardest braking a yield plan may ask for [m/s^2].
         steady_prediction: the shield also predicts each threat at its current
             speed (the window it occupies is the union of both predictions).
@@ -278,7 +280,7 @@ class HighwayAdapter:
         follow_leader: bool = True,
         right_of_way: bool = True,
         shield: bool = True,
-        margin: float = 0.5,
+        margin: float = 0.25,
         stop_decel: float = 5.0,
         steady_prediction: bool = True,
         actuator: Actuator | None = None,
@@ -286,6 +288,7 @@ class HighwayAdapter:
         threat_model: str = "sim",
         sim_horizon: float = SIM_HORIZON,
         agent_preference: float = AGENT_PREFERENCE,
+        merge_margin: float = 0.5,
     ) -> None:
         if n_threats < 1:
             raise ValueError(f"n_threats must be at least 1, got {n_threats}")
@@ -308,6 +311,7 @@ class HighwayAdapter:
         self.threat_model = threat_model
         self.sim_horizon = float(sim_horizon)
         self.agent_preference = float(agent_preference)
+        self.merge_margin = float(merge_margin)
         self._rollout: tuple[np.ndarray, dict] | None = None
         self._road: Any = None
         self._route = EgoRoute(route)
@@ -436,6 +440,12 @@ class HighwayAdapter:
                             st_tr.t, st_tr.s[0] - cf.shift_other, cf.hw_other, o_clear
                         ),
                     )
+                if merge and o_win is not None and self.merge_margin > self.margin:
+                    # the ego then follows it by IDM (1.5 s time gap): a close merge
+                    # brakes the ego inside the box, in the way of the next car (issue 21,
+                    # dev seeds 1003 and 1037) **[choice: highway-merge-margin]**
+                    extra = self.merge_margin - self.margin
+                    o_win = (o_win[0] - extra, o_win[1] + extra)
                 strip = (o_win, cf.hw_ego, min(cf.hw_ego_clear, cf.hw_ego + stretch))
             self._strips.append(strip)
             for c in cands:
@@ -523,8 +533,13 @@ class HighwayAdapter:
         chosen = self._choose(cands, path.offsets[2] + ARRIVE_DISTANCE)
         c = cands[chosen]
         v_plan = np.interp(t_win, c.t, c.v)
-        lead = leader_acceleration(u, path, s_ego) if self.follow_leader else None
-        if lead is not None:
+        state = leader_state(u, path, s_ego) if self.follow_leader else None
+        lead = None if state is None else state[0]
+        # a car ahead caps the plan by its IDM, unless the IDM does not ask to slow down and
+        # the plan ends no faster than that car: the gap then does not close (issue 21: a
+        # mild positive IDM acceleration held the ego at IDLE, 4.5 m/s, behind a car that
+        # merged ahead at 8 m/s) **[choice: highway-leader-cap]**
+        if lead is not None and (lead < 0.0 or float(v_plan[-1]) > state[1]):
             v_plan = np.minimum(v_plan, np.maximum(v_ego + lead * t_win, 0.0))
         allowed = None
         if self.shield and isinstance(u.action_type, DiscreteMetaAction):

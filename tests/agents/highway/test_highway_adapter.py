@@ -34,9 +34,9 @@ def test_adapter_yields_to_an_oncoming_car(env_v0, adapter, stage):
     plan = d.candidates[d.chosen]
     assert [t.approach for t in d.threats] == ["north"]
     assert plan.v[:61].mean() < free.v[:61].mean() - 1.0  # slower over the next 3 s
-    # and comes to a stop, or to a crawl when a plan of highway-env actions then just
-    # keeps the margin behind the car (issue 21)
-    assert plan.v.min() < 1.0 and plan.safe(adapter.margin)
+    # and comes to a stop, or slows to highway-env's middle speed (4.5 m/s) when a plan of
+    # its actions then keeps the margin (0.25 s since issue 21) behind the car
+    assert plan.v.min() < 5.0 and plan.safe(adapter.margin)
     # the agent's own equilibrium strategy: a lower cruise speed or a wait at the line
     assert d.strategies[0][TAU] > 0.0 or d.strategies[0][V_C] < 9.0
 
@@ -101,3 +101,21 @@ def test_shield_lets_a_safe_plan_through(env_v0, stage):
     d = adapter.last
     assert not d.shielded and d.candidates[d.chosen].source == "agent"
     assert action != env_v0.unwrapped.action_type.actions_indexes["SLOWER"]
+
+
+def test_a_merging_car_gets_the_merge_margin(env_v0, stage):
+    """A car turning right from the north into the ego's exit lane (issue 21): its predicted
+    occupancy of the ego's strip is widened by ``merge_margin - margin`` on both sides; a
+    crossing car's is not."""
+    windows = {}
+    for merge_margin in (0.25, 1.25):
+        stage(env_v0, 25.0, 9.0, cars=[(2, 1, 30.0, 8.0), (1, 3, 40.0, 8.0)])
+        adapter = HighwayAdapter(margin=0.25, merge_margin=merge_margin)
+        adapter.reset(seed=0)
+        adapter.act(env_v0)
+        routes = [th.path.route for th in adapter.last.checked]
+        windows[merge_margin] = dict(zip(routes, (st[0] for st in adapter._strips), strict=True))
+    assert set(windows[0.25]) == {"right", "straight"}
+    narrow, wide = windows[0.25]["right"], windows[1.25]["right"]
+    assert wide[0] == pytest.approx(narrow[0] - 1.0) and wide[1] == pytest.approx(narrow[1] + 1.0)
+    assert windows[1.25]["straight"] == windows[0.25]["straight"]
