@@ -13,7 +13,10 @@ In one run, pinned to one core (``taskset -c 1``):
   ego's solve fitted already in the process's store (:class:`agents.gtp.game.PathStore`);
   the ego agent's solves alone are what a single GTP opponent costs, and are reported
   too. Every game's answer is certified (:func:`agents.equilibrium_gap`, budget
-  ``--budget``): the share with J <= 1e-3, cold and warm;
+  ``--budget``): the share with J <= 1e-3, cold and warm; ``--profile N`` runs the ego
+  agent's warm solves under cProfile and prints where their time went (path fits, the
+  payoff and pair kernels, rollouts, and the top N functions by own time). cProfile
+  inflates the Python parts and the ego agent's warm timings: profile in a run of its own;
 - **the environment's rate**: ``gymnasium.make("gtp_env/UnprotectedLeftTurn-v0")``
   with a random ego against the ``gtp`` opponent and against ``nominal``, steps per
   second of wall time, each for ``--env-seconds``, and their ratio.
@@ -26,9 +29,11 @@ records as JSON (atomically).
 from __future__ import annotations
 
 import argparse
+import cProfile
 import json
 import os
 import platform
+import pstats
 import sys
 import time
 from pathlib import Path
@@ -46,9 +51,18 @@ from gtp_env.model.scene import initial_scene
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from convergence import cpu_model, payoff_yardstick  # noqa: E402 (a sibling script)
 
+PROFILED = {
+    "path fits (build_paths)": "build_paths",
+    "payoff kernel (respond._plan_own)": "_plan_own",
+    "pair kernel (pair._pair_kernel)": "_pair_kernel",
+    "rollouts (scene.rollout_agent)": "rollout_agent",
+}
+"""Functions whose cumulative share of the profiled warm solves ``--profile`` prints."""
 
-def play(episodes: int, first_seed: int) -> list[dict]:
-    """Every solve of GTP against GTP over receding episodes of the default scenario."""
+
+def play(episodes: int, first_seed: int, profiler: cProfile.Profile | None = None) -> list[dict]:
+    """Every solve of GTP against GTP over receding episodes of the default scenario; with
+    ``profiler``, the ego agent's warm solves run under it."""
     env = gtp_env.parallel_env(mode="receding")
     players = {a: GTPAgent() for a in env.possible_agents}
     records = []
@@ -60,7 +74,12 @@ def play(episodes: int, first_seed: int) -> list[dict]:
             actions = {}
             for name in env.agents:
                 cold = players[name].last_equilibrium is None
+                profiled = profiler is not None and not cold and name == "ego"
+                if profiled:
+                    profiler.enable()
                 actions[name] = players[name].act(obs[name], infos[name])
+                if profiled:
+                    profiler.disable()
                 eq = players[name].last_equilibrium
                 scene = infos[name]["scene"]
                 records.append(
@@ -115,6 +134,24 @@ def env_rate(opponent: str, seconds: float, seed: int = 0) -> dict:
     return {"steps": steps, "episodes": episodes, "wall_s": wall, "rate": steps / wall}
 
 
+def print_profile(profiler: cProfile.Profile, top: int) -> None:
+    """Where the profiled warm solves' time went: the shares of :data:`PROFILED` and the
+    ``top`` functions by their own time (cProfile's overhead inflates the Python parts)."""
+    stats = pstats.Stats(profiler)
+    total = sum(row[2] for row in stats.stats.values())  # own times add up to the whole
+    cum = {}
+    for (_, _, name), row in stats.stats.items():
+        cum[name] = cum.get(name, 0.0) + row[3]
+    print(f"profile of the ego agent's warm solves ({total:.2f} s under cProfile):")
+    for label, name in PROFILED.items():
+        print(f"  {label:36s} {cum.get(name, 0.0) / total:6.1%} (cumulative)")
+    print(f"  top {top} by own time:")
+    rows = sorted(stats.stats.items(), key=lambda kv: -kv[1][2])[:top]
+    for (path, line, name), row in rows:
+        where = f"{Path(path).name}:{line}" if line else path
+        print(f"    {row[2] / total:6.1%} {name} ({where}), {row[1]} calls")
+
+
 def _stats(ms: list[float]) -> str:
     if not ms:
         return "n=0"
@@ -142,10 +179,16 @@ def main() -> None:
         default=20.0,
         help="wall time of each environment-rate run (0: skip)",
     )
+    parser.add_argument(
+        "--profile",
+        type=int,
+        default=0,
+        help="profile the ego agent's warm solves and print this many top functions (0: no)",
+    )
     parser.add_argument("--out", default=None, help="write the raw records as JSON here")
     args = parser.parse_args()
-    if args.episodes < 1 or args.budget < 0 or args.env_seconds < 0:
-        parser.error("--episodes must be >= 1, --budget and --env-seconds >= 0")
+    if args.episodes < 1 or args.budget < 0 or args.env_seconds < 0 or args.profile < 0:
+        parser.error("--episodes must be >= 1, --budget, --env-seconds and --profile >= 0")
 
     solve(initial_scene(load_scenario("default"), 0))  # compile the kernels outside timings
     yard = payoff_yardstick()
@@ -159,7 +202,8 @@ def main() -> None:
     def in_yards(ms: list[float]) -> str:
         return f"{np.median(ms) / (1e3 * yard):.3f} yardsticks" if ms else ""
 
-    records = play(args.episodes, args.first_seed)
+    profiler = cProfile.Profile() if args.profile else None
+    records = play(args.episodes, args.first_seed, profiler)
     if args.budget:
         certify(records, args.budget)
     print(f"in play: {args.episodes} GTP vs GTP receding episodes from seed {args.first_seed}")
@@ -189,6 +233,8 @@ def main() -> None:
                 f"  certified J <= 1e-3 on {ok:.1%} of {len(js)} {kind} games "
                 f"(median J {np.median(js):.1e}, worst {max(js):.1e})"
             )
+    if profiler is not None:
+        print_profile(profiler, args.profile)
     rates = {}
     if args.env_seconds:
         for opponent in ("nominal", "gtp"):

@@ -15,12 +15,14 @@ def test_a_tiny_run_reports_and_writes_its_records(tmp_path):
     out = tmp_path / "play.json"
     res = subprocess.run(
         [sys.executable, str(SCRIPT), "--episodes", "1", "--first-seed", "5", "--budget", "32",
-         "--env-seconds", "0.5", "--out", str(out)],
+         "--env-seconds", "0.5", "--profile", "3", "--out", str(out)],
         capture_output=True, text=True, timeout=600, cwd=REPO,
     )  # fmt: skip
     assert res.returncode == 0, res.stderr[-2000:]
     for line in ("machine: ", "yardstick: one batched 256 x 256 payoff", "ego agent    warm:",
-                 "certified J <= 1e-3 on", "steps/s against gtp"):  # fmt: skip
+                 "certified J <= 1e-3 on", "steps/s against gtp",
+                 "profile of the ego agent's warm solves", "path fits (build_paths)",
+                 "top 3 by own time:"):  # fmt: skip
         assert line in res.stdout, res.stdout
     data = json.loads(out.read_text())
     assert data["yardstick_s"] > 0 and data["env"]["gtp"]["steps"] > 0
