@@ -55,6 +55,9 @@ distance than the capped plan [m/s^2] (issue 21: a mild -0.7 m/s^2 forced SLOWER
 ARRIVE_DISTANCE = 25.0
 """How far into its exit lane highway-env counts the ego as arrived
 (``IntersectionEnv.has_arrived``'s ``exit_distance``) [m]."""
+TRACK_HORIZON = 3.0
+"""How far a smooth plan is compared with the sequences of meta actions that could drive
+it (:meth:`HighwayAdapter._track`) [s]."""
 WAIT_SLACK = 1.0
 """A decision *waits* when its planned speed ends this far below "go"'s [m/s]."""
 AGENT_PREFERENCE = 0.05
@@ -565,7 +568,7 @@ class HighwayAdapter:
             else:
                 action = self.actuator.action(u, path, accel=float(c.first))
         else:
-            action = self.actuator.action(u, path, profile=(t_win, v_plan), allowed=allowed)
+            action = self._track(u, path, c, cands, capped, t_win, v_plan, allowed)
         self.last = Decision(
             time=float(u.time),
             s_ego=s_ego,
@@ -586,6 +589,41 @@ class HighwayAdapter:
         )
         self.decisions.append(self.last)
         return action
+
+    def _track(
+        self,
+        u: Any,
+        path: Any,
+        plan: Candidate,
+        cands: list[Candidate],
+        capped: bool,
+        t_win: np.ndarray,
+        v_plan: np.ndarray,
+        allowed: set[int] | None,
+    ) -> Any:
+        """The action that drives ``plan`` (not a sequence of highway-env actions).
+
+        With meta actions and an uncapped plan: the first action of the safe sequence of
+        highway-env actions whose distance tracks the plan's best over
+        :data:`TRACK_HORIZON` (least squares), when the shield allows it **[choice:
+        highway-track-by-sequence]**; a meta action held for one second tracks a smooth
+        speed-up only roughly (issue 21: from 3.7 m/s, IDLE's 4.4 m/s after a second was
+        closer to a plan reaching 6.7 m/s than FASTER's 8.1 m/s, and the next second started
+        from behind again). Otherwise the action whose response tracks the window's plan.
+        """
+        if isinstance(u.action_type, DiscreteMetaAction) and not capped and self.sequences:
+            seqs = [
+                c
+                for c in cands
+                if c.source == "sequence"
+                and c.safe(self.margin)
+                and (not allowed or int(c.first) in allowed)
+            ]
+            if seqs:
+                m = plan.t <= TRACK_HORIZON + 1e-9
+                best = min(seqs, key=lambda c: float(np.sum((c.s_hw[m] - plan.s_hw[m]) ** 2)))
+                return int(best.first)
+        return self.actuator.action(u, path, profile=(t_win, v_plan), allowed=allowed)
 
     def _choose(self, cands: list[Candidate], s_goal: float | None = None) -> int:
         """Index of the plan to drive (see the class docstring).

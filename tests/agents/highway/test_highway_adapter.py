@@ -119,3 +119,18 @@ def test_a_merging_car_gets_the_merge_margin(env_v0, stage):
     narrow, wide = windows[0.25]["right"], windows[1.25]["right"]
     assert wide[0] == pytest.approx(narrow[0] - 1.0) and wide[1] == pytest.approx(narrow[1] + 1.0)
     assert windows[1.25]["straight"] == windows[0.25]["straight"]
+
+
+def test_a_smooth_speed_up_is_driven_by_the_sequence_that_tracks_it(env_v0, stage):
+    """Issue 21: from 3 m/s on an empty road the plan speeds up at 3 m/s^2; IDLE's response
+    over the next second is closer to it than FASTER's, but over three seconds the sequences
+    that start with FASTER track it, so FASTER is sent."""
+    idx = env_v0.unwrapped.action_type.actions_indexes
+    actions = {}
+    for sequences in (False, True):
+        stage(env_v0, 10.0, 3.0)
+        adapter = HighwayAdapter(sequences=sequences)
+        adapter.reset(seed=0)
+        actions[sequences] = adapter.act(env_v0)
+        assert adapter.last.candidates[adapter.last.chosen].source in ("agent", "go")
+    assert actions == {False: idx["IDLE"], True: idx["FASTER"]}
