@@ -110,8 +110,7 @@ class Game:
         strategies = np.ascontiguousarray(np.atleast_2d(strategies), dtype=np.float64)
         memo = self._memo.setdefault((agent, trajectory_key(other)), {})
         bounds = self._bounds.setdefault(agent, {})
-        raw, width = strategies.tobytes(), 8 * strategies.shape[1]
-        keys = [raw[k : k + width] for k in range(0, len(raw), width)]  # each row's bytes
+        keys = row_keys(strategies)  # each row's bytes
         get = memo.get
         q = [get(k, math.nan) for k in keys]  # Python floats: no per-element numpy
         self.evaluations += len(keys)
@@ -119,21 +118,27 @@ class Game:
         # with the highest payoff it must be compared with; a row whose known bound
         # already reaches its threshold gets the bound
         need: dict[bytes, list] = {}  # key -> [first row, threshold]
+        todo: list[int] = []  # the rows that wait for need's values
         if above is None:
-            for i, k in enumerate(keys):
-                if q[i] != q[i] and k not in need:
-                    need[k] = [i, -math.inf]
+            for i, qi in enumerate(q):
+                if qi != qi:
+                    todo.append(i)
+                    k = keys[i]
+                    if k not in need:
+                        need[k] = [i, -math.inf]
         else:
             bars = np.asarray(above, dtype=np.float64).tolist()
             bound_of = bounds.get
-            for i, k in enumerate(keys):
-                if q[i] == q[i]:
+            for i, qi in enumerate(q):
+                if qi == qi:
                     continue
+                k = keys[i]
                 bar = bars[i]
                 b = bound_of(k, -math.inf)
                 if b >= bar:
                     q[i] = b
                     continue
+                todo.append(i)
                 row = need.get(k)
                 if row is None:
                     need[k] = [i, bar]
@@ -159,9 +164,9 @@ class Game:
         )
         for k, qi, e in zip(need, values.tolist(), exact.tolist(), strict=True):
             (memo if e else bounds)[k] = qi
-        for i, k in enumerate(keys):
-            if q[i] != q[i] and k in need:
-                q[i] = memo[k] if k in memo else bounds[k]
+        for i in todo:
+            k = keys[i]
+            q[i] = memo[k] if k in memo else bounds[k]
         return np.array(q, dtype=np.float64)
 
     def _paths(self, agent: str, waypoints: np.ndarray) -> PathBatch:
@@ -172,6 +177,11 @@ class Game:
         """Q of ``agent``'s rolled-out trajectories (N) against the other's one, shape (N,)."""
         self.evaluations += len(own)
         return payoff_against(agent, own, other, self.cfg)
+
+
+def row_keys(a: np.ndarray) -> list[bytes]:
+    """Each row of a C-contiguous float64 array (N, M) as its ``8 M`` bytes (dict keys)."""
+    return a.view(np.dtype((np.void, a.itemsize * a.shape[1]))).ravel().tolist()
 
 
 def trajectory_key(traj: Trajectory) -> bytes:
@@ -198,48 +208,27 @@ class PathStore:
         self.route, self.lane_width, self.R, self.capacity = route, lane_width, R, capacity
         self._index: dict[bytes, int] = {}
         self._seg: np.ndarray | None = None  # (7, capacity, K)
-        self._rows = np.empty((4, capacity))  # s_end, feasible, max_abs_kappa, curve_end
+        self._rows = np.empty((3, capacity))  # s_end, max_abs_kappa, curve_end
+        self._feasible = np.empty(capacity, dtype=np.bool_)
 
     def known(self, waypoints: np.ndarray) -> np.ndarray:
         """(N,) bool: each row of ``waypoints`` (N, 4) is in the store."""
-        raw = np.ascontiguousarray(waypoints, dtype=np.float64).tobytes()
         index = self._index
-        return np.array([raw[k : k + 32] in index for k in range(0, len(raw), 32)], dtype=bool)
+        return np.array([k in index for k in row_keys(waypoints)], dtype=bool)
 
     def paths(self, waypoints: np.ndarray) -> PathBatch:
-        """The :class:`~gtp_env.model.paths.PathBatch` of waypoint rows (N, 4) [m]; the rows
-        not in the store are fitted (:func:`gtp_env.model.paths.build_paths`) and kept."""
+        """The :class:`~gtp_env.model.paths.PathBatch` of waypoint rows (N, 4) [m], finite
+        (the solver's: in the box); the rows not in the store are fitted
+        (:func:`gtp_env.model.paths.build_paths`) and kept."""
         waypoints = np.ascontiguousarray(waypoints, dtype=np.float64)
-        raw = waypoints.tobytes()
-        keys = [raw[k : k + 32] for k in range(0, len(raw), 32)]
-        index = self._index
-        missing: dict[bytes, int] = {}
-        for i, k in enumerate(keys):
-            if k not in index:
-                missing.setdefault(k, i)
-        if missing:
-            if len(index) + len(missing) > self.capacity:  # full: start over
-                index.clear()
-                missing = {}
-                for i, k in enumerate(keys):
-                    missing.setdefault(k, i)
-            rows = list(missing.values())
-            new = build_paths(self.route, waypoints[rows], self.lane_width, self.R)
-            if self._seg is None:
-                self._seg = np.empty((7, self.capacity, new.n_segments))
-            at = len(index)
-            self._seg[:, at : at + len(rows)] = new.packed
-            self._rows[:, at : at + len(rows)] = (
-                new.s_end,
-                new.feasible,
-                new.max_abs_kappa,
-                new.curve_end,
-            )
-            for j, k in enumerate(missing):
-                index[k] = at + j
-        idx = np.array([index[k] for k in keys])
+        keys = row_keys(waypoints)
+        get = self._index.get
+        idx = [get(k, -1) for k in keys]
+        if -1 in idx:
+            idx = self._fit(waypoints, keys, idx)
+        idx = np.array(idx, dtype=np.intp)
         seg = self._seg.take(idx, axis=1)  # (7, N, K), a new C-contiguous array
-        s_end, feasible, kappa, curve_end = self._rows[:, idx]
+        s_end, kappa, curve_end = self._rows.take(idx, axis=1)
         return frozen(
             PathBatch,
             seg_start=seg[0],
@@ -249,12 +238,43 @@ class PathStore:
             kappa0=seg[4],
             dk=seg[5],
             length=seg[6],
-            feasible=feasible > 0.5,
+            feasible=self._feasible.take(idx),
             max_abs_kappa=kappa,
             curve_end=curve_end,
             s_end=s_end,
             packed=seg,
         )
+
+    def _fit(self, waypoints: np.ndarray, keys: list[bytes], idx: list[int]) -> list[int]:
+        """Fit and keep the rows of ``waypoints`` whose ``idx`` is -1 (each distinct row
+        once, by first occurrence); the store indices of all rows."""
+        index = self._index
+        missing: dict[bytes, int] = {}
+        for i, j in enumerate(idx):
+            if j < 0:
+                missing.setdefault(keys[i], i)
+        if len(index) + len(missing) > self.capacity:  # full: start over
+            index.clear()
+            missing = {}
+            for i, k in enumerate(keys):
+                missing.setdefault(k, i)
+        rows = list(missing.values())
+        new = build_paths(
+            self.route, waypoints[rows], self.lane_width, self.R, check=False, cache=False
+        )
+        if self._seg is None:
+            self._seg = np.empty((7, self.capacity, new.n_segments))
+        at = len(index)
+        end = at + len(rows)
+        self._seg[:, at:end] = new.packed
+        self._rows[0, at:end] = new.s_end
+        self._rows[1, at:end] = new.max_abs_kappa
+        self._rows[2, at:end] = new.curve_end
+        self._feasible[at:end] = new.feasible
+        for j, k in enumerate(missing, start=at):
+            index[k] = j
+        get = index.get
+        return [get(k) for k in keys]
 
 
 _STORES: dict[tuple, PathStore] = {}

@@ -198,8 +198,10 @@ def _menger_scalar(x1, y1, x2, y2, x3, y3) -> float:
 
 
 _ARC_DK, _ARC_LENGTH, _ARC_THETA0 = ClothoidCurve.dk, ClothoidCurve.length, ClothoidCurve.ThetaStart
-"""The arc getters :func:`_g2` reads, unbound (no attribute lookup per arc)."""
+"""The arc getters :func:`_fit_rows` reads, unbound (no attribute lookup per arc)."""
 _NAN_ARCS = (math.nan,) * 18
+_FIT_FAILED = -1000
+"""Status of a G2 fit whose library call threw (degenerate input): infeasible."""
 
 
 def _solver() -> tuple:
@@ -211,67 +213,90 @@ def _solver() -> tuple:
     return s
 
 
-def _g2(solver, x0, y0, th0, k0, x1, y1, th1, k1) -> tuple[int, tuple[float, ...]]:
-    """One three-arc G2 fit with :func:`_solver`'s methods; returns (status, 18 floats:
-    3 x (x0, y0, th0, k0, dk, L)).
+def _fit_rows(route: str, lane_width: float, R: float, rows) -> tuple[list[int], bytes]:
+    """Raw library fits of ``S2`` for rounded waypoint rows, one after the other, uncached.
 
-    Only the arcs' sharpness and length and the first arc's heading are read from the
-    library: the first arc starts at the given position and curvature, which the library
-    stores as given (``tests/model/test_paths.py`` checks it; the heading it may shift by
-    2 pi or an ulp), and the start pose of the second and third arcs is the end of the arc
-    before, which the assembly computes (:func:`gtp_env.kernels.paths.assemble`); their
-    slots hold 0.
+    Args:
+        route: one of ``ROUTES``.
+        lane_width, R: the road [m] (``p1 = (lane_width / 2, R)``).
+        rows: sequences of floats: ``(x2, y2, x3, y3)`` [m], ``(x3, y3)`` for ``"right"``.
+
+    Returns:
+        ``(statuses, params)``: each row's smallest solver status and the bytes of the
+        rows' ``n_arcs * 6`` float64 ``(x0, y0, theta0, kappa0, dk, length)`` per arc, row
+        after row (native layout: ``np.frombuffer`` reads them back).
+
+    Each G2 fit is one library ``build`` and the reads of its three arcs. Only the arcs'
+    sharpness and length and the first arc's heading are read: the first arc starts at
+    the given position and curvature, which the library stores as given
+    (``tests/model/test_paths.py`` checks it; the heading it may shift by 2 pi or an ulp),
+    and the start pose of the second and third arcs is the end of the arc before, which
+    the assembly computes (:func:`gtp_env.kernels.paths.assemble`); their slots hold 0.
+    A fit whose library call throws (degenerate input) gets status ``_FIT_FAILED`` and NaN
+    arcs. Two-G2 routes meet at ``p2`` with the signed Menger curvature of ``p1, p2, p3``
+    (:func:`menger_curvature`).
     """
-    build, get_s0, get_sm, get_s1 = solver
-    dk, length = _ARC_DK, _ARC_LENGTH
-    try:
-        status = int(build(x0, y0, th0, k0, x1, y1, th1, k1))
-        a, m, b = get_s0(), get_sm(), get_s1()
-        return status, (
-            x0,
-            y0,
-            _ARC_THETA0(a),
-            k0,
-            dk(a),
-            length(a),
-            0.0,
-            0.0,
-            0.0,
-            0.0,
-            dk(m),
-            length(m),
-            0.0,
-            0.0,
-            0.0,
-            0.0,
-            dk(b),
-            length(b),
-        )
-    except Exception:  # the C++ solver may throw on degenerate input: infeasible
-        return -1000, _NAN_ARCS
+    th1, th2, th3 = _HEADINGS[route]
+    x1, y1 = lane_width / 2.0, R
+    build, get_s0, get_sm, get_s1 = _solver()
+    dk, length, theta0 = _ARC_DK, _ARC_LENGTH, _ARC_THETA0
+    hypot = math.hypot
+    statuses: list[int] = []
+    chunks: list[bytes] = []
+    if route == "right":
+        pack = _PACK_ARCS[3].pack
+        for x3, y3 in rows:
+            try:
+                st = int(build(x1, y1, th1, 0.0, x3, y3, th3, 0.0))
+                a, m, b = get_s0(), get_sm(), get_s1()
+                chunks.append(
+                    pack(x1, y1, theta0(a), 0.0, dk(a), length(a), 0.0, 0.0, 0.0, 0.0,
+                         dk(m), length(m), 0.0, 0.0, 0.0, 0.0, dk(b), length(b))
+                )  # fmt: skip
+            except Exception:  # the C++ solver may throw on degenerate input: infeasible
+                st = _FIT_FAILED
+                chunks.append(pack(*_NAN_ARCS))
+            statuses.append(st)
+        return statuses, b"".join(chunks)
+    pack = _PACK_ARCS[6].pack
+    for x2, y2, x3, y3 in rows:
+        # kappa2: the signed Menger curvature of p1, p2, p3 (0 where it is undefined)
+        ax, ay = x2 - x1, y2 - y1
+        bx, by = x3 - x2, y3 - y2
+        den = hypot(ax, ay) * hypot(bx, by) * hypot(x3 - x1, y3 - y1)
+        k2 = 2.0 * (ax * by - ay * bx) / den if den > 0.0 else 0.0
+        try:  # G2(p1 -> p2)
+            st_a = int(build(x1, y1, th1, 0.0, x2, y2, th2, k2))
+            a, m, b = get_s0(), get_sm(), get_s1()
+            fa = (x1, y1, theta0(a), 0.0, dk(a), length(a), 0.0, 0.0, 0.0, 0.0,
+                  dk(m), length(m), 0.0, 0.0, 0.0, 0.0, dk(b), length(b))  # fmt: skip
+        except Exception:
+            st_a, fa = _FIT_FAILED, _NAN_ARCS
+        try:  # G2(p2 -> p3)
+            st_b = int(build(x2, y2, th2, k2, x3, y3, th3, 0.0))
+            a, m, b = get_s0(), get_sm(), get_s1()
+            chunks.append(
+                pack(*fa, x2, y2, theta0(a), k2, dk(a), length(a), 0.0, 0.0, 0.0, 0.0,
+                     dk(m), length(m), 0.0, 0.0, 0.0, 0.0, dk(b), length(b))
+            )  # fmt: skip
+        except Exception:
+            st_b = _FIT_FAILED
+            chunks.append(pack(*fa, *_NAN_ARCS))
+        statuses.append(st_a if st_a <= st_b else st_b)
+    return statuses, b"".join(chunks)
 
 
 @functools.lru_cache(maxsize=_CACHE_SIZE)
 def _fit_curve(route: str, lane_width: float, R: float, wp: tuple[float, ...]) -> tuple:
-    """Raw library fit of ``S2`` for one rounded waypoint tuple (bounded LRU cache).
+    """:func:`_fit_rows` of one rounded waypoint tuple, in a bounded LRU cache.
 
     Returns:
         ``(status, params)``: the smallest solver status and the bytes of ``n_arcs * 6``
         float64 ``(x0, y0, theta0, kappa0, dk, length)`` per arc (a batch joins them
         into one array at once).
     """
-    th1, th2, th3 = _HEADINGS[route]
-    x1, y1 = lane_width / 2.0, R
-    solver = _solver()
-    if route == "right":
-        x3, y3 = wp
-        status, params = _g2(solver, x1, y1, th1, 0.0, x3, y3, th3, 0.0)
-        return status, _PACK_ARCS[3].pack(*params)
-    x2, y2, x3, y3 = wp
-    k2 = _menger_scalar(x1, y1, x2, y2, x3, y3)
-    st_a, pa = _g2(solver, x1, y1, th1, 0.0, x2, y2, th2, k2)
-    st_b, pb = _g2(solver, x2, y2, th2, k2, x3, y3, th3, 0.0)
-    return min(st_a, st_b), _PACK_ARCS[6].pack(*pa, *pb)
+    statuses, params = _fit_rows(route, lane_width, R, (wp,))
+    return statuses[0], params
 
 
 def fit_cache_clear() -> None:
@@ -486,6 +511,9 @@ def build_paths(
     approach_length: float = 250.0,
     exit_length: float = 250.0,
     compiled: bool = True,
+    *,
+    check: bool = True,
+    cache: bool = True,
 ) -> PathBatch:
     """Fit the paths ``L1 (+) S2 (+) L3`` of N strategies of one route (eqs. 1-2).
 
@@ -500,6 +528,13 @@ def build_paths(
         compiled: assemble and check the segments in the compiled loop of
             :mod:`gtp_env.kernels.paths` (False: the vectorized numpy reference;
             same values).
+        check: validate the arguments (False: the caller knows the route valid, the
+            waypoints a finite float ``(N, 4)`` array and the scalars finite and
+            positive, as the solver's searches do; the same result).
+        cache: look each row's library fit up in the process's bounded LRU cache
+            (keyed on the rounded waypoints) and keep it there (False: fit every row
+            anew, for a caller with a cache of its own such as the solver's path
+            store; the same result).
 
     Returns:
         The batch of paths. Infeasible strategies are flagged, never raised
@@ -507,8 +542,36 @@ def build_paths(
 
     Raises:
         ValueError: unknown route, waypoints not ``(N, 4)``, non-finite
-            waypoints (the offending rows are named), or bad scalar arguments.
+            waypoints (the offending rows are named), or bad scalar arguments
+            (only with ``check``).
     """
+    if check:
+        _check_arguments(route, waypoints, lane_width, R, approach_length, exit_length)
+    lane_width = float(lane_width)
+    R = float(R)
+    wp = np.round(np.asarray(waypoints, dtype=float), _ROUND_DIGITS)
+    n = wp.shape[0]
+    n_arcs = _N_ARCS[route]
+
+    # -- raw library fits (cached per rounded waypoint tuple) --------------------------
+    key_cols = (wp[:, 2:] if route == "right" else wp).tolist()
+    if cache:
+        fits = [_fit_curve(route, lane_width, R, tuple(row)) for row in key_cols]
+        status = np.array([st for st, _ in fits], dtype=np.int64)
+        params = b"".join([p for _, p in fits])
+    else:
+        statuses, params = _fit_rows(route, lane_width, R, key_cols)
+        status = np.array(statuses, dtype=np.int64)
+    raw = np.frombuffer(bytearray(params), dtype=np.float64).reshape(n, n_arcs * 6)
+    if compiled:
+        return _assemble_compiled(
+            route, wp, status, raw, lane_width, R, approach_length, exit_length
+        )
+    return _assemble_reference(route, wp, status, raw, lane_width, R, approach_length, exit_length)
+
+
+def _check_arguments(route, waypoints, lane_width, R, approach_length, exit_length) -> None:
+    """The validation of :func:`build_paths` (ValueError naming the bad argument)."""
     _check_route(route)
     wp = np.asarray(waypoints, dtype=float)
     if wp.ndim != 2 or wp.shape[1] != 4:
@@ -531,27 +594,17 @@ def build_paths(
     if not math.isfinite(R):
         raise ValueError(f"R must be finite, got {R}")
 
+
+def _assemble_reference(route, wp, status, raw, lane_width, R, approach_length, exit_length):
+    """The segments of :func:`build_paths` from the raw fits, in vectorized numpy (the
+    reference of :func:`_assemble_compiled`)."""
     n = wp.shape[0]
     n_arcs = _N_ARCS[route]
     th1, th2, th3 = _HEADINGS[route]
-    lane_width = float(lane_width)
-    R = float(R)
     x1, y1 = lane_width / 2.0, R
-    wp = np.round(wp, _ROUND_DIGITS)
-
-    # -- raw library fits (cached per rounded waypoint tuple) --------------------------
-    key_cols = wp[:, 2:] if route == "right" else wp
-    fits = [_fit_curve(route, lane_width, R, tuple(row)) for row in key_cols.tolist()]
-    status = np.array([st for st, _ in fits], dtype=np.int64)
-    raw = np.frombuffer(bytearray(b"".join([p for _, p in fits])), dtype=np.float64)
-    raw = raw.reshape(n, n_arcs * 6)
-    if compiled:
-        return _assemble_compiled(
-            route, wp, status, raw, lane_width, R, approach_length, exit_length
-        )
     arcs = raw.reshape(n, n_arcs, 6).copy()
     for a in range(1, n_arcs):
-        if a % 3:  # a chained start: the end of the arc before (see _g2)
+        if a % 3:  # a chained start: the end of the arc before (see _fit_rows)
             end = _arc_end(*(arcs[:, a - 1, j] for j in range(6)), panels=CHAIN_REFERENCE_PANELS)
             arcs[:, a, :4] = np.stack(end, axis=1)
     ax0, ay0, ath, ak0, adk, alen = (arcs[..., j] for j in range(6))

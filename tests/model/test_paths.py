@@ -384,7 +384,7 @@ def test_compiled_build_and_sample_equal_the_numpy_reference(route):
 
 def test_library_first_arc_starts_at_the_given_position_and_curvature():
     """pyclothoids stores the start position and curvature of a G2 fit as given:
-    paths._g2 takes them from its inputs instead of three getter calls (not the heading,
+    paths._fit_rows takes them from its inputs instead of three getter calls (not the heading,
     which the library may shift by 2 pi or an ulp)."""
     from pyclothoids._clothoids_cpp import G2solve3arc
 
@@ -417,3 +417,84 @@ def test_dense_sampling_steps_from_the_previous_sample(route):
     s = -20.0 + np.cumsum(steps, axis=1)
     for a, r in zip(b.sample(s), b.sample(s, compiled=False), strict=True):
         np.testing.assert_allclose(a, r, rtol=0, atol=1e-11)
+
+
+# ------------------------------------------------------- the uncached, unchecked route
+
+_FIELDS = ("seg_start", "x0", "y0", "theta0", "kappa0", "dk", "length", "feasible",
+           "max_abs_kappa", "curve_end", "s_end", "packed")  # fmt: skip
+
+
+def _rows_with_edge_cases(route: str, rng: np.random.Generator) -> np.ndarray:
+    """Box rows, rows far outside it (loops, misses), degenerate rows and duplicates."""
+    lo, hi = BOXES[route]
+    wp = np.concatenate([rng.uniform(lo, hi, (40, 4)), rng.uniform(-40.0, 120.0, (20, 4))])
+    wp[41] = [L / 2, R, L / 2, R]  # everything on p1
+    wp[42] = [L / 2, R, -5.0, 85.25]  # p2 on p1
+    wp[43] = [0.4, 83.8, 0.4, 83.8]  # p3 on p2
+    wp[44] = [0.4, 83.8 + 1e-10, -5.0, 85.25 - 4e-10]  # rounded to 1e-9 m before the fit
+    wp[45] = wp[3]  # a duplicate
+    return wp
+
+
+@pytest.mark.parametrize("route", ROUTES)
+def test_uncached_unchecked_build_equals_build_paths_bit_for_bit(route):
+    """build_paths(check=False, cache=False), the solver's path store's route (one batched
+    loop over the library fits, no LRU cache, no validation), gives build_paths' fields to
+    the last bit, feasible and infeasible rows alike, and leaves the LRU cache alone."""
+    from gtp_env.model.paths import _fit_curve, fit_cache_clear
+
+    wp = _rows_with_edge_cases(route, np.random.default_rng(11))
+    fit_cache_clear()
+    want = build_paths(route, wp, L, R)
+    assert want.feasible.any() and not want.feasible.all()
+    fit_cache_clear()
+    got = build_paths(route, wp, L, R, check=False, cache=False)
+    assert _fit_curve.cache_info().currsize == 0
+    for name in _FIELDS:
+        a, b = getattr(got, name), getattr(want, name)
+        assert a.dtype == b.dtype and a.flags.c_contiguous == b.flags.c_contiguous, name
+        np.testing.assert_array_equal(a, b, err_msg=name)
+    with np.errstate(all="ignore"):  # the numpy reference on the NaN arcs of failed fits
+        ref = build_paths(route, wp, L, R, compiled=False, check=False, cache=False)
+    np.testing.assert_array_equal(ref.feasible, want.feasible)
+    empty = build_paths(route, np.zeros((0, 4)), L, R, check=False, cache=False)
+    assert len(empty) == 0 and empty.packed.shape == (7, 0, want.n_segments)
+
+
+@pytest.mark.parametrize("route", ROUTES)
+@pytest.mark.parametrize("cache", [True, False])
+def test_a_library_fit_that_throws_is_infeasible(route, cache, monkeypatch):
+    """A G2 fit whose library call throws (degenerate input) makes its row infeasible with
+    the finite fallback geometry, on both routes to the fits; the other rows are as
+    without the failure."""
+    from gtp_env.model import paths as paths_module
+
+    wp = np.array([NOMINAL[route], BOXES[route][0], BOXES[route][1]], dtype=float)
+    paths_module.fit_cache_clear()
+    clean = build_paths(route, wp, L, R, cache=cache)
+    build, get_s0, get_sm, get_s1 = paths_module._solver()
+    bad_target = wp[1, 2]  # every fit that ends at row 1's x3 throws
+
+    def throwing_build(x0, y0, th0, k0, x1, y1, th1, k1):
+        if x1 == bad_target:
+            raise RuntimeError("G2solve3arc: degenerate")
+        return build(x0, y0, th0, k0, x1, y1, th1, k1)
+
+    monkeypatch.setattr(paths_module._local, "solver", (throwing_build, get_s0, get_sm, get_s1))
+    paths_module.fit_cache_clear()
+    got = build_paths(route, wp, L, R, cache=cache)
+    paths_module.fit_cache_clear()
+    assert clean.feasible[1] and not got.feasible[1]
+    assert got.max_abs_kappa[1] == KAPPA_SENTINEL
+    np.testing.assert_array_equal(got.theta0[1, 1:-1], math.pi / 2)  # the straight fallback
+    for name in _FIELDS[:-1]:
+        np.testing.assert_array_equal(getattr(got, name)[[0, 2]], getattr(clean, name)[[0, 2]])
+
+
+def test_unchecked_build_still_validated_by_default():
+    """check=False is opt-in: by default bad waypoints and scalars are refused by name."""
+    with pytest.raises(ValueError, match=r"row\(s\) \[1\]"):
+        build_paths("left", np.array([NOMINAL["left"], [np.nan, 83.0, -5.0, 85.0]]), cache=False)
+    with pytest.raises(ValueError, match="lane_width"):
+        build_paths("left", np.array([NOMINAL["left"]]), lane_width=-1.0, cache=False)
