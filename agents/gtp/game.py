@@ -146,8 +146,8 @@ class Game:
                     row[1] = bar
         if not need:
             return np.array(q, dtype=np.float64)
-        rows = [r for r, _ in need.values()]
-        s = committed(self.scene, agent, strategies[rows], check=False)  # in the box
+        rows = np.array([r for r, _ in need.values()], dtype=np.intp)
+        s = committed(self.scene, agent, strategies.take(rows, axis=0), check=False)  # in the box
         thresholds = None if above is None else np.array([t for _, t in need.values()])
         st = self.scene.vehicle(agent)
         values, exact = strategy_payoffs_against(
@@ -258,9 +258,14 @@ class PathStore:
             missing = {}
             for i, k in enumerate(keys):
                 missing.setdefault(k, i)
-        rows = list(missing.values())
+        rows = np.array(list(missing.values()), dtype=np.intp)
         new = build_paths(
-            self.route, waypoints[rows], self.lane_width, self.R, check=False, cache=False
+            self.route,
+            waypoints.take(rows, axis=0),
+            self.lane_width,
+            self.R,
+            check=False,
+            cache=False,
         )
         if self._seg is None:
             self._seg = np.empty((7, self.capacity, new.n_segments))
