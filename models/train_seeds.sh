@@ -27,4 +27,4 @@ series() {  # series <ship name> <opponent of the held-out games> <references> <
 }
 
 series ppo_oneshot_vs_gtp gtp gtp --algo ppo --env oneshot --opponent gtp
-series ppo_receding_vs_nominal nominal nominal,gap_acceptance --algo ppo --env receding --opponent nominal
+series ppo_receding_vs_nominal nominal gap_acceptance,nominal --algo ppo --env receding --opponent nominal

@@ -1,14 +1,14 @@
 algo: ppo
 env_id: gtp_env/UnprotectedLeftTurn-v0
 opponent: nominal
-timesteps: 40000
-seed: 0
-out_dir: runs/shipped
+timesteps: 200000
+seed: 1
+out_dir: runs/h18
 config: null
 resume: null
 n_envs: 2
-vec_env: dummy
+vec_env: flat
 progress: true
 reproduce: gtp-udrive train --algo ppo --env gtp_env/UnprotectedLeftTurn-v0 --opponent
-  nominal --timesteps 40000 --seed 0 --out runs/shipped --n-envs 2 --vec-env dummy
+  nominal --timesteps 200000 --seed 1 --out runs/h18 --n-envs 2 --vec-env flat
 cwd: /work/main

@@ -111,19 +111,24 @@ def _meta(path: Path) -> dict:
     return json.loads((path.with_suffix("") / "summary.json").read_text())
 
 
+SHIPPED_ENV = {"ppo_receding_vs_nominal"}
+"""Receding models retrained on the shipped env's 30 s episodes (issue 18); the other
+receding models were trained on the first release's 12 s episodes."""
+
+
 def _mean_payoff(path: Path, agent, opponent, role: str = "ego") -> float:
     """Mean Q of ``agent`` playing ``role`` against ``opponent`` (a name or an agent)
     over 50 seeded episodes, in the mode, action type and episode length of the model
-    ``path``: the shipped receding models were trained on the first release's episodes,
-    which ended at the horizon T_h = 12 s (receding episodes now run to 30 s)."""
+    ``path``: the receding models not in :data:`SHIPPED_ENV` were trained on the first
+    release's episodes, which ended at the horizon T_h = 12 s (receding episodes now run
+    to 30 s)."""
     from gtp_env.registry import make_agent
 
     mode = "receding" if "_receding_" in path.name else "one_shot"
     action_type = "discrete" if path.name.startswith("dqn") else "continuous"
     other = make_agent(opponent) if isinstance(opponent, str) else opponent
-    env = gtp_env.parallel_env(
-        mode=mode, action_type={role: action_type}, time={"episode_duration": 12.0}
-    )
+    duration = {} if path.stem in SHIPPED_ENV else {"time": {"episode_duration": 12.0}}
+    env = gtp_env.parallel_env(mode=mode, action_type={role: action_type}, **duration)
     qs = []
     for seed in range(N_EPISODES):
         obs, infos = env.reset(seed=seed)
