@@ -605,8 +605,8 @@ class HighwayAdapter:
 
         With meta actions and an uncapped plan: the first action of the safe sequence of
         highway-env actions whose distance tracks the plan's best over
-        :data:`TRACK_HORIZON` (least squares), when the shield allows it **[choice:
-        highway-track-by-sequence]**; a meta action held for one second tracks a smooth
+        :data:`TRACK_HORIZON` (least squares), when the shield allows it
+        **[choice: highway-track-by-sequence]**; a meta action held for one second tracks a smooth
         speed-up only roughly (issue 21: from 3.7 m/s, IDLE's 4.4 m/s after a second was
         closer to a plan reaching 6.7 m/s than FASTER's 8.1 m/s, and the next second started
         from behind again). Otherwise the action whose response tracks the window's plan.
