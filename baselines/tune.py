@@ -41,7 +41,7 @@ from typing import Any
 
 import numpy as np
 
-from baselines.hyperparams import CONFIG_DIR, load_hyperparams
+from baselines.hyperparams import load_hyperparams
 from baselines.run_folder import write_yaml
 from baselines.seeds import series_name
 from gtp_env.io import atomic_path
@@ -156,7 +156,9 @@ def run_study(
         return objective_value(run)
 
     def record(study: Any, _trial: Any) -> None:
-        write_records(study, algo, env_id, opponent, timesteps, base, records_dir, train_seed)
+        write_records(
+            study, algo, env_id, opponent, timesteps, base, records_dir, train_seed, config
+        )
         best = study.best_trial
         print(
             f"trial {_trial.number}: {_trial.value:.4f} (best {best.number}: {best.value:.4f})",
@@ -167,7 +169,9 @@ def run_study(
     if done < trials:
         study.optimize(objective, n_trials=trials - done, callbacks=[record])
     else:
-        write_records(study, algo, env_id, opponent, timesteps, base, records_dir, train_seed)
+        write_records(
+            study, algo, env_id, opponent, timesteps, base, records_dir, train_seed, config
+        )
     return study
 
 
@@ -194,6 +198,7 @@ def write_records(
     base: dict[str, Any],
     records_dir: str | Path,
     train_seed: int,
+    config: str | Path | None = None,
 ) -> tuple[Path, Path]:
     """``<name>.yml`` (settings, best trial, chosen values) and ``<name>_trials.csv``."""
     import optuna
@@ -214,7 +219,7 @@ def write_records(
         "trials_complete": len(complete),
         "timesteps_per_trial": timesteps,
         "train_seed": train_seed,
-        "base_config": str(CONFIG_DIR / f"{algo}.yml"),
+        "base_config": str(config) if config else f"configs/baselines/{algo}.yml",
         "best_trial": best.number,
         "best_value": round(float(best.value), 5),
         "best_params": best.params,

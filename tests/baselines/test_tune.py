@@ -42,6 +42,7 @@ def test_study_trains_each_trial_resumes_and_records(tmp_path: Path):
     assert doc["trials_complete"] == 3 and doc["best_value"] == pytest.approx(
         study.best_value, abs=1e-5
     )
+    assert doc["base_config"] == str(cfg)
     shift = study.best_params["log_std_shift"]
     assert doc["chosen"]["log_std_init_per_dim"][0] == pytest.approx(-3.0 + shift, abs=1e-4)
     assert doc["chosen"]["batch_size"] <= doc["chosen"]["n_steps"] * 2
