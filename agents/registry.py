@@ -13,6 +13,7 @@ from typing import Any
 
 from agents.gtp.agent import GTPAgent
 from agents.human import GapAcceptanceAgent, RandomAgent
+from agents.mixture import MixtureAgent
 from agents.nominal import NominalAgent
 from agents.rllib_agent import RLlibAgent
 from agents.sb3_agent import SB3Agent
@@ -25,6 +26,7 @@ AGENTS: dict[str, Callable[..., Any]] = {
     "cautious": partial(GapAcceptanceAgent, preset="cautious"),
     "aggressive": partial(GapAcceptanceAgent, preset="aggressive"),
     "random": RandomAgent,
+    "mixture": MixtureAgent,  # a member per episode (agents.mixture; default: all of the above)
     "sb3": SB3Agent,  # needs path=: a model file the user trusts
     "rllib": RLlibAgent,  # needs checkpoint=: a checkpoint folder the user trusts
 }

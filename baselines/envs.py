@@ -22,6 +22,8 @@ import numpy as np
 
 import gtp_env
 from agents.cached import CachedAgent
+from agents.mixture import MixtureAgent
+from baselines.mixture import OpponentName
 from baselines.wrappers import LogPayoff, PeriodicFlushMonitor, RoleIndicator, ScenePool, uses_log1p
 from gtp_env.envs.single import UnprotectedLeftTurnEnv
 
@@ -111,7 +113,9 @@ def make_base_env(
     kwargs = dict(env_kwargs)
     # a discrete policy (a DQN model) answers with a lattice index
     kwargs.setdefault("opponent_action_type", getattr(opp, "action_type", "continuous"))
-    if cache is not None and not isinstance(opp, str):
+    if cache is not None and isinstance(opp, MixtureAgent):
+        opp.use_cache(cache)  # its gtp member looks its decisions up (baselines.mixture)
+    elif cache is not None and not isinstance(opp, str):
         opp = CachedAgent(opp, cache)
     # the class itself rather than gymnasium.make: make deep-copies its kwargs into the spec,
     # which a live policy object (self-play evaluation) cannot be
@@ -132,7 +136,7 @@ def make_single_env(
 ):
     """One single-agent environment: make -> ScenePool -> Monitor (raw -Q) -> LogPayoff."""
     env = make_base_env(env_id, opponent, env_kwargs, cache)
-    env = gymnasium.wrappers.OrderEnforcing(env)
+    env = OpponentName(gymnasium.wrappers.OrderEnforcing(env))
     if seeds is not None:
         env = ScenePool(env, seeds, cycle=cycle)
     env = PeriodicFlushMonitor(env, monitor_file)

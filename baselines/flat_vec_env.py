@@ -106,6 +106,8 @@ class FlatVecEnv(VecEnv):
             (self.num_envs, *env.observation_space.shape), dtype=env.observation_space.dtype
         )
         self._actions: np.ndarray | None = None
+        # the opponent member of each env's episode (a mixture opponent: info["opponent_name"])
+        self._names: list[str | None] = [None] * self.num_envs
 
     # ------------------------------------------------------------------ VecEnv API
 
@@ -115,6 +117,7 @@ class FlatVecEnv(VecEnv):
             if self._pools is not None:
                 seed = self._pools[i].next_seed(seed)
             obs, info = self.envs[i].reset(seed=seed, options=options)
+            self._names[i] = getattr(self.envs[i].opponent, "member", None)
         else:
             # the next episode drawn is the oldest prepared one. A seed restarts the draws (the
             # queue is dropped; seeding makes the same draws again); with options the episodes
@@ -195,6 +198,8 @@ class FlatVecEnv(VecEnv):
                 raw = log_payoff(raw)
             rews[i], dones[i] = raw, done
             info["TimeLimit.truncated"] = truncated and not terminated
+            if self._names[i] is not None:
+                info["opponent_name"] = self._names[i]
             if done:
                 info["terminal_observation"] = obs
                 obs, self.reset_infos[i] = self._reset_one(i, None)

@@ -10,8 +10,9 @@
 
 The ego learns against a fixed opponent (``nominal``, ``gap_acceptance``,
 ``cautious``, ``aggressive``, ``gtp``, ``random``, or an opponent-role model
-``.zip``); ``--opponent self`` trains both agents with one shared policy
-(:mod:`baselines.selfplay`). Hyper-parameters come from
+``.zip``); ``--opponent mixture`` against a member of those drawn per episode
+from its seed (:mod:`baselines.mixture`); ``--opponent self`` trains both agents with
+one shared policy (:mod:`baselines.selfplay`). Hyper-parameters come from
 ``configs/baselines/<algo>.yml`` (rl-baselines3-zoo layout: keyed by env id,
 with a ``default:``; see :func:`baselines.hyperparams.load_hyperparams`); the
 command line and the file are merged and checked into one
@@ -38,7 +39,7 @@ Opponent ``gtp`` (an equilibrium solve per decision): in one-shot mode
 with ``scene_pool: N`` in the config, training starts from N fixed scenes whose
 GTP decisions are solved once, on both cores, before training
 (:func:`agents.cached.precompute_actions`); exact, since the one-shot
-decision depends on the scene alone. In receding mode the config gives the
+decision depends on the scene alone (the ``gtp`` member of a mixture too). In receding mode the config gives the
 solver a small per-decision budget (``opponent_kwargs: {budget_ms: ...}``).
 
 ``gtp-udrive train`` is the entry point (one-line errors); ``python -m baselines.train``
@@ -63,6 +64,7 @@ import numpy as np
 
 from baselines.envs import env_short, make_vec_env
 from baselines.hyperparams import opponent_key
+from baselines.mixture import cached_member
 from baselines.run_folder import (
     make_run_dir,
     reproduce_command,
@@ -262,28 +264,24 @@ def _scenes(args: TrainArgs, run_dir: Path) -> Scenes:
         else [int(s) for s in rng.integers(0, 2**31 - 1, int(args.scene_pool))]
     )
     eval_seeds = list(range(EVAL_SEED0, EVAL_SEED0 + args.n_eval_episodes))
-    cacheable = (
-        not args.selfplay
-        and args.mode == "one_shot"
-        and args.opponent == "gtp"
-        and args.opponent_kwargs.get("budget_ms") is None
-        and train_seeds is not None
-    )
-    if not cacheable:
+    # gtp, or a mixture's gtp member (baselines.mixture), without a time budget
+    member = None if args.selfplay else cached_member(args.opponent, args.opponent_kwargs)
+    if member is None or args.mode != "one_shot" or train_seeds is None:
         return Scenes(train_seeds, eval_seeds, None, 0.0)
+    name, kwargs = member
     # a table shared by the runs of one output folder: keys are exact (role, scene), so a
     # hit is always the same decision (delete the folder's .cache/ when the solver changes)
     digest = hashlib.sha1(
-        json.dumps([args.env_id, args.env_kwargs, args.opponent_kwargs], sort_keys=True).encode()
+        json.dumps([args.env_id, args.env_kwargs, kwargs], sort_keys=True).encode()
     ).hexdigest()[:12]
-    shared = Path(args.out_dir) / ".cache" / f"{args.opponent}_{args.mode}_{digest}.json"
+    shared = Path(args.out_dir) / ".cache" / f"{name}_{args.mode}_{digest}.json"
     cache = CachedAgent.load_table(shared) if shared.exists() else {}
     t0 = time.perf_counter()
     new = precompute_actions(
-        args.opponent,
+        name,
         args.env_id,
         train_seeds + eval_seeds,
-        agent_kwargs=args.opponent_kwargs,
+        agent_kwargs=kwargs,
         env_kwargs=args.env_kwargs,
         processes=max(args.n_envs, 1),
         progress=args.progress,

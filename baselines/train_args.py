@@ -226,6 +226,11 @@ class TrainArgs:
                     f"vec_env 'pipelined' is for PPO on one-shot envs (every step ends its "
                     f"episode), not {algo} on {env_id}; use 'flat'"
                 )
+            if opponent == "mixture":
+                raise ValueError(
+                    "vec_env 'pipelined' does not track the member of the episodes it prepares "
+                    "ahead (info['opponent_name']); use 'flat' with --opponent mixture"
+                )
             if (os.cpu_count() or 1) < 2:
                 vec_env = "flat"  # no second core to run the worker on: the same model in-process
         # ---- files and the opponent
@@ -291,8 +296,9 @@ def build_parser(prog: str = "gtp-udrive train") -> argparse.ArgumentParser:
     p.add_argument(
         "--opponent",
         default="nominal",
-        help="nominal, gap_acceptance, cautious, aggressive, gtp, random, "
-        "an opponent-role model .zip, or 'self' (self-play)",
+        help="nominal, gap_acceptance, cautious, aggressive, gtp, random, 'mixture' (a member "
+        "of those per episode, baselines.mixture), an opponent-role model .zip, or 'self' "
+        "(self-play)",
     )
     p.add_argument(
         "-n",

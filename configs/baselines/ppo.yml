@@ -46,6 +46,17 @@ gtp_env/UnprotectedLeftTurnOneShot-v0:
       n_eval_episodes: 50
     self:
       n_timesteps: 40000    # slot steps: 2 per simulated crossing
+    mixture:
+      # issue 18 item 5, the population policy: a member per episode, drawn from the scene
+      # seed with these weights (agents.mixture); the gtp member's decisions are pre-solved
+      # once on the scene pool, as for `gtp`. flat: pipelined does not track the members
+      vec_env: flat
+      scene_pool: 1000
+      opponent_kwargs:
+        members: {nominal: 1, gap_acceptance: 1, cautious: 1, aggressive: 1, gtp: 1, random: 1}
+      n_timesteps: 300000
+      eval_freq: 10000
+      n_eval_episodes: 60   # the evaluation scenes draw their members too (10 a member)
 
 gtp_env/UnprotectedLeftTurn-v0:
   n_timesteps: 40000
