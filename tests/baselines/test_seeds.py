@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
+from test_train_smoke import TINY as SMOKE  # the smoke tests' tiny settings
 
 from baselines.curves import band, load_curve, on_common_wall, plot_learning_curves
 from baselines.heldout import check_disjoint, evaluate_series, heldout_seeds, run_scene_seeds
@@ -17,12 +18,8 @@ from baselines.seeds import median_seed, parse_seeds, run_seeds, series_name, sh
 
 TINY = {
     "default": {
-        "policy_kwargs": {"net_arch": [16, 16]},
-        "n_envs": 2,
-        "vec_env": "flat",
-        "reward_transform": "log1p",
+        **SMOKE["default"],
         "eval_freq": 64,
-        "n_eval_episodes": 2,
         "save_freq": 1000,
         "n_steps": 32,
         "batch_size": 32,

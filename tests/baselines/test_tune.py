@@ -11,16 +11,14 @@ import yaml
 
 pytest.importorskip("optuna")
 
+from test_train_smoke import TINY as SMOKE  # noqa: E402 (the smoke tests' tiny settings)
+
 from baselines.tune import run_study, suggest  # noqa: E402
 
 TINY = {
     "default": {
-        "policy_kwargs": {"net_arch": [16, 16]},
-        "n_envs": 2,
-        "vec_env": "flat",
-        "reward_transform": "log1p",
+        **SMOKE["default"],
         "eval_freq": 64,
-        "n_eval_episodes": 2,
         "save_freq": 1000,
         "log_std_init_per_dim": [-3.0, -3.0, -2.0, -2.0, -1.0, -1.0],
     }
