@@ -36,6 +36,7 @@ from gtp_env.config import load_scenario
 from gtp_env.model.scene import Scene, VehicleState, initial_scene, rollout_agent
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
+from bench_play import play  # noqa: E402 (a sibling script)
 from convergence import cpu_model, payoff_yardstick  # noqa: E402 (a sibling script)
 
 
@@ -130,24 +131,10 @@ def main() -> None:
 
 def receding_play(episodes: int, first_seed: int) -> tuple[list[float], list[float]]:
     """Wall times [s] of the cold first solves and of the warm re-solves of GTPAgent
-    against GTPAgent over receding episodes of the default scenario."""
-    import gtp_env
-    from agents import GTPAgent
-
-    env = gtp_env.parallel_env(mode="receding")
-    players = {a: GTPAgent() for a in ("ego", "opponent")}
-    cold, warm = [], []
-    for seed in tqdm(range(first_seed, first_seed + episodes), desc="receding episodes"):
-        obs, infos = env.reset(seed=seed)
-        for p in players.values():
-            p.reset(seed=seed)
-        while env.agents:
-            actions = {}
-            for name in env.agents:
-                first = players[name].last_equilibrium is None
-                actions[name] = players[name].act(obs[name], infos[name])
-                (cold if first else warm).append(players[name].last_equilibrium.wall_time)
-            obs, _, _, _, infos = env.step(actions)
+    against GTPAgent over receding episodes of the default scenario (bench_play's games)."""
+    records = play(episodes, first_seed)
+    cold = [r["eq"].wall_time for r in records if r["cold"]]
+    warm = [r["eq"].wall_time for r in records if not r["cold"]]
     return cold, warm
 
 

@@ -15,8 +15,7 @@ import time
 import numpy as np
 
 from gtp_env.config import AGENTS
-from gtp_env.model.frozen import frozen
-from gtp_env.model.paths import PathBatch, build_paths
+from gtp_env.model.paths import PathBatch, batch_from_packed, build_paths
 from gtp_env.model.payoff import payoff_against, respond_params, strategy_payoffs_against
 from gtp_env.model.rollout import Trajectory
 from gtp_env.model.scene import Scene, committed, rollout_agent
@@ -229,21 +228,7 @@ class PathStore:
         idx = np.array(idx, dtype=np.intp)
         seg = self._seg.take(idx, axis=1)  # (7, N, K), a new C-contiguous array
         s_end, kappa, curve_end = self._rows.take(idx, axis=1)
-        return frozen(
-            PathBatch,
-            seg_start=seg[0],
-            x0=seg[1],
-            y0=seg[2],
-            theta0=seg[3],
-            kappa0=seg[4],
-            dk=seg[5],
-            length=seg[6],
-            feasible=self._feasible.take(idx),
-            max_abs_kappa=kappa,
-            curve_end=curve_end,
-            s_end=s_end,
-            packed=seg,
-        )
+        return batch_from_packed(seg, self._feasible.take(idx), kappa, curve_end, s_end)
 
     def _fit(self, waypoints: np.ndarray, keys: list[bytes], idx: list[int]) -> list[int]:
         """Fit and keep the rows of ``waypoints`` whose ``idx`` is -1 (each distinct row

@@ -781,8 +781,25 @@ def _assemble_compiled(route, wp, status, raw, lane_width, R, approach_length, e
         feasible,
         kappa_end,
     )
-    # PathBatch(...) minus its __init__ (gtp_env.model.frozen); "packed", the cached_property, is
-    # filled too: the fields are its rows
+    return batch_from_packed(
+        seg, feasible, kappa_end[0], kappa_end[1], kappa_end[1] + float(exit_length)
+    )
+
+
+def batch_from_packed(
+    seg: np.ndarray,
+    feasible: np.ndarray,
+    max_abs_kappa: np.ndarray,
+    curve_end: np.ndarray,
+    s_end: np.ndarray,
+) -> PathBatch:
+    """A :class:`PathBatch` whose segment fields are the rows of ``seg`` (7, N, K): seg_start,
+    x0, y0, theta0, kappa0, dk, length (the layout of :attr:`PathBatch.packed`).
+
+    PathBatch(...) minus its __init__ (:func:`gtp_env.model.frozen.frozen`); ``packed``, the
+    cached_property, is filled too: the fields are its rows. ``feasible`` (N,) bool,
+    ``max_abs_kappa`` (N,) [1/m], ``curve_end`` and ``s_end`` (N,) [m].
+    """
     return frozen(
         PathBatch,
         seg_start=seg[0],
@@ -793,8 +810,8 @@ def _assemble_compiled(route, wp, status, raw, lane_width, R, approach_length, e
         dk=seg[5],
         length=seg[6],
         feasible=feasible,
-        max_abs_kappa=kappa_end[0],
-        curve_end=kappa_end[1],
-        s_end=kappa_end[1] + float(exit_length),
+        max_abs_kappa=max_abs_kappa,
+        curve_end=curve_end,
+        s_end=s_end,
         packed=seg,
     )
