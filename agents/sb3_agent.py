@@ -10,7 +10,9 @@ The observation given to :meth:`SB3Agent.act` is the environment's
 observation for that agent (the 16-vector of the card). A parameter-sharing
 self-play policy (:mod:`baselines.selfplay`) was trained on that vector plus
 the one-hot role (``ego`` = (1, 0), ``opponent`` = (0, 1)); the agent appends
-it from ``info["agent"]`` when the model's observation space asks for it.
+it from ``info["agent"]`` when the model's observation space asks for it. A policy
+trained with residual actions (:mod:`agents.residual`; the model's ``action_residual``)
+is played as a correction around the nominal strategy of ``info["scene"]``.
 """
 
 from __future__ import annotations
@@ -115,6 +117,10 @@ class SB3Agent:
         self.action_space = self.model.action_space
         self.discrete = hasattr(self.action_space, "n")
         self.role_indicator = self.observation_space.shape[0] == OBS_DIM + len(ROLE_INDICATOR)
+        from agents.residual import ResidualAction
+
+        # a policy trained on corrections around the nominal strategy (baselines.train)
+        self.residual = ResidualAction.from_spec(getattr(self.model, "action_residual", None))
 
     @property
     def action_type(self) -> str:
@@ -140,6 +146,8 @@ class SB3Agent:
         action, _ = self.model.predict(obs, deterministic=self.deterministic)
         if self.discrete:
             return int(np.asarray(action).reshape(()))
+        if self.residual is not None:
+            return self.residual.apply(action, info)
         return np.asarray(action, dtype=np.float32).reshape(-1)
 
     def __repr__(self) -> str:

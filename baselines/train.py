@@ -320,9 +320,19 @@ def _train_venv(args: TrainArgs, run_dir: Path, scenes: Scenes):
             cache=scenes.cache,
             pipeline_workers=args.pipeline_workers,
         )
-    venv = VecEnvTimer(venv)
+    venv = VecEnvTimer(_with_residual(args, venv))
     venv.seed(args.seed)
     return venv
+
+
+def _with_residual(args: TrainArgs, venv: Any) -> Any:
+    """``venv`` playing the policy's actions as residuals (``action_residual``), or as is."""
+    if args.action_residual is None:
+        return venv
+    from agents.residual import ResidualAction
+    from baselines.wrappers import ResidualActionVecEnv
+
+    return ResidualActionVecEnv(venv, ResidualAction.from_spec(args.action_residual))
 
 
 def _algorithm_class(args: TrainArgs) -> type:
@@ -352,6 +362,8 @@ def _model(args: TrainArgs, venv: Any, run_dir: Path) -> Any:
         )
         if args.log_std_init_per_dim is not None:
             _init_log_std(model, args.log_std_init_per_dim)
+        # saved with the model: agents.sb3_agent.SB3Agent plays the residual as trained
+        model.action_residual = args.action_residual
         return model
     model = algo_class.load(args.resume, env=venv, device="cpu", tensorboard_log=tb_dir)
     checkpoint = Path(args.resume)
@@ -360,6 +372,12 @@ def _model(args: TrainArgs, venv: Any, run_dir: Path) -> Any:
     ).with_suffix(".pkl")
     if hasattr(model, "load_replay_buffer") and buffer.exists():
         model.load_replay_buffer(buffer)
+    saved = getattr(model, "action_residual", None)
+    if saved != args.action_residual:
+        raise ValueError(
+            f"the checkpoint {args.resume} was trained with action_residual {saved!r}, the "
+            f"config asks for {args.action_residual!r}"
+        )
     if args.timesteps <= model.num_timesteps:
         raise ValueError(
             f"--timesteps {args.timesteps} is the total step count and the checkpoint is "
@@ -427,7 +445,7 @@ def _evaluation(
         role_indicator=args.selfplay,
     )
     # the same wrapper type as training: no SB3 warning
-    eval_env = VecEnvTimer(DummyVecEnv([eval_fn]))
+    eval_env = VecEnvTimer(_with_residual(args, DummyVecEnv([eval_fn])))
     callbacks = [
         EvalCallback(
             eval_env,

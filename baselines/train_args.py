@@ -104,6 +104,9 @@ class TrainArgs:
     log_std_init_per_dim: list[float] | None = None
     """``log_std_init_per_dim``: initial log standard deviation of a Gaussian policy per
     action dimension, or None (the algorithm's)."""
+    action_residual: dict[str, Any] | None = None
+    """``action_residual``: ``{"scale": [6 numbers], "anchor": "nominal"}``, the policy's
+    action a correction around the nominal strategy (:mod:`agents.residual`), or None."""
 
     # --- the rest of the config
     algo_kwargs: dict[str, Any]
@@ -233,6 +236,7 @@ class TrainArgs:
                 )
             if (os.cpu_count() or 1) < 2:
                 vec_env = "flat"  # no second core to run the worker on: the same model in-process
+        residual = _residual(train_hp.get("action_residual"), env_id, vec_env, selfplay)
         # ---- files and the opponent
         if resume:
             _check_resume(resume, algo)
@@ -265,6 +269,7 @@ class TrainArgs:
             torch_threads=torch_threads,
             pipeline_workers=pipeline_workers,
             log_std_init_per_dim=train_hp.get("log_std_init_per_dim"),
+            action_residual=residual,
             algo_kwargs=algo_kwargs,
             hyperparams=hp,
         )
@@ -361,6 +366,27 @@ def _mapping(name: str, value: Any) -> dict[str, Any]:
     if not isinstance(value, Mapping):
         raise ValueError(f"{name} must be a mapping of keyword arguments, got {value!r}")
     return dict(value)
+
+
+def _residual(spec: Any, env_id: str, vec_env: str, selfplay: bool) -> dict[str, Any] | None:
+    """The checked ``action_residual`` entry (:class:`agents.residual.ResidualAction`) as its
+    spec, or None; ValueError where it cannot apply."""
+    from agents.residual import ResidualAction
+
+    residual = ResidualAction.from_spec(spec)
+    if residual is None:
+        return None
+    if env_action_type(env_id) != "continuous" or selfplay:
+        raise ValueError(
+            f"action_residual is for a continuous ego against a fixed opponent, not "
+            f"{'self-play' if selfplay else env_id}"
+        )
+    if vec_env == "pipelined":
+        raise ValueError(
+            "action_residual reads each env's scene as it steps; vec_env 'pipelined' prepares "
+            "episodes ahead: use 'flat'"
+        )
+    return residual.spec()
 
 
 def _check_algo(algo: str, env_id: str, algo_kwargs: Mapping[str, Any], policy: Any) -> None:

@@ -10,6 +10,8 @@
   SB3's flush per episode is a system call per step);
 - :class:`RoleIndicator` (:func:`with_role_space`): the one-hot role appended to the
   ego's observation, for a self-play policy;
+- :class:`ResidualActionVecEnv`: the policy's action as a correction around the nominal
+  strategy (:class:`agents.residual.ResidualAction`, issue 18 item 7);
 - :class:`VecEnvTimer`: the wall time the learner spends waiting on the environment.
 
 :class:`baselines.flat_vec_env.FlatVecEnv` builds the first three into one loop.
@@ -33,6 +35,7 @@ __all__ = [
     "LogPayoff",
     "PeriodicFlushMonitor",
     "PeriodicFlushWriter",
+    "ResidualActionVecEnv",
     "RoleIndicator",
     "ScenePool",
     "VecEnvTimer",
@@ -187,6 +190,50 @@ def with_role_space(space: gymnasium.spaces.Box) -> gymnasium.spaces.Box:
     low = np.concatenate([space.low, np.zeros(2, np.float32)])
     high = np.concatenate([space.high, np.ones(2, np.float32)])
     return gymnasium.spaces.Box(low, high, dtype=np.float32)
+
+
+# --------------------------------------------------------------------------- #
+# Residual actions
+# --------------------------------------------------------------------------- #
+
+
+class ResidualActionVecEnv(VecEnvWrapper):
+    """Plays each policy action as a correction around the anchor strategy of that env's
+    scene (:meth:`agents.residual.ResidualAction.apply`, the ego's role).
+
+    The scene is read from the envs (``get_attr("scene")``) at every step, so the VecEnv
+    must step the episode whose observation the policy saw: ``flat``, ``dummy`` or
+    ``subproc``, not ``pipelined`` (its episodes are prepared ahead).
+    """
+
+    def __init__(self, venv: VecEnv, residual: Any) -> None:
+        from agents.residual import ResidualAction
+
+        if not isinstance(residual, ResidualAction):
+            raise ValueError(f"ResidualActionVecEnv needs a ResidualAction, got {residual!r}")
+        if hasattr(venv, "next_observations"):
+            raise ValueError(
+                "residual actions need a VecEnv that steps its episode in order, "
+                "not the pipelined one; use vec_env 'flat'"
+            )
+        super().__init__(venv)
+        self.residual = residual
+
+    def reset(self) -> Any:
+        return self.venv.reset()
+
+    def step_async(self, actions: np.ndarray) -> None:
+        scenes = self.venv.get_attr("scene")
+        played = np.stack(
+            [
+                self.residual.apply(a, {"agent": "ego", "scene": scene})
+                for a, scene in zip(actions, scenes, strict=True)
+            ]
+        )
+        self.venv.step_async(played)
+
+    def step_wait(self) -> Any:
+        return self.venv.step_wait()
 
 
 # --------------------------------------------------------------------------- #
