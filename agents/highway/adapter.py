@@ -27,18 +27,19 @@ from agents.highway.actuator import (
     leader_state,
     window_grid,
 )
+from agents.highway.footprint import footprints
 from agents.highway.plans import action_sequences
 from agents.highway.predict import idm_arc_lengths
-from agents.highway.road import EgoRoute
+from agents.highway.road import EgoRoute, vehicle_route
 from agents.highway.scenario import DESTINATION, highway_scenario
 from agents.highway.shield import (
     MAX_STRETCH,
     MERGE_STRETCH,
     Candidate,
     Strip,
+    check_separation,
     occupancy_window,
     safe_meta_actions,
-    strip_separation,
     window_union,
     yield_plans,
 )
@@ -267,6 +268,16 @@ class HighwayAdapter:
         sequences: the shield also considers every short sequence of highway-env
             actions (:func:`~agents.highway.plans.action_sequences`): plans the ego
             drives exactly, the first action sent as it is.
+        bodies: the body check of :mod:`agents.highway.footprint` (every car's box as
+            the road's rollout moves it, against the ego's box on its route, the car ahead
+            included): ``"both"`` (default) besides the lane strips, ``"only"`` instead of
+            them within the rollout (the strips check the plan after it), None: the lane
+            strips alone (the third round of issue 21).
+        leader_cap: ``"closing"`` (default, with the body check): a car ahead caps the plan
+            by its IDM unless it is faster than the ego and the plan's end (the gap opens;
+            the body check keeps the plan off it); ``"idm"``: whenever its IDM asks to slow
+            down or the plan ends faster than it (the third round; always without the body
+            check).
 
     Attributes:
         last: the last :class:`Decision`.
@@ -292,6 +303,9 @@ class HighwayAdapter:
         sim_horizon: float = SIM_HORIZON,
         agent_preference: float = AGENT_PREFERENCE,
         merge_margin: float = 0.5,
+        bodies: str | None = "both",
+        leader_cap: str = "closing",
+        track: str = "safe",
     ) -> None:
         if n_threats < 1:
             raise ValueError(f"n_threats must be at least 1, got {n_threats}")
@@ -315,7 +329,21 @@ class HighwayAdapter:
         self.sim_horizon = float(sim_horizon)
         self.agent_preference = float(agent_preference)
         self.merge_margin = float(merge_margin)
+        if bodies not in (None, "both", "only"):
+            raise ValueError(f"bodies must be None, 'both' or 'only', got {bodies!r}")
+        if bodies is not None and threat_model != "sim":
+            raise ValueError(f"bodies={bodies!r} needs threat_model='sim', got {threat_model!r}")
+        self.bodies = bodies
+        if leader_cap not in ("idm", "closing"):
+            raise ValueError(f"leader_cap must be 'idm' or 'closing', got {leader_cap!r}")
+        if leader_cap == "closing" and not (shield and bodies):
+            leader_cap = "idm"  # without the body check the IDM cap is the only guard
+        self.leader_cap = leader_cap
+        if track not in ("safe", "allowed"):
+            raise ValueError(f"track must be 'safe' or 'allowed', got {track!r}")
+        self.track = track
         self._rollout: tuple[np.ndarray, dict] | None = None
+        self._bodies: dict[int, tuple[Any, Threat | None]] = {}
         self._road: Any = None
         self._route = EgoRoute(route)
         self._agents: dict[tuple, tuple[Any, Any]] = {}
@@ -450,17 +478,45 @@ class HighwayAdapter:
                     extra = self.merge_margin - self.margin
                     o_win = (o_win[0] - extra, o_win[1] + extra)
                 strip = (o_win, cf.hw_ego, min(cf.hw_ego_clear, cf.hw_ego + stretch))
+                if self.bodies == "only":  # the bodies within the rollout, the strips after it
+                    strip = (*strip, float(self._rollout[0][-1]))
             self._strips.append(strip)
             for c in cands:
                 c.Q.append(float(next(q)) if c.strategy is not None else np.nan)
-                c.separation.append(strip_separation(strip, c.t, c.s_hw))
+                c.separation.append(check_separation(strip, c.t, c.s_hw))
+        # the body check: every car's box against the ego's, within the rollout
+        for fp, _ in self._bodies.values():
+            self._strips.append(fp)
+            for c in cands:
+                c.Q.append(np.nan)
+                c.separation.append(fp.separation(c.t, c.s_hw))
+
+    def _footprints(
+        self, path: Any, s_ego: float, cars: list[Any], threats: list[Threat]
+    ) -> dict[int, tuple[Any, Threat | None]]:
+        """The body check's footprint of each car (:func:`~agents.highway.footprint.footprints`)
+        with its threat (None: not a crossing car), by ``id`` of the car.
+
+        Cars of the ego's arm behind it are left out: the rollout without the ego drives
+        them through its place, highway-env's IDM keeps them behind it.
+        """
+        times, states = self._rollout
+        keep = {}
+        for v in cars:
+            ad = vehicle_route(v)
+            if ad is not None and ad[0] == path.arm and path.locate(v.position)[0] < s_ego:
+                continue
+            keep[id(v)] = states[id(v)]
+        by_car = {id(th.vehicle): th for th in threats}
+        fps = footprints(path, s_ego, times, keep)
+        return {k: (fp, by_car.get(k)) for k, fp in fps.items()}
 
     def _separate(self, cands: list[Candidate]) -> None:
         """Fill the shield separation of plans outside the games (yield plans, sequences)
         against the strips of the last :meth:`_check`."""
         for c in cands:
             c.Q.extend([np.nan] * len(self._strips))
-            c.separation.extend(strip_separation(st, c.t, c.s_hw) for st in self._strips)
+            c.separation.extend(check_separation(st, c.t, c.s_hw) for st in self._strips)
 
     def act(self, env: gym.Env) -> Any:
         """Decide the ego's highway-env action now (see the class docstring)."""
@@ -472,10 +528,15 @@ class HighwayAdapter:
         t_win = window_grid(u, self.window, self.cfg.time.dt)
         threats = find_threats(u.road, ego, path, self._route.geometry, s_ego)
         self._road = u.road
-        if self.threat_model == "sim" and threats:
+        self._bodies = {}
+        if self.threat_model == "sim" and (threats or (self.shield and self.bodies)):
             dt = 1.0 / float(u.config["simulation_frequency"])
             cars = [th.vehicle for th in threats]
+            if self.shield and self.bodies:
+                cars = [v for v in u.road.vehicles if v is not ego]
             self._rollout = road_rollout(u.road, ego, cars, self.sim_horizon, dt)
+            if self.shield and self.bodies:
+                self._bodies = self._footprints(path, s_ego, cars, threats)
         leading: list[Threat | None] = list(threats[: self.n_threats]) or [None]
         # one game per leading threat: the agent's plan there and its prediction of the threat
         games, strategies, t_agent, live = [], [], 0.0, set()
@@ -538,17 +599,26 @@ class HighwayAdapter:
         v_plan = np.interp(t_win, c.t, c.v)
         state = leader_state(u, path, s_ego) if self.follow_leader else None
         lead = None if state is None else state[0]
+        opening = False
         # a car ahead caps the plan by its IDM, unless the IDM does not ask to slow down and
         # the plan ends no faster than that car: the gap then does not close (issue 21: a
         # mild positive IDM acceleration held the ego at IDLE, 4.5 m/s, behind a car that
         # merged ahead at 8 m/s) **[choice: highway-leader-cap]**
         if lead is not None and (lead < 0.0 or float(v_plan[-1]) > state[1]):
-            v_plan = np.minimum(v_plan, np.maximum(v_ego + lead * t_win, 0.0))
+            # with the body check the car ahead is in the shield: a car ahead faster than the
+            # ego and than the plan's end opens the gap, its IDM's braking only keeps its
+            # time gap (issue 21, dev seed 1106: SLOWER behind a car merged ahead at 8 m/s
+            # stopped the ego in the merge, in the way of the next car)
+            # **[choice: highway-leader-open-gap]**
+            opening = self.leader_cap == "closing" and state[1] > max(v_ego, float(v_plan[-1]))
+            if not opening:
+                v_plan = np.minimum(v_plan, np.maximum(v_ego + lead * t_win, 0.0))
+        cap = None if lead is None or opening else lead
         allowed = None
         if self.shield and isinstance(u.action_type, DiscreteMetaAction):
             # a car ahead caps the distance only when its IDM asks for firm braking: below
             # that, SLOWER (a 4.5 m/s step) would serve a mild deceleration far too much
-            firm = lead is not None and lead < -LEAD_FIRM_BRAKE
+            firm = cap is not None and cap < -LEAD_FIRM_BRAKE
             d_max = distance_travelled(v_plan, t_win) if firm else None
             allowed = safe_meta_actions(
                 Actuator.meta_responses(u, t_win),
@@ -561,7 +631,7 @@ class HighwayAdapter:
                 self.stop_decel,
                 self.cfg.safety.v_max,
             )
-        capped = lead is not None and bool(np.any(v_plan < np.interp(t_win, c.t, c.v) - 1e-9))
+        capped = cap is not None and bool(np.any(v_plan < np.interp(t_win, c.t, c.v) - 1e-9))
         if c.source == "sequence" and not capped:  # a plan of highway-env actions: its first
             if isinstance(u.action_type, DiscreteMetaAction):
                 action = int(c.first)
@@ -584,7 +654,7 @@ class HighwayAdapter:
             action=action,
             wall_time=time.perf_counter() - t0,
             agent_time=t_agent,
-            checked=[ch[1] for ch in checks],
+            checked=[ch[1] for ch in checks] + [th for _, th in self._bodies.values()],
             margin=self.margin,
         )
         self.decisions.append(self.last)
@@ -616,8 +686,11 @@ class HighwayAdapter:
                 c
                 for c in cands
                 if c.source == "sequence"
-                and c.safe(self.margin)
-                and (not allowed or int(c.first) in allowed)
+                and (
+                    int(c.first) in allowed
+                    if allowed and self.track == "allowed"
+                    else c.safe(self.margin) and (not allowed or int(c.first) in allowed)
+                )
             ]
             if seqs:
                 m = plan.t <= TRACK_HORIZON + 1e-9

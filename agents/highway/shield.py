@@ -22,9 +22,11 @@ from agents.highway.road import CONFLICT_GAP
 
 Window = tuple[float, float]
 """An occupancy window ``(t_in, t_out)`` [s]; ``t_out`` is inf when it never leaves."""
-Strip = tuple[Window | None, float, float]
+Strip = tuple[Window | None, float, float] | tuple[Window | None, float, float, float]
 """A threat's strip as the shield checks it: the threat's predicted occupancy of the ego's
-strip, and where the ego enters and clears the threat's strip (highway-env arc length) [m]."""
+strip, and where the ego enters and clears the threat's strip (highway-env arc length) [m];
+optionally the time from which the ego's plan is checked against it [s] (before it, the
+bodies are, :mod:`agents.highway.footprint`)."""
 
 MAX_STRETCH = float(Vehicle.LENGTH) + CONFLICT_GAP + 5.0
 """Longest strip occupancy checked by the shield (merging routes share the exit lane
@@ -99,8 +101,21 @@ def strip_separation(strip: Strip | None, t: np.ndarray, s_hw: np.ndarray) -> fl
     """
     if strip is None:
         return np.inf
-    o_win, enter, clear = strip
+    o_win, enter, clear, *rest = strip
+    if rest and rest[0] > 0.0:  # only the plan from then on
+        m = t >= rest[0]
+        if not m.any():
+            return np.inf
+        t, s_hw = t[m], s_hw[m]
     return separation(occupancy_window(t, s_hw, enter, clear), o_win)
+
+
+def check_separation(check: Any, t: np.ndarray, s_hw: np.ndarray) -> float:
+    """A plan's separation [s] from one check of the shield: a :data:`Strip` (a tuple), a
+    :class:`~agents.highway.footprint.Footprint` (its ``separation``) or None (inf)."""
+    if check is None or isinstance(check, tuple):
+        return strip_separation(check, t, s_hw)
+    return float(check.separation(t, s_hw))
 
 
 def yield_plans(
@@ -125,9 +140,12 @@ def yield_plans(
         s_ego: the ego's highway-env arc length [m]; v: its speed [m/s].
         t: the plans' time grid (T,) [s]; launch: speed (T,) pulling away from rest
             (:func:`agents.highway.actuator.launch_profile`) [m/s].
-        strips: the strip of each checked game (None: nobody to check).
+        strips: the strip of each checked game (None: nobody to check), and the
+            footprints of the body check (:func:`check_separation`).
     """
-    entries = sorted({st[1] - 0.5 for st in strips if st is not None and st[1] - 0.5 > s_ego})
+    entries = sorted(
+        {st[1] - 0.5 for st in strips if isinstance(st, tuple) and st[1] - 0.5 > s_ego}
+    )
     b_soon = 0.8 * stop_decel
     stops = [s_ego + v * v / (2.0 * b_soon)] + entries
     d_launch = np.concatenate([[0.0], np.cumsum(0.5 * (launch[1:] + launch[:-1]) * np.diff(t))])
@@ -144,7 +162,7 @@ def yield_plans(
             tau = np.maximum(t - t_go, 0.0)
             s_t = s_ego + brake + np.interp(tau, t, d_launch)
             v_t = np.where(t < t_go, v_brake, np.interp(tau, t, launch))
-            if all(strip_separation(st, t, s_t) >= margin for st in strips):
+            if all(check_separation(st, t, s_t) >= margin for st in strips):
                 out.append(Candidate("yield", t, v_t, s_t))
                 break
     return out
@@ -196,7 +214,7 @@ def safe_meta_actions(
         best = -np.inf
         for tail in (go_s, brake_s):
             s_hw = np.where(after, tail, head)
-            sep = min((strip_separation(st, c.t, s_hw) for st in strips), default=np.inf)
+            sep = min((check_separation(st, c.t, s_hw) for st in strips), default=np.inf)
             best = max(best, sep)
         seps[i], dists[i] = best, float(d[-1])
     pool = set(seps)

@@ -171,7 +171,7 @@ def road_rollout(
     horizon: float = SIM_HORIZON,
     dt: float = 1.0 / 15.0,
     fast: bool = True,
-) -> tuple[np.ndarray, dict[int, list[tuple[tuple, float, np.ndarray, float]]]]:
+) -> tuple[np.ndarray, dict[int, list[tuple[tuple, float, np.ndarray, float, float]]]]:
     """Roll highway-env's road forward without the ego; the states of ``cars`` on the way.
 
     Args:
@@ -187,7 +187,8 @@ def road_rollout(
 
     Returns:
         ``(times (K,) [s], states)``: per car (by ``id`` of the original), one
-        ``(lane_index, longitudinal [m] on that lane, position (2,) [m], speed [m/s])``
+        ``(lane_index, longitudinal [m] on that lane, position (2,) [m], speed [m/s],
+        heading [rad])``
         per time, from now (time 0).
     """
     if horizon <= 0 or dt <= 0:
@@ -207,12 +208,16 @@ def road_rollout(
     sim.record_history = False
     tracked = [(id(c), memo[id(c)]) for c in cars if id(c) in memo and memo[id(c)] is not None]
     n = int(np.ceil(horizon / dt - 1e-9))
-    states: dict[int, list[tuple[tuple, float, np.ndarray, float]]] = {k: [] for k, _ in tracked}
+    states: dict[int, list[tuple[tuple, float, np.ndarray, float, float]]] = {
+        k: [] for k, _ in tracked
+    }
 
     def record() -> None:
         for key, v in tracked:
             lon = float(v.lane.local_coordinates(v.position)[0])
-            states[key].append((v.lane_index, lon, np.array(v.position), float(v.speed)))
+            states[key].append(
+                (v.lane_index, lon, np.array(v.position), float(v.speed), float(v.heading))
+            )
 
     record()
     for _ in range(n):
@@ -225,7 +230,7 @@ def road_rollout(
 def rollout_arc_lengths(
     path: RoutePath,
     times: np.ndarray,
-    states: list[tuple[tuple, float, np.ndarray, float]],
+    states: list[tuple[tuple, float, np.ndarray, float, float]],
     t: np.ndarray,
     speed_limit: float,
 ) -> np.ndarray:
@@ -238,7 +243,7 @@ def rollout_arc_lengths(
     """
     lanes = {idx[:2]: k for k, idx in enumerate(path.lane_indices)}
     s = np.empty(len(states))
-    for i, (lane_index, lon, pos, _) in enumerate(states):
+    for i, (lane_index, lon, pos, *_) in enumerate(states):
         k = lanes.get(tuple(lane_index[:2])) if lane_index else None
         s[i] = path.offsets[k] + lon if k is not None else path.locate(pos, lane_index)[0]
     s = np.maximum.accumulate(s)  # projection noise never runs a car backwards

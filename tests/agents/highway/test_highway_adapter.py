@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
 pytest.importorskip("highway_env")
@@ -110,7 +111,7 @@ def test_a_merging_car_gets_the_merge_margin(env_v0, stage):
     windows = {}
     for merge_margin in (0.25, 1.25):
         stage(env_v0, 25.0, 9.0, cars=[(2, 1, 30.0, 8.0), (1, 3, 40.0, 8.0)])
-        adapter = HighwayAdapter(margin=0.25, merge_margin=merge_margin)
+        adapter = HighwayAdapter(margin=0.25, merge_margin=merge_margin, bodies=None)
         adapter.reset(seed=0)
         adapter.act(env_v0)
         routes = [th.path.route for th in adapter.last.checked]
@@ -134,3 +135,34 @@ def test_a_smooth_speed_up_is_driven_by_the_sequence_that_tracks_it(env_v0, stag
         actions[sequences] = adapter.act(env_v0)
         assert adapter.last.candidates[adapter.last.chosen].source in ("agent", "go")
     assert actions == {False: idx["IDLE"], True: idx["FASTER"]}
+
+
+def test_a_faster_car_ahead_does_not_cap_the_plan_with_the_body_check(env_v0, stage):
+    """Issue 21, fourth round: a car 12 m ahead at 8 m/s, the ego at 4.5 m/s. Its IDM asks
+    the ego to slow down (the time gap), but the gap opens: with the body check (the car
+    ahead in the shield) the plan is driven as it is; the third round's cap brakes."""
+    plans = {}
+    for cap in ("idm", "closing"):
+        stage(env_v0, 30.0, 4.5, cars=[(0, 2, 18.0, 8.0)])
+        adapter = HighwayAdapter(leader_cap=cap)
+        adapter.reset(seed=0)
+        adapter.act(env_v0)
+        d = adapter.last
+        c = d.candidates[d.chosen]
+        assert d.leader_accel is not None and d.leader_accel < 0.0
+        plans[cap] = (d.v_plan, np.interp(d.t, c.t, c.v), d.v_ego + d.leader_accel * d.t)
+    v_plan, v_chosen, v_idm = plans["idm"]
+    assert np.all(v_plan <= np.maximum(v_idm, 0.0) + 1e-9) and v_plan[-1] < v_chosen[-1]
+    v_plan, v_chosen, _ = plans["closing"]
+    assert np.array_equal(v_plan, v_chosen)
+
+
+def test_bad_options_are_refused():
+    with pytest.raises(ValueError, match="bodies"):
+        HighwayAdapter(bodies="all")
+    with pytest.raises(ValueError, match="threat_model"):
+        HighwayAdapter(threat_model="idm")  # the body check needs the rollout
+    with pytest.raises(ValueError, match="leader_cap"):
+        HighwayAdapter(leader_cap="never")
+    with pytest.raises(ValueError, match="track"):
+        HighwayAdapter(track="best")

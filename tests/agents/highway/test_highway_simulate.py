@@ -39,7 +39,7 @@ def test_rollout_is_what_highway_env_does_when_the_ego_is_out_of_the_way(env_v0,
     for k in range(4):
         env_v0.step(slower)
         for car in cars:
-            lane, lon, pos, v = states[id(car)][15 * (k + 1)]
+            lane, lon, pos, v, _ = states[id(car)][15 * (k + 1)]
             assert np.array_equal(pos, car.position) and v == car.speed and lane == car.lane_index
 
 
