@@ -14,9 +14,9 @@ crash test ``are_polygons_intersecting``). A plan is then as far from a
 car as the time between the ego's being at a place and the car's covering it there
 (:meth:`Footprint.separation`).
 
-A car *behind* the ego and heading its way (within :data:`FOLLOW_HEADING`) is not counted
-there: in the rollout without the ego it drives through the ego's place, in highway-env
-its IDM brakes behind the ego. A car *ahead* on the ego's route is counted: the plan may
+A car *behind* the ego, in line with it and heading its way (within :data:`FOLLOW_LATERAL`
+and :data:`FOLLOW_HEADING`) is not counted there: in the rollout without the ego it drives
+through the ego's place, in highway-env its IDM brakes behind the ego. A car *ahead* on the ego's route is counted: the plan may
 not run into it (issue 21, dev seed 1003: the car ahead was only capped by IDM after the
 choice).
 """
@@ -38,6 +38,9 @@ FOOTPRINT_DS = 0.5
 """Spacing of the ego's places along its route [m]."""
 FOLLOW_HEADING = math.radians(45.0)
 """A car behind the ego within this of its heading follows it (not counted) [rad]."""
+FOLLOW_LATERAL = 1.0
+"""... and within this of its centre line [m]: a car beside it, merging, is counted (issue
+21, dev seed 1106: a car merging into the exit lane beside the ego)."""
 REACH = 12.0
 """Box centres farther apart than this cannot touch [m] (5 m x 2 m bodies, padded)."""
 
@@ -166,9 +169,10 @@ def footprints(
         hit = boxes_overlap(pts[gg], heads[gg], size_ego, pos[kk], head[kk], size_car)
         # a car behind the ego and heading its way follows it in highway-env
         c, sn = np.cos(heads[gg]), np.sin(heads[gg])
-        behind = d[kk, gg, 0] * c + d[kk, gg, 1] * sn < 0.0
+        lon = d[kk, gg, 0] * c + d[kk, gg, 1] * sn
+        lat = -d[kk, gg, 0] * sn + d[kk, gg, 1] * c
         dh = np.abs((head[kk] - heads[gg] + np.pi) % (2 * np.pi) - np.pi)
-        hit &= ~(behind & (dh < FOLLOW_HEADING))
+        hit &= ~((lon < 0.0) & (np.abs(lat) < FOLLOW_LATERAL) & (dh < FOLLOW_HEADING))
         if not hit.any():
             continue
         occupied = np.zeros(near.shape, dtype=bool)

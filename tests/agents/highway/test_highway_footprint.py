@@ -85,7 +85,8 @@ def test_a_body_at_an_angle_outside_the_strips_is_caught(geometry):
 
 def test_the_car_ahead_counts_a_car_behind_does_not(geometry):
     """A car standing 8 m ahead on the ego's approach lane blocks a plan that drives on;
-    one standing 8 m behind (which highway-env's IDM keeps behind the ego) does not."""
+    one standing 8 m behind (which highway-env's IDM keeps behind the ego) does not; one
+    beside the ego and 2 m behind it (a car merging alongside, dev seed 1106) does."""
     ego = geometry.route(0, 1)
     s_ego = -30.0
     times = np.arange(46) / 15.0
@@ -93,7 +94,11 @@ def test_the_car_ahead_counts_a_car_behind_does_not(geometry):
     drive = s_ego + 5.0 * t
     ahead = ego.position_heading(s_ego + 8.0)
     behind = ego.position_heading(s_ego - 8.0)
-    fps = footprints(ego, s_ego, times, {1: _still(*ahead, 46), 2: _still(*behind, 46)})
+    (x, y), h = ego.position_heading(s_ego - 2.0)
+    beside = (np.array([x - 1.8 * np.sin(h), y + 1.8 * np.cos(h)]), h)
+    states = {1: _still(*ahead, 46), 2: _still(*behind, 46), 3: _still(*beside, 46)}
+    fps = footprints(ego, s_ego, times, states)
     assert fps[1].separation(t, drive) == 0.0
     assert fps[1].separation(t, np.full_like(t, s_ego)) == np.inf  # waiting behind it
     assert 2 not in fps
+    assert fps[3].separation(t, np.full_like(t, s_ego)) == 0.0
