@@ -15,6 +15,11 @@ the mean over seeds and its 95% confidence band (Student's t over the seeds,
 :func:`baselines.metrics.t_quantile`), each seed as a thin line. Wall times
 are interpolated onto a common grid up to the shortest run's end.
 
+Runs whose evaluation env flags cleared episodes (:class:`baselines.wrappers.ClearedSuccess`,
+saved by SB3's ``EvalCallback`` as ``successes``) also give the cleared share per
+evaluation, and ``--time-to-cleared 0.9`` prints each run's steps and wall time until its
+evaluation first cleared that share (the time to quality of issue 18).
+
 ``--reference-agent gtp`` adds a horizontal line: that agent's own mean ``-Q`` as
 the ego against the runs' opponent on the same evaluation scenes
 (:func:`scene_reference`), the level a learned ego is measured against.
@@ -36,8 +41,9 @@ from gtp_env.io import atomic_path
 
 
 def load_curve(run_dir: str | Path) -> dict[str, np.ndarray]:
-    """One run's curve: ``steps``, ``wall_s`` (NaN without ``eval_clock.npz``) and
-    ``mean`` (mean ``-Q`` per evaluation).
+    """One run's curve: ``steps``, ``wall_s`` (NaN without ``eval_clock.npz``), ``mean``
+    (mean ``-Q`` per evaluation) and ``cleared`` (the share of evaluation episodes the ego
+    cleared, :class:`baselines.wrappers.ClearedSuccess`; NaN for runs made before it).
 
     Raises:
         FileNotFoundError: no ``evaluations.npz`` in ``run_dir``.
@@ -59,7 +65,28 @@ def load_curve(run_dir: str | Path) -> dict[str, np.ndarray]:
         # evaluations and clock entries are written by the same callback, one each
         n = min(len(c["wall_s"]), len(steps))
         wall[:n] = c["wall_s"][:n] + offset
-    return {"steps": steps, "wall_s": wall, "mean": mean}
+    cleared = np.full_like(steps, np.nan)
+    if "successes" in ev.files and ev["successes"].size:
+        n = min(len(ev["successes"]), len(steps))
+        cleared[:n] = ev["successes"][:n].mean(axis=1)
+    return {"steps": steps, "wall_s": wall, "mean": mean, "cleared": cleared}
+
+
+def time_to_quality(curve: dict[str, np.ndarray], cleared: float) -> dict[str, float] | None:
+    """The first evaluation at which the cleared share reached ``cleared`` (in [0, 1]): its
+    ``steps`` and ``wall_s`` [s] (the run's wall time, pre-solving included); None if it
+    never did (or the run has no cleared shares).
+
+    Raises:
+        ValueError: ``cleared`` outside [0, 1].
+    """
+    if not 0.0 <= cleared <= 1.0:
+        raise ValueError(f"cleared must be a share in [0, 1], got {cleared!r}")
+    hits = np.flatnonzero(curve["cleared"] >= cleared)  # NaN compares False
+    if not hits.size:
+        return None
+    i = int(hits[0])
+    return {"steps": float(curve["steps"][i]), "wall_s": float(curve["wall_s"][i])}
 
 
 def band(curves: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -211,9 +238,27 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument(
         "--reference-agent", default=None, help="draw this agent's -Q on the same scenes"
     )
+    p.add_argument(
+        "--time-to-cleared",
+        type=float,
+        default=None,
+        metavar="SHARE",
+        help="print each run's steps and wall time until its evaluation first cleared SHARE",
+    )
     a = p.parse_args(argv)
     try:
         runs = _run_dirs(a.runs)
+        if a.time_to_cleared is not None:
+            for run in runs:
+                hit = time_to_quality(load_curve(run), a.time_to_cleared)
+                print(
+                    f"{run}: cleared >= {a.time_to_cleared:g} "
+                    + (
+                        "never"
+                        if hit is None
+                        else f"at {hit['steps']:.0f} steps, {hit['wall_s']:.0f} s"
+                    )
+                )
         reference, label = a.reference, a.reference_label
         if a.reference_agent:
             reference = scene_reference(runs[0], a.reference_agent)

@@ -24,7 +24,14 @@ import gtp_env
 from agents.cached import CachedAgent
 from agents.mixture import MixtureAgent
 from baselines.mixture import OpponentName
-from baselines.wrappers import LogPayoff, PeriodicFlushMonitor, RoleIndicator, ScenePool, uses_log1p
+from baselines.wrappers import (
+    ClearedSuccess,
+    LogPayoff,
+    PeriodicFlushMonitor,
+    RoleIndicator,
+    ScenePool,
+    uses_log1p,
+)
 from gtp_env.envs.single import UnprotectedLeftTurnEnv
 
 ENV_ALIASES: dict[str, str] = {
@@ -134,9 +141,11 @@ def make_single_env(
     cache: Mapping[str, Any] | None = None,
     role_indicator: bool = False,
 ):
-    """One single-agent environment: make -> ScenePool -> Monitor (raw -Q) -> LogPayoff."""
+    """One single-agent environment: make -> ScenePool -> Monitor (raw -Q) -> LogPayoff, with
+    ``info["opponent_name"]`` (a mixture's member) and ``info["is_success"]`` (cleared) in
+    its infos."""
     env = make_base_env(env_id, opponent, env_kwargs, cache)
-    env = OpponentName(gymnasium.wrappers.OrderEnforcing(env))
+    env = ClearedSuccess(OpponentName(gymnasium.wrappers.OrderEnforcing(env)))
     if seeds is not None:
         env = ScenePool(env, seeds, cycle=cycle)
     env = PeriodicFlushMonitor(env, monitor_file)

@@ -15,6 +15,7 @@ unwrapped envs:
   ``r``, length ``l``, time ``t``) and the same CSV rows (written through SB3's
   ``ResultsWriter``, flushed at most once a second as
   :class:`baselines.wrappers.PeriodicFlushMonitor`);
+- ``info["is_success"]`` at each episode's end, as :class:`baselines.wrappers.ClearedSuccess`;
 - the reward transform of :class:`baselines.wrappers.LogPayoff`
   (``info["raw_reward"]`` keeps the raw one);
 - ``info["terminal_observation"]`` and ``info["TimeLimit.truncated"]`` as ``DummyVecEnv``.
@@ -42,6 +43,7 @@ from baselines.wrappers import (
     PeriodicFlushMonitor,
     PeriodicFlushWriter,
     ScenePool,
+    cleared,
     log_payoff,
     uses_log1p,
 )
@@ -183,6 +185,8 @@ class FlatVecEnv(VecEnv):
             rewards = self._rewards[i]
             rewards.append(float(raw))
             done = terminated or truncated
+            if done:  # ClearedSuccess.step
+                info["is_success"] = cleared(info.get("outcome"))
             if done:  # Monitor.step
                 ep_rew = sum(rewards)
                 ep_info = {

@@ -10,6 +10,9 @@
   SB3's flush per episode is a system call per step);
 - :class:`RoleIndicator` (:func:`with_role_space`): the one-hot role appended to the
   ego's observation, for a self-play policy;
+- :class:`ClearedSuccess`: ``info["is_success"]`` at the end of an episode (the ego cleared
+  the crossing without a collision), which SB3's ``EvalCallback`` records as the
+  evaluations' ``successes``;
 - :class:`ResidualActionVecEnv`: the policy's action as a correction around the nominal
   strategy (:class:`agents.residual.ResidualAction`, issue 18 item 7);
 - :class:`VecEnvTimer`: the wall time the learner spends waiting on the environment.
@@ -32,6 +35,7 @@ from agents.sb3_agent import ROLE_INDICATOR
 from gtp_env.envs.rewards import log_payoff
 
 __all__ = [
+    "ClearedSuccess",
     "LogPayoff",
     "PeriodicFlushMonitor",
     "PeriodicFlushWriter",
@@ -190,6 +194,36 @@ def with_role_space(space: gymnasium.spaces.Box) -> gymnasium.spaces.Box:
     low = np.concatenate([space.low, np.zeros(2, np.float32)])
     high = np.concatenate([space.high, np.ones(2, np.float32)])
     return gymnasium.spaces.Box(low, high, dtype=np.float32)
+
+
+# --------------------------------------------------------------------------- #
+# Success flag
+# --------------------------------------------------------------------------- #
+
+
+class ClearedSuccess(gymnasium.Wrapper):
+    """At the end of each episode, ``info["is_success"]``: the ego's outcome is ``cleared``
+    (it left the conflict zone, with no collision; ``info["outcome"]``, full or numeric).
+
+    SB3's ``EvalCallback`` keeps the flag of each evaluation episode and saves the
+    ``successes`` in ``evaluations.npz``: the cleared share of the learning curves
+    (:func:`baselines.curves.load_curve`) and the time to quality.
+    """
+
+    def step(self, action: Any) -> tuple[Any, float, bool, bool, dict[str, Any]]:
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        if terminated or truncated:
+            info["is_success"] = cleared(info.get("outcome"))
+        return obs, reward, terminated, truncated, info
+
+
+def cleared(outcome: Any) -> bool:
+    """Whether an ``info["outcome"]`` (a name, or its numeric code) is ``cleared``."""
+    from gtp_env.envs.infos import OUTCOME_CODES
+
+    return outcome == "cleared" or (
+        isinstance(outcome, int | np.integer) and int(outcome) == OUTCOME_CODES["cleared"]
+    )
 
 
 # --------------------------------------------------------------------------- #

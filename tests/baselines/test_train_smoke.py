@@ -83,6 +83,8 @@ def _check_run(run: Path, algo: str, steps: int) -> dict:
     assert list((run / "monitor").glob("*.monitor.csv"))
     evals = np.load(run / "evaluations.npz")
     assert evals["results"].shape[1] == 2
+    # the cleared flag of each evaluation episode (baselines.wrappers.ClearedSuccess)
+    assert evals["successes"].shape == evals["results"].shape
     summary = json.loads((run / "summary.json").read_text())
     assert summary["num_timesteps"] >= steps
     assert 0.0 < summary["env_time_share"] <= 1.0
