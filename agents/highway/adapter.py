@@ -305,7 +305,6 @@ class HighwayAdapter:
         merge_margin: float = 0.5,
         bodies: str | None = "both",
         leader_cap: str = "closing",
-        track: str = "safe",
     ) -> None:
         if n_threats < 1:
             raise ValueError(f"n_threats must be at least 1, got {n_threats}")
@@ -339,9 +338,6 @@ class HighwayAdapter:
         if leader_cap == "closing" and not (shield and bodies):
             leader_cap = "idm"  # without the body check the IDM cap is the only guard
         self.leader_cap = leader_cap
-        if track not in ("safe", "allowed"):
-            raise ValueError(f"track must be 'safe' or 'allowed', got {track!r}")
-        self.track = track
         self._rollout: tuple[np.ndarray, dict] | None = None
         self._bodies: dict[int, tuple[Any, Threat | None]] = {}
         self._road: Any = None
@@ -686,11 +682,8 @@ class HighwayAdapter:
                 c
                 for c in cands
                 if c.source == "sequence"
-                and (
-                    int(c.first) in allowed
-                    if allowed and self.track == "allowed"
-                    else c.safe(self.margin) and (not allowed or int(c.first) in allowed)
-                )
+                and c.safe(self.margin)
+                and (not allowed or int(c.first) in allowed)
             ]
             if seqs:
                 m = plan.t <= TRACK_HORIZON + 1e-9

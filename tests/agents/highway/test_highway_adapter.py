@@ -164,5 +164,3 @@ def test_bad_options_are_refused():
         HighwayAdapter(threat_model="idm")  # the body check needs the rollout
     with pytest.raises(ValueError, match="leader_cap"):
         HighwayAdapter(leader_cap="never")
-    with pytest.raises(ValueError, match="track"):
-        HighwayAdapter(track="best")
