@@ -37,11 +37,13 @@ MODEL_ALIASES: dict[str, dict[str, str]] = {
     "ppo_selfplay": {"ego": "ppo_{mode}_selfplay", "opponent": "ppo_{mode}_selfplay"},
     "sac_selfplay": {"ego": "sac_{mode}_selfplay", "opponent": "sac_{mode}_selfplay"},
     "dqn": {"ego": "dqn_{mode}_vs_nominal"},
+    "ppo_population": {"ego": "ppo_{mode}_population"},
 }
 """Shipped-model names: role -> file stem in :func:`models_dir` (``{mode}``: ``oneshot`` or
 ``receding``). As ego, ``ppo`` and ``sac`` were trained against ``nominal``; as opponent
 they are the self-play model of the same algorithm, since an ego policy drives the
-left-turn route only."""
+left-turn route only. ``ppo_population`` was trained against the opponent mixture
+(:mod:`agents.mixture`, one-shot only)."""
 
 MODELS_ENV = "GTP_UDRIVE_MODELS"
 """Environment variable naming a folder that replaces the shipped models."""

@@ -128,6 +128,7 @@ def plot_learning_curves(
     title: str = "",
     reference: float | None = None,
     reference_label: str = "reference",
+    yscale: str = "linear",
 ) -> None:
     """Draw the seeds' learning curves (module docstring) into ``png_path`` (atomically).
 
@@ -138,6 +139,8 @@ def plot_learning_curves(
         reference: a horizontal line at this ``-Q`` (e.g. GTP-UDrive's own mean on the
             same evaluation scenes), or None.
         reference_label: its legend label.
+        yscale: ``"linear"`` or ``"symlog"`` (a reference far from the curves, e.g. an
+            agent that collides, stays readable beside them).
     """
     import matplotlib
 
@@ -146,6 +149,8 @@ def plot_learning_curves(
 
     if not run_dirs:
         raise ValueError("plot_learning_curves needs at least one run folder")
+    if yscale not in ("linear", "symlog"):
+        raise ValueError(f"yscale must be 'linear' or 'symlog', got {yscale!r}")
     curves = [load_curve(r) for r in run_dirs]
     n = len(curves)
     fig, axes = plt.subplots(1, 2, figsize=(11.0, 4.0), dpi=100, sharey=True)
@@ -165,6 +170,8 @@ def plot_learning_curves(
         if reference is not None:
             ax.axhline(reference, color="k", ls="--", lw=1.0, label=reference_label)
         ax.set_xlabel(xlabel)
+        if yscale == "symlog":
+            ax.set_yscale("symlog", linthresh=0.1)
         ax.grid(alpha=0.3)
     axes[0].set_ylabel("evaluation mean reward -Q")
     axes[0].legend(fontsize=8)
@@ -238,6 +245,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument(
         "--reference-agent", default=None, help="draw this agent's -Q on the same scenes"
     )
+    p.add_argument("--yscale", choices=("linear", "symlog"), default="linear")
     p.add_argument(
         "--time-to-cleared",
         type=float,
@@ -264,7 +272,7 @@ def main(argv: list[str] | None = None) -> int:
             reference = scene_reference(runs[0], a.reference_agent)
             label = f"{a.reference_agent} as the ego, same scenes ({reference:.3f})"
             print(f"reference {a.reference_agent}: {reference:.4f}")
-        plot_learning_curves(runs, a.out, a.title, reference, label)
+        plot_learning_curves(runs, a.out, a.title, reference, label, a.yscale)
     except (FileNotFoundError, ValueError) as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
