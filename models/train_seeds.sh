@@ -28,3 +28,14 @@ series() {  # series <ship name> <opponent of the held-out games> <references> <
 
 series ppo_oneshot_vs_gtp gtp gtp --algo ppo --env oneshot --opponent gtp
 series ppo_receding_vs_nominal nominal gap_acceptance,nominal --algo ppo --env receding --opponent nominal
+
+# the population policy (issue 18 item 5): held out against each member of the mixture
+name=ppo_oneshot_population
+echo "[$(date -u +%T)] $name"
+run -m baselines.seeds --algo ppo --env oneshot --opponent mixture --seeds 0,1,2 --out "$OUT" \
+  --ship "$name" --reference-agent gtp --no-progress
+for opp in nominal gap_acceptance cautious aggressive gtp random; do
+  run -m baselines.heldout "$OUT/ppo_oneshot_vs_mixture_seeds.json" --opponent "$opp" --reference gtp \
+    --episodes 100 --sets 2 --out "$OUT/heldout_${name}_$opp"
+  cp "$OUT/heldout_${name}_$opp/heldout.json" "models/$name/heldout_$opp.json"
+done

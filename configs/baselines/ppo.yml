@@ -64,9 +64,9 @@ gtp_env/UnprotectedLeftTurn-v0:
   eval_freq: 4000
   opponents:
     nominal:
-      # issue 18: 200k steps x 3 seeds on the shipped env (30 s episodes), 200-1,000
-      # steps/s on one shared core: 4-17 min a seed
-      n_timesteps: 200000
+      # issue 18: 1M steps x 3 seeds on the shipped env (30 s episodes), 880-1,020
+      # steps/s on one core (2026-12-23): about 18 min a seed; flat from about 200k
+      n_timesteps: 1000000
       eval_freq: 10000
     gtp:
       n_timesteps: 6000

@@ -1,14 +1,14 @@
 algo: ppo
 env_id: gtp_env/UnprotectedLeftTurn-v0
 opponent: nominal
-timesteps: 200000
+timesteps: 1000000
 seed: 1
-out_dir: runs/h18
+out_dir: runs/h18c
 config: null
 resume: null
 n_envs: 2
 vec_env: flat
-progress: true
+progress: false
 reproduce: gtp-udrive train --algo ppo --env gtp_env/UnprotectedLeftTurn-v0 --opponent
-  nominal --timesteps 200000 --seed 1 --out runs/h18 --n-envs 2 --vec-env flat
+  nominal --timesteps 1000000 --seed 1 --out runs/h18c --n-envs 2 --vec-env flat
 cwd: /work/main
