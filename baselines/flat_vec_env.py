@@ -185,9 +185,8 @@ class FlatVecEnv(VecEnv):
             rewards = self._rewards[i]
             rewards.append(float(raw))
             done = terminated or truncated
-            if done:  # ClearedSuccess.step
+            if done:  # ClearedSuccess.step, then Monitor.step
                 info["is_success"] = cleared(info.get("outcome"))
-            if done:  # Monitor.step
                 ep_rew = sum(rewards)
                 ep_info = {
                     "r": round(ep_rew, 6),

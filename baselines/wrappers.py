@@ -32,6 +32,7 @@ from stable_baselines3.common.monitor import Monitor
 from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper
 
 from agents.sb3_agent import ROLE_INDICATOR
+from gtp_env.envs.infos import OUTCOME_CODES
 from gtp_env.envs.rewards import log_payoff
 
 __all__ = [
@@ -219,8 +220,6 @@ class ClearedSuccess(gymnasium.Wrapper):
 
 def cleared(outcome: Any) -> bool:
     """Whether an ``info["outcome"]`` (a name, or its numeric code) is ``cleared``."""
-    from gtp_env.envs.infos import OUTCOME_CODES
-
     return outcome == "cleared" or (
         isinstance(outcome, int | np.integer) and int(outcome) == OUTCOME_CODES["cleared"]
     )
