@@ -9,7 +9,8 @@
 # the learning curves of all seeds (curves.png) into models/<name>/, then evaluates
 # every seed on held-out scenes (python -m baselines.heldout: tournament scenes of
 # base seed 18, checked disjoint from the runs' scene pools and evaluation scenes)
-# into models/<name>/heldout.json. CORE pins every process (default: core 0).
+# into models/<name>/heldout.json. CORE pins every process (default: core 0);
+# ONLY=name1,name2 runs those series alone.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 PY=${PY:-.venv/bin/python}
@@ -17,20 +18,26 @@ OUT=${OUT:-runs/h18}
 CORE=${CORE:-0}
 run() { taskset -c "$CORE" nice -n 5 "$PY" "$@"; }
 
-series() {  # series <ship name> <opponent of the held-out games> <references> <train args...>
-  local name=$1 opponent=$2 refs=$3; shift 3
+series() {  # series <ship name> <series name> <opponent of the held-out games> <references> <train args...>
+  local name=$1 runs=$2 opponent=$3 refs=$4; shift 4
+  [[ -n "${ONLY:-}" && ",$ONLY," != *",$name,"* ]] && return 0
   echo "[$(date -u +%T)] $name: $*"
   run -m baselines.seeds "$@" --seeds 0,1,2 --out "$OUT" --ship "$name" --reference-agent "${refs%%,*}" --no-progress
-  run -m baselines.heldout "$OUT/${name}_seeds.json" --opponent "$opponent" --reference "$refs" \
+  run -m baselines.heldout "$OUT/${runs}_seeds.json" --opponent "$opponent" --reference "$refs" \
     --episodes 100 --sets 2 --out "$OUT/heldout_$name"
   cp "$OUT/heldout_$name/heldout.json" "models/$name/heldout.json"
 }
 
-series ppo_oneshot_vs_gtp gtp gtp --algo ppo --env oneshot --opponent gtp
-series ppo_receding_vs_nominal nominal gap_acceptance,nominal --algo ppo --env receding --opponent nominal
+series ppo_oneshot_vs_gtp ppo_oneshot_vs_gtp gtp gtp --algo ppo --env oneshot --opponent gtp
+series ppo_receding_vs_nominal ppo_receding_vs_nominal nominal gap_acceptance,nominal \
+  --algo ppo --env receding --opponent nominal
+# self-play (one policy drives both cars), held out as the ego against nominal
+series ppo_receding_selfplay ppo_receding_vs_self nominal gap_acceptance,nominal \
+  --algo ppo --env receding --opponent self
 
 # the population policy (issue 18 item 5): held out against each member of the mixture
 name=ppo_oneshot_population
+if [[ -z "${ONLY:-}" || ",$ONLY," == *",$name,"* ]]; then
 echo "[$(date -u +%T)] $name"
 run -m baselines.seeds --algo ppo --env oneshot --opponent mixture --seeds 0,1,2 --out "$OUT" \
   --ship "$name" --reference-agent gtp --no-progress
@@ -39,3 +46,4 @@ for opp in nominal gap_acceptance cautious aggressive gtp random; do
     --episodes 100 --sets 2 --out "$OUT/heldout_${name}_$opp"
   cp "$OUT/heldout_${name}_$opp/heldout.json" "models/$name/heldout_$opp.json"
 done
+fi

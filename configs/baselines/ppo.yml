@@ -74,7 +74,10 @@ gtp_env/UnprotectedLeftTurn-v0:
       n_eval_episodes: 5
       opponent_kwargs: {budget_ms: 20}   # a re-solve per 0.5 s decision: small anytime budget
     self:
-      n_timesteps: 40000
+      # issue 18: 1M slot steps x 3 seeds on the shipped env (30 s episodes), about 840
+      # slot steps/s on one core (2026-12-23 probe): about 20 min a seed
+      n_timesteps: 1000000
+      eval_freq: 10000
 
 gtp_env/UnprotectedLeftTurnOneShotDiscrete-v0:
   n_timesteps: 30000
