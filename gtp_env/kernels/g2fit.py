@@ -56,12 +56,20 @@ SOLVE_EPS = 1e-10
 """Pivot below which the 2x2 Newton system counts as singular (pseudo-inverse)."""
 WORK_SIZE = 48
 """Length of each scratch row of the ``a = 0`` integrals (at most 3 + 4 * 3 + 2 = 17 used)."""
+N_SLOTS = 5
+"""Call sites of the generalized Fresnel integrals with a cache of their ``a = 0`` integrals
+(each depends on ``b`` alone): the arcs S0, S1, SM+, SM- of the Newton system, the rest."""
+_KEY_B = WORK_SIZE - 2
+_KEY_NK = WORK_SIZE - 1
+"""Columns of a cache row holding its key: ``b`` and its sign (xs, ys rows), ``nk``."""
 
 _PI = math.pi
 _PI_2 = math.pi / 2.0
 _2PI = 2.0 * math.pi
 _1_PI = 0.318309886183790671537767526745
 _1_SQRT_PI = 0.564189583547756286948079451561
+_HALF_ULP = 5.5e-17
+"""Below ``|x| * 2^-54`` (5.55e-17), a term added to ``x`` rounds back to ``x``."""
 _DMAX = math.pi
 """Default bound on an outer arc's turning [rad] (library: ``Dmax <= 0`` -> pi)."""
 _DMAX_K = math.pi / 8.0
@@ -136,6 +144,11 @@ _GD = np.array(
 # ------------------------------------------------------------------------------ helpers
 
 
+def new_work():
+    """Scratch of the generalized Fresnel integrals, its caches empty: (2 * N_SLOTS, WORK_SIZE)."""
+    return np.full((2 * N_SLOTS, WORK_SIZE), np.nan)
+
+
 def _div(a, b):
     """IEEE ``a / b`` (inf or NaN for ``b = 0``, as the C++ gives; numba would raise)."""
     if b != 0.0:
@@ -169,9 +182,18 @@ def _range_symm(ang):
 def _fresnel_cs(y):
     """Fresnel integrals ``C(y), S(y)`` (``int_0^y cos/sin(pi t^2 / 2) dt``) and ``ok``
     (False where the library's asymptotic expansion asserts: NaN argument)."""
+    c, s_out, ok, _, _, _ = _fresnel_cs_trig(y)
+    return c, s_out, ok
+
+
+def _fresnel_cs_trig(y):
+    """:func:`_fresnel_cs` and, for ``|y| >= 1``, the ``sin, cos`` of ``pi y^2 / 2`` it
+    computed on the way: ``(C, S, ok, have_trig, sin, cos)``."""
     eps = 1e-15
     x = y if y > 0 else -y
     ok = True
+    have_trig = False
+    sin_u = cos_u = 0.0
     if x < 1.0:
         s = _PI_2 * (x * x)
         t = -s * s
@@ -224,6 +246,7 @@ def _fresnel_cs(y):
         u = _PI_2 * (x * x)
         sin_u = math.sin(u)
         cos_u = math.cos(u)
+        have_trig = True
         c = 0.5 + f * sin_u - g * cos_u
         s_out = 0.5 - f * cos_u - g * sin_u
     else:
@@ -267,21 +290,23 @@ def _fresnel_cs(y):
         u = _PI_2 * (x * x)
         sin_u = math.sin(u)
         cos_u = math.cos(u)
+        have_trig = True
         c = 0.5 + f * sin_u - g * cos_u
         s_out = 0.5 - f * cos_u - g * sin_u
     if y < 0:
         c = -c
         s_out = -s_out
-    return c, s_out, ok
+    return c, s_out, ok, have_trig, sin_u, cos_u
 
 
 def _fresnel_cs3(t):
     """``C_k, S_k`` for k = 0, 1, 2 (the library's ``FresnelCS(3, t, ...)``):
     the Fresnel integrals and their first two moments, and ``ok``."""
-    c0, s0, ok = _fresnel_cs(t)
-    tt = _PI_2 * (t * t)
-    ss = math.sin(tt)
-    cc = math.cos(tt)
+    c0, s0, ok, have_trig, ss, cc = _fresnel_cs_trig(t)
+    if not have_trig:  # (|t| * |t| is t * t: the same angle, the same sin and cos)
+        tt = _PI_2 * (t * t)
+        ss = math.sin(tt)
+        cc = math.cos(tt)
     c1 = ss * _1_PI
     s1 = (1 - cc) * _1_PI
     c2 = (t * ss - s0) * _1_PI
@@ -345,10 +370,16 @@ def _lommel_reduced(mu, nu, b):
     """Reduced Lommel function ``s_{mu,nu}(b)`` by its power series (<= 100 terms)."""
     tmp = 1 / ((mu + nu + 1) * (mu - nu + 1))
     res = tmp
+    absb = abs(b)
     for n in range(1, 101):
         tmp *= (-b / (2 * n + mu - nu + 1)) * (b / (2 * n + mu + nu + 1))
         res += tmp
         if abs(tmp) < abs(res) * 1e-50:
+            break
+        # The library runs on to 1e-50; once a term is below half an ulp of the sum and
+        # the terms shrink from here on (|b| below the next denominators), the sum cannot
+        # change any more: stop, the same bits.
+        if abs(tmp) < abs(res) * _HALF_ULP and absb < 2 * n + 2 + mu - nu + 1:
             break
     return res
 
@@ -391,12 +422,24 @@ def _xy_a_zero(nk, b, xs, ys):
             r_ld = r_lb
 
 
-def _xy_a_small1(a, b, work):
+def _xy_a_zero_cached(nk, b, work, slot):
+    """The rows ``xs, ys`` of ``work`` holding :func:`_xy_a_zero` ``(nk, b)`` for this
+    call site (``slot``): recomputed only when ``b`` (its bits) or ``nk`` changed."""
+    xs = work[2 * slot]
+    ys = work[2 * slot + 1]
+    sign = math.copysign(1.0, b)
+    if not (xs[_KEY_B] == b and ys[_KEY_B] == sign and xs[_KEY_NK] == nk):
+        _xy_a_zero(nk, b, xs, ys)
+        xs[_KEY_B] = b
+        ys[_KEY_B] = sign
+        xs[_KEY_NK] = nk
+    return xs, ys
+
+
+def _xy_a_small1(a, b, work, slot):
     """``X_0, Y_0`` (c = 0) for ``|a| < A_THRESHOLD``: series in ``a`` (A_SERIES_SIZE terms)."""
     p = A_SERIES_SIZE
-    xs = work[0]
-    ys = work[1]
-    _xy_a_zero(4 * p + 3, b, xs, ys)
+    xs, ys = _xy_a_zero_cached(4 * p + 3, b, work, slot)
     x = xs[0] - (a / 2) * ys[2]
     y = ys[0] + (a / 2) * xs[2]
     t = 1.0
@@ -410,12 +453,10 @@ def _xy_a_small1(a, b, work):
     return x, y
 
 
-def _xy_a_small3(a, b, work):
+def _xy_a_small3(a, b, work, slot):
     """``X_k, Y_k`` (k = 0, 1, 2; c = 0) for ``|a| < A_THRESHOLD``."""
     p = A_SERIES_SIZE
-    xs = work[0]
-    ys = work[1]
-    _xy_a_zero(3 + 4 * p + 2, b, xs, ys)
+    xs, ys = _xy_a_zero_cached(3 + 4 * p + 2, b, work, slot)
     x0 = xs[0] - (a / 2) * ys[2]
     y0 = ys[0] + (a / 2) * xs[2]
     x1 = xs[1] - (a / 2) * ys[3]
@@ -437,10 +478,10 @@ def _xy_a_small3(a, b, work):
     return x0, x1, x2, y0, y1, y2
 
 
-def _gfresnel1(a, b, c, work):
+def _gfresnel1(a, b, c, work, slot):
     """Generalized Fresnel integrals ``int_0^1 cos/sin(a t^2 / 2 + b t + c) dt`` and ``ok``."""
     if abs(a) < A_THRESHOLD:
-        xx, yy = _xy_a_small1(a, b, work)
+        xx, yy = _xy_a_small1(a, b, work, slot)
         ok = True
     else:
         xx, yy, ok = _xy_a_large1(a, b)
@@ -449,11 +490,11 @@ def _gfresnel1(a, b, c, work):
     return xx * cosc - yy * sinc, xx * sinc + yy * cosc, ok
 
 
-def _gfresnel3(a, b, c, work):
+def _gfresnel3(a, b, c, work, slot):
     """``int_0^1 t^k cos/sin(a t^2 / 2 + b t + c) dt`` for k = 0, 1, 2:
     ``(C0, C1, C2, S0, S1, S2, ok)``."""
     if abs(a) < A_THRESHOLD:
-        x0, x1, x2, y0, y1, y2 = _xy_a_small3(a, b, work)
+        x0, x1, x2, y0, y1, y2 = _xy_a_small3(a, b, work, slot)
         ok = True
     else:
         x0, x1, x2, y0, y1, y2, ok = _xy_a_large3(a, b)
@@ -508,7 +549,7 @@ def _g1_standard(th0, th1, work):
     g = 0.0
     niter = 0
     while True:
-        ic0, ic1, ic2, is0, is1, is2, ok = _gfresnel3(2 * a, delta - a, phi0, work)
+        ic0, ic1, ic2, is0, is1, is2, ok = _gfresnel3(2 * a, delta - a, phi0, work, 4)
         if not ok:
             return 0.0, 0.0, 0.0, False
         g = is0
@@ -519,7 +560,7 @@ def _g1_standard(th0, th1, work):
             break
     if not abs(g) <= G1_TOLERANCE:
         return 0.0, 0.0, 0.0, False
-    ic0, is0, ok = _gfresnel1(2 * a, delta - a, phi0, work)
+    ic0, is0, ok = _gfresnel1(2 * a, delta - a, phi0, work, 4)
     if not ok:
         return 0.0, 0.0, 0.0, False
     length = _div(r, ic0)
@@ -543,10 +584,10 @@ def _frame_funcs(sm, thm, k0, k1, th0, th1, s0, s1, c, work):
     dk1 = dsm * (c0 * thm + sm * (c4 * thm + c5 + sm * k1) + c6)
     dkm = dsmsm * (thm * (c7 - 2 * sm) + c8 * sm + c9)
     km = dsmsm * (c10 * thm + c11 * sm + c12)
-    x00, x01, x02, y00, y01, y02, ok0 = _gfresnel3(dk0, k0, th0, work)
-    x10, x11, x12, y10, y11, y12, ok1 = _gfresnel3(dk1, -k1, th1, work)
-    xp0, xp1, xp2, yp0, yp1, yp2, okp = _gfresnel3(dkm, km, thm, work)
-    xm0, xm1, xm2, ym0, ym1, ym2, okm = _gfresnel3(dkm, -km, thm, work)
+    x00, x01, x02, y00, y01, y02, ok0 = _gfresnel3(dk0, k0, th0, work, 0)
+    x10, x11, x12, y10, y11, y12, ok1 = _gfresnel3(dk1, -k1, th1, work, 1)
+    xp0, xp1, xp2, yp0, yp1, yp2, okp = _gfresnel3(dkm, km, thm, work, 2)
+    xm0, xm1, xm2, ym0, ym1, ym2, okm = _gfresnel3(dkm, -km, thm, work, 3)
     ok = ok0 and ok1 and okp and okm
     t0 = xp0 + xm0
     t1 = yp0 + ym0
@@ -636,7 +677,7 @@ def _g2_build(x0, y0, theta0, kappa0, x1, y1, theta1, kappa1, c, work):
         x0, y0, theta0, kappa0: start pose [m, m, rad, 1/m].
         x1, y1, theta1, kappa1: end pose [m, m, rad, 1/m].
         c: scratch float64 (15,) for the solve's coefficients.
-        work: scratch float64 (2, WORK_SIZE).
+        work: scratch float64 (2 * N_SLOTS, WORK_SIZE) (:func:`new_work`).
 
     Returns:
         ``(status, theta_start, dk0, length0, dkM, lengthM, dk1, length1)``: the library's
@@ -736,8 +777,8 @@ def _g2_build(x0, y0, theta0, kappa0, x1, y1, theta1, kappa1, c, work):
     km = dsm * sm * (c10 * thm + c11 * sm + c12)
     # the library evaluates the middle arc's start here; it throws on what its Fresnel
     # integrals assert on (NaN), which these two calls reproduce
-    _, _, ok_a = _gfresnel1(dk0, kk0, th0, work)
-    _, _, ok_m = _gfresnel1(dkm, -km, thm, work)
+    _, _, ok_a = _gfresnel1(dk0, kk0, th0, work, 0)
+    _, _, ok_m = _gfresnel1(dkm, -km, thm, work, 3)
     if not (ok_a and ok_m):
         return fail
     len0 = s0 / lscale
@@ -754,9 +795,9 @@ def _g2_build(x0, y0, theta0, kappa0, x1, y1, theta1, kappa1, c, work):
     # Fresnel integrals there assert on NaN, e.g. when the two points coincide (L = 0,
     # dk = inf), and the library returns -1
     s_or = -len1
-    _, _, ok_1 = _gfresnel1(s_or * dk1 * s_or, kappa1 * s_or, phi + th1, work)
+    _, _, ok_1 = _gfresnel1(s_or * dk1 * s_or, kappa1 * s_or, phi + th1, work, 4)
     s_or = -len_m
-    _, _, ok_m = _gfresnel1(s_or * dkm * s_or, km * s_or, thm + phi, work)
+    _, _, ok_m = _gfresnel1(s_or * dkm * s_or, km * s_or, thm + phi, work, 4)
     if not (ok_1 and ok_m):
         return fail
     return it, phi + th0, dk0, len0, dkm, 2 * len_m, dk1, len1
@@ -791,7 +832,7 @@ def _fit_rows_into(route_code, x1, y1, th1, th2, th3, rows, status, raw):
     """:func:`fit_rows` into preallocated ``status`` (N,) int64 and ``raw`` (N, n_arcs * 6)."""
     n = rows.shape[0]
     c = np.empty(15)
-    work = np.empty((2, WORK_SIZE))
+    work = new_work()
     if route_code == 2:
         col = 2 if rows.shape[1] == 4 else 0  # (x2, y2, x3, y3) or (x3, y3)
         for i in range(n):
@@ -824,15 +865,18 @@ def _fit_rows(route_code, x1, y1, th1, th2, th3, rows):
     return status, raw
 
 
+new_work = njit(new_work)
 _div = njit(_div, inline=True)
 _c_round = njit(_c_round, inline=True)
 _range_symm = njit(_range_symm, inline=True)
+_fresnel_cs_trig = njit(_fresnel_cs_trig)
 _fresnel_cs = njit(_fresnel_cs)
 _fresnel_cs3 = njit(_fresnel_cs3)
 _xy_a_large1 = njit(_xy_a_large1)
 _xy_a_large3 = njit(_xy_a_large3)
 _lommel_reduced = njit(_lommel_reduced)
 _xy_a_zero = njit(_xy_a_zero)
+_xy_a_zero_cached = njit(_xy_a_zero_cached)
 _xy_a_small1 = njit(_xy_a_small1)
 _xy_a_small3 = njit(_xy_a_small3)
 _gfresnel1 = njit(_gfresnel1)
