@@ -490,6 +490,29 @@ def _gfresnel1(a, b, c, work, slot):
     return xx * cosc - yy * sinc, xx * sinc + yy * cosc, ok
 
 
+def _fresnel_arg_throws(x):
+    """Whether ``FresnelCS(x)`` asserts in the library: NaN, or (never met) a non-converging
+    asymptotic expansion for ``|x| >= 6``."""
+    if x != x:
+        return True
+    if abs(x) < 6.0:
+        return False
+    return not _fresnel_cs(x)[2]
+
+
+def _gfresnel_throws(a, b):
+    """Whether the library's scalar ``GeneralizedFresnelCS(a, b, c)`` throws, without the
+    integrals: only its ``|a| >= A_THRESHOLD`` branch asserts, on the Fresnel arguments of
+    :func:`_xy_a_large1` (the same operations)."""
+    if abs(a) < A_THRESHOLD:
+        return False
+    s = 1.0 if a > 0 else -1.0
+    absa = abs(a)
+    z = _1_SQRT_PI * math.sqrt(absa)
+    ell = s * b * _1_SQRT_PI / math.sqrt(absa)
+    return _fresnel_arg_throws(ell) or _fresnel_arg_throws(ell + z)
+
+
 def _gfresnel3(a, b, c, work, slot):
     """``int_0^1 t^k cos/sin(a t^2 / 2 + b t + c) dt`` for k = 0, 1, 2:
     ``(C0, C1, C2, S0, S1, S2, ok)``."""
@@ -775,11 +798,9 @@ def _g2_build(x0, y0, theta0, kappa0, x1, y1, theta1, kappa1, c, work):
     dk1 = dsm * (c0 * thm + sm * (c4 * thm + kk1 * sm + c5) + c6)
     dkm = dsm * sm * (c7 * thm + sm * (c8 - 2 * thm) + c9)
     km = dsm * sm * (c10 * thm + c11 * sm + c12)
-    # the library evaluates the middle arc's start here; it throws on what its Fresnel
-    # integrals assert on (NaN), which these two calls reproduce
-    _, _, ok_a = _gfresnel1(dk0, kk0, th0, work, 0)
-    _, _, ok_m = _gfresnel1(dkm, -km, thm, work, 3)
-    if not (ok_a and ok_m):
+    # the library evaluates the middle arc's start here (not read back); it throws where
+    # its Fresnel integrals assert (NaN arguments)
+    if _gfresnel_throws(dk0, kk0) or _gfresnel_throws(dkm, -km):
         return fail
     len0 = s0 / lscale
     len1 = s1 / lscale
@@ -795,10 +816,10 @@ def _g2_build(x0, y0, theta0, kappa0, x1, y1, theta1, kappa1, c, work):
     # Fresnel integrals there assert on NaN, e.g. when the two points coincide (L = 0,
     # dk = inf), and the library returns -1
     s_or = -len1
-    _, _, ok_1 = _gfresnel1(s_or * dk1 * s_or, kappa1 * s_or, phi + th1, work, 4)
+    if _gfresnel_throws(s_or * dk1 * s_or, kappa1 * s_or):
+        return fail
     s_or = -len_m
-    _, _, ok_m = _gfresnel1(s_or * dkm * s_or, km * s_or, thm + phi, work, 4)
-    if not (ok_1 and ok_m):
+    if _gfresnel_throws(s_or * dkm * s_or, km * s_or):
         return fail
     return it, phi + th0, dk0, len0, dkm, 2 * len_m, dk1, len1
 
@@ -881,6 +902,8 @@ _xy_a_small1 = njit(_xy_a_small1)
 _xy_a_small3 = njit(_xy_a_small3)
 _gfresnel1 = njit(_gfresnel1)
 _gfresnel3 = njit(_gfresnel3)
+_fresnel_arg_throws = njit(_fresnel_arg_throws)
+_gfresnel_throws = njit(_gfresnel_throws)
 _g1_standard = njit(_g1_standard)
 _frame_funcs = njit(_frame_funcs)
 _solve2x2 = njit(_solve2x2)
