@@ -41,14 +41,16 @@ def _rows(cfg: ScenarioConfig, route: str, n: int, seed: int) -> np.ndarray:
     return np.round(wp, 9)
 
 
-def _median_time(repeats: int, fn, *fn_args) -> float:
-    """Median wall time of ``fn(*fn_args)`` over ``repeats`` calls [s]."""
-    times = []
+def _median_time(repeats: int, fn, *fn_args) -> tuple[float, float]:
+    """Median wall time and median CPU time of this process of ``fn(*fn_args)`` over
+    ``repeats`` calls [s] (on a shared core the CPU time leaves out the waits)."""
+    wall, cpu = [], []
     for _ in range(repeats):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         fn(*fn_args)
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times)
+        wall.append(time.perf_counter() - t0)
+        cpu.append(time.process_time() - c0)
+    return statistics.median(wall), statistics.median(cpu)
 
 
 def main() -> None:
@@ -63,7 +65,9 @@ def main() -> None:
     lane_width, R = cfg.road.lane_width, cfg.road.R
     x1 = lane_width / 2.0
     print(f"rows: uniform in each route's strategy box (default scenario), seed {args.seed}")
-    print(f"{'route':<9} {'N':>5} {'library':>9} {'kernel':>9} {'into':>9} {'ratio':>7}  max rel")
+    print("us per row, wall (cpu: this process's CPU time); ratio = library / kernel")
+    head = f"{'route':<9} {'N':>5} {'library':>15} {'kernel':>15} {'into':>15} {'ratio':>13}"
+    print(head + "  max rel")
     for route in P.ROUTES:
         code = g2fit.ROUTE_CODES[route]
         th1, th2, th3 = P.route_headings(route)
@@ -90,11 +94,10 @@ def main() -> None:
             into = (code, x1, R, th1, th2, th3, wp, status, raw)
             t_into = _median_time(rep, g2fit.fit_rows_into, *into)
             us = 1e6 / n
-            print(
-                f"{route:<9} {n:>5} {t_lib * us:>9.2f} {t_ker * us:>9.2f} {t_into * us:>9.2f} "
-                f"{t_lib / t_ker:>7.2f}  {rel:.2g}"
-            )
-    print("times: us per row, median of", args.repeats, "runs; ratio = library / kernel")
+            cells = "".join(f" {w * us:>7.2f} ({c * us:>5.2f})" for w, c in (t_lib, t_ker, t_into))
+            ratio = f" {t_lib[0] / t_ker[0]:>5.2f} ({t_lib[1] / t_ker[1]:>5.2f})"
+            print(f"{route:<9} {n:>5}{cells}{ratio}  {rel:.2g}")
+    print(f"medians of {args.repeats} runs")
 
 
 if __name__ == "__main__":
