@@ -478,15 +478,14 @@ def _xy_a_small3(a, b, work, slot):
     return x0, x1, x2, y0, y1, y2
 
 
-def _gfresnel1(a, b, c, work, slot):
-    """Generalized Fresnel integrals ``int_0^1 cos/sin(a t^2 / 2 + b t + c) dt`` and ``ok``."""
+def _gfresnel1(a, b, cosc, sinc, work, slot):
+    """Generalized Fresnel integrals ``int_0^1 cos/sin(a t^2 / 2 + b t + c) dt`` and ``ok``,
+    given ``cosc, sinc = cos(c), sin(c)`` (a caller holding ``c`` fixed computes them once)."""
     if abs(a) < A_THRESHOLD:
         xx, yy = _xy_a_small1(a, b, work, slot)
         ok = True
     else:
         xx, yy, ok = _xy_a_large1(a, b)
-    cosc = math.cos(c)
-    sinc = math.sin(c)
     return xx * cosc - yy * sinc, xx * sinc + yy * cosc, ok
 
 
@@ -513,16 +512,14 @@ def _gfresnel_throws(a, b):
     return _fresnel_arg_throws(ell) or _fresnel_arg_throws(ell + z)
 
 
-def _gfresnel3(a, b, c, work, slot):
+def _gfresnel3(a, b, cosc, sinc, work, slot):
     """``int_0^1 t^k cos/sin(a t^2 / 2 + b t + c) dt`` for k = 0, 1, 2:
-    ``(C0, C1, C2, S0, S1, S2, ok)``."""
+    ``(C0, C1, C2, S0, S1, S2, ok)``, given ``cos(c), sin(c)``."""
     if abs(a) < A_THRESHOLD:
         x0, x1, x2, y0, y1, y2 = _xy_a_small3(a, b, work, slot)
         ok = True
     else:
         x0, x1, x2, y0, y1, y2, ok = _xy_a_large3(a, b)
-    cosc = math.cos(c)
-    sinc = math.sin(c)
     return (
         x0 * cosc - y0 * sinc,
         x1 * cosc - y1 * sinc,
@@ -571,8 +568,10 @@ def _g1_standard(th0, th1, work):
     )
     g = 0.0
     niter = 0
+    cos_phi0 = math.cos(phi0)
+    sin_phi0 = math.sin(phi0)
     while True:
-        ic0, ic1, ic2, is0, is1, is2, ok = _gfresnel3(2 * a, delta - a, phi0, work, 4)
+        ic0, ic1, ic2, is0, is1, is2, ok = _gfresnel3(2 * a, delta - a, cos_phi0, sin_phi0, work, 4)
         if not ok:
             return 0.0, 0.0, 0.0, False
         g = is0
@@ -583,7 +582,7 @@ def _g1_standard(th0, th1, work):
             break
     if not abs(g) <= G1_TOLERANCE:
         return 0.0, 0.0, 0.0, False
-    ic0, is0, ok = _gfresnel1(2 * a, delta - a, phi0, work, 4)
+    ic0, is0, ok = _gfresnel1(2 * a, delta - a, cos_phi0, sin_phi0, work, 4)
     if not ok:
         return 0.0, 0.0, 0.0, False
     length = _div(r, ic0)
@@ -597,8 +596,9 @@ def _g1_standard(th0, th1, work):
 # ------------------------------------------------------------------------ the 3-arc solve
 
 
-def _frame_funcs(sm, thm, k0, k1, th0, th1, s0, s1, c, work):
-    """``F`` and its Jacobian ``J`` in ``(sM, thM)`` (the library's ``evalFJ``), and ``ok``."""
+def _frame_funcs(sm, thm, k0, k1, trig, s0, s1, c, work):
+    """``F`` and its Jacobian ``J`` in ``(sM, thM)`` (the library's ``evalFJ``), and ``ok``;
+    ``trig``: ``cos th0, sin th0, cos th1, sin th1`` (fixed over a fit)."""
     c0, c1, c2, c3, c4, c5, c6 = c[0], c[1], c[2], c[3], c[4], c[5], c[6]
     c7, c8, c9, c10, c11, c12, c13, c14 = c[7], c[8], c[9], c[10], c[11], c[12], c[13], c[14]
     dsm = _div(1.0, c13 + (c14 + sm) * sm)
@@ -607,10 +607,13 @@ def _frame_funcs(sm, thm, k0, k1, th0, th1, s0, s1, c, work):
     dk1 = dsm * (c0 * thm + sm * (c4 * thm + c5 + sm * k1) + c6)
     dkm = dsmsm * (thm * (c7 - 2 * sm) + c8 * sm + c9)
     km = dsmsm * (c10 * thm + c11 * sm + c12)
-    x00, x01, x02, y00, y01, y02, ok0 = _gfresnel3(dk0, k0, th0, work, 0)
-    x10, x11, x12, y10, y11, y12, ok1 = _gfresnel3(dk1, -k1, th1, work, 1)
-    xp0, xp1, xp2, yp0, yp1, yp2, okp = _gfresnel3(dkm, km, thm, work, 2)
-    xm0, xm1, xm2, ym0, ym1, ym2, okm = _gfresnel3(dkm, -km, thm, work, 3)
+    cth0, sth0, cth1, sth1 = trig
+    cthm = math.cos(thm)
+    sthm = math.sin(thm)
+    x00, x01, x02, y00, y01, y02, ok0 = _gfresnel3(dk0, k0, cth0, sth0, work, 0)
+    x10, x11, x12, y10, y11, y12, ok1 = _gfresnel3(dk1, -k1, cth1, sth1, work, 1)
+    xp0, xp1, xp2, yp0, yp1, yp2, okp = _gfresnel3(dkm, km, cthm, sthm, work, 2)
+    xm0, xm1, xm2, ym0, ym1, ym2, okm = _gfresnel3(dkm, -km, cthm, sthm, work, 3)
     ok = ok0 and ok1 and okp and okm
     t0 = xp0 + xm0
     t1 = yp0 + ym0
@@ -768,11 +771,12 @@ def _g2_build(x0, y0, theta0, kappa0, x1, y1, theta1, kappa1, c, work):
     c[13] = 0.5 * s0 * s1
     c[14] = 0.75 * (s0 + s1)
     # undamped Newton on (sM, thM)
+    trig = (math.cos(th0), math.sin(th0), math.cos(th1), math.sin(th1))
     sm = big_l
     it = 0
     converged = False
     while True:
-        f0, f1, j00, j01, j10, j11, ok = _frame_funcs(sm, thm, kk0, kk1, th0, th1, s0, s1, c, work)
+        f0, f1, j00, j01, j10, j11, ok = _frame_funcs(sm, thm, kk0, kk1, trig, s0, s1, c, work)
         if not ok:  # the library's Fresnel assertion throws: caught, not converged
             return fail
         converged = math.hypot(f0, f1) < TOLERANCE
