@@ -14,7 +14,9 @@ headings differ by a lot); the middle arc's half length ``sM`` and its mid headi
 G1 clothoid's guess (``|F| < TOLERANCE``, at most ``MAX_ITER`` steps). The library's
 status is the number of Newton steps taken, or -1 when Newton stops without
 converging, the Jacobian vanishes, or an internal check of the library throws (which its
-``build`` catches): all reproduced here.
+``build`` catches): all reproduced here. The one failure met on finite input is two
+coinciding points (after the 1e-9 m rounding): the library's arcs then get length 0 and
+infinite sharpness, and moving their origins asserts on a NaN Fresnel argument.
 
 The Fresnel integrals follow the library too: ``FresnelCS`` (series below 1, rational
 approximation below 6, asymptotic expansion above) and the generalized integrals
@@ -22,9 +24,19 @@ approximation below 6, asymptotic expansion above) and the generalized integrals
 ``|a| >= A_THRESHOLD`` and by the series in ``a`` over the ``a = 0`` integrals
 (recurrence and reduced Lommel functions) below it.
 
-The same floating-point operations in the same order as the C++ (no fastmath): the fits
-agree with the library's to the last bits on the strategy boxes
-(``tests/kernels/test_g2fit.py`` holds them within 1e-9 relative).
+The same floating-point operations in the same order as the C++ (no fastmath; glibc's
+``sin``, ``cos``, ``atan2``, ``hypot``): given the same inputs, the same bits and the same
+statuses. Skipped are only operations whose results cannot change the outcome (series
+terms below half an ulp of their sum, integrals the library evaluates but nobody reads:
+only whether they would throw is kept), and repeated evaluations are cached (the ``a = 0``
+integrals by ``b``, ``cos``/``sin`` of fixed angles). ``_fit_rows`` computes ``kappa2``
+with Python's ``math.hypot``, which can differ from the C library's in the last bit; that
+ulp moves the two-G2 routes' fits by up to about 3e-11 relative (``dk``), measured on 20,000
+box rows. ``tests/kernels/test_g2fit.py`` holds the kernel to the library.
+
+``FIT_FAILED`` keeps ``_fit_rows``' status for a library call that throws into Python;
+no finite input met here does (``build`` catches its own exceptions and returns -1), so
+the kernel returns -1 wherever the library does.
 """
 
 from __future__ import annotations
