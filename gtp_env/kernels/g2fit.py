@@ -893,12 +893,44 @@ def _fit_rows_into(route_code, x1, y1, th1, th2, th3, rows, status, raw):
         _put_fit(raw, i, 18, x2, y2, k2, fb)
 
 
-def _fit_rows(route_code, x1, y1, th1, th2, th3, rows):
-    n_arcs = 3 if route_code == 2 else 6
-    n = rows.shape[0]
-    status = np.empty(n, dtype=np.int64)
-    raw = np.empty((n, 6 * n_arcs))
-    fit_rows_into(route_code, x1, y1, th1, th2, th3, rows, status, raw)
+def fit_rows(route_code, x1, y1, th1, th2, th3, rows):
+    """The raw G2 fits of ``S2`` for N waypoint rows, exactly the layout of
+    :func:`gtp_env.model.paths._fit_rows` (as arrays), checked arguments.
+
+    Args:
+        route_code: :data:`ROUTE_CODES` (0 left, 1 straight, 2 right).
+        x1, y1: the turn start ``p1`` [m] (``(lane_width / 2, R)``).
+        th1, th2, th3: the route's headings at ``p1, p2, p3`` [rad].
+        rows: float ``(N, 4)`` ``(x2, y2, x3, y3)`` [m] (rounded as the caller rounds them);
+            for ``"right"`` also ``(N, 2)`` ``(x3, y3)``.
+
+    Returns:
+        ``status`` int64 (N,): the smaller status of a row's fits (Newton steps, or -1);
+        ``raw`` float64 (N, n_arcs * 6): per arc ``(x0, y0, theta0, kappa0, dk, length)``
+        [m, m, rad, 1/m, 1/m^2, m]; a fit's first arc carries its start pose (the library's
+        ThetaStart), its second and third arcs only ``dk`` and ``length`` (zeros elsewhere);
+        two fits per row meeting at ``p2`` with the signed Menger curvature of ``p1, p2, p3``
+        for left and straight, one fit for right. A failed fit's 18 entries are NaN (the
+        library leaves its previous arcs in place there; ``_fit_rows`` reads those).
+
+    Raises:
+        ValueError: an unknown route code or rows of the wrong shape.
+    """
+    codes = tuple(ROUTE_CODES.values())
+    if route_code not in codes:
+        raise ValueError(f"route_code must be one of {codes}, got {route_code!r}")
+    rows = np.ascontiguousarray(rows, dtype=np.float64)
+    widths = (2, 4) if route_code == ROUTE_CODES["right"] else (4,)
+    if rows.ndim != 2 or rows.shape[1] not in widths:
+        raise ValueError(
+            f"rows: expected shape (N, {' or '.join(map(str, widths))}), got {rows.shape}"
+        )
+    n_arcs = 3 if route_code == ROUTE_CODES["right"] else 6
+    status = np.empty(rows.shape[0], dtype=np.int64)
+    raw = np.empty((rows.shape[0], 6 * n_arcs))
+    fit_rows_into(
+        int(route_code), float(x1), float(y1), float(th1), float(th2), float(th3), rows, status, raw
+    )
     return status, raw
 
 
@@ -927,26 +959,6 @@ _g2_build = njit(_g2_build)
 _put_fit = njit(_put_fit)
 fit_rows_into = njit(_fit_rows_into)
 """``fit_rows_into(route_code, x1, y1, th1, th2, th3, rows, status, raw)``: :func:`fit_rows`
-writing into preallocated ``status`` (N,) int64 and ``raw`` (N, n_arcs * 6) float64."""
-fit_rows = njit(_fit_rows)
-"""``fit_rows(route_code, x1, y1, th1, th2, th3, rows) -> (status, raw)``.
-
-The raw G2 fits of ``S2`` for N waypoint rows, exactly the layout of
-:func:`gtp_env.model.paths._fit_rows` (as an array):
-
-Args:
-    route_code: :data:`ROUTE_CODES` (0 left, 1 straight, 2 right).
-    x1, y1: the turn start ``p1`` [m] (``(lane_width / 2, R)``).
-    th1, th2, th3: the route's headings at ``p1, p2, p3`` [rad].
-    rows: float64 ``(N, 4)`` ``(x2, y2, x3, y3)`` [m] (rounded as the caller rounds them);
-        for ``"right"`` also ``(N, 2)`` ``(x3, y3)``.
-
-Returns:
-    ``status`` int64 (N,): the smaller status of a row's fits (Newton steps, or -1);
-    ``raw`` float64 (N, n_arcs * 6): per arc ``(x0, y0, theta0, kappa0, dk, length)``
-    [m, m, rad, 1/m, 1/m^2, m]; a fit's first arc carries its start pose (the library's
-    ThetaStart), its second and third arcs only ``dk`` and ``length`` (zeros elsewhere);
-    two fits per row meeting at ``p2`` with the signed Menger curvature of ``p1, p2, p3``
-    for left and straight, one fit for right. A failed fit's 18 entries are NaN (the
-    library leaves its previous arcs in place there; ``_fit_rows`` reads those).
-"""
+compiled, writing into preallocated ``status`` (N,) int64 and ``raw`` (N, n_arcs * 6)
+float64, unchecked (the caller passes a valid route code, a float64 ``(N, 4)`` array, or
+``(N, 2)`` for right, and outputs of the matching shapes; callable from compiled code)."""

@@ -190,3 +190,17 @@ def test_preallocated_and_two_column_calls_agree():
     b = g2fit.fit_rows(2, X1, R, th1, th2, th3, np.ascontiguousarray(wr[:, 2:]))
     np.testing.assert_array_equal(a[0], b[0])
     np.testing.assert_array_equal(a[1], b[1])
+
+
+def test_bad_arguments_name_the_bad_value():
+    th1, th2, th3 = P.route_headings("left")
+    with pytest.raises(ValueError, match="route_code"):
+        g2fit.fit_rows(3, X1, R, th1, th2, th3, np.zeros((1, 4)))
+    with pytest.raises(ValueError, match=r"\(N, 4\), got \(2, 3\)"):
+        g2fit.fit_rows(0, X1, R, th1, th2, th3, np.zeros((2, 3)))
+    with pytest.raises(ValueError, match=r"\(N, 2 or 4\), got \(4,\)"):
+        g2fit.fit_rows(2, X1, R, th1, th2, th3, np.zeros(4))
+    # lists and integer arrays are converted
+    a = g2fit.fit_rows(2, X1, R, th1, th2, th3, [[5, 82]])
+    b = g2fit.fit_rows(2, X1, R, th1, th2, th3, np.array([[5.0, 82.0]]))
+    np.testing.assert_array_equal(a[1], b[1])
