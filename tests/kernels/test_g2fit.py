@@ -204,3 +204,18 @@ def test_bad_arguments_name_the_bad_value():
     a = g2fit.fit_rows(2, X1, R, th1, th2, th3, [[5, 82]])
     b = g2fit.fit_rows(2, X1, R, th1, th2, th3, np.array([[5.0, 82.0]]))
     np.testing.assert_array_equal(a[1], b[1])
+
+
+@pytest.mark.parametrize("route", ROUTES)
+def test_fits_do_not_depend_on_the_rows_before(route):
+    """The kernel's caches (a = 0 integrals by b) never change a result: any row order,
+    any row alone, the same bits."""
+    wp = np.concatenate([_rows(route, seed=1960, n=300), _edge_rows()])
+    st, raw = _kernel(route, wp)
+    perm = np.random.default_rng(1961).permutation(wp.shape[0])
+    st_p, raw_p = _kernel(route, wp[perm])
+    np.testing.assert_array_equal(st_p, st[perm])
+    np.testing.assert_array_equal(raw_p, raw[perm])
+    for i in range(0, wp.shape[0], 37):
+        one = _kernel(route, wp[i : i + 1])
+        np.testing.assert_array_equal(one[1][0], raw[i])
