@@ -8,8 +8,9 @@ For each route, on N waypoint rows drawn uniformly from the route's strategy box
 - ``kernel``: :func:`gtp_env.kernels.g2fit.fit_rows` (output arrays allocated per call);
 - ``into``: :func:`gtp_env.kernels.g2fit.fit_rows_into` (output arrays preallocated).
 
-Each figure is the median over --repeats runs, in microseconds per row, with the ratio
-library / kernel of the same run; N = 200 is one solver poll's worth, N = 2,000 a larger
+Each figure is the median over --repeats runs (the three calls interleaved), in
+microseconds per row, wall time and this process's CPU time (on a shared core the wall time
+also counts the waits), with the ratio library / kernel of the same run; N = 200 is one solver poll's worth, N = 2,000 a larger
 batch. The kernel's statuses are checked equal to the library's and its raw entries on
 solved rows within 1e-9 relative (the largest difference is printed).
 
@@ -41,16 +42,19 @@ def _rows(cfg: ScenarioConfig, route: str, n: int, seed: int) -> np.ndarray:
     return np.round(wp, 9)
 
 
-def _median_time(repeats: int, fn, *fn_args) -> tuple[float, float]:
-    """Median wall time and median CPU time of this process of ``fn(*fn_args)`` over
-    ``repeats`` calls [s] (on a shared core the CPU time leaves out the waits)."""
-    wall, cpu = [], []
+def _interleaved_times(repeats: int, calls) -> list[tuple[float, float]]:
+    """Median wall time and median CPU time of this process [s] of each ``(fn, args)`` in
+    ``calls``, the calls interleaved (one of each per repeat), so that a shared core's
+    changing load falls on all of them alike; the CPU time leaves out the waits."""
+    wall: list[list[float]] = [[] for _ in calls]
+    cpu: list[list[float]] = [[] for _ in calls]
     for _ in range(repeats):
-        t0, c0 = time.perf_counter(), time.process_time()
-        fn(*fn_args)
-        wall.append(time.perf_counter() - t0)
-        cpu.append(time.process_time() - c0)
-    return statistics.median(wall), statistics.median(cpu)
+        for k, (fn, fn_args) in enumerate(calls):
+            t0, c0 = time.perf_counter(), time.process_time()
+            fn(*fn_args)
+            wall[k].append(time.perf_counter() - t0)
+            cpu[k].append(time.process_time() - c0)
+    return [(statistics.median(w), statistics.median(c)) for w, c in zip(wall, cpu, strict=True)]
 
 
 def main() -> None:
@@ -88,16 +92,19 @@ def main() -> None:
                 rel = float(np.max(np.where(d == 0.0, 0.0, d / np.abs(raw_l[ok])), initial=0.0))
             if rel > 1e-9:
                 raise SystemExit(f"{route}: raw entries differ by {rel:.3g} relative")
-            rep = args.repeats
-            t_lib = _median_time(rep, P._fit_rows, route, lane_width, R, cols)
-            t_ker = _median_time(rep, g2fit.fit_rows, code, x1, R, th1, th2, th3, wp)
-            into = (code, x1, R, th1, th2, th3, wp, status, raw)
-            t_into = _median_time(rep, g2fit.fit_rows_into, *into)
+            t_lib, t_ker, t_into = _interleaved_times(
+                args.repeats,
+                [
+                    (P._fit_rows, (route, lane_width, R, cols)),
+                    (g2fit.fit_rows, (code, x1, R, th1, th2, th3, wp)),
+                    (g2fit.fit_rows_into, (code, x1, R, th1, th2, th3, wp, status, raw)),
+                ],
+            )
             us = 1e6 / n
             cells = "".join(f" {w * us:>7.2f} ({c * us:>5.2f})" for w, c in (t_lib, t_ker, t_into))
             ratio = f" {t_lib[0] / t_ker[0]:>5.2f} ({t_lib[1] / t_ker[1]:>5.2f})"
             print(f"{route:<9} {n:>5}{cells}{ratio}  {rel:.2g}")
-    print(f"medians of {args.repeats} runs")
+    print(f"medians of {args.repeats} interleaved runs")
 
 
 if __name__ == "__main__":
