@@ -170,8 +170,9 @@ def test_assembled_paths_match(route):
     assert (~lib.feasible).any() and lib.feasible.any()
     err = np.max(np.abs(ker.packed - lib.packed))
     assert err <= SEG_TOL, f"{route}: segments differ by {err:.3g}"
-    f = lib.feasible
-    np.testing.assert_allclose(ker.max_abs_kappa[f], lib.max_abs_kappa[f], rtol=REL_TOL, atol=0)
+    # all rows: a failed fit's arcs are NaN here, infinite in the library (its partial
+    # solution): both give the sentinel
+    np.testing.assert_allclose(ker.max_abs_kappa, lib.max_abs_kappa, rtol=REL_TOL, atol=0)
     np.testing.assert_allclose(ker.curve_end, lib.curve_end, rtol=0, atol=SEG_TOL)
 
 
