@@ -31,6 +31,8 @@ series() {  # series <ship name> <series name> <opponent of the held-out games> 
 series ppo_oneshot_vs_gtp ppo_oneshot_vs_gtp gtp gtp --algo ppo --env oneshot --opponent gtp
 series ppo_receding_vs_nominal ppo_receding_vs_nominal nominal gap_acceptance,nominal \
   --algo ppo --env receding --opponent nominal
+series sac_receding_vs_nominal sac_receding_vs_nominal nominal gap_acceptance,nominal \
+  --algo sac --env receding --opponent nominal
 # self-play (one policy drives both cars), held out as the ego against nominal
 series ppo_receding_selfplay ppo_receding_vs_self nominal gap_acceptance,nominal \
   --algo ppo --env receding --opponent self

@@ -34,6 +34,12 @@ gtp_env/UnprotectedLeftTurn-v0:
   n_timesteps: 20000
   eval_freq: 4000
   opponents:
+    nominal:
+      # issue 18: the wall time of a 1M-step PPO seed (about 18 min on one core) at SAC's
+      # rate on the shipped env (30 s episodes): about 200 steps/s alone on one core of
+      # the 2-core AMD EPYC (125 beside a PPO run, 2026-12-23 probe), so 200k steps
+      n_timesteps: 200000
+      eval_freq: 10000
     gtp:
       n_timesteps: 5000
       eval_freq: 2500
