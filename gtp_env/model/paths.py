@@ -79,10 +79,12 @@ from dataclasses import dataclass
 import numpy as np
 from pyclothoids._clothoids_cpp import ClothoidCurve, G2solve3arc
 
+from gtp_env.kernels import g2fit
 from gtp_env.kernels import paths as path_kernel
 from gtp_env.model.frozen import frozen
 
 __all__ = [
+    "FITTERS",
     "KAPPA_SENTINEL",
     "N_QUAD",
     "ROUTES",
@@ -96,6 +98,13 @@ __all__ = [
 
 ROUTES = ("left", "straight", "right")
 """Route names, in the canonical frame of the vehicle."""
+
+FITTERS = ("compiled", "library")
+"""Who fits the G2 curves **[choice: g2-compiled-fit]**: ``"compiled"`` (default), the
+numba port of pyclothoids' three-arc solver (:mod:`gtp_env.kernels.g2fit`: the library's
+operations in its order, the same bits given the same inputs, a few times faster and batched
+over rows), or ``"library"``: pyclothoids itself, one call per fit (the reference the tests
+hold the port to, ``tests/kernels/test_g2fit.py``)."""
 
 KAPPA_SENTINEL = 1e3
 """``max_abs_kappa`` reported for infeasible fits without a finite measure [1/m]."""
@@ -286,17 +295,40 @@ def _fit_rows(route: str, lane_width: float, R: float, rows) -> tuple[list[int],
     return statuses, b"".join(chunks)
 
 
+def _fit_compiled(route: str, lane_width: float, R: float, rows: np.ndarray) -> tuple:
+    """:func:`_fit_rows`' fits by the compiled port (:mod:`gtp_env.kernels.g2fit`), as arrays.
+
+    Args:
+        rows: float64 ``(N, 4)`` rounded waypoints ``(x2, y2, x3, y3)`` [m] (``(N, 2)``
+            ``(x3, y3)`` also for ``"right"``).
+
+    Returns:
+        ``(status, raw)``: int64 (N,) and float64 (N, n_arcs * 6), the layout of
+        :func:`_fit_rows`. A fit that fails has NaN arcs (the library would leave its
+        previous fit's arcs in place), so its path gets ``KAPPA_SENTINEL`` as its peak
+        curvature whatever was fitted before.
+    """
+    th1, th2, th3 = _HEADINGS[route]
+    return g2fit.fit_rows(path_kernel.ROUTE_CODES[route], lane_width / 2.0, R, th1, th2, th3, rows)
+
+
 @functools.lru_cache(maxsize=_CACHE_SIZE)
-def _fit_curve(route: str, lane_width: float, R: float, wp: tuple[float, ...]) -> tuple:
-    """:func:`_fit_rows` of one rounded waypoint tuple, in a bounded LRU cache.
+def _fit_curve(
+    route: str, lane_width: float, R: float, wp: tuple[float, ...], fitter: str = "compiled"
+) -> tuple:
+    """The fit of one rounded waypoint tuple (``(x2, y2, x3, y3)``, ``(x3, y3)`` for
+    ``"right"``) by ``fitter``, in a bounded LRU cache.
 
     Returns:
         ``(status, params)``: the smallest solver status and the bytes of ``n_arcs * 6``
         float64 ``(x0, y0, theta0, kappa0, dk, length)`` per arc (a batch joins them
         into one array at once).
     """
-    statuses, params = _fit_rows(route, lane_width, R, (wp,))
-    return statuses[0], params
+    if fitter == "library":
+        statuses, params = _fit_rows(route, lane_width, R, (wp,))
+        return statuses[0], params
+    status, raw = _fit_compiled(route, lane_width, R, np.array([wp], dtype=np.float64))
+    return int(status[0]), raw.tobytes()
 
 
 def fit_cache_clear() -> None:
@@ -514,6 +546,7 @@ def build_paths(
     *,
     check: bool = True,
     cache: bool = True,
+    fitter: str = "compiled",
 ) -> PathBatch:
     """Fit the paths ``L1 (+) S2 (+) L3`` of N strategies of one route (eqs. 1-2).
 
@@ -535,6 +568,9 @@ def build_paths(
             (keyed on the rounded waypoints) and keep it there (False: fit every row
             anew, for a caller with a cache of its own such as the solver's path
             store; the same result).
+        fitter: one of :data:`FITTERS`: the compiled port of the library's G2 solver
+            (default) or pyclothoids itself (the reference; the same fits to about
+            1e-12 relative, ``tests/kernels/test_g2fit.py``).
 
     Returns:
         The batch of paths. Infeasible strategies are flagged, never raised
@@ -553,16 +589,22 @@ def build_paths(
     n = wp.shape[0]
     n_arcs = _N_ARCS[route]
 
-    # -- raw library fits (cached per rounded waypoint tuple) --------------------------
-    key_cols = (wp[:, 2:] if route == "right" else wp).tolist()
+    # -- raw G2 fits (cached per rounded waypoint tuple) --------------------------------
+    if fitter not in FITTERS:
+        raise ValueError(f"fitter must be one of {FITTERS}, got {fitter!r}")
     if cache:
-        fits = [_fit_curve(route, lane_width, R, tuple(row)) for row in key_cols]
+        key_cols = (wp[:, 2:] if route == "right" else wp).tolist()
+        fits = [_fit_curve(route, lane_width, R, tuple(row), fitter) for row in key_cols]
         status = np.array([st for st, _ in fits], dtype=np.int64)
         params = b"".join([p for _, p in fits])
+        raw = np.frombuffer(bytearray(params), dtype=np.float64).reshape(n, n_arcs * 6)
+    elif fitter == "compiled":
+        status, raw = _fit_compiled(route, lane_width, R, wp)
     else:
+        key_cols = (wp[:, 2:] if route == "right" else wp).tolist()
         statuses, params = _fit_rows(route, lane_width, R, key_cols)
         status = np.array(statuses, dtype=np.int64)
-    raw = np.frombuffer(bytearray(params), dtype=np.float64).reshape(n, n_arcs * 6)
+        raw = np.frombuffer(bytearray(params), dtype=np.float64).reshape(n, n_arcs * 6)
     if compiled:
         return _assemble_compiled(
             route, wp, status, raw, lane_width, R, approach_length, exit_length

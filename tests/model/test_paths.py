@@ -472,7 +472,7 @@ def test_a_library_fit_that_throws_is_infeasible(route, cache, monkeypatch):
 
     wp = np.array([NOMINAL[route], BOXES[route][0], BOXES[route][1]], dtype=float)
     paths_module.fit_cache_clear()
-    clean = build_paths(route, wp, L, R, cache=cache)
+    clean = build_paths(route, wp, L, R, cache=cache, fitter="library")
     build, get_s0, get_sm, get_s1 = paths_module._solver()
     bad_target = wp[1, 2]  # every fit that ends at row 1's x3 throws
 
@@ -483,13 +483,40 @@ def test_a_library_fit_that_throws_is_infeasible(route, cache, monkeypatch):
 
     monkeypatch.setattr(paths_module._local, "solver", (throwing_build, get_s0, get_sm, get_s1))
     paths_module.fit_cache_clear()
-    got = build_paths(route, wp, L, R, cache=cache)
+    got = build_paths(route, wp, L, R, cache=cache, fitter="library")
     paths_module.fit_cache_clear()
     assert clean.feasible[1] and not got.feasible[1]
     assert got.max_abs_kappa[1] == KAPPA_SENTINEL
     np.testing.assert_array_equal(got.theta0[1, 1:-1], math.pi / 2)  # the straight fallback
     for name in _FIELDS[:-1]:
         np.testing.assert_array_equal(getattr(got, name)[[0, 2]], getattr(clean, name)[[0, 2]])
+
+
+@pytest.mark.parametrize("cache", [True, False])
+def test_a_failed_compiled_fit_is_infeasible_whatever_was_fitted_before(cache):
+    """The compiled fitter's failed fit (p2 on p1: the library throws there) makes its row
+    infeasible with the straight fallback and the sentinel peak curvature, and the rows
+    around it are the library's paths; the same rows in another order give the same paths
+    (no state carried from one fit to the next)."""
+    from gtp_env.model import paths as paths_module
+
+    bad = [L / 2, R, -5.0, R + 5.25]  # p2 = p1
+    wp = np.array([NOMINAL["left"], bad, BOXES["left"][1]], dtype=float)
+    paths_module.fit_cache_clear()
+    got = build_paths("left", wp, L, R, cache=cache)
+    ref = build_paths("left", wp, L, R, cache=cache, fitter="library")
+    flipped = build_paths("left", wp[::-1], L, R, cache=cache)
+    paths_module.fit_cache_clear()
+    assert not got.feasible[1] and got.feasible[[0, 2]].all()
+    assert got.max_abs_kappa[1] == KAPPA_SENTINEL
+    np.testing.assert_array_equal(got.theta0[1, 1:-1], math.pi / 2)
+    np.testing.assert_allclose(got.packed[:, [0, 2]], ref.packed[:, [0, 2]], rtol=0, atol=1e-9)
+    np.testing.assert_array_equal(flipped.packed[:, ::-1], got.packed)
+
+
+def test_unknown_fitter_is_refused_by_name():
+    with pytest.raises(ValueError, match="fitter must be one of.*'pyclothoids'"):
+        build_paths("left", np.array([NOMINAL["left"]]), fitter="pyclothoids")
 
 
 def test_unchecked_build_still_validated_by_default():
