@@ -110,31 +110,30 @@ class Game:
         memo = self._memo.setdefault((agent, trajectory_key(other)), {})
         bounds = self._bounds.setdefault(agent, {})
         keys = row_keys(strategies)  # each row's bytes
-        get = memo.get
-        q = [get(k, math.nan) for k in keys]  # Python floats: no per-element numpy
         self.evaluations += len(keys)
-        # the rows not known yet (NaN), each distinct strategy once (by first occurrence)
-        # with the highest payoff it must be compared with; a row whose known bound
-        # already reaches its threshold gets the bound
+        q = list(map(memo.get, keys))  # Python floats, None where not known yet
+        if None not in q:
+            return np.array(q, dtype=np.float64)
+        missing = [i for i, qi in enumerate(q) if qi is None]
+        # the rows not known yet, each distinct strategy once (by first occurrence) with
+        # the highest payoff it must be compared with; a row whose known bound already
+        # reaches its threshold gets the bound
         need: dict[bytes, list] = {}  # key -> [first row, threshold]
         todo: list[int] = []  # the rows that wait for need's values
         if above is None:
-            for i, qi in enumerate(q):
-                if qi != qi:
-                    todo.append(i)
-                    k = keys[i]
-                    if k not in need:
-                        need[k] = [i, -math.inf]
+            todo = missing
+            for i in missing:
+                k = keys[i]
+                if k not in need:
+                    need[k] = [i, -math.inf]
         else:
             bars = np.asarray(above, dtype=np.float64).tolist()
             bound_of = bounds.get
-            for i, qi in enumerate(q):
-                if qi == qi:
-                    continue
+            for i in missing:
                 k = keys[i]
                 bar = bars[i]
-                b = bound_of(k, -math.inf)
-                if b >= bar:
+                b = bound_of(k)
+                if b is not None and b >= bar:
                     q[i] = b
                     continue
                 todo.append(i)
@@ -221,22 +220,21 @@ class PathStore:
         (:func:`gtp_env.model.paths.build_paths`) and kept."""
         waypoints = np.ascontiguousarray(waypoints, dtype=np.float64)
         keys = row_keys(waypoints)
-        get = self._index.get
-        idx = [get(k, -1) for k in keys]
-        if -1 in idx:
+        idx = list(map(self._index.get, keys))  # None where not in the store
+        if None in idx:
             idx = self._fit(waypoints, keys, idx)
         idx = np.array(idx, dtype=np.intp)
         seg = self._seg.take(idx, axis=1)  # (7, N, K), a new C-contiguous array
         s_end, kappa, curve_end = self._rows.take(idx, axis=1)
         return batch_from_packed(seg, self._feasible.take(idx), kappa, curve_end, s_end)
 
-    def _fit(self, waypoints: np.ndarray, keys: list[bytes], idx: list[int]) -> list[int]:
-        """Fit and keep the rows of ``waypoints`` whose ``idx`` is -1 (each distinct row
+    def _fit(self, waypoints: np.ndarray, keys: list[bytes], idx: list) -> list[int]:
+        """Fit and keep the rows of ``waypoints`` whose ``idx`` is None (each distinct row
         once, by first occurrence); the store indices of all rows."""
         index = self._index
         missing: dict[bytes, int] = {}
         for i, j in enumerate(idx):
-            if j < 0:
+            if j is None:
                 missing.setdefault(keys[i], i)
         if len(index) + len(missing) > self.capacity:  # full: start over
             index.clear()
@@ -263,8 +261,7 @@ class PathStore:
         self._feasible[at:end] = new.feasible
         for j, k in enumerate(missing, start=at):
             index[k] = j
-        get = index.get
-        return [get(k) for k in keys]
+        return list(map(index.get, keys))
 
 
 _STORES: dict[tuple, PathStore] = {}

@@ -140,7 +140,10 @@ def solve(
     unknown = sorted(set(overrides) - {f.name for f in dataclasses.fields(SolverConfig)})
     if unknown:
         raise ValueError(f"unknown solver setting(s) {unknown}; see agents.SolverConfig")
-    cfg = SolverConfig(**{**(config.__dict__ if config else {}), **overrides})
+    if overrides or config is None:
+        cfg = SolverConfig(**{**(config.__dict__ if config else {}), **overrides})
+    else:  # validated when it was made (frozen): no copy per re-solve
+        cfg = config
     if lattice is not None:
         lattice = check_lattice(lattice)
     # -- the solve: the lattice game, the paper's nested PSO, or fast mode --------
