@@ -8,7 +8,9 @@ In one run, pinned to one core (``taskset -c 1``):
 - **in play**: ``GTPAgent`` against ``GTPAgent`` in the receding environment
   (``--episodes`` episodes from seed ``--first-seed``, a decision every 0.5 s, no
   budget): wall time of each agent's first solve of an episode (cold) and of every
-  later one (warm, cold fallbacks included), median and 95th percentile. Both agents
+  later one (warm, cold fallbacks included), median and 95th percentile, and the same in
+  CPU time (``time.thread_time``) beside a CPU-time yardstick: on a core other jobs share,
+  the wall time counts the waits for it, the CPU time does not. Both agents
   solve the same game, the opponent's agent right after the ego's, with the paths the
   ego's solve fitted already in the process's store (:class:`agents.gtp.game.PathStore`);
   the ego agent's solves alone are what a single GTP opponent costs, and are reported
@@ -77,7 +79,9 @@ def play(episodes: int, first_seed: int, profiler: cProfile.Profile | None = Non
                 profiled = profiler is not None and not cold and name == "ego"
                 if profiled:
                     profiler.enable()
+                cpu0 = time.thread_time()
                 actions[name] = players[name].act(obs[name], infos[name])
+                cpu = time.thread_time() - cpu0
                 if profiled:
                     profiler.disable()
                 eq = players[name].last_equilibrium
@@ -90,6 +94,7 @@ def play(episodes: int, first_seed: int, profiler: cProfile.Profile | None = Non
                         "scene": scene,
                         "cold": cold,
                         "ms": 1e3 * eq.wall_time,
+                        "cpu_ms": 1e3 * cpu,
                         "held": bool(eq.info.get("held")),
                         "fallback": bool(eq.info.get("warm_fallback")),
                         "J": eq.J,
@@ -117,21 +122,29 @@ def certify(records: list[dict], budget: int) -> None:
 
 
 def env_rate(opponent: str, seconds: float, seed: int = 0) -> dict:
-    """Random-ego steps per second of wall time against ``opponent``, for ``seconds``."""
+    """Random-ego steps per second of wall time (and of CPU time) against ``opponent``,
+    for ``seconds``."""
     env = gymnasium.make("gtp_env/UnprotectedLeftTurn-v0", opponent=opponent)
     rng = np.random.default_rng(seed)
     env.reset(seed=seed)  # compiles outside the timing
     steps, episodes = 0, 0
     env.reset(seed=seed)
-    t0 = time.perf_counter()
+    t0, cpu0 = time.perf_counter(), time.thread_time()
     while time.perf_counter() - t0 < seconds:
         _, _, term, trunc, _ = env.step(rng.uniform(-1, 1, 6).astype(np.float32))
         steps += 1
         if term or trunc:
             episodes += 1
             env.reset(seed=seed + episodes)
-    wall = time.perf_counter() - t0
-    return {"steps": steps, "episodes": episodes, "wall_s": wall, "rate": steps / wall}
+    wall, cpu = time.perf_counter() - t0, time.thread_time() - cpu0
+    return {
+        "steps": steps,
+        "episodes": episodes,
+        "wall_s": wall,
+        "cpu_s": cpu,
+        "rate": steps / wall,
+        "cpu_rate": steps / cpu,
+    }
 
 
 def print_profile(profiler: cProfile.Profile, top: int) -> None:
@@ -192,15 +205,19 @@ def main() -> None:
 
     solve(initial_scene(load_scenario("default"), 0))  # compile the kernels outside timings
     yard = payoff_yardstick()
+    yard_cpu = payoff_yardstick(clock=time.thread_time)
     print(
         f"machine: {cpu_model()}, {os.cpu_count()} cores, affinity "
         f"{len(os.sched_getaffinity(0))} core(s); numpy {np.__version__}, python "
         f"{platform.python_version()}"
     )
-    print(f"yardstick: one batched 256 x 256 payoff {1e3 * yard:.1f} ms (median of 5)")
+    print(
+        f"yardstick: one batched 256 x 256 payoff {1e3 * yard:.1f} ms wall, "
+        f"{1e3 * yard_cpu:.1f} ms CPU (medians of 5)"
+    )
 
-    def in_yards(ms: list[float]) -> str:
-        return f"{np.median(ms) / (1e3 * yard):.3f} yardsticks" if ms else ""
+    def in_yards(ms: list[float], of: float) -> str:
+        return f"{np.median(ms) / (1e3 * of):.3f} yardsticks" if ms else ""
 
     profiler = cProfile.Profile() if args.profile else None
     records = play(args.episodes, args.first_seed, profiler)
@@ -211,10 +228,11 @@ def main() -> None:
         ("both agents", records),
         ("ego agent", [r for r in records if r["agent"] == "ego"]),
     ):
-        cold = [r["ms"] for r in rs if r["cold"]]
-        warm = [r["ms"] for r in rs if not r["cold"]]
-        print(f"  {who:12s} cold: {_stats(cold)} = {in_yards(cold)}")
-        print(f"  {who:12s} warm: {_stats(warm)} = {in_yards(warm)}")
+        for clock, key, of in (("wall", "ms", yard), ("CPU ", "cpu_ms", yard_cpu)):
+            cold = [r[key] for r in rs if r["cold"]]
+            warm = [r[key] for r in rs if not r["cold"]]
+            print(f"  {who:12s} {clock} cold: {_stats(cold)} = {in_yards(cold, of)}")
+            print(f"  {who:12s} {clock} warm: {_stats(warm)} = {in_yards(warm, of)}")
     warm = [r for r in records if not r["cold"] and r["agent"] == "ego"]
     held = np.mean([r["held"] for r in warm]) if warm else float("nan")
     fallbacks = sum(r["fallback"] for r in warm)
@@ -239,16 +257,24 @@ def main() -> None:
     if args.env_seconds:
         for opponent in ("nominal", "gtp"):
             rates[opponent] = env_rate(opponent, args.env_seconds)
-        ratio = rates["gtp"]["rate"] / rates["nominal"]["rate"]
-        print(
-            f"environment, random ego, receding: {rates['gtp']['rate']:,.0f} steps/s against "
-            f"gtp, {rates['nominal']['rate']:,.0f} against nominal: {ratio:.2%} of its rate"
-        )
+        for clock, key in (("wall", "rate"), ("CPU", "cpu_rate")):
+            ratio = rates["gtp"][key] / rates["nominal"][key]
+            print(
+                f"environment, random ego, receding, per {clock} second: "
+                f"{rates['gtp'][key]:,.0f} steps against gtp, {rates['nominal'][key]:,.0f} "
+                f"against nominal: {ratio:.2%} of its rate"
+            )
     if args.out:
         keep = [{k: v for k, v in r.items() if k not in ("eq", "scene")} for r in records]
         with atomic_path(args.out) as tmp, open(tmp, "w") as fh:
             json.dump(
-                {"yardstick_s": yard, "cpu": cpu_model(), "records": keep, "env": rates},
+                {
+                    "yardstick_s": yard,
+                    "yardstick_cpu_s": yard_cpu,
+                    "cpu": cpu_model(),
+                    "records": keep,
+                    "env": rates,
+                },
                 fh,
                 indent=1,
             )

@@ -48,8 +48,10 @@ FLOOR = 1e-6
 """Certified J drawn at this value when it is 0 (log axis) [-]."""
 
 
-def payoff_yardstick(repeats: int = 5, n: int = 256) -> float:
-    """Median wall time [s] of one batched n x n payoff (``benchmarks/bench_payoff.py``'s)."""
+def payoff_yardstick(repeats: int = 5, n: int = 256, clock=time.perf_counter) -> float:
+    """Median time [s] of one batched n x n payoff (``benchmarks/bench_payoff.py``'s), by
+    ``clock``: wall time by default; ``time.thread_time`` gives the CPU time, which waits
+    for a shared core do not inflate."""
     rng = np.random.default_rng(0)
     cfg = load_scenario("default", ego={"distance": 30.0, "speed": 9.0},
                         opponent={"distance": 45.0, "speed": 11.0})  # fmt: skip
@@ -60,9 +62,9 @@ def payoff_yardstick(repeats: int = 5, n: int = 256) -> float:
     payoff_matrix(ego.take([0, 1]), opp.take([0, 1]), cfg)
     times = []
     for _ in range(repeats):
-        t0 = time.perf_counter()
+        t0 = clock()
         payoff_matrix(ego, opp, cfg)
-        times.append(time.perf_counter() - t0)
+        times.append(clock() - t0)
     return statistics.median(times)
 
 
