@@ -22,7 +22,10 @@ series() {  # series <ship name> <series name> <opponent of the held-out games> 
   local name=$1 runs=$2 opponent=$3 refs=$4; shift 4
   [[ -n "${ONLY:-}" && ",$ONLY," != *",$name,"* ]] && return 0
   echo "[$(date -u +%T)] $name: $*"
-  run -m baselines.seeds "$@" --seeds 0,1,2 --out "$OUT" --ship "$name" --reference-agent "${refs%%,*}" --no-progress
+  local curve_ref="${refs%%,*}"  # a -Q line on the curves; self-play has no fixed opponent
+  [[ " $* " == *" --opponent self "* ]] && curve_ref=""
+  run -m baselines.seeds "$@" --seeds 0,1,2 --out "$OUT" --ship "$name" \
+    ${curve_ref:+--reference-agent "$curve_ref"} --no-progress
   run -m baselines.heldout "$OUT/${runs}_seeds.json" --opponent "$opponent" --reference "$refs" \
     --episodes 100 --sets 2 --out "$OUT/heldout_$name"
   cp "$OUT/heldout_$name/heldout.json" "models/$name/heldout.json"
