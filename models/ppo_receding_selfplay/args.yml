@@ -1,14 +1,14 @@
 algo: ppo
 env_id: gtp_env/UnprotectedLeftTurn-v0
 opponent: self
-timesteps: 40000
-seed: 0
-out_dir: runs/shipped
+timesteps: 1000000
+seed: 1
+out_dir: runs/h18d
 config: null
 resume: null
 n_envs: 2
-vec_env: dummy
-progress: true
+vec_env: flat
+progress: false
 reproduce: gtp-udrive train --algo ppo --env gtp_env/UnprotectedLeftTurn-v0 --opponent
-  self --timesteps 40000 --seed 0 --out runs/shipped --n-envs 2 --vec-env dummy
+  self --timesteps 1000000 --seed 1 --out runs/h18d --n-envs 2 --vec-env flat
 cwd: /work/main
