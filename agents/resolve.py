@@ -7,6 +7,7 @@ that takes an agent by name resolve it here. A name is one of:
   :data:`agents.registry.AGENTS`), built by name alone;
 - a shipped model (:data:`MODEL_ALIASES`): ``ppo``, ``sac``, ``ppo_gtp``, ...; the
   file is ``<algo>_<mode>_...zip`` in :func:`models_dir` for the role and the mode;
+- a shipped RLlib policy (:data:`RLLIB_ALIASES`): ``rllib_independent``, ``rllib_shared``;
 - a stable-baselines3 model file: ``path/to/model.zip`` or ``label=path/to/model.zip``;
 - an RLlib checkpoint folder (:class:`agents.rllib_agent.RLlibAgent`: a run folder of
   ``gtp-udrive train --backend rllib``, an Algorithm checkpoint or its module folder):
@@ -44,6 +45,16 @@ MODEL_ALIASES: dict[str, dict[str, str]] = {
 they are the self-play model of the same algorithm, since an ego policy drives the
 left-turn route only. ``ppo_population`` was trained against the opponent mixture
 (:mod:`agents.mixture`, one-shot only)."""
+
+RLLIB_ALIASES: dict[str, str] = {
+    "rllib_independent": "rllib_{mode}_independent",
+    "rllib_shared": "rllib_{mode}_shared",
+}
+"""Shipped RLlib policies: name -> module folder in :func:`models_dir` (receding only). The
+same folder serves both roles: :class:`agents.rllib_agent.RLlibAgent` plays each role with
+its own module, so ``rllib_independent`` drives the ego with the pair's ``"ego"`` module and
+the opponent with its ``"opponent"`` module; ``rllib_shared`` drives both with its one
+``"shared"`` module (self-play)."""
 
 MODELS_ENV = "GTP_UDRIVE_MODELS"
 """Environment variable naming a folder that replaces the shipped models."""
@@ -86,7 +97,7 @@ def names_help() -> str:
     """The names :func:`resolve_agent` accepts, as a sentence for ``--help``."""
     return (
         f"a registered agent ({', '.join(registered_names())}), a shipped model "
-        f"({', '.join(MODEL_ALIASES)}), the path of a stable-baselines3 model file, e.g. "
+        f"({', '.join([*MODEL_ALIASES, *RLLIB_ALIASES])}), the path of a stable-baselines3 model file, e.g. "
         "my_model.zip or label=my_model.zip, or an RLlib checkpoint folder, e.g. "
         "rllib:runs/my_run or label=runs/my_run (pickles: load only files you trust)"
     )
@@ -129,6 +140,11 @@ def resolve_agent(text: str, role: str, mode: str) -> dict[str, Any]:
                 f"{text!r} as {role} in {mode} mode needs {file}, which does not exist"
             )
         return {"label": text, "kind": "model", "path": str(file)}
+    if text in RLLIB_ALIASES:
+        folder = models_dir() / RLLIB_ALIASES[text].format(mode=MODE_SHORT[mode])
+        if not folder.is_dir():
+            raise ValueError(f"{text!r} in {mode} mode needs {folder}, which does not exist")
+        return _rllib_spec(str(folder), text)
     if text == MODEL_AGENT:
         raise ValueError(
             f"agent {MODEL_AGENT!r} needs a model file: give the model as path/to/model.zip or "
@@ -146,7 +162,7 @@ def resolve_agent(text: str, role: str, mode: str) -> dict[str, Any]:
         return _rllib_spec(text)
     raise ValueError(
         f"unknown agent {text!r}: expected a registered agent {names}, a shipped "
-        f"model {sorted(MODEL_ALIASES)}, a .zip path, label=path.zip, or an RLlib "
+        f"model {sorted([*MODEL_ALIASES, *RLLIB_ALIASES])}, a .zip path, label=path.zip, or an RLlib "
         "checkpoint folder (rllib:folder)"
     )
 

@@ -42,7 +42,11 @@ gtp_env/UnprotectedLeftTurnOneShot-v0:
   n_timesteps: 20000
 
 gtp_env/UnprotectedLeftTurn-v0:
-  n_timesteps: 40000
+  # the shipped models/rllib_receding_{independent,shared} (issue 18 item 6): a speed probe
+  # (8,192 steps, 2 modules, the driver sampling on one core at nice 10, AMD EPYC) made
+  # 190 steps/s with the evaluations, so 200k steps (5x the former 40k) is about 17 min
+  # of one core per variant
+  n_timesteps: 200000
   num_envs_per_env_runner: 8
   train_batch_size_per_learner: 1024
 
