@@ -70,6 +70,7 @@ def _speed_plan(
     lims = np.empty((n, size))
     lims_stop = np.empty((n, size))
     phases = np.empty(n, dtype=np.int64)
+    g_tails = np.empty(n, dtype=np.int64)
     for i in range(n):
         width, n_grid = widths[i], n_grids[i]
 
@@ -84,6 +85,7 @@ def _speed_plan(
             if into < n_grid:
                 g_tail = max(int(math.floor(into)) + 3, 0) if into > -3.0 else 0
                 g_tail = min(g_tail, n_grid)
+        g_tails[i] = g_tail
         for g in range(g_tail, n_grid):
             lim[g] = vc2
         seg = 0
@@ -152,6 +154,8 @@ def _speed_plan(
                     m = lims_stop[i, g]
                     for h in range(g + 1, top):
                         m = min(m, lims_stop[i, h])
+                elif g >= g_tails[i]:  # every cell from g on is the tail's: the cruise speed
+                    m = v_c[i] * v_c[i]
                 else:
                     m = lims[i, g]
                     for h in range(g + 1, top):
