@@ -111,7 +111,7 @@ def _meta(path: Path) -> dict:
     return json.loads((path.with_suffix("") / "summary.json").read_text())
 
 
-SHIPPED_ENV = {"ppo_receding_vs_nominal"}
+SHIPPED_ENV = {"ppo_receding_vs_nominal", "ppo_receding_selfplay", "sac_receding_vs_nominal"}
 """Receding models retrained on the shipped env's 30 s episodes (issue 18); the other
 receding models were trained on the first release's 12 s episodes."""
 
@@ -160,7 +160,14 @@ def test_models_are_shipped():
         assert (p.with_suffix("") / "config.yml").is_file()
 
 
-@pytest.mark.parametrize("path", MODELS, ids=[p.stem for p in MODELS])
+WAITERS = {"ppo_receding_selfplay", "sac_receding_vs_nominal"}
+"""Shipped receding models documented to wait at their line for the whole 30 s episode
+(models/README.md: the self-play deadlock; SAC at its 200k-step budget): they are not
+better than random against ``nominal``, and are held to what the tables say of them."""
+DRIVERS = [p for p in MODELS if p.stem not in WAITERS]
+
+
+@pytest.mark.parametrize("path", DRIVERS, ids=[p.stem for p in DRIVERS])
 def test_shipped_model_beats_random_against_nominal(path):
     agent = SB3Agent(path)
     roles = ("ego", "opponent") if agent.role_indicator else ("ego",)
@@ -168,6 +175,28 @@ def test_shipped_model_beats_random_against_nominal(path):
         q_model = _mean_payoff(path, agent, "nominal", role)
         q_random = _mean_payoff(path, _random_for(path), "nominal", role)
         assert q_model < q_random, (role, q_model, q_random)
+
+
+@pytest.mark.parametrize("name", sorted(WAITERS))
+def test_shipped_waiting_models_wait_as_documented(name):
+    """As the ego against ``nominal`` in 30 s receding episodes: no collision, and the
+    ego never leaves the conflict zone's far side (every episode a timeout)."""
+    from gtp_env.registry import make_agent
+
+    path = REPO / "models" / f"{name}.zip"
+    assert path.stem in SHIPPED_ENV
+    agent, other = SB3Agent(path), make_agent("nominal")
+    env = gtp_env.parallel_env(mode="receding")
+    outcomes = []
+    for seed in range(10):
+        obs, infos = env.reset(seed=seed)
+        agent.reset(seed=seed)
+        other.reset(seed=seed)
+        while env.agents:
+            acts = {a: (agent if a == "ego" else other).act(obs[a], infos[a]) for a in env.agents}
+            obs, _, _, _, infos = env.step(acts)
+        outcomes.append(infos["ego"]["outcome"])
+    assert outcomes == ["timeout"] * 10, outcomes
 
 
 @pytest.mark.slow
