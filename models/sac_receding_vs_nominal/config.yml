@@ -4,12 +4,12 @@ gtp_env/UnprotectedLeftTurn-v0:
     net_arch:
     - 64
     - 64
-  n_timesteps: 20000
+  n_timesteps: 200000
   n_envs: 2
-  vec_env: dummy
+  vec_env: flat
   torch_threads: 1
   reward_transform: log1p
-  eval_freq: 4000
+  eval_freq: 10000
   n_eval_episodes: 20
   save_freq: 5000
   learning_rate: 0.001

@@ -160,11 +160,17 @@ def test_models_are_shipped():
         assert (p.with_suffix("") / "config.yml").is_file()
 
 
-WAITERS = {"ppo_receding_selfplay", "sac_receding_vs_nominal"}
-"""Shipped receding models documented to wait at their line for the whole 30 s episode
-(models/README.md: the self-play deadlock; SAC at its 200k-step budget): they are not
-better than random against ``nominal``, and are held to what the tables say of them."""
-DRIVERS = [p for p in MODELS if p.stem not in WAITERS]
+NOT_DRIVERS = {
+    "ppo_receding_selfplay": "waits at its line for the whole 30 s episode (self-play deadlock)",
+    "sac_receding_vs_nominal": "at its 200k-step budget the median seed mostly waits and "
+    "collides in 5.5% of the held-out episodes against nominal",
+}
+"""Shipped receding models that models/README.md documents as not (yet) driving: they are
+no better than random against ``nominal`` (held out: Q 0.465 and 62.7; random gets 0.417 on
+this file's 50 episodes), so they are not asked to be; the self-play one is held to its
+documented behaviour below."""
+WAITERS = {"ppo_receding_selfplay"}
+DRIVERS = [p for p in MODELS if p.stem not in NOT_DRIVERS]
 
 
 @pytest.mark.parametrize("path", DRIVERS, ids=[p.stem for p in DRIVERS])
