@@ -8,6 +8,7 @@ trajectories): the model (:mod:`gtp_env.model`) and the environment
 - :mod:`~gtp_env.kernels.gap`: the one scalar gap to collision of two boxes (eqs. 7-8);
 - :mod:`~gtp_env.kernels.speed`: the speed plan (DESIGN.md section 5);
 - :mod:`~gtp_env.kernels.paths`: clothoid path assembly and sampling (eqs. 1-2);
+- :mod:`~gtp_env.kernels.fresnel`: the Fresnel and generalized Fresnel integrals of pyclothoids;
 - :mod:`~gtp_env.kernels.g2fit`: the three-arc G2 clothoid fits of pyclothoids, batched;
 - :mod:`~gtp_env.kernels.own_terms`: lane boundary, off-road and conflict-zone terms of
   one trajectory;
