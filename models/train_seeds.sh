@@ -36,6 +36,8 @@ series ppo_receding_vs_nominal ppo_receding_vs_nominal nominal gap_acceptance,no
   --algo ppo --env receding --opponent nominal
 series sac_receding_vs_nominal sac_receding_vs_nominal nominal gap_acceptance,nominal \
   --algo sac --env receding --opponent nominal
+# receding against the equilibrium player (budget_ms 20 in training), held out against gtp
+series ppo_receding_vs_gtp ppo_receding_vs_gtp gtp gtp,ppo --algo ppo --env receding --opponent gtp
 # self-play (one policy drives both cars), held out as the ego against nominal
 series ppo_receding_selfplay ppo_receding_vs_self nominal gap_acceptance,nominal \
   --algo ppo --env receding --opponent self

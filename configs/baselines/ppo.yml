@@ -69,9 +69,11 @@ gtp_env/UnprotectedLeftTurn-v0:
       n_timesteps: 1000000
       eval_freq: 10000
     gtp:
-      n_timesteps: 6000
-      eval_freq: 2000
-      n_eval_episodes: 5
+      # issue 18: 200k steps x 3 seeds, about 97 steps/s on one core with the compiled
+      # fits of issue 19 (2026-12-23 probe, seed 0): about 35 min a seed
+      n_timesteps: 200000
+      eval_freq: 10000
+      n_eval_episodes: 20
       opponent_kwargs: {budget_ms: 20}   # a re-solve per 0.5 s decision: small anytime budget
     self:
       # issue 18: 1M slot steps x 3 seeds on the shipped env (30 s episodes), about 840
