@@ -39,6 +39,8 @@ series sac_receding_vs_nominal sac_receding_vs_nominal nominal gap_acceptance,no
 # receding against the equilibrium player (budget_ms 20 in training), held out against gtp
 series ppo_receding_vs_gtp ppo_receding_vs_gtp gtp gtp,ppo --algo ppo --env receding --opponent gtp
 # self-play (one policy drives both cars), held out as the ego against nominal
+series ppo_oneshot_selfplay ppo_oneshot_vs_self nominal gtp,nominal \
+  --algo ppo --env oneshot --opponent self
 series ppo_receding_selfplay ppo_receding_vs_self nominal gap_acceptance,nominal \
   --algo ppo --env receding --opponent self
 

@@ -45,7 +45,10 @@ gtp_env/UnprotectedLeftTurnOneShot-v0:
       eval_freq: 10000
       n_eval_episodes: 50
     self:
-      n_timesteps: 40000    # slot steps: 2 per simulated crossing
+      # issue 18: 1M slot steps (2 per simulated crossing) x 3 seeds, about 1,150 slot
+      # steps/s on one core (2026-12-23 probe): about 15 min a seed
+      n_timesteps: 1000000
+      eval_freq: 10000
     mixture:
       # issue 18 item 5, the population policy: a member per episode, drawn from the scene
       # seed with these weights (agents.mixture); the gtp member's decisions are pre-solved
