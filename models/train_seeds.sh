@@ -32,6 +32,10 @@ series() {  # series <ship name> <series name> <opponent of the held-out games> 
 }
 
 series ppo_oneshot_vs_gtp ppo_oneshot_vs_gtp gtp gtp --algo ppo --env oneshot --opponent gtp
+series ppo_oneshot_vs_nominal ppo_oneshot_vs_nominal nominal gtp,nominal \
+  --algo ppo --env oneshot --opponent nominal
+series dqn_oneshot_vs_nominal dqn_oneshot_discrete_vs_nominal nominal gtp,nominal \
+  --algo dqn --env oneshot_discrete --opponent nominal
 series ppo_receding_vs_nominal ppo_receding_vs_nominal nominal gap_acceptance,nominal \
   --algo ppo --env receding --opponent nominal
 series sac_receding_vs_nominal sac_receding_vs_nominal nominal gap_acceptance,nominal \

@@ -26,6 +26,12 @@ default:
 gtp_env/UnprotectedLeftTurnOneShotDiscrete-v0:
   n_timesteps: 30000
   opponents:
+    nominal:
+      # issue 18: the wall time of a 1M-step one-shot PPO seed (about 23 min on one core
+      # beside another job) at DQN's rate there (640-1,200 steps/s): 1M steps x 3 seeds
+      n_timesteps: 1000000
+      eval_freq: 10000
+      n_eval_episodes: 50
     gtp:
       scene_pool: 1000
 

@@ -37,6 +37,12 @@ gtp_env/UnprotectedLeftTurnOneShot-v0:
   # same model as flat, about a third faster (benchmarks/bench_rl.py)
   vec_env: pipelined
   opponents:
+    nominal:
+      # issue 18: 1M steps x 3 seeds, about 720 steps/s on one core beside another job
+      # (2026-12-24 probe): about 23 min a seed
+      n_timesteps: 1000000
+      eval_freq: 10000
+      n_eval_episodes: 50
     gtp:
       scene_pool: 1000      # GTP decisions pre-solved once on these scenes (exact in one-shot)
       # issue 18: 300k steps x 3 seeds (200-900 steps/s on one shared core: 6-25 min a
