@@ -99,6 +99,13 @@ class SolverConfig:
     warm_stale: float = 0.05
     """Gain of a warm check above which the last equilibrium counts as stale [-]: the warm
     start is then refined in full (every player searches), not from its best local move."""
+    warm_min_step: float | None = None
+    """Step factor at which a warm-started local search stops [-] (None:
+    ``search_min_step``). A coarser stop trades the equilibrium's precision for speed,
+    e.g. for an opponent to train against: at 0.04 (no polls at 1/32 of the unit step)
+    warm re-solves took 0.58x the median CPU time of the default in play and certified
+    J <= 1e-3 on 88% of them against 95% (docs/solver.md). Cold solves and the full
+    refinement after a stale check keep ``search_min_step``."""
     # reference mode (the paper's nested PSO, agents.gtp.reference; the paper gives no
     # settings: these are [choice: reference-pso-settings], see docs/solver.md)
     swarm: int = 12
@@ -182,6 +189,13 @@ class SolverConfig:
             raise ValueError(
                 f"later_step must be in (0, search_step = {self.search_step}], got "
                 f"{self.later_step!r}"
+            )
+        if self.warm_min_step is not None and not (
+            _is_real(self.warm_min_step) and 0 < self.warm_min_step <= self.search_step
+        ):
+            raise ValueError(
+                f"warm_min_step must be None or in (0, search_step = {self.search_step}], "
+                f"got {self.warm_min_step!r}"
             )
         if not 0 < self.search_min_step <= self.search_step:
             raise ValueError(

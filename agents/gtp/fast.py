@@ -145,6 +145,7 @@ def refine_warm(
     strat = {"ego": se, "opponent": so}
     gaps = {"ego": np.inf, "opponent": np.inf}
     verified = {"ego": False, "opponent": False}  # against the other's current strategy
+    warm_min_step = cfg.search_min_step if cfg.warm_min_step is None else cfg.warm_min_step
     moved = False
     rounds = 0
     for rounds in range(1, cfg.max_rounds + 1):  # noqa: B007 (read after the loop)
@@ -169,7 +170,7 @@ def refine_warm(
                     other,
                     iters=cfg.warm_iters,
                     step=cfg.warm_step if step is None else step,
-                    min_step=cfg.search_min_step,
+                    min_step=warm_min_step,
                     n_starts=1,
                     explore=False,
                     cheap_first=True,

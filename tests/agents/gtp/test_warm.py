@@ -201,3 +201,34 @@ def test_a_warm_search_cut_short_is_checked_again():
     assert not warm.info.get("held")
     if warm.J <= 2e-4:
         assert equilibrium_gap(scene, warm.ego, warm.opponent).J <= 1e-3
+
+
+def test_warm_min_step_trades_evaluations_for_precision():
+    """``warm_min_step``: the search_min_step it defaults to gives the default's answers;
+    a coarser one spends fewer evaluations over an episode of warm re-solves (the finest
+    polls skipped); a value outside (0, search_step] is refused, naming it."""
+    import gtp_env
+    from agents import GTPAgent, SolverConfig
+
+    def episode(**solver):
+        env = gtp_env.parallel_env(mode="receding")
+        players = {a: GTPAgent(**solver) for a in env.possible_agents}
+        obs, infos = env.reset(seed=3)
+        answers, evaluations = [], 0
+        while env.agents and len(answers) < 16:
+            actions = {a: players[a].act(obs[a], infos[a]) for a in env.agents}
+            eq = players["ego"].last_equilibrium
+            answers.append(np.concatenate([eq.ego, eq.opponent]))
+            evaluations += eq.evaluations if eq.info.get("warm") else 0
+            obs, _, _, _, infos = env.step(actions)
+        return np.array(answers), evaluations
+
+    default, n_default = episode()
+    same, n_same = episode(warm_min_step=SolverConfig.search_min_step)
+    np.testing.assert_array_equal(same, default)
+    assert n_same == n_default
+    _, n_coarse = episode(warm_min_step=0.04)
+    assert n_coarse < n_default
+    for bad in (0.0, -1.0, 2.0, float("nan"), "0.04"):
+        with pytest.raises(ValueError, match="warm_min_step"):
+            SolverConfig(warm_min_step=bad)
