@@ -12,7 +12,10 @@ self-play policy (:mod:`baselines.selfplay`) was trained on that vector plus
 the one-hot role (``ego`` = (1, 0), ``opponent`` = (0, 1)); the agent appends
 it from ``info["agent"]`` when the model's observation space asks for it. A policy
 trained with residual actions (:mod:`agents.residual`; the model's ``action_residual``)
-is played as a correction around the nominal strategy of ``info["scene"]``.
+is played as a correction around the nominal strategy of ``info["scene"]``. A discrete
+model trained on another lattice than the default (the config's ``env_kwargs: {lattice:
+...}``; the model's ``lattice``) says so in :attr:`SB3Agent.lattice_spec`, which the
+evaluation code passes to the environment (:func:`gtp_env.envs.lattice.players_lattice`).
 """
 
 from __future__ import annotations
@@ -121,6 +124,13 @@ class SB3Agent:
 
         # a policy trained on corrections around the nominal strategy (baselines.train)
         self.residual = ResidualAction.from_spec(getattr(self.model, "action_residual", None))
+        from gtp_env.envs.lattice import agent_spec
+
+        # the lattice a discrete policy's actions index, as trained (None: the default); a
+        # model is trained as the ego, so its ego part
+        self.lattice_spec = (
+            agent_spec(getattr(self.model, "lattice", None), "ego") if self.discrete else None
+        )
 
     @property
     def action_type(self) -> str:

@@ -10,6 +10,7 @@ ego's best-response gap in one-shot mode (:func:`best_response_gap`). The agents
 
 from __future__ import annotations
 
+import json
 import math
 import time
 from collections.abc import Mapping
@@ -106,16 +107,21 @@ def init_worker(setup: dict[str, Any]) -> None:
         _W["init_error"] = err
 
 
-def _env(ego_type: str, opp_type: str) -> Any:
+def _env(ego: Any, opp: Any) -> Any:
+    """The worker's environment for the action types and lattices of ``ego`` and ``opp``."""
     import gtp_env
+    from gtp_env.envs.lattice import players_lattice
 
-    key = (ego_type, opp_type)
+    lattice = players_lattice({"ego": ego, "opponent": opp})
+    types = (_action_type(ego), _action_type(opp))
+    key = (*types, json.dumps(lattice, sort_keys=True))
     if key not in _W["envs"]:
         setup = _W["setup"]
         _W["envs"][key] = gtp_env.parallel_env(
             setup["scenario"],
             mode=setup["mode"],
-            action_type={"ego": ego_type, "opponent": opp_type},
+            action_type={"ego": types[0], "opponent": types[1]},
+            lattice=lattice,
         )
     return _W["envs"][key]
 
@@ -194,7 +200,7 @@ def run_chunk(task: tuple[int, list[tuple[int, int]]]) -> list[dict[str, Any]]:
         memo_br: dict = {}
         for ego_label, ego in _W["egos"].items():
             for opp_label, opp in _W["opps"].items():
-                env = _env(_action_type(ego), _action_type(opp))
+                env = _env(ego, opp)
                 t0 = time.perf_counter()
                 ep = play_episode(env, ego, opp, scene_seed)
                 m = ep["metrics"]

@@ -362,8 +362,10 @@ def _model(args: TrainArgs, venv: Any, run_dir: Path) -> Any:
         )
         if args.log_std_init_per_dim is not None:
             _init_log_std(model, args.log_std_init_per_dim)
-        # saved with the model: agents.sb3_agent.SB3Agent plays the residual as trained
+        # saved with the model: agents.sb3_agent.SB3Agent plays the residual, and indexes
+        # the lattice, as trained
         model.action_residual = args.action_residual
+        model.lattice = args.env_kwargs.get("lattice")
         return model
     model = algo_class.load(args.resume, env=venv, device="cpu", tensorboard_log=tb_dir)
     checkpoint = Path(args.resume)
@@ -377,6 +379,12 @@ def _model(args: TrainArgs, venv: Any, run_dir: Path) -> Any:
         raise ValueError(
             f"the checkpoint {args.resume} was trained with action_residual {saved!r}, the "
             f"config asks for {args.action_residual!r}"
+        )
+    if getattr(model, "lattice", None) != args.env_kwargs.get("lattice"):
+        raise ValueError(
+            f"the checkpoint {args.resume} was trained on the lattice "
+            f"{getattr(model, 'lattice', None)!r}, the config asks for "
+            f"{args.env_kwargs.get('lattice')!r}"
         )
     if args.timesteps <= model.num_timesteps:
         raise ValueError(

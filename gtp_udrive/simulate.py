@@ -101,6 +101,7 @@ def simulate(
     from agents.gtp.certificate import equilibrium_gap
     from gtp_env.checks import check_out_dir
     from gtp_env.config import load_scenario
+    from gtp_env.envs.lattice import players_lattice
     from gtp_env.io import atomic_path
     from gtp_env.model.metrics import episode_summary
     from gtp_env.model.payoff import payoff_matrix
@@ -120,7 +121,7 @@ def simulate(
     names = {"ego": ego or cfg.players["ego"], "opponent": opponent or cfg.players["opponent"]}
     players = {a: make_player(names[a], a, mode) for a in AGENTS}
     types = {a: getattr(players[a], "action_type", "continuous") for a in AGENTS}
-    env = gtp_env.parallel_env(cfg, mode=mode, action_type=types)
+    env = gtp_env.parallel_env(cfg, mode=mode, action_type=types, lattice=players_lattice(players))
     obs, infos = env.reset(seed=seed)
     scene0 = env.scene
     for n, a in enumerate(AGENTS):

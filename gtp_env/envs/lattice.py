@@ -112,6 +112,22 @@ def _waypoints(values: Any, cfg: ScenarioConfig, agent: str, path: str) -> np.nd
     return np.clip(wp, lo, hi)
 
 
+def agent_spec(spec: Any, agent: str) -> dict[str, Any] | None:
+    """``agent``'s part of a lattice specification (module docstring): the spec itself, or
+    its ``agent`` entry when it has one per agent; None for the default lattice."""
+    sub, _ = _agent_spec(spec, agent)
+    return dict(sub) or None
+
+
+def players_lattice(players: Mapping[str, Any]) -> dict[str, Any] | None:
+    """The environment's ``lattice`` argument for ``players`` (role -> agent): the lattice
+    spec each discrete player was trained on (its ``lattice_spec``, e.g. a DQN model's),
+    for the role it plays; None when all play the default lattice."""
+    specs = {role: getattr(p, "lattice_spec", None) for role, p in players.items()}
+    specs = {role: spec for role, spec in specs.items() if spec}
+    return specs or None
+
+
 def _agent_spec(spec: Any, agent: str) -> tuple[Mapping[str, Any], str]:
     if spec is None:
         return {}, "lattice"
