@@ -19,6 +19,7 @@ CORE=${CORE:-0}
 run() { taskset -c "$CORE" nice -n 5 "$PY" "$@"; }
 
 series() {  # series <ship name> <series name> <opponent of the held-out games> <references> <train args...>
+  # (HELDOUT_BASE, default 18: the base seed of the held-out scenes)
   local name=$1 runs=$2 opponent=$3 refs=$4; shift 4
   [[ -n "${ONLY:-}" && ",$ONLY," != *",$name,"* ]] && return 0
   echo "[$(date -u +%T)] $name: $*"
@@ -27,7 +28,7 @@ series() {  # series <ship name> <series name> <opponent of the held-out games> 
   run -m baselines.seeds "$@" --seeds 0,1,2 --out "$OUT" --ship "$name" \
     ${curve_ref:+--reference-agent "$curve_ref"} --no-progress
   run -m baselines.heldout "$OUT/${runs}_seeds.json" --opponent "$opponent" --reference "$refs" \
-    --episodes 100 --sets 2 --out "$OUT/heldout_$name"
+    --episodes 100 --sets 2 --base-seed "${HELDOUT_BASE:-18}" --out "$OUT/heldout_$name"
   cp "$OUT/heldout_$name/heldout.json" "models/$name/heldout.json"
 }
 
@@ -36,6 +37,9 @@ series ppo_oneshot_vs_nominal ppo_oneshot_vs_nominal nominal gtp,nominal \
   --algo ppo --env oneshot --opponent nominal
 series dqn_oneshot_vs_nominal dqn_oneshot_discrete_vs_nominal nominal gtp,nominal \
   --algo dqn --env oneshot_discrete --opponent nominal
+# its lattice was chosen on base seed 18's scenes (configs/baselines/dqn.yml): held out on 19
+HELDOUT_BASE=19 series dqn_oneshot_vs_gtp dqn_oneshot_discrete_vs_gtp gtp gtp \
+  --algo dqn --env oneshot_discrete --opponent gtp
 series ppo_receding_vs_nominal ppo_receding_vs_nominal nominal gap_acceptance,nominal \
   --algo ppo --env receding --opponent nominal
 series sac_receding_vs_nominal sac_receding_vs_nominal nominal gap_acceptance,nominal \
