@@ -38,13 +38,15 @@ MODEL_ALIASES: dict[str, dict[str, str]] = {
     "ppo_selfplay": {"ego": "ppo_{mode}_selfplay", "opponent": "ppo_{mode}_selfplay"},
     "sac_selfplay": {"ego": "sac_{mode}_selfplay", "opponent": "sac_{mode}_selfplay"},
     "dqn": {"ego": "dqn_{mode}_vs_nominal"},
+    "dqn_gtp": {"ego": "dqn_{mode}_vs_gtp"},
     "ppo_population": {"ego": "ppo_{mode}_population"},
 }
 """Shipped-model names: role -> file stem in :func:`models_dir` (``{mode}``: ``oneshot`` or
 ``receding``). As ego, ``ppo`` and ``sac`` were trained against ``nominal``; as opponent
 they are the self-play model of the same algorithm, since an ego policy drives the
 left-turn route only. ``ppo_population`` was trained against the opponent mixture
-(:mod:`agents.mixture`, one-shot only)."""
+(:mod:`agents.mixture`, one-shot only); ``dqn_gtp`` against ``gtp`` on a finer lattice
+(one-shot only; the model carries its lattice, :attr:`agents.SB3Agent.lattice_spec`)."""
 
 RLLIB_ALIASES: dict[str, str] = {
     "rllib_independent": "rllib_{mode}_independent",

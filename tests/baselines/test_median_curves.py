@@ -1,0 +1,42 @@
+"""baselines.median_curves: the per-seed median and penalized-scene figure of a seeds series."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from baselines import median_curves
+
+
+def _series(tmp_path, n_runs=2, missing=False):
+    runs = {}
+    for k in range(n_runs):
+        run = tmp_path / f"dqn_oneshot_discrete_vs_gtp_seed{k}"
+        run.mkdir()
+        if not (missing and k == 1):
+            results = np.full((4, 3), -0.25)
+            results[2, 1] = -300.0  # one collision in the third evaluation
+            np.savez(run / "evaluations.npz", timesteps=np.arange(1, 5) * 1000, results=results)
+        runs[str(k)] = {"run_dir": str(run)}
+    manifest = tmp_path / "series_seeds.json"
+    manifest.write_text(json.dumps({"name": "dqn_oneshot_discrete_vs_gtp", "seeds": runs}))
+    return manifest
+
+
+def test_the_figure_is_written(tmp_path):
+    out = tmp_path / "median.png"
+    assert median_curves.main([str(_series(tmp_path)), "--out", str(out)]) == 0
+    assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert not list(tmp_path.glob(".*"))  # written atomically, no temporary left
+
+
+def test_gtp_median_is_a_one_shot_payoff():
+    assert -1.0 < median_curves.gtp_median(3) < 0.0
+
+
+def test_a_run_without_evaluations_is_named(tmp_path, capsys):
+    with pytest.raises(SystemExit):
+        median_curves.main([str(_series(tmp_path, missing=True)), "--out", str(tmp_path / "x.png")])
+    assert "seed1" in capsys.readouterr().err
