@@ -11,13 +11,13 @@ gtp_env/UnprotectedLeftTurn-v0:
   - -2.0
   - -1.0
   - -1.0
-  n_timesteps: 6000
+  n_timesteps: 200000
   n_envs: 2
-  vec_env: dummy
+  vec_env: flat
   torch_threads: 1
   reward_transform: log1p
-  eval_freq: 2000
-  n_eval_episodes: 5
+  eval_freq: 10000
+  n_eval_episodes: 20
   save_freq: 10000
   learning_rate: 0.0005
   n_steps: 256

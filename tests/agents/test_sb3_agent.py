@@ -112,7 +112,12 @@ def _meta(path: Path) -> dict:
     return json.loads((path.with_suffix("") / "summary.json").read_text())
 
 
-SHIPPED_ENV = {"ppo_receding_vs_nominal", "ppo_receding_selfplay", "sac_receding_vs_nominal"}
+SHIPPED_ENV = {
+    "ppo_receding_vs_nominal",
+    "ppo_receding_vs_gtp",
+    "ppo_receding_selfplay",
+    "sac_receding_vs_nominal",
+}
 """Receding models retrained on the shipped env's 30 s episodes (issue 18); the other
 receding models were trained on the first release's 12 s episodes."""
 
