@@ -103,8 +103,8 @@ class SolverConfig:
     """Step factor at which a warm-started local search stops [-] (None:
     ``search_min_step``). A coarser stop trades the equilibrium's precision for speed,
     e.g. for an opponent to train against: at 0.04 (no polls at 1/32 of the unit step)
-    warm re-solves took 0.58x the median CPU time of the default in play and certified
-    J <= 1e-3 on 88% of them against 95% (docs/solver.md). Cold solves and the full
+    warm re-solves in play took 0.69x the default's CPU time and certified J <= 1e-3 on
+    89% of them against 98.5% (held-out seeds; docs/solver.md). Cold solves and the full
     refinement after a stale check keep ``search_min_step``."""
     # reference mode (the paper's nested PSO, agents.gtp.reference; the paper gives no
     # settings: these are [choice: reference-pso-settings], see docs/solver.md)
