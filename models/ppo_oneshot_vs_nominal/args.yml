@@ -1,15 +1,15 @@
 algo: ppo
 env_id: gtp_env/UnprotectedLeftTurnOneShot-v0
 opponent: nominal
-timesteps: 30000
-seed: 0
-out_dir: runs/shipped
+timesteps: 1000000
+seed: 2
+out_dir: runs/h18i
 config: null
 resume: null
 n_envs: 2
-vec_env: dummy
-progress: true
+vec_env: pipelined
+progress: false
 reproduce: gtp-udrive train --algo ppo --env gtp_env/UnprotectedLeftTurnOneShot-v0
-  --opponent nominal --timesteps 30000 --seed 0 --out runs/shipped --n-envs 2 --vec-env
-  dummy
-cwd: /work/main
+  --opponent nominal --timesteps 1000000 --seed 2 --out runs/h18i --n-envs 2 --vec-env
+  pipelined
+cwd: /work/wt_train4
