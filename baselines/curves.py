@@ -184,8 +184,14 @@ def plot_learning_curves(
 
 def scene_reference(run_dir: str | Path, agent: str = "gtp") -> float:
     """Mean ``-Q`` of the registered ``agent`` as the ego against the run's opponent on
-    the run's evaluation scenes (seeds from :data:`baselines.train.EVAL_SEED0`, as many
-    as its ``n_eval_episodes``), in the run's mode, with the shipped env.
+    the run's evaluation scenes (:func:`scene_payoffs`)."""
+    return -float(np.mean(scene_payoffs(run_dir, agent)))
+
+
+def scene_payoffs(run_dir: str | Path, agent: str = "gtp") -> np.ndarray:
+    """Q of the registered ``agent`` as the ego against the run's opponent on each of the
+    run's evaluation scenes (seeds from :data:`baselines.train.EVAL_SEED0`, as many as its
+    ``n_eval_episodes``), in the run's mode, with the shipped env.
 
     Raises:
         ValueError: a self-play run (its evaluation opponent is the learner itself).
@@ -218,7 +224,7 @@ def scene_reference(run_dir: str | Path, agent: str = "gtp") -> float:
             }
             obs, _, _, _, infos = env.step(acts)
         qs.append(infos["ego"]["payoff_terms"]["Q"])
-    return -float(np.mean(qs))
+    return np.array(qs, dtype=np.float64)
 
 
 def _run_dirs(paths: Sequence[str]) -> list[Path]:

@@ -3,8 +3,9 @@
 A one-shot evaluation's mean ``-Q`` (:mod:`baselines.curves`) swings by tens whenever one of
 its scenes ends in a collision (``lambda C`` is of order 1e2-1e3), which hides how the
 other scenes go. This figure draws, per seed, the median ``-Q`` over the evaluation scenes
-beside GTP-UDrive's median on the same scenes (as the ego against ``gtp``, one-shot), and
-the number of evaluation scenes with ``-Q < -5`` (a collision or a penalty term)::
+beside a reference agent's median on the same scenes against the same opponent
+(:func:`baselines.curves.scene_payoffs`; GTP-UDrive by default), and the number of
+evaluation scenes with ``-Q < -5`` (a collision or a penalty term)::
 
     python -m baselines.median_curves runs/h18h/dqn_oneshot_discrete_vs_gtp_seeds.json \\
         --out models/dqn_oneshot_vs_gtp/curves_median.png
@@ -22,27 +23,13 @@ PENALIZED = -5.0
 """An evaluation episode with ``-Q`` below this carries a collision or a penalty term."""
 
 
-def gtp_median(n_scenes: int) -> float:
-    """GTP-UDrive's median ``-Q`` as the one-shot ego against ``gtp`` on the evaluation
-    scenes (seeds from :data:`baselines.train.EVAL_SEED0`)."""
-    import gtp_env
-    from agents import solve
-    from baselines.train import EVAL_SEED0
-
-    env = gtp_env.parallel_env(mode="one_shot")
-    values = []
-    for seed in range(EVAL_SEED0, EVAL_SEED0 + n_scenes):
-        _, infos = env.reset(seed=seed)
-        values.append(-solve(infos["ego"]["scene"]).Q["ego"])
-    return float(np.median(values))
-
-
-def plot(runs: list[Path], out: Path, title: str) -> Path:
+def plot(runs: list[Path], out: Path, title: str, reference_agent: str = "gtp") -> Path:
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    from baselines.curves import scene_payoffs
     from gtp_env.io import atomic_path
 
     fig, (left, right) = plt.subplots(1, 2, figsize=(11, 3.8))
@@ -54,8 +41,9 @@ def plot(runs: list[Path], out: Path, title: str) -> Path:
         label = run.name.rsplit("_", 1)[-1]
         left.plot(steps, np.median(results, axis=1), label=label)
         right.plot(steps, (results < PENALIZED).sum(axis=1), label=label)
-    ref = gtp_median(n_scenes)
-    left.axhline(ref, ls="--", c="k", lw=1, label=f"gtp as the ego, same scenes: {ref:.3f}")
+    ref = -float(np.median(scene_payoffs(runs[0], reference_agent)))
+    left.axhline(ref, ls="--", c="k", lw=1,
+                 label=f"{reference_agent} as the ego, same scenes: {ref:.3f}")  # fmt: skip
     left.set_ylabel(f"median -Q over the {n_scenes} evaluation scenes")
     right.set_ylabel(f"evaluation scenes with -Q < {PENALIZED:g}")
     for ax in (left, right):
@@ -75,6 +63,7 @@ def main(argv: list[str] | None = None) -> int:
                                 description=__doc__.split("\n")[0])  # fmt: skip
     p.add_argument("manifest", help="a seeds manifest (<out>/<name>_seeds.json)")
     p.add_argument("--out", required=True, help="PNG to write")
+    p.add_argument("--reference-agent", default="gtp", help="its median -Q on the same scenes")
     args = p.parse_args(argv)
     manifest = json.loads(Path(args.manifest).read_text())
     runs = [Path(r["run_dir"]) for r in manifest["seeds"].values()]
@@ -82,7 +71,7 @@ def main(argv: list[str] | None = None) -> int:
     if missing:
         p.error(f"no evaluations.npz in {missing}")
     title = f"{manifest['name']}: the median evaluation scene, and the penalized ones"
-    print(plot(runs, Path(args.out), title))
+    print(plot(runs, Path(args.out), title, args.reference_agent))
     return 0
 
 

@@ -9,12 +9,17 @@ import pytest
 
 from baselines import median_curves
 
+ONESHOT = "gtp_env/UnprotectedLeftTurnOneShot-v0"
+
 
 def _series(tmp_path, n_runs=2, missing=False):
     runs = {}
     for k in range(n_runs):
         run = tmp_path / f"dqn_oneshot_discrete_vs_gtp_seed{k}"
         run.mkdir()
+        # the run's opponent and evaluation scenes, which the reference plays
+        (run / "args.yml").write_text("opponent: nominal\n")
+        (run / "config.yml").write_text(f"{ONESHOT}:\n  n_eval_episodes: 3\n")
         if not (missing and k == 1):
             results = np.full((4, 3), -0.25)
             results[2, 1] = -300.0  # one collision in the third evaluation
@@ -30,10 +35,6 @@ def test_the_figure_is_written(tmp_path):
     assert median_curves.main([str(_series(tmp_path)), "--out", str(out)]) == 0
     assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert not list(tmp_path.glob(".*"))  # written atomically, no temporary left
-
-
-def test_gtp_median_is_a_one_shot_payoff():
-    assert -1.0 < median_curves.gtp_median(3) < 0.0
 
 
 def test_a_run_without_evaluations_is_named(tmp_path, capsys):
