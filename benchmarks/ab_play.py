@@ -31,35 +31,21 @@ import numpy as np
 from tqdm import tqdm
 
 import agents.gtp.game as game_module
-import gtp_env
-from agents import GTPAgent, SolverConfig, equilibrium_gap, solve
+from agents import SolverConfig, equilibrium_gap, solve
 from gtp_env.config import load_scenario
 from gtp_env.model.scene import initial_scene
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from convergence import cpu_model, payoff_yardstick  # noqa: E402 (a sibling script)
+from bench_play import play  # noqa: E402 (sibling scripts)
+from convergence import cpu_model, payoff_yardstick  # noqa: E402
 
 
 def episode(seed: int, settings: dict) -> list[dict]:
-    """The ego agent's solves of one GTP-vs-GTP receding episode under ``settings``."""
+    """The ego agent's solves of one GTP-vs-GTP receding episode under ``settings``
+    (``bench_play.play``'s records), from an empty path store."""
     game_module._STORES.clear()  # every setting starts from the same empty store
-    env = gtp_env.parallel_env(mode="receding")
-    players = {a: GTPAgent(**settings) for a in env.possible_agents}
-    obs, infos = env.reset(seed=seed)
-    records = []
-    while env.agents:
-        actions = {}
-        for name in env.agents:
-            cold = players[name].last_equilibrium is None
-            cpu0 = time.thread_time()
-            actions[name] = players[name].act(obs[name], infos[name])
-            cpu = time.thread_time() - cpu0
-            if name == "ego":
-                eq = players[name].last_equilibrium
-                records.append({"cold": cold, "cpu_ms": 1e3 * cpu, "scene": infos[name]["scene"],
-                                "eq": eq})  # fmt: skip
-        obs, _, _, _, infos = env.step(actions)
-    return records
+    records = play(1, seed, solver=settings, progress=False)
+    return [r for r in records if r["agent"] == "ego"]
 
 
 def summary(records: list[dict], yard_ms: float) -> dict:

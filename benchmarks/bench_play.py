@@ -62,13 +62,21 @@ PROFILED = {
 """Functions whose cumulative share of the profiled warm solves ``--profile`` prints."""
 
 
-def play(episodes: int, first_seed: int, profiler: cProfile.Profile | None = None) -> list[dict]:
+def play(
+    episodes: int,
+    first_seed: int,
+    profiler: cProfile.Profile | None = None,
+    solver: dict | None = None,
+    progress: bool = True,
+) -> list[dict]:
     """Every solve of GTP against GTP over receding episodes of the default scenario; with
-    ``profiler``, the ego agent's warm solves run under it."""
+    ``profiler``, the ego agent's warm solves run under it; ``solver``: settings of both
+    agents (:class:`agents.SolverConfig` fields; None: the defaults)."""
     env = gtp_env.parallel_env(mode="receding")
-    players = {a: GTPAgent() for a in env.possible_agents}
+    players = {a: GTPAgent(**(solver or {})) for a in env.possible_agents}
     records = []
-    for seed in tqdm(range(first_seed, first_seed + episodes), desc="episodes in play"):
+    seeds = range(first_seed, first_seed + episodes)
+    for seed in tqdm(seeds, desc="episodes in play", disable=not progress):
         obs, infos = env.reset(seed=seed)
         for p in players.values():
             p.reset(seed=seed)
