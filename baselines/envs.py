@@ -30,7 +30,7 @@ from baselines.wrappers import (
     PeriodicFlushMonitor,
     RoleIndicator,
     ScenePool,
-    uses_log1p,
+    check_reward_transform,
 )
 from gtp_env.envs.single import UnprotectedLeftTurnEnv
 
@@ -149,8 +149,9 @@ def make_single_env(
     if seeds is not None:
         env = ScenePool(env, seeds, cycle=cycle)
     env = PeriodicFlushMonitor(env, monitor_file)
-    if uses_log1p(reward_transform):
-        env = LogPayoff(env)
+    transform = check_reward_transform(reward_transform)
+    if transform is not None:
+        env = LogPayoff(env, transform)
     if role_indicator:
         env = RoleIndicator(env, "ego")
     return env

@@ -43,9 +43,9 @@ from baselines.wrappers import (
     PeriodicFlushMonitor,
     PeriodicFlushWriter,
     ScenePool,
+    check_reward_transform,
     cleared,
-    log_payoff,
-    uses_log1p,
+    transform_reward,
 )
 from gtp_env.envs.prepared import PreparedLayout
 
@@ -57,7 +57,8 @@ class FlatVecEnv(VecEnv):
         envs: the unwrapped single-agent envs (one object each).
         scene_seeds: the :class:`~baselines.wrappers.ScenePool` seeds, or None (each env's
             own generator draws its scenes).
-        reward_transform: ``None`` or ``"log1p"`` (:func:`baselines.wrappers.log_payoff`).
+        reward_transform: ``None``, ``"log1p"`` or ``"log_capped"``
+            (:func:`gtp_env.envs.rewards.transform_reward`).
         monitor_files: one Monitor CSV path per env (``.monitor.csv`` appended as SB3
             does), or None for no files.
     """
@@ -89,7 +90,7 @@ class FlatVecEnv(VecEnv):
         env = self.envs[0]
         super().__init__(len(self.envs), env.observation_space, env.action_space)
         self.metadata = env.metadata
-        self._log1p = uses_log1p(reward_transform)
+        self._transform = check_reward_transform(reward_transform)
         # ScenePool's draw, one per env (the wrapper's own code: ScenePool.next_seed)
         self._pools = (
             [ScenePool(e, scene_seeds) for e in self.envs] if scene_seeds is not None else None
@@ -196,9 +197,9 @@ class FlatVecEnv(VecEnv):
                 if self._writers[i] is not None:
                     self._writers[i].write_row(ep_info)
                 info["episode"] = ep_info
-            if self._log1p:  # LogPayoff.step
+            if self._transform is not None:  # LogPayoff.step
                 info["raw_reward"] = raw
-                raw = log_payoff(raw)
+                raw = transform_reward(self._transform, raw)
             rews[i], dones[i] = raw, done
             info["TimeLimit.truncated"] = truncated and not terminated
             if self._names[i] is not None:
@@ -246,7 +247,7 @@ class FlatVecEnv(VecEnv):
         # the built-in Monitor and LogPayoff count as wrappers
         built_in = (
             issubclass(PeriodicFlushMonitor, wrapper_class)
-            or (self._log1p and issubclass(LogPayoff, wrapper_class))
+            or (self._transform is not None and issubclass(LogPayoff, wrapper_class))
             or (self._pools is not None and issubclass(ScenePool, wrapper_class))
         )
         return [built_in or isinstance(e, wrapper_class) for e in self._targets(indices)]

@@ -34,7 +34,7 @@ from stable_baselines3.common.vec_env import VecEnv
 
 import gtp_env
 from agents.sb3_agent import ROLE_INDICATOR
-from baselines.wrappers import log_payoff, uses_log1p, with_role_space
+from baselines.wrappers import check_reward_transform, transform_reward, with_role_space
 
 AGENTS = ("ego", "opponent")
 
@@ -44,7 +44,8 @@ class SelfPlayVecEnv(VecEnv):
 
     Args:
         env_fns: factories of :class:`gtp_env.envs.parallel.UnprotectedLeftTurnParallelEnv`.
-        reward_transform: ``None``, ``"none"`` or ``"log1p"`` (:func:`baselines.wrappers.log_payoff`).
+        reward_transform: ``None``, ``"none"``, ``"log1p"`` or ``"log_capped"``
+            (:func:`gtp_env.envs.rewards.transform_reward`).
 
     Raises:
         ValueError: the two agents' action spaces differ (one policy cannot drive both), or
@@ -54,7 +55,7 @@ class SelfPlayVecEnv(VecEnv):
     def __init__(
         self, env_fns: Sequence[Callable[[], Any]], reward_transform: str | None = None
     ) -> None:
-        self._log1p = uses_log1p(reward_transform)  # before building envs: fail fast
+        self._transform = check_reward_transform(reward_transform)  # before the envs: fail fast
         self.envs = [fn() for fn in env_fns]
         par = self.envs[0]
         if par.action_space("ego") != par.action_space("opponent"):
@@ -110,7 +111,7 @@ class SelfPlayVecEnv(VecEnv):
             for k, a in enumerate(AGENTS):
                 j = 2 * i + k
                 raw = float(rew[a])
-                rewards[j] = log_payoff(raw) if self._log1p else raw
+                rewards[j] = transform_reward(self._transform, raw)
                 self._returns[j] += raw
                 self._lengths[j] += 1
                 info = dict(inf[a])

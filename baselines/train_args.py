@@ -28,7 +28,7 @@ from baselines.envs import (
     resolve_env_id,
 )
 from baselines.hyperparams import TRAIN_KEYS, load_hyperparams, opponent_key, split_hyperparams
-from baselines.wrappers import uses_log1p
+from baselines.wrappers import check_reward_transform
 
 ALGOS = ("ppo", "sac", "dqn")
 """The algorithms with a config in ``configs/baselines/`` (and smoke-tested)."""
@@ -82,7 +82,8 @@ class TrainArgs:
     policy: str = "MlpPolicy"
     """``policy``: the stable-baselines3 policy name."""
     reward_transform: str | None = None
-    """``reward_transform``: ``"log1p"`` (``-Q -> -log(1 + Q)``), ``"none"`` or None."""
+    """``reward_transform``: ``"log1p"`` (``-Q -> -log(1 + Q)``), ``"log_capped"``
+    (:func:`gtp_env.envs.rewards.log_capped_payoff`), ``"none"`` or None."""
     env_kwargs: dict[str, Any]
     """``env_kwargs``: keyword arguments of the environment (scenario, overrides)."""
     opponent_kwargs: dict[str, Any]
@@ -208,8 +209,11 @@ class TrainArgs:
         if vec_env not in VEC_ENVS:
             raise ValueError(f"vec_env must be one of {list(VEC_ENVS)}, got {vec_env!r}")
         reward_transform = train_hp.get("reward_transform")
-        uses_log1p(reward_transform)  # ValueError for an unknown transform
         env_kwargs = _mapping("env_kwargs", train_hp.get("env_kwargs"))
+        # ValueError for an unknown transform, or log_capped on a dense reward
+        check_reward_transform(
+            reward_transform, None if env_mode(env_id) == "one_shot" else env_kwargs.get("reward")
+        )
         opp_kwargs = _mapping("opponent_kwargs", train_hp.get("opponent_kwargs"))
         pool_size = train_hp.get("scene_pool")
         if pool_size is not None:

@@ -1,9 +1,9 @@
 """The wrappers of the training stack: reward transform, scene pool, monitor, role, timer.
 
-- :class:`LogPayoff` (:func:`log_payoff`, :func:`uses_log1p`): the monotone reward
-  transform ``-Q -> -log(1 + Q)``, the function of the env argument
-  ``reward_transform="log1p"`` (:mod:`gtp_env.envs.rewards`); the baselines keep it in
-  a wrapper so that the Monitor below it records the raw ``-Q``;
+- :class:`LogPayoff` (:func:`check_reward_transform`): the monotone reward transform
+  ``-Q -> -log(1 + Q)`` (or ``log_capped``'s), the function of the env argument
+  ``reward_transform`` (:mod:`gtp_env.envs.rewards`); the baselines keep it in a wrapper
+  so that the Monitor below it records the raw ``-Q``;
 - :class:`ScenePool`: resets drawn from a fixed list of scene seeds;
 - :class:`PeriodicFlushMonitor` (:class:`PeriodicFlushWriter`): SB3's ``Monitor``
   writing its CSV to disk at most once a second (a one-shot episode is one step:
@@ -33,7 +33,7 @@ from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper
 
 from agents.sb3_agent import ROLE_INDICATOR
 from gtp_env.envs.infos import OUTCOME_CODES
-from gtp_env.envs.rewards import log_payoff
+from gtp_env.envs.rewards import check_reward_transform, log_payoff, transform_reward
 
 __all__ = [
     "ClearedSuccess",
@@ -44,8 +44,9 @@ __all__ = [
     "RoleIndicator",
     "ScenePool",
     "VecEnvTimer",
+    "check_reward_transform",
     "log_payoff",
-    "uses_log1p",
+    "transform_reward",
     "with_role_space",
 ]
 
@@ -66,20 +67,24 @@ class LogPayoff(gymnasium.Wrapper):
     monotone transform leaves the optimal (deterministic) policy unchanged.
     A dense reward (differences of Q) is mapped by ``-sign(d) log(1 + |d|)``.
     The raw reward stays in ``info["raw_reward"]``.
+
+    Args:
+        env: the environment.
+        transform: ``"log1p"`` (the above) or ``"log_capped"``
+            (:func:`gtp_env.envs.rewards.log_capped_payoff`).
     """
+
+    def __init__(self, env: gymnasium.Env, transform: str = "log1p") -> None:
+        super().__init__(env)
+        checked = check_reward_transform(transform)
+        if checked is None:
+            raise ValueError("LogPayoff needs a transform, 'log1p' or 'log_capped', got None")
+        self.transform = checked
 
     def step(self, action: Any) -> tuple[Any, float, bool, bool, dict[str, Any]]:
         obs, reward, terminated, truncated, info = self.env.step(action)
         info["raw_reward"] = reward
-        return obs, log_payoff(reward), terminated, truncated, info
-
-
-def uses_log1p(reward_transform: str | None) -> bool:
-    """Whether ``reward_transform`` (``"log1p"``, ``None`` or ``"none"``) asks for
-    :func:`log_payoff`; ValueError for anything else."""
-    if reward_transform not in (None, "none", "log1p"):
-        raise ValueError(f"reward_transform must be 'log1p' or None, got {reward_transform!r}")
-    return reward_transform == "log1p"
+        return obs, transform_reward(self.transform, reward), terminated, truncated, info
 
 
 # --------------------------------------------------------------------------- #

@@ -37,7 +37,7 @@ from gtp_env.envs.observation import (
 )
 from gtp_env.envs.prepared import PreparedEpisodes, PreparedLayout
 from gtp_env.envs.rendering import Rendering
-from gtp_env.envs.rewards import check_reward_transform, log_payoff
+from gtp_env.envs.rewards import check_reward_transform, transform_reward
 from gtp_env.envs.state import build_state, signed_zone_distance, state_space
 from gtp_env.kernels import step as kernels
 from gtp_env.kernels.gap import gap_to_collision_pose
@@ -279,7 +279,7 @@ class UnprotectedLeftTurnParallelEnv(PreparedEpisodes, Rendering, ParallelEnv):
     | `max_cycles` | `None` | truncate after this many decisions (default: the episode duration) |
     | `step_payoff` | `None` | payoff terms in `infos` at every step (default: only with dense reward) |
     | `infos` | `"full"` | `"full"` (objects and text, for agents) or `"numeric"` (fixed numeric keys, for tensor libraries) |
-    | `reward_transform` | `None` | `None` (`-Q`) or `"log1p"` (`sign(r) log(1 + abs(r))`) |
+    | `reward_transform` | `None` | `None` (`-Q`), `"log1p"` (`sign(r) log(1 + abs(r))`) or `"log_capped"` (`-log(1 + min(Q, 5) / 0.01)`, payoff rewards only: not with `reward="dense"`) |
     | `render_size` | `(600, 600)` | (width, height) of rendered frames [px] |
     | `**overrides` | | scenario values, validated as the YAML, e.g. `time={"dt": 0.1}` |
 
@@ -333,7 +333,10 @@ class UnprotectedLeftTurnParallelEnv(PreparedEpisodes, Rendering, ParallelEnv):
             raise ValueError(f"render_size must be (width, height) in pixels, got {render_size!r}")
         if infos not in INFO_FORMATS:
             raise ValueError(f"infos must be one of {INFO_FORMATS}, got {infos!r}")
-        self.reward_transform = check_reward_transform(reward_transform)
+        # a one-shot reward is -Q whatever ``reward`` says
+        self.reward_transform = check_reward_transform(
+            reward_transform, None if mode == "one_shot" else reward
+        )
         self.infos_format = infos
 
         self.cfg = load_scenario(scenario, **overrides)
@@ -691,7 +694,7 @@ class UnprotectedLeftTurnParallelEnv(PreparedEpisodes, Rendering, ParallelEnv):
         raw = self._raw_rewards = self._raw_rewards_of(over)
         if self.reward_transform is None:
             return raw
-        return {a: log_payoff(r) for a, r in raw.items()}
+        return {a: transform_reward(self.reward_transform, r) for a, r in raw.items()}
 
     def _raw_rewards_of(self, over: bool) -> dict[str, float]:
         if self.mode == "one_shot":

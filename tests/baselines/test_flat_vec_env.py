@@ -16,7 +16,7 @@ from baselines.wrappers import LogPayoff
 ONE_SHOT = "gtp_env/UnprotectedLeftTurnOneShot-v0"
 
 
-def _pair(tmp_path, env_id, pool=None, n=2):
+def _pair(tmp_path, env_id, pool=None, n=2, transform="log1p"):
     """(the DummyVecEnv of the train stack, a FlatVecEnv) of ``n`` envs against nominal."""
 
     def wrapped(i: int):
@@ -25,7 +25,7 @@ def _pair(tmp_path, env_id, pool=None, n=2):
             {"name": "nominal"},
             {},
             seeds=pool,
-            reward_transform="log1p",
+            reward_transform=transform,
             monitor_file=str(tmp_path / "dummy" / str(i)),
         )
 
@@ -33,7 +33,7 @@ def _pair(tmp_path, env_id, pool=None, n=2):
     flat = FlatVecEnv(
         [make_base_env(env_id, {"name": "nominal"}, {}, None) for _ in range(n)],
         scene_seeds=pool,
-        reward_transform="log1p",
+        reward_transform=transform,
         monitor_files=[str(tmp_path / "flat" / str(i)) for i in range(n)],
     )
     return dummy, flat
@@ -47,16 +47,19 @@ def _actions(env_id, steps, n, seed=0):
 
 
 @pytest.mark.parametrize(
-    "env_id,pool,steps",
+    "env_id,pool,steps,transform",
     [
-        (ONE_SHOT, None, 60),
-        (ONE_SHOT, [3, 11, 42], 30),
-        ("gtp_env/UnprotectedLeftTurnOneShotDiscrete-v0", None, 30),
-        ("gtp_env/UnprotectedLeftTurn-v0", None, 80),
+        (ONE_SHOT, None, 60, "log1p"),
+        (ONE_SHOT, [3, 11, 42], 30, "log1p"),
+        ("gtp_env/UnprotectedLeftTurnOneShotDiscrete-v0", None, 30, "log1p"),
+        ("gtp_env/UnprotectedLeftTurnOneShotDiscrete-v0", None, 30, "log_capped"),
+        ("gtp_env/UnprotectedLeftTurn-v0", None, 80, "log1p"),
     ],
 )
-def test_same_transitions_as_the_dummy_stack(tmp_path, env_id, pool, steps, same_vec_step):
-    dummy, flat = _pair(tmp_path, env_id, pool)
+def test_same_transitions_as_the_dummy_stack(
+    tmp_path, env_id, pool, steps, transform, same_vec_step
+):
+    dummy, flat = _pair(tmp_path, env_id, pool, transform=transform)
     for v in (dummy, flat):
         v.seed(5)
     np.testing.assert_array_equal(dummy.reset(), flat.reset())

@@ -11,7 +11,12 @@ import pytest
 import gtp_env
 from gtp_env.config import ConfigError
 from gtp_env.envs.infos import NO_INTERACTION_TIME, OUTCOME_CODES, OUTCOMES, PAYOFF_TERMS
-from gtp_env.envs.rewards import log_payoff
+from gtp_env.envs.rewards import (
+    LOG_CAPPED_CAP,
+    LOG_CAPPED_FLOOR,
+    log_capped_payoff,
+    log_payoff,
+)
 from gtp_env.envs.single import ScenarioNominalPolicy
 from gtp_env.envs.state import STATE_NAMES, WAYPOINT_SCALE
 from gtp_env.geometry.frames import intersection_centre
@@ -170,8 +175,12 @@ def test_numeric_infos_in_the_gymnasium_env_keep_the_opponent_model_based():
 def test_bad_env_arguments_are_named():
     with pytest.raises(ValueError, match=r"infos must be one of \('full', 'numeric'\), got 'flat'"):
         gtp_env.parallel_env(infos="flat")
-    with pytest.raises(ValueError, match="reward_transform must be None, 'none' or 'log1p'"):
+    with pytest.raises(
+        ValueError, match="reward_transform must be None, 'none', 'log1p' or 'log_capped'"
+    ):
         gtp_env.parallel_env(reward_transform="clip")
+    with pytest.raises(ValueError, match="'log_capped' maps payoffs, not the differences"):
+        gtp_env.parallel_env(mode="receding", reward="dense", reward_transform="log_capped")
 
 
 # --------------------------------------------------------------------------- reward transform
@@ -197,6 +206,39 @@ def test_log1p_reward_transform(mode, reward):
                 assert infos[a]["raw_reward"] == r_raw[a]
                 worst = min(worst, r_log[a])
     assert -math.log1p(2.0e4) < worst < 0.0
+
+
+@pytest.mark.parametrize("mode", MODES)
+def test_log_capped_reward_transform_keeps_the_order_of_payoffs_below_the_cap(mode):
+    """The DQN's transform: monotone in Q, the cap for every payoff above it, and the
+    differences between good strategies wider than log1p's."""
+    raw = gtp_env.parallel_env(mode=mode)
+    capped = gtp_env.parallel_env(mode=mode, reward_transform="log_capped")
+    rng = np.random.default_rng(1)
+    pairs = []
+    for seed in range(8):
+        raw.reset(seed=seed)
+        capped.reset(seed=seed)
+        while raw.agents:
+            actions = _random_actions(raw, rng)
+            _, r_raw, _, _, _ = raw.step(actions)
+            _, r_cap, _, _, infos = capped.step(actions)
+            for a in AGENTS:
+                assert infos[a]["raw_reward"] == r_raw[a]
+                q = -r_raw[a]
+                assert r_cap[a] == pytest.approx(
+                    -math.log1p(min(q, LOG_CAPPED_CAP) / LOG_CAPPED_FLOOR)
+                )
+                pairs.append((q, r_cap[a]))
+    pairs.sort()
+    assert all(b[1] <= a[1] for a, b in zip(pairs, pairs[1:]))  # higher Q, lower reward
+    floor = -math.log1p(LOG_CAPPED_CAP / LOG_CAPPED_FLOOR)
+    assert all(r == pytest.approx(floor) for q, r in pairs if q >= LOG_CAPPED_CAP)
+    # 0.20 against 0.22: about 5.5 times log1p's difference
+    wide = log_capped_payoff(-0.20) - log_capped_payoff(-0.22)
+    assert wide > 5 * (log_payoff(-0.20) - log_payoff(-0.22))
+    with pytest.raises(ValueError, match="maps payoff rewards -Q <= 0, got 0.5"):
+        log_capped_payoff(0.5)
 
 
 def test_the_baselines_transform_is_the_envs():
