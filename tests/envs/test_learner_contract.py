@@ -186,25 +186,32 @@ def test_bad_env_arguments_are_named():
 # --------------------------------------------------------------------------- reward transform
 
 
-@pytest.mark.parametrize("reward", ["terminal", "dense"])
-@pytest.mark.parametrize("mode", MODES)
-def test_log1p_reward_transform(mode, reward):
+def _transformed_rewards(mode, transform, reward="terminal", episodes=6, rng_seed=0):
+    """``(raw reward, transformed reward, info)`` of each agent's every step: the same random
+    actions in an env without and one with ``reward_transform=transform``."""
     raw = gtp_env.parallel_env(mode=mode, reward=reward)
-    log = gtp_env.parallel_env(mode=mode, reward=reward, reward_transform="log1p")
-    rng = np.random.default_rng(0)
-    worst = 0.0
-    for seed in range(6):
+    out = gtp_env.parallel_env(mode=mode, reward=reward, reward_transform=transform)
+    rng = np.random.default_rng(rng_seed)
+    for seed in range(episodes):
         raw.reset(seed=seed)
-        log.reset(seed=seed)
+        out.reset(seed=seed)
         while raw.agents:
             actions = _random_actions(raw, rng)
             _, r_raw, _, _, _ = raw.step(actions)
-            _, r_log, _, _, infos = log.step(actions)
+            _, r_out, _, _, infos = out.step(actions)
             for a in AGENTS:
-                assert r_log[a] == log_payoff(r_raw[a])
-                assert r_log[a] == pytest.approx(math.copysign(math.log1p(abs(r_raw[a])), r_raw[a]))
-                assert infos[a]["raw_reward"] == r_raw[a]
-                worst = min(worst, r_log[a])
+                yield r_raw[a], r_out[a], infos[a]
+
+
+@pytest.mark.parametrize("reward", ["terminal", "dense"])
+@pytest.mark.parametrize("mode", MODES)
+def test_log1p_reward_transform(mode, reward):
+    worst = 0.0
+    for r_raw, r_log, info in _transformed_rewards(mode, "log1p", reward):
+        assert r_log == log_payoff(r_raw)
+        assert r_log == pytest.approx(math.copysign(math.log1p(abs(r_raw)), r_raw))
+        assert info["raw_reward"] == r_raw
+        worst = min(worst, r_log)
     assert -math.log1p(2.0e4) < worst < 0.0
 
 
@@ -212,24 +219,12 @@ def test_log1p_reward_transform(mode, reward):
 def test_log_capped_reward_transform_keeps_the_order_of_payoffs_below_the_cap(mode):
     """The DQN's transform: monotone in Q, the cap for every payoff above it, and the
     differences between good strategies wider than log1p's."""
-    raw = gtp_env.parallel_env(mode=mode)
-    capped = gtp_env.parallel_env(mode=mode, reward_transform="log_capped")
-    rng = np.random.default_rng(1)
     pairs = []
-    for seed in range(8):
-        raw.reset(seed=seed)
-        capped.reset(seed=seed)
-        while raw.agents:
-            actions = _random_actions(raw, rng)
-            _, r_raw, _, _, _ = raw.step(actions)
-            _, r_cap, _, _, infos = capped.step(actions)
-            for a in AGENTS:
-                assert infos[a]["raw_reward"] == r_raw[a]
-                q = -r_raw[a]
-                assert r_cap[a] == pytest.approx(
-                    -math.log1p(min(q, LOG_CAPPED_CAP) / LOG_CAPPED_FLOOR)
-                )
-                pairs.append((q, r_cap[a]))
+    for r_raw, r_cap, info in _transformed_rewards(mode, "log_capped", episodes=8, rng_seed=1):
+        assert info["raw_reward"] == r_raw
+        q = -r_raw
+        assert r_cap == pytest.approx(-math.log1p(min(q, LOG_CAPPED_CAP) / LOG_CAPPED_FLOOR))
+        pairs.append((q, r_cap))
     pairs.sort()
     assert all(b[1] <= a[1] for a, b in zip(pairs, pairs[1:]))  # higher Q, lower reward
     floor = -math.log1p(LOG_CAPPED_CAP / LOG_CAPPED_FLOOR)
