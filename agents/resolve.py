@@ -39,6 +39,7 @@ MODEL_ALIASES: dict[str, dict[str, str]] = {
     "sac_selfplay": {"ego": "sac_{mode}_selfplay", "opponent": "sac_{mode}_selfplay"},
     "dqn": {"ego": "dqn_{mode}_vs_nominal"},
     "dqn_gtp": {"ego": "dqn_{mode}_vs_gtp"},
+    "dqn_gtp_capped": {"ego": "dqn_{mode}_vs_gtp_capped"},
     "ppo_population": {"ego": "ppo_{mode}_population"},
 }
 """Shipped-model names: role -> file stem in :func:`models_dir` (``{mode}``: ``oneshot`` or
@@ -46,7 +47,9 @@ MODEL_ALIASES: dict[str, dict[str, str]] = {
 they are the self-play model of the same algorithm, since an ego policy drives the
 left-turn route only. ``ppo_population`` was trained against the opponent mixture
 (:mod:`agents.mixture`, one-shot only); ``dqn_gtp`` against ``gtp`` on a finer lattice
-(one-shot only; the model carries its lattice, :attr:`agents.SB3Agent.lattice_spec`)."""
+(one-shot only; the model carries its lattice, :attr:`agents.SB3Agent.lattice_spec`);
+``dqn_gtp_capped`` likewise with the ``log_capped`` reward and a lattice with GTP-UDrive's
+end point (``configs/baselines/dqn_capped.yml``)."""
 
 RLLIB_ALIASES: dict[str, str] = {
     "rllib_independent": "rllib_{mode}_independent",

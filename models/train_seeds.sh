@@ -37,10 +37,15 @@ series ppo_oneshot_vs_nominal ppo_oneshot_vs_nominal nominal gtp,nominal \
   --algo ppo --env oneshot --opponent nominal
 series dqn_oneshot_vs_nominal dqn_oneshot_discrete_vs_nominal nominal gtp,nominal \
   --algo dqn --env oneshot_discrete --opponent nominal
-# its lattice and reward were chosen on other scenes (configs/baselines/dqn.yml); base
-# seeds 18 and 19 were looked at with its earlier lattices: held out on 20
-HELDOUT_BASE=20 series dqn_oneshot_vs_gtp dqn_oneshot_discrete_vs_gtp gtp gtp \
+# its lattice was chosen on base seed 18's scenes (configs/baselines/dqn.yml): held out on 19
+HELDOUT_BASE=19 series dqn_oneshot_vs_gtp dqn_oneshot_discrete_vs_gtp gtp gtp \
   --algo dqn --env oneshot_discrete --opponent gtp
+# the capped log reward and GTP-UDrive's end point (configs/baselines/dqn_capped.yml), chosen
+# on other scenes; base seeds 18 and 19 were looked at with the earlier lattices: held out on
+# 20 (and, after, on 1,000 scenes of base seed 21: docs/rl.md). Its runs are named as the
+# series above: give it its own OUT (ONLY=dqn_oneshot_vs_gtp_capped OUT=runs/h18k)
+HELDOUT_BASE=20 series dqn_oneshot_vs_gtp_capped dqn_oneshot_discrete_vs_gtp gtp gtp \
+  --algo dqn --env oneshot_discrete --opponent gtp --config configs/baselines/dqn_capped.yml
 series ppo_receding_vs_nominal ppo_receding_vs_nominal nominal gap_acceptance,nominal \
   --algo ppo --env receding --opponent nominal
 series sac_receding_vs_nominal sac_receding_vs_nominal nominal gap_acceptance,nominal \

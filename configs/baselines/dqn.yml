@@ -33,27 +33,16 @@ gtp_env/UnprotectedLeftTurnOneShotDiscrete-v0:
       eval_freq: 10000
       n_eval_episodes: 50
     gtp:
-      # issue 18 (item 8's one-shot target), 2026-12-24. The lattice: 2 waypoint sets x
-      # cruise speeds 4-13 m/s by 0.5, no wait (38 strategies; saved with the model,
-      # SB3Agent.lattice_spec). Its end point y3 = 5.8 m is GTP-UDrive's mean (5.78) on
-      # 2,000 scenes drawn from seed 424242 (the nominal 5.25 m of the older lattices cost
-      # them about 0.01 of Q on every scene); x3 -4.5 and -6.0 m span its spread. Its best
-      # row against gtp's answer has mean Q 1.020x GTP-UDrive's (gap 0.004) on 300
-      # tuning scenes of base seed 777; the last lattice (3 sets x 4-13 by 1, y3 5.25),
-      # 1.064x (gap 0.013). The reward and the net: on a table-driven copy of this bandit
-      # (the same Q of every row of 4,000 scenes of seed 424242, judged on 500 scenes of
-      # base seed 777) log1p left the DQN at a regret of 0.02-0.03 over the best row with
-      # a collision now and then, log_capped well under it (docs/rl.md); a 256 x 256 x 256
-      # net was no better there than 128 x 128. Held out on base seed 20.
+      scene_pool: 1000
+      # issue 18 (item 8's one-shot target): the ego's lattice refined to the 3 waypoint
+      # sets x cruise speeds 4-13 m/s by 1 m/s, no wait (30 strategies; saved with the
+      # model, SB3Agent.lattice_spec). Its best row against gtp's answer has mean Q 1.066x
+      # GTP-UDrive's (gap 0.014) on 100 scenes of base seed 777, 1.064x on the tournament's
+      # base seed 18 (so this series is held out on base seed 19); the default 36-strategy
+      # lattice's, 1.092x and 1.104x. The learner settings: a 100k-step probe against the
+      # default settings (seed 0), stable where those ended in a collision (docs/rl.md)
       env_kwargs:
-        lattice:
-          ego:
-            waypoints: [[0.4, 3.9, -4.5, 5.8], [0.4, 3.9, -6.0, 5.8]]
-            v_c: [4.0, 4.5, 5.0, 5.5, 6.0, 6.5, 7.0, 7.5, 8.0, 8.5, 9.0, 9.5, 10.0, 10.5, 11.0,
-                  11.5, 12.0, 12.5, 13.0]
-            tau: [0]
-      reward_transform: log_capped
-      scene_pool: 4000
+        lattice: {ego: {v_c: [4, 5, 6, 7, 8, 9, 10, 11, 12, 13], tau: [0]}}
       n_timesteps: 500000
       eval_freq: 10000
       n_eval_episodes: 50

@@ -185,6 +185,7 @@ WAITERS = {"ppo_receding_selfplay"}
 AGAINST_RATIONAL = {
     "dqn_oneshot_vs_gtp": "its lattice has no wait and it expects a rational opponent: "
     "against nominal, which never yields, it collides as GTP-UDrive's one-shot play does",
+    "dqn_oneshot_vs_gtp_capped": "the same, on a lattice with GTP-UDrive's end point",
 }
 """Shipped models made for the rational opponent they were trained with (``gtp``), and
 documented not to yield to ``nominal``: held to beating random against ``gtp`` instead."""
