@@ -34,7 +34,9 @@ import numpy as np
 DISCRETE_ONE_SHOT = "gtp_env/UnprotectedLeftTurnOneShotDiscrete-v0"
 
 
-def _table_worker(job: tuple[list[int], Any, str, str]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _table_worker(
+    job: tuple[list[int], Any, str, str],
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``(seeds, lattice, opponent, reference)``: first observations, Q per row, reference Q."""
     seeds, lattice, opponent, reference = job
     import torch
@@ -64,7 +66,10 @@ def _table_worker(job: tuple[list[int], Any, str, str]) -> tuple[np.ndarray, np.
         o2, infos = par.reset(seed=seed)
         ref.reset(seed=seed)
         opp.reset(seed=seed)
-        acts = {"ego": ref.act(o2["ego"], infos["ego"]), "opponent": opp.act(o2["opponent"], infos["opponent"])}
+        acts = {
+            "ego": ref.act(o2["ego"], infos["ego"]),
+            "opponent": opp.act(o2["opponent"], infos["opponent"]),
+        }
         _, _, _, _, infos = par.step(acts)
         q_ref[i] = infos["ego"]["payoff_terms"]["Q"]
     return obs, q, q_ref
@@ -106,7 +111,7 @@ def payoff_table(
     q = np.empty((n, parts[0][1].shape[1]))
     q_ref = np.empty(n)
     for i, (o, qq, r) in enumerate(parts):  # chunk i holds seeds i, i + p, i + 2p, ...
-        obs[i::len(jobs)], q[i::len(jobs)], q_ref[i::len(jobs)] = o, qq, r
+        obs[i :: len(jobs)], q[i :: len(jobs)], q_ref[i :: len(jobs)] = o, qq, r
     return {"seeds": np.asarray(seeds), "obs": obs, "Q": q, "reference_Q": q_ref}
 
 
@@ -140,9 +145,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     from baselines.heldout import heldout_seeds
 
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    p.add_argument("--lattice", default=None, help="the env's lattice= spec, as JSON (default lattice)")
+    p.add_argument(
+        "--lattice", default=None, help="the env's lattice= spec, as JSON (default lattice)"
+    )
     p.add_argument("--episodes", type=int, default=100, help="scenes (default 100)")
-    p.add_argument("--base-seed", type=int, default=777, help="base seed of the scenes (default 777)")
+    p.add_argument(
+        "--base-seed", type=int, default=777, help="base seed of the scenes (default 777)"
+    )
     p.add_argument("--opponent", default="gtp")
     p.add_argument("--reference", default="gtp")
     p.add_argument("--processes", type=int, default=2)

@@ -80,7 +80,9 @@ class TableBandit(gymnasium.Env):
         return self.obs[self._scene], transform_reward(self.transform, raw), True, False, info
 
 
-def regret(rows: np.ndarray, q: np.ndarray, reference_q: np.ndarray | None = None) -> dict[str, float]:
+def regret(
+    rows: np.ndarray, q: np.ndarray, reference_q: np.ndarray | None = None
+) -> dict[str, float]:
     """Chosen rows against each scene's best: mean and median regret, collisions, and the
     mean Q against the reference's (ratio, gap) when given."""
     chosen = q[np.arange(len(q)), np.asarray(rows, dtype=int)]
@@ -119,7 +121,7 @@ def probe(
     venv.seed(seed)
     model = DQN("MlpPolicy", venv, seed=seed, device="cpu", **hp)
     out, t0 = [], time.perf_counter()
-    for k in range(reports):
+    for _ in range(reports):
         model.learn(steps // reports, reset_num_timesteps=False)
         rows = model.predict(judge["obs"], deterministic=True)[0]
         row = {"steps": model.num_timesteps, "wall_s": time.perf_counter() - t0}
@@ -149,7 +151,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         p.error(f"--set {a.set!r} is not JSON: {e}")
     train, judge = _load(a.train), _load(a.judge)
     if train["Q"].shape[1] != judge["Q"].shape[1]:
-        p.error(f"the tables have {train['Q'].shape[1]} and {judge['Q'].shape[1]} rows: one lattice")
+        p.error(
+            f"the tables have {train['Q'].shape[1]} and {judge['Q'].shape[1]} rows: one lattice"
+        )
     if a.pool is not None:
         train = {k: v[: a.pool] for k, v in train.items()}
     for row in probe(train, judge, a.steps, settings, a.reward_transform, a.seed):

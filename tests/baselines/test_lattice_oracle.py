@@ -50,7 +50,16 @@ def test_two_processes_give_the_same_table(table):
 
 def test_the_cli_saves_the_table_and_names_bad_input(tmp_path, capsys):
     out = tmp_path / "t.npz"
-    args = ["--episodes", "2", "--opponent", "nominal", "--reference", "nominal", "--processes", "1"]
+    args = [
+        "--episodes",
+        "2",
+        "--opponent",
+        "nominal",
+        "--reference",
+        "nominal",
+        "--processes",
+        "1",
+    ]
     assert main([*args, "--lattice", json.dumps(LATTICE), "--save", str(out)]) == 0
     with np.load(out) as f:
         assert f["Q"].shape == (2, 3)

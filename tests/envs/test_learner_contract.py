@@ -226,7 +226,9 @@ def test_log_capped_reward_transform_keeps_the_order_of_payoffs_below_the_cap(mo
         assert r_cap == pytest.approx(-math.log1p(min(q, LOG_CAPPED_CAP) / LOG_CAPPED_FLOOR))
         pairs.append((q, r_cap))
     pairs.sort()
-    assert all(b[1] <= a[1] for a, b in zip(pairs, pairs[1:]))  # higher Q, lower reward
+    assert all(
+        b[1] <= a[1] for a, b in zip(pairs, pairs[1:], strict=False)
+    )  # higher Q, lower reward
     floor = -math.log1p(LOG_CAPPED_CAP / LOG_CAPPED_FLOOR)
     assert all(r == pytest.approx(floor) for q, r in pairs if q >= LOG_CAPPED_CAP)
     # 0.20 against 0.22: about 5.5 times log1p's difference
