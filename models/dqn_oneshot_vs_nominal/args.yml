@@ -1,15 +1,15 @@
 algo: dqn
 env_id: gtp_env/UnprotectedLeftTurnOneShotDiscrete-v0
 opponent: nominal
-timesteps: 30000
+timesteps: 1000000
 seed: 0
-out_dir: runs/shipped
+out_dir: runs/h18l
 config: null
 resume: null
 n_envs: 2
-vec_env: dummy
-progress: true
+vec_env: flat
+progress: false
 reproduce: gtp-udrive train --algo dqn --env gtp_env/UnprotectedLeftTurnOneShotDiscrete-v0
-  --opponent nominal --timesteps 30000 --seed 0 --out runs/shipped --n-envs 2 --vec-env
-  dummy
-cwd: /work/main
+  --opponent nominal --timesteps 1000000 --seed 0 --out runs/h18l --n-envs 2 --vec-env
+  flat
+cwd: /work/wt_dqnn
