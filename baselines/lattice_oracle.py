@@ -46,11 +46,12 @@ def _table_worker(
 
     import gtp_env
     from agents.cached import CachedAgent
+    from baselines.tournament_play import play_episode
     from gtp_env.registry import make_agent
 
     opp = CachedAgent(make_agent(opponent))  # one answer per scene, replayed for every row
     env = gymnasium.make(DISCRETE_ONE_SHOT, opponent=opp, lattice=lattice).unwrapped
-    par = gtp_env.parallel_env(mode="one_shot", lattice=lattice)
+    par = gtp_env.parallel_env(mode="one_shot")  # the reference plays continuous strategies
     ref = make_agent(reference)
     n_rows = env.action_space.n
     obs = np.empty((len(seeds), *env.observation_space.shape), np.float32)
@@ -63,15 +64,7 @@ def _table_worker(
                 obs[i] = o
             _, _, _, _, info = env.step(k)
             q[i, k] = info["payoff_terms"]["Q"]
-        o2, infos = par.reset(seed=seed)
-        ref.reset(seed=seed)
-        opp.reset(seed=seed)
-        acts = {
-            "ego": ref.act(o2["ego"], infos["ego"]),
-            "opponent": opp.act(o2["opponent"], infos["opponent"]),
-        }
-        _, _, _, _, infos = par.step(acts)
-        q_ref[i] = infos["ego"]["payoff_terms"]["Q"]
+        q_ref[i] = play_episode(par, ref, opp, seed)["metrics"]["Q_ego"]
     return obs, q, q_ref
 
 
