@@ -16,6 +16,8 @@ is played as a correction around the nominal strategy of ``info["scene"]``. A di
 model trained on another lattice than the default (the config's ``env_kwargs: {lattice:
 ...}``; the model's ``lattice``) says so in :attr:`SB3Agent.lattice_spec`, which the
 evaluation code passes to the environment (:func:`gtp_env.envs.lattice.players_lattice`).
+A DQN with a safety critic (:mod:`agents.safety`; the model's ``safety_critic``) plays
+the best row by its Q-values among the rows the critic does not refuse.
 """
 
 from __future__ import annotations
@@ -131,6 +133,17 @@ class SB3Agent:
         self.lattice_spec = (
             agent_spec(getattr(self.model, "lattice", None), "ego") if self.discrete else None
         )
+        from agents.safety import SafetyCritic
+
+        # a DQN shielded by a learned safety critic (baselines.safety_critic)
+        self.safety = SafetyCritic.from_spec(getattr(self.model, "safety_critic", None))
+        if self.safety is not None and (
+            self.algo != "DQN" or self.safety.n_rows != self.action_space.n
+        ):
+            raise ValueError(
+                f"{self.path}: a safety critic of {self.safety.n_rows} rows shields a DQN of "
+                f"as many actions, not a {self.algo} with action space {self.action_space}"
+            )
 
     @property
     def action_type(self) -> str:
@@ -153,12 +166,22 @@ class SB3Agent:
                     f"model, got {role!r}"
                 )
             obs = np.concatenate([obs, np.asarray(ROLE_INDICATOR[role], np.float32)])
+        if self.safety is not None:  # greedy under the shield, sampled or not
+            return self._shielded(obs)
         action, _ = self.model.predict(obs, deterministic=self.deterministic)
         if self.discrete:
             return int(np.asarray(action).reshape(()))
         if self.residual is not None:
             return self.residual.apply(action, info)
         return np.asarray(action, dtype=np.float32).reshape(-1)
+
+    def _shielded(self, obs: np.ndarray) -> int:
+        """The best row by the DQN's Q-values that the safety critic does not refuse."""
+        import torch
+
+        with torch.no_grad():
+            q = self.model.q_net(torch.as_tensor(obs[None], dtype=torch.float32)).numpy()[0]
+        return int(self.safety.shield(q, obs))
 
     def __repr__(self) -> str:
         return f"SB3Agent({str(self.path)!r}, algo={self.algo!r})"

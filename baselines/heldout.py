@@ -57,7 +57,8 @@ def heldout_seeds(episodes: int, sets: int, base_seed: int = HELDOUT_BASE_SEED) 
 
 
 def run_scene_seeds(run_dir: str | Path) -> set[int]:
-    """The scene seeds a training run used: its scene pool and its evaluation episodes."""
+    """The scene seeds a training run used: its scene pool, its evaluation episodes and, for
+    a shielded run (:mod:`baselines.safety_critic`), its critic's scenes."""
     from baselines.train import EVAL_SEED0
 
     run_dir = Path(run_dir)
@@ -69,6 +70,9 @@ def run_scene_seeds(run_dir: str | Path) -> set[int]:
     if pool:
         rng = np.random.default_rng(int(args["seed"]))
         seeds |= {int(s) for s in rng.integers(0, 2**31 - 1, int(pool))}
+    critic = run_dir / "critic.json"  # a shielded run's critic scenes (baselines.safety_critic)
+    if critic.is_file():
+        seeds |= {int(s) for s in json.loads(critic.read_text())["scene_seeds"]}
     return seeds
 
 

@@ -15,8 +15,9 @@ most 0.02.
         --save runs/oracle/tables.npz
 
 Scenes follow the tournament's rule (:func:`baselines.heldout.heldout_seeds`, one set).
-``--save`` writes the payoff table (``obs`` (N, 16), ``Q`` (N, K), ``seeds``,
-``reference_Q``) atomically, the input of :mod:`baselines.table_bandit`.
+``--save`` writes the payoff table (``obs`` (N, 16), ``Q`` and ``collision`` (N, K),
+``opponent_action`` (N, 6), ``seeds``, ``reference_Q``) atomically, the input of
+:mod:`baselines.table_bandit` and :mod:`baselines.safety_critic`.
 """
 
 from __future__ import annotations
@@ -30,82 +31,129 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from tqdm.auto import tqdm
 
 DISCRETE_ONE_SHOT = "gtp_env/UnprotectedLeftTurnOneShotDiscrete-v0"
 
 
+class _Unsolved:
+    """The opponent of a table built from known answers alone: a scene without one is an error."""
+
+    def reset(self, seed: int | None = None) -> None:
+        pass
+
+    def act(self, observation: Any, info: dict[str, Any]) -> Any:
+        raise KeyError(f"no known opponent answer for the scene of {info['scene']!r}")
+
+
 def _table_worker(
-    job: tuple[list[int], Any, str, str],
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """``(seeds, lattice, opponent, reference)``: first observations, Q per row, reference Q."""
-    seeds, lattice, opponent, reference = job
+    job: tuple[list[int], Any, str | None, str | None, dict[str, Any] | None],
+) -> tuple[np.ndarray, ...]:
+    """``(seeds, lattice, opponent, reference, known)``: first observations, Q and collision
+    per row, the opponent's answer and the reference's Q per scene."""
+    seeds, lattice, opponent, reference, known = job
     import torch
 
     torch.set_num_threads(1)
     import gymnasium
 
     import gtp_env
-    from agents.cached import CachedAgent
+    from agents.cached import CachedAgent, scene_key
     from baselines.tournament_play import play_episode
     from gtp_env.registry import make_agent
 
-    opp = CachedAgent(make_agent(opponent))  # one answer per scene, replayed for every row
+    # one answer per scene, replayed for every row
+    opp = CachedAgent(_Unsolved() if opponent is None else make_agent(opponent), known)
     env = gymnasium.make(DISCRETE_ONE_SHOT, opponent=opp, lattice=lattice).unwrapped
     par = gtp_env.parallel_env(mode="one_shot")  # the reference plays continuous strategies
-    ref = make_agent(reference)
+    ref = None if reference is None else make_agent(reference)
     n_rows = env.action_space.n
     obs = np.empty((len(seeds), *env.observation_space.shape), np.float32)
     q = np.empty((len(seeds), n_rows))
-    q_ref = np.empty(len(seeds))
+    collision = np.zeros((len(seeds), n_rows), bool)
+    answer = np.empty((len(seeds), 6))
+    q_ref = np.full(len(seeds), np.nan)
     for i, seed in enumerate(seeds):
         for k in range(n_rows):
-            o, _ = env.reset(seed=seed)
+            o, info = env.reset(seed=seed)
             if k == 0:
                 obs[i] = o
+                key = scene_key({**info, "agent": "opponent"})
             _, _, _, _, info = env.step(k)
             q[i, k] = info["payoff_terms"]["Q"]
-        q_ref[i] = play_episode(par, ref, opp, seed)["metrics"]["Q_ego"]
-    return obs, q, q_ref
+            collision[i, k] = info["collision"]
+        answer[i] = opp.table[key]
+        if ref is not None:
+            q_ref[i] = play_episode(par, ref, opp, seed)["metrics"]["Q_ego"]
+    return obs, q, collision, answer, q_ref
+
+
+CHUNK = 50
+"""Scenes per worker job (the progress bar's step)."""
+TABLE_KEYS = ("obs", "Q", "collision", "opponent_action", "reference_Q")
+"""The per-scene arrays of a payoff table, in the workers' order (and ``seeds``)."""
 
 
 def payoff_table(
     seeds: Sequence[int],
     lattice: Any = None,
-    opponent: str = "gtp",
-    reference: str = "gtp",
+    opponent: str | None = "gtp",
+    reference: str | None = "gtp",
     processes: int = 2,
+    known: dict[str, Any] | None = None,
+    progress: bool = False,
 ) -> dict[str, np.ndarray]:
     """Q of every lattice row of the ego against ``opponent``'s answer, scene by scene.
 
     Args:
         seeds: scene seeds.
         lattice: the env's ``lattice=`` specification (:mod:`gtp_env.envs.lattice`).
-        opponent: a registered deterministic agent (its one-shot answer is cached per scene).
-        reference: a registered agent played as the ego on the same scenes.
+        opponent: a registered deterministic agent (its one-shot answer is cached per
+            scene), or None to play ``known`` answers only.
+        reference: a registered agent played as the ego on the same scenes, or None
+            (``reference_Q`` is then NaN).
         processes: worker processes (``spawn``), one torch thread each.
+        known: the opponent's answers already solved, ``{scene_key: action}`` (a run's
+            ``opponent_cache.json``, :class:`agents.cached.CachedAgent`'s table).
+        progress: a progress bar (tqdm) over the scenes.
 
     Returns:
-        ``{"seeds", "obs" (N, 16) float32, "Q" (N, K), "reference_Q" (N,)}``.
+        ``{"seeds", "obs" (N, 16) float32, "Q" (N, K), "collision" (N, K) bool,
+        "opponent_action" (N, 6), "reference_Q" (N,), "lattice"}`` (the lattice spec as
+        a JSON string, 0-d).
+
+    Raises:
+        ValueError: no seed, ``processes`` < 1, or neither an opponent nor known answers.
+        KeyError: with ``opponent=None``, a scene without a known answer.
     """
     seeds = [int(s) for s in seeds]
     if not seeds:
         raise ValueError("payoff_table needs at least one scene seed")
     if processes < 1:
         raise ValueError(f"processes must be >= 1, got {processes!r}")
-    chunks = [seeds[i::processes] for i in range(processes) if seeds[i::processes]]
-    jobs = [(c, lattice, opponent, reference) for c in chunks]
-    if len(jobs) == 1:
-        parts = [_table_worker(jobs[0])]
+    if opponent is None and not known:
+        raise ValueError("payoff_table needs an opponent or its known answers")
+    chunks = [seeds[i : i + CHUNK] for i in range(0, len(seeds), CHUNK)]
+    jobs = [(c, lattice, opponent, reference, known) for c in chunks]
+    bar = tqdm(total=len(seeds), unit="scene", disable=not progress, desc="payoff table")
+    parts = []
+    if processes == 1 or len(jobs) == 1:
+        for job in jobs:
+            parts.append(_table_worker(job))
+            bar.update(len(job[0]))
     else:
-        with multiprocessing.get_context("spawn").Pool(len(jobs)) as pool:
-            parts = pool.map(_table_worker, jobs)
-    n = len(seeds)
-    obs = np.empty((n, *parts[0][0].shape[1:]), np.float32)
-    q = np.empty((n, parts[0][1].shape[1]))
-    q_ref = np.empty(n)
-    for i, (o, qq, r) in enumerate(parts):  # chunk i holds seeds i, i + p, i + 2p, ...
-        obs[i :: len(jobs)], q[i :: len(jobs)], q_ref[i :: len(jobs)] = o, qq, r
-    return {"seeds": np.asarray(seeds), "obs": obs, "Q": q, "reference_Q": q_ref}
+        with multiprocessing.get_context("spawn").Pool(min(processes, len(jobs))) as pool:
+            for job, part in zip(jobs, pool.imap(_table_worker, jobs), strict=True):
+                parts.append(part)
+                bar.update(len(job[0]))
+    bar.close()
+    table: dict[str, np.ndarray] = {
+        "seeds": np.asarray(seeds),
+        "lattice": np.asarray(json.dumps(lattice)),
+    }
+    for j, key in enumerate(TABLE_KEYS):
+        table[key] = np.concatenate([part[j] for part in parts])
+    return table
 
 
 def oracle_summary(table: dict[str, np.ndarray]) -> dict[str, float]:
@@ -120,6 +168,7 @@ def oracle_summary(table: dict[str, np.ndarray]) -> dict[str, float]:
         "ratio": float(best.mean() / ref.mean()),
         "gap": float((best - ref).mean()),
         "rows_with_a_collision_sized_Q": float(np.mean(table["Q"] > 50.0)),
+        "rows_with_a_collision": float(np.mean(table["collision"])),
     }
 
 
@@ -149,6 +198,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--reference", default="gtp")
     p.add_argument("--processes", type=int, default=2)
     p.add_argument("--save", default=None, help="write the table here (.npz)")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
     a = p.parse_args(argv)
     try:
         lattice = None if a.lattice is None else json.loads(a.lattice)
@@ -158,7 +208,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         p.error(f"--episodes must be >= 1, got {a.episodes}")
     try:
         table = payoff_table(
-            heldout_seeds(a.episodes, 1, a.base_seed), lattice, a.opponent, a.reference, a.processes
+            heldout_seeds(a.episodes, 1, a.base_seed),
+            lattice,
+            a.opponent,
+            a.reference,
+            a.processes,
+            progress=not a.no_progress,
         )
     except ValueError as e:
         print(f"error: {e}", file=sys.stderr)

@@ -65,3 +65,30 @@ gtp_env/UnprotectedLeftTurnOneShotDiscrete-v0:
       exploration_fraction: 0.1
       exploration_final_eps: 0.02
 
+    mixture:
+      # issue 18 item 5, a population policy that goes (2026-12-24): the gtp entry's lattice,
+      # reward and net against the opponent mixture of ppo.yml's population policy (a member
+      # per episode, drawn from the scene seed; the gtp member pre-solved on the pool).
+      # Shipped shielded (baselines.safety_critic) as dqn_oneshot_population_shielded.
+      env_kwargs:
+        lattice:
+          ego:
+            waypoints: [[0.4, 3.9, -4.5, 5.8], [0.4, 3.9, -6.0, 5.8]]
+            v_c: [4.0, 4.5, 5.0, 5.5, 6.0, 6.5, 7.0, 7.5, 8.0, 8.5, 9.0, 9.5, 10.0, 10.5, 11.0,
+                  11.5, 12.0, 12.5, 13.0]
+            tau: [0]
+      opponent_kwargs:
+        members: {nominal: 1, gap_acceptance: 1, cautious: 1, aggressive: 1, gtp: 1, random: 1}
+      reward_transform: log_capped
+      scene_pool: 4000
+      n_timesteps: 300000
+      eval_freq: 10000
+      n_eval_episodes: 60
+      save_freq: 50000
+      policy_kwargs: {net_arch: [128, 128]}
+      learning_rate: 5.0e-4
+      buffer_size: 100000
+      batch_size: 128
+      target_update_interval: 1000
+      exploration_fraction: 0.1
+      exploration_final_eps: 0.02

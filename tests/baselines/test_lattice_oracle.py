@@ -97,3 +97,37 @@ def test_a_short_probe_reports_its_regret(table):
     rows = probe(table, table, steps=600, reports=2, settings={"learning_starts": 50})
     assert len(rows) == 2 and 300 <= rows[0]["steps"] < rows[1]["steps"]  # SB3 rounds up
     assert all(r["regret_mean"] >= 0.0 for r in rows)
+
+
+def test_table_play_scores_a_model_by_the_rows_it_picks(table, tmp_path, capsys):
+    from stable_baselines3 import DQN
+
+    from baselines.table_play import main as play_main
+    from baselines.table_play import row_scores, table_rows
+
+    assert str(table["lattice"]) == json.dumps(LATTICE)
+    env = gymnasium.make(
+        "gtp_env/UnprotectedLeftTurnOneShotDiscrete-v0", opponent="nominal", lattice=LATTICE
+    )
+    model = DQN("MlpPolicy", env, seed=0)
+    model.lattice = LATTICE  # as baselines.train stores it
+    model.save(tmp_path / "m.zip")
+    from agents.sb3_agent import SB3Agent
+
+    agent = SB3Agent(tmp_path / "m.zip")
+    rows = table_rows(agent, table)
+    s = row_scores(rows, table)
+    picked = table["Q"][np.arange(3), rows]
+    assert s["Q_mean"] == pytest.approx(picked.mean()) and s["scenes"] == 3
+    assert s["regret_mean"] == pytest.approx(np.mean(picked - table["Q"].min(axis=1)))
+    assert s["collisions"] == int(table["collision"][np.arange(3), rows].sum())
+    path = tmp_path / "t.npz"
+    save_table(table, path)
+    assert play_main([str(path), f"m={tmp_path / 'm.zip'}", "--out", str(tmp_path / "s.json")]) == 0
+    assert json.loads((tmp_path / "s.json").read_text())["m"]["Q_mean"] == pytest.approx(
+        s["Q_mean"]
+    )
+    # a model of another lattice is refused: its rows mean other strategies
+    DQN("MlpPolicy", env, seed=0).save(tmp_path / "default.zip")
+    assert play_main([str(path), f"d={tmp_path / 'default.zip'}"]) == 2
+    assert "d was trained on the lattice None, the table has" in capsys.readouterr().err

@@ -1,0 +1,132 @@
+"""Play discrete one-shot policies on a saved payoff table: many thousand scenes in seconds.
+
+Against a deterministic opponent a one-shot episode is fixed by the scene and the ego's
+lattice row, so a table of :mod:`baselines.lattice_oracle` (every row's Q and collision
+from each scene, against the opponent's cached answer) gives every policy's episode
+without playing it: the policy picks its row from the scene's first observation, and
+the table gives that row's outcome, exactly the env's. This is how issue 18's one-shot
+DQN was judged on 20,000 held-out scenes (a tournament would solve each scene again).
+
+::
+
+    python -m baselines.table_play runs/h18m/heldout22_table.npz \\
+        dqn_gtp dqn_gtp_capped shielded=runs/h18m/x_seed1/model.zip --out runs/h18m/play.json
+
+Per policy: mean and median Q, the share of collisions and of unsafe rows (a payoff above
+:data:`agents.safety.UNSAFE_Q`), the regret to each scene's best row, and the table's
+reference ego (GTP-UDrive by default) on the same scenes, with the ratio of mean Qs.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from agents.safety import UNSAFE_Q
+
+
+def table_rows(agent: Any, table: Mapping[str, np.ndarray]) -> np.ndarray:
+    """The row ``agent`` picks from each scene's first observation, (N,) int."""
+    n_rows = table["Q"].shape[1]
+    rows = np.empty(len(table["obs"]), int)
+    for i, obs in enumerate(table["obs"]):
+        agent.reset(seed=int(table["seeds"][i]))
+        row = agent.act(obs, {"agent": "ego"})
+        if not isinstance(row, int | np.integer) or not 0 <= row < n_rows:
+            raise ValueError(
+                f"{agent!r} played {row!r}: expected a row index of the table's {n_rows}"
+            )
+        rows[i] = row
+    return rows
+
+
+def row_scores(rows: np.ndarray, table: Mapping[str, np.ndarray]) -> dict[str, float]:
+    """Mean and median Q, collision and unsafe shares, regret and the reference's Q."""
+    i = np.arange(len(rows))
+    q = table["Q"][i, rows]
+    best = table["Q"].min(axis=1)
+    ref = table["reference_Q"]
+    out = {
+        "scenes": int(len(rows)),
+        "Q_mean": float(q.mean()),
+        "Q_median": float(np.median(q)),
+        "collisions": int(table["collision"][i, rows].sum()),
+        "unsafe": int((q > UNSAFE_Q).sum()),
+        "regret_mean": float((q - best).mean()),
+        "regret_median": float(np.median(q - best)),
+        "oracle_Q_mean": float(best.mean()),
+    }
+    if np.isfinite(ref).all():
+        out |= {
+            "reference_Q_mean": float(ref.mean()),
+            "ratio_to_reference": float(q.mean() / ref.mean()),
+            "gap_to_reference_mean": float((q - ref).mean()),
+        }
+    return out
+
+
+def check_lattice(label: str, agent: Any, table: Mapping[str, np.ndarray]) -> None:
+    """Refuse a model trained on another lattice than the table's (its rows mean other
+    strategies)."""
+    from gtp_env.envs.lattice import agent_spec
+
+    if "lattice" not in table:
+        raise ValueError("the table does not say its lattice: rebuild it with lattice_oracle")
+    spec = agent_spec(json.loads(str(table["lattice"])), "ego")
+    if spec != agent.lattice_spec:
+        raise ValueError(
+            f"{label} was trained on the lattice {agent.lattice_spec}, the table has {spec}"
+        )
+
+
+def _load_agent(text: str) -> tuple[str, Any]:
+    from agents.resolve import resolve_agent
+    from agents.sb3_agent import SB3Agent
+
+    spec = resolve_agent(text, "ego", "one_shot")
+    if spec["kind"] != "model":
+        raise ValueError(
+            f"{text!r}: table_play plays stable-baselines3 model files, not {spec['kind']}"
+        )
+    agent = SB3Agent(spec["path"])
+    if not agent.discrete:
+        raise ValueError(f"{text!r} is a continuous policy; a payoff table holds lattice rows")
+    return spec["label"], agent
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    from baselines.run_folder import write_json
+
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("table", help="a payoff table (.npz of baselines.lattice_oracle --save)")
+    p.add_argument("egos", nargs="+", help="discrete models: alias, path.zip or label=path.zip")
+    p.add_argument("--out", default=None, help="write the scores here (.json)")
+    a = p.parse_args(argv)
+    try:
+        with np.load(a.table) as f:
+            table = {k: f[k] for k in f.files}
+        missing = {"obs", "Q", "collision", "seeds", "reference_Q"} - set(table)
+        if missing:
+            raise ValueError(f"{a.table} lacks {sorted(missing)}: rebuild it with lattice_oracle")
+        scores: dict[str, Any] = {"table": a.table}
+        for text in a.egos:
+            label, agent = _load_agent(text)
+            check_lattice(label, agent, table)
+            scores[label] = row_scores(table_rows(agent, table), table)
+            print(label, json.dumps(scores[label]), flush=True)
+    except (OSError, ValueError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    if a.out:
+        write_json(Path(a.out), scores)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
