@@ -1,8 +1,9 @@
 """Train a safety critic for a one-shot DQN run and attach it to the run's model.
 
 The critic (:class:`agents.safety.SafetyCritic`) learns, from the observation alone, the
-probability that each lattice row is unsafe against the run's opponent: a collision, or
-a payoff above :data:`agents.safety.UNSAFE_Q`. Its data is the env's outcome of *every*
+probability that each lattice row is unsafe against the run's opponent (against a
+mixture: against any of its members): a collision, or a payoff above
+:data:`agents.safety.UNSAFE_Q`. Its data is the env's outcome of *every*
 row from each of its scenes (uniform exploration: one env step per scene and row), on
 the run's own scene pool, whose opponent answers the run cached, and ``--extra-scenes``
 more drawn from the training seed (the opponent's answers solved once, as the trainer
@@ -63,11 +64,10 @@ def run_setup(run_dir: str | Path) -> dict[str, Any]:
     run_dir = Path(run_dir)
     if (run_dir / CRITIC_RECORD).is_file():
         raise ValueError(f"{run_dir} is a shielded run already; give the DQN's own run folder")
-    for name in ("args.yml", "config.yml", "model.zip", "opponent_cache.json"):
+    for name in ("args.yml", "config.yml", "model.zip"):
         if not (run_dir / name).is_file():
             raise FileNotFoundError(
-                f"{run_dir / name} not found: expected a one-shot run folder of "
-                "baselines.train with a cached opponent (a scene pool against gtp)"
+                f"{run_dir / name} not found: expected a one-shot DQN run folder of baselines.train"
             )
     args = yaml.safe_load((run_dir / "args.yml").read_text())
     config = yaml.safe_load((run_dir / "config.yml").read_text())
@@ -102,37 +102,73 @@ def critic_scenes(setup: dict[str, Any], extra: int) -> list[int]:
     return pool + new
 
 
+def opponents_of(setup: dict[str, Any]) -> list[tuple[str, dict[str, Any]]]:
+    """The fixed opponents whose answers the critic learns: the run's opponent, or every
+    member of its mixture (with a positive weight)."""
+    from baselines.mixture import MIXTURE, members_of
+
+    kwargs = setup["opponent_kwargs"]
+    if setup["opponent"] != MIXTURE:
+        return [(setup["opponent"], kwargs)]
+    members = kwargs.get("members")
+    weights = members if isinstance(members, dict) else {}
+    member_kwargs = dict(kwargs.get("member_kwargs") or {})
+    return [
+        (m, dict(member_kwargs.get(m) or {}))
+        for m in members_of(kwargs)
+        if float(weights.get(m, 1.0)) > 0
+    ]
+
+
 def experience(
     run_dir: str | Path, seeds: Sequence[int], processes: int = 2, progress: bool = True
-) -> dict[str, np.ndarray]:
-    """Every lattice row's outcome from each scene (:func:`baselines.lattice_oracle.payoff_table`)
-    against the run's opponent: its cached answers, the missing ones solved first."""
+) -> dict[str, Any]:
+    """Every lattice row's outcome from each scene against each of the run's opponents
+    (:func:`opponents_of`; :func:`baselines.lattice_oracle.payoff_table`), their answers
+    solved once (the run's cached ``gtp`` answers reused).
+
+    Returns:
+        ``{"obs" (N, d), "unsafe" (N, K): unsafe against any of them, "per_opponent":
+        {name: share of unsafe rows}}``.
+    """
     from agents.cached import CachedAgent, precompute_actions
     from baselines.lattice_oracle import payoff_table
+    from baselines.mixture import cached_member
 
     setup = run_setup(run_dir)
-    answers = CachedAgent.load_table(Path(run_dir) / "opponent_cache.json")
-    answers.update(
-        precompute_actions(
-            setup["opponent"],
-            setup["env_id"],
-            seeds,
-            agent_kwargs=setup["opponent_kwargs"],
-            env_kwargs=setup["env_kwargs"],
-            processes=processes,
-            progress=progress,
-            known=answers,
+    cached = cached_member(setup["opponent"], setup["opponent_kwargs"])
+    obs, unsafe, shares = None, None, {}
+    for name, kwargs in opponents_of(setup):
+        known = {}
+        cache = Path(run_dir) / "opponent_cache.json"
+        if cached is not None and (name, kwargs) == cached and cache.is_file():
+            known = CachedAgent.load_table(cache)  # the run's pre-solved gtp answers
+        known.update(
+            precompute_actions(
+                name,
+                setup["env_id"],
+                seeds,
+                agent_kwargs=kwargs,
+                env_kwargs=setup["env_kwargs"],
+                processes=processes,
+                progress=progress,
+                known=known,
+            )
         )
-    )
-    return payoff_table(
-        seeds,
-        setup["env_kwargs"].get("lattice"),
-        opponent=None,
-        reference=None,
-        processes=processes,
-        known=answers,
-        progress=progress,
-    )
+        table = payoff_table(
+            seeds,
+            setup["env_kwargs"].get("lattice"),
+            opponent=None,
+            reference=None,
+            processes=processes,
+            known=known,
+            progress=progress,
+        )
+        bad = unsafe_rows(table["Q"], table["collision"])
+        obs = table["obs"] if obs is None else obs
+        unsafe = bad if unsafe is None else unsafe | bad
+        shares[name] = float(bad.mean())
+    return {"obs": obs, "unsafe": unsafe, "per_opponent": shares}
 
 
 def fit_critic(
@@ -242,16 +278,20 @@ def shield_run(
     setup = run_setup(run_dir)
     seeds = critic_scenes(setup, extra)
     t0 = time.perf_counter()
-    table = experience(run_dir, seeds, processes, progress=progress)
+    data = experience(run_dir, seeds, processes, progress=progress)
     t1 = time.perf_counter()
-    unsafe = unsafe_rows(table["Q"], table["collision"])
+    unsafe = data["unsafe"]
     critic = fit_critic(
-        table["obs"],
+        data["obs"],
         unsafe,
         epochs=epochs,
         seed=setup["seed"],
         threshold=threshold,
-        info={"scenes": len(seeds), "run": str(run_dir), "label": "Q > 1 or a collision"},
+        info={
+            "scenes": len(seeds),
+            "run": str(run_dir),
+            "label": "Q > 1 or a collision, against any of " + ", ".join(data["per_opponent"]),
+        },
     )
     t2 = time.perf_counter()
     folder = Path(out_dir) / shielded_name(run_dir)
@@ -265,6 +305,7 @@ def shield_run(
         "pool_scenes": len(setup["pool"]),
         "extra_scenes": extra,
         "unsafe_share": float(unsafe.mean()),
+        "unsafe_share_per_opponent": data["per_opponent"],
         "experience_s": round(t1 - t0, 1),
         "fit_s": round(t2 - t1, 1),
         "threshold": threshold,

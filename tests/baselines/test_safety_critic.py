@@ -75,4 +75,26 @@ def test_the_cli_names_a_folder_that_is_not_a_run(tmp_path, capsys):
     from baselines.safety_critic import main
 
     assert main([str(tmp_path), "--out", str(tmp_path / "m.zip")]) == 2
-    assert "args.yml not found: expected a one-shot run folder" in capsys.readouterr().err
+    assert "args.yml not found: expected a one-shot DQN run folder" in capsys.readouterr().err
+
+
+def test_against_a_mixture_the_critic_learns_the_union_of_its_members(tmp_path):
+    from baselines.safety_critic import experience, run_setup
+
+    members = {"nominal": 1, "cautious": 1, "random": 0}
+    cfg = _config(tmp_path, "dqn", scene_pool=4, n_envs=1, opponent_kwargs={"members": members})
+    run = _train(
+        tmp_path, "--algo dqn --env oneshot_discrete --opponent mixture --timesteps 100", cfg
+    )
+    seeds = run_setup(run)["pool"]
+    data = experience(run, seeds, processes=1, progress=False)
+    assert sorted(data["per_opponent"]) == ["cautious", "nominal"]  # weight 0: left out
+    from agents.safety import unsafe_rows
+    from baselines.lattice_oracle import payoff_table
+
+    each = [
+        payoff_table(seeds, None, opponent=m, reference=None, processes=1)
+        for m in ("nominal", "cautious")
+    ]
+    union = np.logical_or(*[unsafe_rows(t["Q"], t["collision"]) for t in each])
+    np.testing.assert_array_equal(data["unsafe"], union)
