@@ -271,7 +271,8 @@ def shield_run(
     progress: bool = True,
 ) -> dict[str, Any]:
     """The shielded run folder of ``run_dir`` in ``out_dir``: its ``model.zip`` with a critic,
-    the run's ``args.yml`` and ``config.yml``, and ``critic.json`` (scenes, figures)."""
+    the run's records (:data:`baselines.seeds.RUN_RECORDS`: its config, arguments and
+    evaluation curve) and ``critic.json`` (the critic's scenes and figures)."""
     from baselines.run_folder import write_json
 
     run_dir = Path(run_dir)
@@ -296,8 +297,11 @@ def shield_run(
     t2 = time.perf_counter()
     folder = Path(out_dir) / shielded_name(run_dir)
     attach(run_dir / "model.zip", critic, folder / "model.zip")
-    for name in ("args.yml", "config.yml"):
-        shutil.copyfile(run_dir / name, folder / name)
+    from baselines.seeds import RUN_RECORDS
+
+    for name in RUN_RECORDS:  # the DQN's records and curves: its training is the shielded model's
+        if (run_dir / name).is_file():
+            shutil.copyfile(run_dir / name, folder / name)
     record = {
         "run": str(run_dir),
         "model": str(folder / "model.zip"),
@@ -344,7 +348,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--epochs", type=int, default=EPOCHS)
     p.add_argument("--processes", type=int, default=2)
     p.add_argument("--no-progress", action="store_true")
+    p.add_argument(
+        "--ship", default=None, help="with a manifest: copy the chosen seed to models/<SHIP>.zip"
+    )
+    p.add_argument("--models", default="models", help="where --ship copies (default models)")
     a = p.parse_args(argv)
+    if a.ship and not a.run.endswith(".json"):
+        p.error("--ship needs a seeds manifest (*_seeds.json), not a run folder")
     kwargs = {
         "extra": a.extra_scenes,
         "threshold": a.threshold,
@@ -354,7 +364,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     }
     try:
         if a.run.endswith(".json"):
-            print(shield_series(a.run, a.out, **kwargs))
+            path = shield_series(a.run, a.out, **kwargs)
+            print(path)
+            if a.ship:
+                from baselines.seeds import ship
+
+                manifest = json.loads(path.read_text())
+                print(ship(manifest, a.ship, a.models, "gtp"))  # GTP-UDrive on the curves
+                chosen = Path(manifest["seeds"][str(manifest["chosen_seed"])]["run_dir"])
+                shutil.copyfile(chosen / CRITIC_RECORD, Path(a.models) / a.ship / CRITIC_RECORD)
         else:
             record = shield_run(a.run, a.out, **kwargs)
             print(json.dumps({k: v for k, v in record.items() if k != "scene_seeds"}, indent=1))

@@ -69,6 +69,16 @@ def test_a_series_is_shielded_seed_by_seed_with_its_chosen_seed(dqn_run, tmp_pat
     assert out.name == "x_shielded_seeds.json" and doc["chosen_seed"] == 0
     assert (Path(doc["seeds"]["0"]["run_dir"]) / "model.zip").is_file()
     assert doc["seeds"]["0"]["critic"]["scenes"] == 3
+    # the CLI ships the chosen seed with its critic's record and the DQN's curves
+    from baselines.safety_critic import main
+
+    models = tmp_path / "models"
+    args = ["--out", str(tmp_path / "cli"), "--extra-scenes", "0", "--epochs", "1"]
+    args += ["--processes", "1", "--no-progress", "--ship", "x_shielded", "--models", str(models)]
+    assert main([str(manifest), *args]) == 0
+    assert (models / "x_shielded.zip").is_file()
+    for name in ("critic.json", "seeds.json", "curves.png", "evaluations.npz"):
+        assert (models / "x_shielded" / name).is_file(), name
 
 
 def test_the_cli_names_a_folder_that_is_not_a_run(tmp_path, capsys):
