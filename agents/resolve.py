@@ -40,6 +40,7 @@ MODEL_ALIASES: dict[str, dict[str, str]] = {
     "dqn": {"ego": "dqn_{mode}_vs_nominal"},
     "dqn_gtp": {"ego": "dqn_{mode}_vs_gtp"},
     "dqn_gtp_capped": {"ego": "dqn_{mode}_vs_gtp_capped"},
+    "dqn_gtp_shielded": {"ego": "dqn_{mode}_vs_gtp_shielded"},
     "ppo_population": {"ego": "ppo_{mode}_population"},
 }
 """Shipped-model names: role -> file stem in :func:`models_dir` (``{mode}``: ``oneshot`` or
@@ -49,7 +50,8 @@ left-turn route only. ``ppo_population`` was trained against the opponent mixtur
 (:mod:`agents.mixture`, one-shot only); ``dqn_gtp`` against ``gtp`` on a finer lattice
 (one-shot only; the model carries its lattice, :attr:`agents.SB3Agent.lattice_spec`);
 ``dqn_gtp_capped`` likewise with the ``log_capped`` reward and a lattice with GTP-UDrive's
-end point (``configs/baselines/dqn_capped.yml``)."""
+end point (``configs/baselines/dqn_capped.yml``); ``dqn_gtp_shielded`` is that model with a
+learned safety critic (:mod:`agents.safety`, :mod:`baselines.safety_critic`)."""
 
 RLLIB_ALIASES: dict[str, str] = {
     "rllib_independent": "rllib_{mode}_independent",

@@ -190,6 +190,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument(
         "--lattice", default=None, help="the env's lattice= spec, as JSON (default lattice)"
     )
+    p.add_argument(
+        "--lattice-of", default=None, help="the lattice a discrete model (.zip) was trained on"
+    )
     p.add_argument("--episodes", type=int, default=100, help="scenes (default 100)")
     p.add_argument(
         "--base-seed", type=int, default=777, help="base seed of the scenes (default 777)"
@@ -206,6 +209,15 @@ def main(argv: Sequence[str] | None = None) -> int:
         p.error(f"--lattice {a.lattice!r} is not JSON: {e}")
     if a.episodes < 1:
         p.error(f"--episodes must be >= 1, got {a.episodes}")
+    if a.lattice_of is not None:
+        if a.lattice is not None:
+            p.error("give --lattice or --lattice-of, not both")
+        from agents.sb3_agent import SB3Agent
+
+        model = SB3Agent(a.lattice_of)
+        if not model.discrete:
+            p.error(f"--lattice-of {a.lattice_of}: a continuous model has no lattice")
+        lattice = None if model.lattice_spec is None else {"ego": model.lattice_spec}
     try:
         table = payoff_table(
             heldout_seeds(a.episodes, 1, a.base_seed),

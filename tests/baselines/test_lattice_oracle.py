@@ -127,6 +127,12 @@ def test_table_play_scores_a_model_by_the_rows_it_picks(table, tmp_path, capsys)
     assert json.loads((tmp_path / "s.json").read_text())["m"]["Q_mean"] == pytest.approx(
         s["Q_mean"]
     )
+    # the lattice of a model, read from it
+    again = tmp_path / "again.npz"
+    cli = ["--episodes", "2", "--opponent", "nominal", "--reference", "nominal", "--processes", "1"]
+    assert main([*cli, "--lattice-of", str(tmp_path / "m.zip"), "--save", str(again)]) == 0
+    with np.load(again) as f:
+        assert json.loads(str(f["lattice"])) == {"ego": LATTICE["ego"]}
     # a model of another lattice is refused: its rows mean other strategies
     DQN("MlpPolicy", env, seed=0).save(tmp_path / "default.zip")
     assert play_main([str(path), f"d={tmp_path / 'default.zip'}"]) == 2
