@@ -70,3 +70,31 @@ for opp in nominal gap_acceptance cautious aggressive gtp random; do
   cp "$OUT/heldout_${name}_$opp/heldout.json" "models/$name/heldout_$opp.json"
 done
 fi
+
+# the capped DQN against gtp with a learned safety critic (issue 18, third stage): a critic per
+# seed of the series above (its OUT), stored in each seed's model; held out on base seed 20
+name=dqn_oneshot_vs_gtp_shielded
+if [[ -z "${ONLY:-}" || ",$ONLY," == *",$name,"* ]]; then
+echo "[$(date -u +%T)] $name"
+run -m baselines.safety_critic "$OUT/dqn_oneshot_discrete_vs_gtp_seeds.json" --extra-scenes 4000 \
+  --out "$OUT" --ship "$name" --no-progress
+run -m baselines.heldout "$OUT/dqn_oneshot_discrete_vs_gtp_shielded_seeds.json" --opponent gtp \
+  --reference gtp --episodes 100 --sets 2 --base-seed 20 --out "$OUT/heldout_$name"
+cp "$OUT/heldout_$name/heldout.json" "models/$name/heldout.json"
+fi
+
+# a population DQN that goes (issue 18 item 5): the capped DQN against the opponent mixture,
+# shielded by a critic of every member's unsafe rows; held out against each member
+name=dqn_oneshot_population_shielded
+if [[ -z "${ONLY:-}" || ",$ONLY," == *",$name,"* ]]; then
+echo "[$(date -u +%T)] $name"
+run -m baselines.seeds --algo dqn --env oneshot_discrete --opponent mixture --seeds 0,1,2 \
+  --config configs/baselines/dqn_capped.yml --out "$OUT" --reference-agent gtp --no-progress
+run -m baselines.safety_critic "$OUT/dqn_oneshot_discrete_vs_mixture_seeds.json" --extra-scenes 0 \
+  --out "$OUT" --ship "$name" --no-progress
+for opp in nominal gap_acceptance cautious aggressive gtp random; do
+  run -m baselines.heldout "$OUT/dqn_oneshot_discrete_vs_mixture_shielded_seeds.json" --opponent "$opp" \
+    --reference gtp --episodes 100 --sets 2 --out "$OUT/heldout_${name}_$opp"
+  cp "$OUT/heldout_${name}_$opp/heldout.json" "models/$name/heldout_$opp.json"
+done
+fi
