@@ -19,7 +19,7 @@ The critic is part of the model: :func:`baselines.safety_critic.attach` stores
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -143,14 +143,15 @@ def shielded_rows(q_values: np.ndarray, p_unsafe: np.ndarray, threshold: float) 
     return int(rows[0]) if one else rows
 
 
-def unsafe_rows(q: np.ndarray, collision: np.ndarray | None = None) -> np.ndarray:
-    """The critic's label: ``Q > UNSAFE_Q`` or a collision, per (scene, row)."""
+def unsafe_rows(
+    q: np.ndarray, collision: np.ndarray | None = None, opponent_q: np.ndarray | None = None
+) -> np.ndarray:
+    """The critic's label per (scene, row): ``Q > UNSAFE_Q`` or a collision, and with
+    ``opponent_q``, also the other car's ``Q > UNSAFE_Q`` (unsafe for either car: a crossing
+    that enters the other car's safety zone is charged to it, eq. 15)."""
     unsafe = np.asarray(q) > UNSAFE_Q
     if collision is not None:
         unsafe = unsafe | np.asarray(collision, bool)
+    if opponent_q is not None:
+        unsafe = unsafe | (np.asarray(opponent_q) > UNSAFE_Q)
     return unsafe
-
-
-def layer_shapes(critic: SafetyCritic) -> Sequence[tuple[int, int]]:
-    """``(in, out)`` of each layer (for reports)."""
-    return [tuple(int(n) for n in w.shape) for w in critic.weights]

@@ -50,7 +50,7 @@ def _table_worker(
     job: tuple[list[int], Any, str | None, str | None, dict[str, Any] | None],
 ) -> tuple[np.ndarray, ...]:
     """``(seeds, lattice, opponent, reference, known)``: first observations, Q and collision
-    per row, the opponent's answer and the reference's Q per scene."""
+    per row, the opponent's answer and the reference's Q per scene, the opponent's Q per row."""
     seeds, lattice, opponent, reference, known = job
     import torch
 
@@ -71,6 +71,7 @@ def _table_worker(
     obs = np.empty((len(seeds), *env.observation_space.shape), np.float32)
     q = np.empty((len(seeds), n_rows))
     collision = np.zeros((len(seeds), n_rows), bool)
+    q_other = np.empty((len(seeds), n_rows))
     answer = np.empty((len(seeds), 6))
     q_ref = np.full(len(seeds), np.nan)
     for i, seed in enumerate(seeds):
@@ -82,15 +83,16 @@ def _table_worker(
             _, _, _, _, info = env.step(k)
             q[i, k] = info["payoff_terms"]["Q"]
             collision[i, k] = info["collision"]
+            q_other[i, k] = -info["opponent_reward"]  # the env's reward is -Q (no transform)
         answer[i] = opp.table[key]
         if ref is not None:
             q_ref[i] = play_episode(par, ref, opp, seed)["metrics"]["Q_ego"]
-    return obs, q, collision, answer, q_ref
+    return obs, q, collision, answer, q_ref, q_other
 
 
 CHUNK = 50
 """Scenes per worker job (the progress bar's step)."""
-TABLE_KEYS = ("obs", "Q", "collision", "opponent_action", "reference_Q")
+TABLE_KEYS = ("obs", "Q", "collision", "opponent_action", "reference_Q", "opponent_Q")
 """The per-scene arrays of a payoff table, in the workers' order (and ``seeds``)."""
 
 
@@ -119,8 +121,8 @@ def payoff_table(
 
     Returns:
         ``{"seeds", "obs" (N, 16) float32, "Q" (N, K), "collision" (N, K) bool,
-        "opponent_action" (N, 6), "reference_Q" (N,), "lattice"}`` (the lattice spec as
-        a JSON string, 0-d).
+        "opponent_action" (N, 6), "reference_Q" (N,), "opponent_Q" (N, K): the other
+        car's Q against each row, "lattice"}`` (the lattice spec as a JSON string, 0-d).
 
     Raises:
         ValueError: no seed, ``processes`` < 1, or neither an opponent nor known answers.

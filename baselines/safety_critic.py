@@ -120,8 +120,17 @@ def opponents_of(setup: dict[str, Any]) -> list[tuple[str, dict[str, Any]]]:
     ]
 
 
+LABELS = ("ego", "both")
+"""What "unsafe" covers: the ego's collision or Q > 1 (``ego``), or also the other car's
+Q > 1 (``both``: no crossing into its safety zone either)."""
+
+
 def experience(
-    run_dir: str | Path, seeds: Sequence[int], processes: int = 2, progress: bool = True
+    run_dir: str | Path,
+    seeds: Sequence[int],
+    processes: int = 2,
+    progress: bool = True,
+    label: str = "ego",
 ) -> dict[str, Any]:
     """Every lattice row's outcome from each scene against each of the run's opponents
     (:func:`opponents_of`; :func:`baselines.lattice_oracle.payoff_table`), their answers
@@ -135,6 +144,8 @@ def experience(
     from baselines.lattice_oracle import payoff_table
     from baselines.mixture import cached_member
 
+    if label not in LABELS:
+        raise ValueError(f"label must be one of {LABELS}, got {label!r}")
     setup = run_setup(run_dir)
     cached = cached_member(setup["opponent"], setup["opponent_kwargs"])
     obs, unsafe, shares = None, None, {}
@@ -164,7 +175,9 @@ def experience(
             known=known,
             progress=progress,
         )
-        bad = unsafe_rows(table["Q"], table["collision"])
+        bad = unsafe_rows(
+            table["Q"], table["collision"], table["opponent_Q"] if label == "both" else None
+        )
         obs = table["obs"] if obs is None else obs
         unsafe = bad if unsafe is None else unsafe | bad
         shares[name] = float(bad.mean())
@@ -269,6 +282,7 @@ def shield_run(
     epochs: int = EPOCHS,
     processes: int = 2,
     progress: bool = True,
+    label: str = "ego",
 ) -> dict[str, Any]:
     """The shielded run folder of ``run_dir`` in ``out_dir``: its ``model.zip`` with a critic,
     the run's records (:data:`baselines.seeds.RUN_RECORDS`: its config, arguments and
@@ -279,7 +293,7 @@ def shield_run(
     setup = run_setup(run_dir)
     seeds = critic_scenes(setup, extra)
     t0 = time.perf_counter()
-    data = experience(run_dir, seeds, processes, progress=progress)
+    data = experience(run_dir, seeds, processes, progress=progress, label=label)
     t1 = time.perf_counter()
     unsafe = data["unsafe"]
     critic = fit_critic(
@@ -291,7 +305,11 @@ def shield_run(
         info={
             "scenes": len(seeds),
             "run": str(run_dir),
-            "label": "Q > 1 or a collision, against any of " + ", ".join(data["per_opponent"]),
+            "label": (
+                "Q > 1 or a collision" if label == "ego" else "either car's Q > 1 or a collision"
+            )
+            + ", against any of "
+            + ", ".join(data["per_opponent"]),
         },
     )
     t2 = time.perf_counter()
@@ -313,6 +331,7 @@ def shield_run(
         "experience_s": round(t1 - t0, 1),
         "fit_s": round(t2 - t1, 1),
         "threshold": threshold,
+        "label": label,
         "epochs": epochs,
         "seed": setup["seed"],
         "scene_seeds": seeds,
@@ -346,6 +365,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--extra-scenes", type=int, default=4000, help="new scenes (default 4000)")
     p.add_argument("--threshold", type=float, default=THRESHOLD)
     p.add_argument("--epochs", type=int, default=EPOCHS)
+    p.add_argument(
+        "--label",
+        choices=LABELS,
+        default="ego",
+        help="unsafe for the ego (default) or for both cars",
+    )
     p.add_argument("--processes", type=int, default=2)
     p.add_argument("--no-progress", action="store_true")
     p.add_argument(
@@ -359,6 +384,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         "extra": a.extra_scenes,
         "threshold": a.threshold,
         "epochs": a.epochs,
+        "label": a.label,
         "processes": a.processes,
         "progress": not a.no_progress,
     }

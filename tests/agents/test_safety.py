@@ -26,6 +26,10 @@ def test_the_label_is_a_dear_payoff_or_a_collision():
     np.testing.assert_array_equal(
         unsafe_rows(q, np.array([[False, False, True]])), [[False, True, True]]
     )
+    # for both cars: a crossing that costs the other car Q > 1 is unsafe too
+    np.testing.assert_array_equal(
+        unsafe_rows(q, None, np.array([[3.0, 0.1, 0.1]])), [[True, True, False]]
+    )
 
 
 def _critic(threshold: float = 0.02) -> SafetyCritic:
