@@ -85,6 +85,39 @@ def check_lattice(label: str, agent: Any, table: Mapping[str, np.ndarray]) -> No
         )
 
 
+def plot_tails(
+    payoffs: Mapping[str, np.ndarray], reference: np.ndarray | None, path: str | Path
+) -> None:
+    """The share of scenes with a payoff above each Q (log-log), one line per ego: the
+    tail that carries a mean Q, and where each ego's collisions start."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from gtp_env.io import atomic_path
+
+    fig, ax = plt.subplots(figsize=(6.4, 4.2))
+    lines = dict(payoffs)
+    if reference is not None and np.isfinite(reference).all():
+        lines["reference (GTP-UDrive)"] = reference
+    for label, q in lines.items():
+        q = np.sort(np.asarray(q))
+        share = 1.0 - np.arange(len(q)) / len(q)
+        ax.step(q, share, where="post", label=f"{label} (mean {q.mean():.3f})")
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.axvline(UNSAFE_Q, color="grey", lw=0.8, ls=":")
+    ax.set_xlabel("payoff Q of the scene (lower is better)")
+    ax.set_ylabel("share of scenes with a payoff >= Q")
+    ax.set_title(f"per-scene payoffs, {len(q):,} scenes")
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=120)
+    plt.close(fig)
+
+
 def _load_agent(text: str) -> tuple[str, Any]:
     from agents.resolve import resolve_agent
     from agents.sb3_agent import SB3Agent
@@ -107,6 +140,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("table", help="a payoff table (.npz of baselines.lattice_oracle --save)")
     p.add_argument("egos", nargs="+", help="discrete models: alias, path.zip or label=path.zip")
     p.add_argument("--out", default=None, help="write the scores here (.json)")
+    p.add_argument("--plot", default=None, help="draw the payoffs' tails here (.png)")
     a = p.parse_args(argv)
     try:
         with np.load(a.table) as f:
@@ -115,16 +149,22 @@ def main(argv: Sequence[str] | None = None) -> int:
         if missing:
             raise ValueError(f"{a.table} lacks {sorted(missing)}: rebuild it with lattice_oracle")
         scores: dict[str, Any] = {"table": a.table}
+        payoffs: dict[str, np.ndarray] = {}
         for text in a.egos:
             label, agent = _load_agent(text)
             check_lattice(label, agent, table)
-            scores[label] = row_scores(table_rows(agent, table), table)
+            rows = table_rows(agent, table)
+            scores[label] = row_scores(rows, table)
+            payoffs[label] = table["Q"][np.arange(len(rows)), rows]
             print(label, json.dumps(scores[label]), flush=True)
     except (OSError, ValueError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
     if a.out:
         write_json(Path(a.out), scores)
+    if a.plot:
+        plot_tails(payoffs, table["reference_Q"], a.plot)
+        print(f"wrote {a.plot}")
     return 0
 
 

@@ -84,13 +84,13 @@ cp "$OUT/heldout_$name/heldout.json" "models/$name/heldout.json"
 fi
 
 # a population DQN that goes (issue 18 item 5): the capped DQN against the opponent mixture,
-# shielded by a critic of every member's unsafe rows; held out against each member
+# shielded by a critic of every member's unsafe rows (for both cars); held out against each member
 name=dqn_oneshot_population_shielded
 if [[ -z "${ONLY:-}" || ",$ONLY," == *",$name,"* ]]; then
 echo "[$(date -u +%T)] $name"
 run -m baselines.seeds --algo dqn --env oneshot_discrete --opponent mixture --seeds 0,1,2 \
   --config configs/baselines/dqn_capped.yml --out "$OUT" --reference-agent gtp --no-progress
-run -m baselines.safety_critic "$OUT/dqn_oneshot_discrete_vs_mixture_seeds.json" --extra-scenes 0 \
+run -m baselines.safety_critic "$OUT/dqn_oneshot_discrete_vs_mixture_seeds.json" --extra-scenes 0 --label both \
   --out "$OUT" --ship "$name" --no-progress
 for opp in nominal gap_acceptance cautious aggressive gtp random; do
   run -m baselines.heldout "$OUT/dqn_oneshot_discrete_vs_mixture_shielded_seeds.json" --opponent "$opp" \

@@ -123,7 +123,9 @@ def test_table_play_scores_a_model_by_the_rows_it_picks(table, tmp_path, capsys)
     assert s["collisions"] == int(table["collision"][np.arange(3), rows].sum())
     path = tmp_path / "t.npz"
     save_table(table, path)
-    assert play_main([str(path), f"m={tmp_path / 'm.zip'}", "--out", str(tmp_path / "s.json")]) == 0
+    out = ["--out", str(tmp_path / "s.json"), "--plot", str(tmp_path / "tails.png")]
+    assert play_main([str(path), f"m={tmp_path / 'm.zip'}", *out]) == 0
+    assert (tmp_path / "tails.png").stat().st_size > 0
     assert json.loads((tmp_path / "s.json").read_text())["m"]["Q_mean"] == pytest.approx(
         s["Q_mean"]
     )
