@@ -144,14 +144,15 @@ def shielded_rows(q_values: np.ndarray, p_unsafe: np.ndarray, threshold: float) 
 
 
 def unsafe_rows(
-    q: np.ndarray, collision: np.ndarray | None = None, opponent_q: np.ndarray | None = None
+    q: np.ndarray, collision: np.ndarray | None = None, opponent_zone: np.ndarray | None = None
 ) -> np.ndarray:
     """The critic's label per (scene, row): ``Q > UNSAFE_Q`` or a collision, and with
-    ``opponent_q``, also the other car's ``Q > UNSAFE_Q`` (unsafe for either car: a crossing
-    that enters the other car's safety zone is charged to it, eq. 15)."""
+    ``opponent_zone`` (the other car's safety-zone penalty, eq. 15), also a crossing that
+    enters the other car's safety zone (unsafe for either car; the other car's own
+    infeasible paths do not count)."""
     unsafe = np.asarray(q) > UNSAFE_Q
     if collision is not None:
         unsafe = unsafe | np.asarray(collision, bool)
-    if opponent_q is not None:
-        unsafe = unsafe | (np.asarray(opponent_q) > UNSAFE_Q)
+    if opponent_zone is not None:
+        unsafe = unsafe | (np.asarray(opponent_zone) > 0.0)
     return unsafe

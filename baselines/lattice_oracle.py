@@ -50,7 +50,8 @@ def _table_worker(
     job: tuple[list[int], Any, str | None, str | None, dict[str, Any] | None],
 ) -> tuple[np.ndarray, ...]:
     """``(seeds, lattice, opponent, reference, known)``: first observations, Q and collision
-    per row, the opponent's answer and the reference's Q per scene, the opponent's Q per row."""
+    per row, the opponent's answer and the reference's Q per scene, the opponent's Q and
+    safety-zone penalty per row."""
     seeds, lattice, opponent, reference, known = job
     import torch
 
@@ -72,6 +73,7 @@ def _table_worker(
     q = np.empty((len(seeds), n_rows))
     collision = np.zeros((len(seeds), n_rows), bool)
     q_other = np.empty((len(seeds), n_rows))
+    zone_other = np.empty((len(seeds), n_rows))
     answer = np.empty((len(seeds), 6))
     q_ref = np.full(len(seeds), np.nan)
     for i, seed in enumerate(seeds):
@@ -83,16 +85,26 @@ def _table_worker(
             _, _, _, _, info = env.step(k)
             q[i, k] = info["payoff_terms"]["Q"]
             collision[i, k] = info["collision"]
-            q_other[i, k] = -info["opponent_reward"]  # the env's reward is -Q (no transform)
+            other = env.par.payoff_terms("opponent")
+            q_other[i, k] = other["Q"]
+            zone_other[i, k] = other["safety_zone"]  # the ego inside the other car's zone
         answer[i] = opp.table[key]
         if ref is not None:
             q_ref[i] = play_episode(par, ref, opp, seed)["metrics"]["Q_ego"]
-    return obs, q, collision, answer, q_ref, q_other
+    return obs, q, collision, answer, q_ref, q_other, zone_other
 
 
 CHUNK = 50
 """Scenes per worker job (the progress bar's step)."""
-TABLE_KEYS = ("obs", "Q", "collision", "opponent_action", "reference_Q", "opponent_Q")
+TABLE_KEYS = (
+    "obs",
+    "Q",
+    "collision",
+    "opponent_action",
+    "reference_Q",
+    "opponent_Q",
+    "opponent_safety_zone",
+)
 """The per-scene arrays of a payoff table, in the workers' order (and ``seeds``)."""
 
 
@@ -121,8 +133,9 @@ def payoff_table(
 
     Returns:
         ``{"seeds", "obs" (N, 16) float32, "Q" (N, K), "collision" (N, K) bool,
-        "opponent_action" (N, 6), "reference_Q" (N,), "opponent_Q" (N, K): the other
-        car's Q against each row, "lattice"}`` (the lattice spec as a JSON string, 0-d).
+        "opponent_action" (N, 6), "reference_Q" (N,), "opponent_Q" and
+        "opponent_safety_zone" (N, K): the other car's Q and its safety-zone penalty (eq. 15)
+        against each row, "lattice"}`` (the lattice spec as a JSON string, 0-d).
 
     Raises:
         ValueError: no seed, ``processes`` < 1, or neither an opponent nor known answers.

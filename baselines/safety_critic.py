@@ -121,8 +121,8 @@ def opponents_of(setup: dict[str, Any]) -> list[tuple[str, dict[str, Any]]]:
 
 
 LABELS = ("ego", "both")
-"""What "unsafe" covers: the ego's collision or Q > 1 (``ego``), or also the other car's
-Q > 1 (``both``: no crossing into its safety zone either)."""
+"""What "unsafe" covers: the ego's collision or Q > 1 (``ego``), or also a crossing into the
+other car's safety zone (``both``: its safety-zone penalty, eq. 15, above 0)."""
 
 
 def experience(
@@ -176,7 +176,9 @@ def experience(
             progress=progress,
         )
         bad = unsafe_rows(
-            table["Q"], table["collision"], table["opponent_Q"] if label == "both" else None
+            table["Q"],
+            table["collision"],
+            table["opponent_safety_zone"] if label == "both" else None,
         )
         obs = table["obs"] if obs is None else obs
         unsafe = bad if unsafe is None else unsafe | bad
@@ -306,7 +308,9 @@ def shield_run(
             "scenes": len(seeds),
             "run": str(run_dir),
             "label": (
-                "Q > 1 or a collision" if label == "ego" else "either car's Q > 1 or a collision"
+                "Q > 1 or a collision"
+                if label == "ego"
+                else "Q > 1, a collision or the other car's safety zone"
             )
             + ", against any of "
             + ", ".join(data["per_opponent"]),

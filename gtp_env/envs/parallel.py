@@ -799,6 +799,14 @@ class UnprotectedLeftTurnParallelEnv(PreparedEpisodes, Rendering, ParallelEnv):
             info["warnings"] = list(warnings)
         return info
 
+    def payoff_terms(self, agent: str) -> Any:
+        """``agent``'s payoff terms of the last step (read-only ``PayoffTerms``: ``Q``,
+        ``safety_zone``, ...), or None before its first payoff."""
+        if agent not in self.possible_agents:
+            raise ValueError(f"unknown agent {agent!r}; expected one of {self.possible_agents}")
+        terms = getattr(self, "_terms", None)  # set from the first reset on
+        return None if terms is None else terms[agent]
+
     def numeric_info(self, agent: str) -> dict[str, Any]:
         """``agent``'s info in the ``infos="numeric"`` format (:mod:`gtp_env.envs.infos`) at
         the current instant, whatever this env's ``infos``."""

@@ -26,9 +26,9 @@ def test_the_label_is_a_dear_payoff_or_a_collision():
     np.testing.assert_array_equal(
         unsafe_rows(q, np.array([[False, False, True]])), [[False, True, True]]
     )
-    # for both cars: a crossing that costs the other car Q > 1 is unsafe too
+    # for both cars: a crossing into the other car's safety zone is unsafe too
     np.testing.assert_array_equal(
-        unsafe_rows(q, None, np.array([[3.0, 0.1, 0.1]])), [[True, True, False]]
+        unsafe_rows(q, None, np.array([[3.0, 0.0, 0.0]])), [[True, True, False]]
     )
 
 

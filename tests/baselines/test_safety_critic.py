@@ -109,7 +109,9 @@ def test_against_a_mixture_the_critic_learns_the_union_of_its_members(tmp_path):
     union = np.logical_or(*[unsafe_rows(t["Q"], t["collision"]) for t in each])
     np.testing.assert_array_equal(data["unsafe"], union)
     both = experience(run, seeds, processes=1, progress=False, label="both")
-    union = np.logical_or(*[unsafe_rows(t["Q"], t["collision"], t["opponent_Q"]) for t in each])
+    union = np.logical_or(
+        *[unsafe_rows(t["Q"], t["collision"], t["opponent_safety_zone"]) for t in each]
+    )
     np.testing.assert_array_equal(both["unsafe"], union)
     assert both["unsafe"].sum() >= data["unsafe"].sum()
     with pytest.raises(ValueError, match=r"label must be one of \('ego', 'both'\), got 'x'"):

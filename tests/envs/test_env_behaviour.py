@@ -933,3 +933,17 @@ def test_reset_from_a_scene_restarts_the_clock():
             break
     # the whole episode again (30 s = 60 decisions), unless both went through earlier
     assert trunc["ego"] == (steps == 60) and steps <= 60
+
+
+def test_payoff_terms_are_the_last_steps_of_each_agent():
+    import gtp_env
+
+    par = gtp_env.parallel_env(mode="one_shot")
+    assert par.payoff_terms("ego") is None  # before any payoff
+    obs, infos = par.reset(seed=4)
+    nominal = {a: par.action_space(a).sample() * 0 for a in par.agents}
+    _, _, _, _, infos = par.step(nominal)
+    for agent in ("ego", "opponent"):
+        assert par.payoff_terms(agent)["Q"] == infos[agent]["payoff_terms"]["Q"]
+    with pytest.raises(ValueError, match="unknown agent 'x'"):
+        par.payoff_terms("x")
