@@ -66,17 +66,22 @@ gtp_env/UnprotectedLeftTurnOneShotDiscrete-v0:
       exploration_final_eps: 0.02
 
     mixture:
-      # issue 18 item 5, a population policy that goes (2026-12-24): the gtp entry's lattice,
-      # reward and net against the opponent mixture of ppo.yml's population policy (a member
-      # per episode, drawn from the scene seed; the gtp member pre-solved on the pool).
-      # Shipped shielded (baselines.safety_critic) as dqn_oneshot_population_shielded.
+      # issue 18 item 5, a population policy that goes (2026-12-24): the gtp entry's reward
+      # and net against the opponent mixture of ppo.yml's population policy (a member per
+      # episode, drawn from the scene seed; the gtp member pre-solved on the pool), on a
+      # lattice that can wait at the line: 2 waypoint sets x cruise 4-13 m/s by 1 x a wait
+      # of 0-4 s (100 strategies). Without the waits no strategy is safe against every
+      # member in many scenes (79% of the rows of 4,000 pool scenes unsafe for one of them)
+      # and the shielded policy collided in 1-5.5% against each member; with them every one
+      # of 100 tuning scenes (base seed 777) has a strategy safe against all six (43% of the
+      # rows unsafe). Shipped shielded (baselines.safety_critic --label both) as
+      # dqn_oneshot_population_shielded (alias dqn_population).
       env_kwargs:
         lattice:
           ego:
             waypoints: [[0.4, 3.9, -4.5, 5.8], [0.4, 3.9, -6.0, 5.8]]
-            v_c: [4.0, 4.5, 5.0, 5.5, 6.0, 6.5, 7.0, 7.5, 8.0, 8.5, 9.0, 9.5, 10.0, 10.5, 11.0,
-                  11.5, 12.0, 12.5, 13.0]
-            tau: [0]
+            v_c: [4.0, 5.0, 6.0, 7.0, 8.0, 9.0, 10.0, 11.0, 12.0, 13.0]
+            tau: [0.0, 1.0, 2.0, 3.0, 4.0]
       opponent_kwargs:
         members: {nominal: 1, gap_acceptance: 1, cautious: 1, aggressive: 1, gtp: 1, random: 1}
       reward_transform: log_capped
