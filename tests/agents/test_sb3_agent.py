@@ -164,7 +164,8 @@ def test_models_are_shipped():
             for opp in ("nominal", "gtp"):
                 assert f"{algo}_{mode}_vs_{opp}" in names
     total = sum(p.stat().st_size for p in MODELS)
-    assert total < 5e6, f"shipped models weigh {total / 1e6:.1f} MB"
+    # the wheel carries them: 8 MB, of which a shielded DQN's critic (3 x 256 units) is ~0.8 MB
+    assert total < 8e6, f"shipped models weigh {total / 1e6:.1f} MB"
     for p in MODELS:
         meta = _meta(p)
         assert meta["num_timesteps"] > 0 and meta["learn_time_s"] > 0
@@ -186,6 +187,7 @@ AGAINST_RATIONAL = {
     "dqn_oneshot_vs_gtp": "its lattice has no wait and it expects a rational opponent: "
     "against nominal, which never yields, it collides as GTP-UDrive's one-shot play does",
     "dqn_oneshot_vs_gtp_capped": "the same, on a lattice with GTP-UDrive's end point",
+    "dqn_oneshot_vs_gtp_shielded": "the same with a safety critic of gtp's answers alone",
 }
 """Shipped models made for the rational opponent they were trained with (``gtp``), and
 documented not to yield to ``nominal``: held to beating random against ``gtp`` instead."""
