@@ -42,6 +42,7 @@ MODEL_ALIASES: dict[str, dict[str, str]] = {
     "dqn_gtp_capped": {"ego": "dqn_{mode}_vs_gtp_capped"},
     "dqn_gtp_shielded": {"ego": "dqn_{mode}_vs_gtp_shielded"},
     "ppo_population": {"ego": "ppo_{mode}_population"},
+    "dqn_population": {"ego": "dqn_{mode}_population_shielded"},
 }
 """Shipped-model names: role -> file stem in :func:`models_dir` (``{mode}``: ``oneshot`` or
 ``receding``). As ego, ``ppo`` and ``sac`` were trained against ``nominal``; as opponent
@@ -51,7 +52,9 @@ left-turn route only. ``ppo_population`` was trained against the opponent mixtur
 (one-shot only; the model carries its lattice, :attr:`agents.SB3Agent.lattice_spec`);
 ``dqn_gtp_capped`` likewise with the ``log_capped`` reward and a lattice with GTP-UDrive's
 end point (``configs/baselines/dqn_capped.yml``); ``dqn_gtp_shielded`` is that model with a
-learned safety critic (:mod:`agents.safety`, :mod:`baselines.safety_critic`)."""
+learned safety critic (:mod:`agents.safety`, :mod:`baselines.safety_critic`);
+``dqn_population`` the same learner against the opponent mixture on a lattice with waits,
+shielded by a critic of every member's unsafe strategies for both cars."""
 
 RLLIB_ALIASES: dict[str, str] = {
     "rllib_independent": "rllib_{mode}_independent",
