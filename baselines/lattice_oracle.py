@@ -15,9 +15,10 @@ most 0.02.
         --save runs/oracle/tables.npz
 
 Scenes follow the tournament's rule (:func:`baselines.heldout.heldout_seeds`, one set).
-``--save`` writes the payoff table (``obs`` (N, 16), ``Q`` and ``collision`` (N, K),
-``opponent_action`` (N, 6), ``seeds``, ``reference_Q``) atomically, the input of
-:mod:`baselines.table_bandit` and :mod:`baselines.safety_critic`.
+``--save`` writes the payoff table (:func:`payoff_table`'s arrays: ``obs``, ``Q``,
+``collision``, the other car's ``opponent_Q`` and ``opponent_safety_zone`` per row,
+``opponent_action``, ``reference_Q``, ``seeds``, ``lattice``) atomically, the input of
+:mod:`baselines.table_bandit` and :mod:`baselines.table_play`.
 """
 
 from __future__ import annotations
