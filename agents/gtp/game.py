@@ -2,23 +2,42 @@
 
 :class:`Game` holds the scene, both players' strategy boxes and the solve's deadline,
 and answers "Q^p of these strategies against that trajectory of the other player"
-(eq. 15) for every search of a solve, fast or reference mode. :class:`PathStore` keeps
-the fitted paths of a road's route for every solve of the process (fits are the costliest
-step of a search, and a pure function of the waypoints).
+(eq. 15) for every search of a solve, fast or reference mode, in two compiled calls
+(:mod:`gtp_env.kernels.against`). :class:`PathStore` keeps the fitted paths of a road's
+route for every solve of the process (fits are the costliest step of a search, and a
+pure function of the waypoints).
 """
 
 from __future__ import annotations
 
-import math
 import time
+from typing import Any
 
 import numpy as np
 
 from gtp_env.config import AGENTS
-from gtp_env.model.paths import PathBatch, batch_from_packed, build_paths
-from gtp_env.model.payoff import payoff_against, respond_params, strategy_payoffs_against
-from gtp_env.model.rollout import Trajectory
-from gtp_env.model.scene import Scene, committed, rollout_agent
+from gtp_env.geometry.ellipse import rear_semi_axis
+from gtp_env.kernels import against, rowtable
+from gtp_env.kernels import paths as path_kernel
+from gtp_env.kernels.own_terms import ROUTE_CODE
+from gtp_env.kernels.pair import pair_radii
+from gtp_env.model.pair_reference import NO_INTERACTION_GTC
+from gtp_env.model.paths import (
+    _HEADINGS,
+    _N_ARCS,
+    PathBatch,
+    _assembly_consts,
+    batch_from_packed,
+)
+from gtp_env.model.payoff import (
+    _own,
+    assembly_weights,
+    payoff_against,
+    respond_params,
+    safety_indicator,
+)
+from gtp_env.model.rollout import Trajectory, plan_speeds, trajectory_of
+from gtp_env.model.scene import Scene, committed
 from gtp_env.model.strategy import (
     TAU,
     V_C,
@@ -50,10 +69,13 @@ class Game:
         self.evaluations = 0
         """Strategies evaluated (memo hits included)."""
         self.deadline = deadline
-        self._memo: dict[tuple[str, bytes], dict[bytes, float]] = {}
-        self._bounds: dict[str, dict[bytes, float]] = {}
+        self._against: dict[tuple[str, bytes], tuple] = {}
+        """Per player and other trajectory: the table of exact payoffs by strategy row (its
+        bits) and the other trajectory's terms, as :func:`gtp_env.kernels.against.respond`
+        reads them."""
+        self._bounds = {a: rowtable.strategy_table() for a in AGENTS}
         """Per player: lower bounds of Q by strategy (they hold against any other player)."""
-        self._params = {a: respond_params(self.cfg, a) for a in AGENTS}
+        self._player = {a: _player_constants(scene, a) for a in AGENTS}
         """Per player: the constants of its payoff evaluations."""
         road = self.cfg.road
         self._stores = {
@@ -77,15 +99,27 @@ class Game:
         return strategy_to_action(strategy, *self.bounds[agent])
 
     def rollout(self, agent: str, strategies: np.ndarray) -> Trajectory:
-        """``agent``'s rollout of strategies (N, 6) from the scene; one strategy is kept."""
+        """``agent``'s rollout of strategies (N, 6) from the scene; one strategy is kept.
+
+        :func:`gtp_env.model.scene.rollout_agent`'s trajectories, with the paths from the
+        process's :class:`PathStore`."""
         strategies = np.atleast_2d(strategies)
         if len(strategies) != 1:
-            return rollout_agent(self.scene, agent, strategies)
+            return self._rollout(agent, strategies)
         key = (agent, np.ascontiguousarray(strategies, dtype=np.float64).tobytes())
         hit = self._rollouts.get(key)
         if hit is None:
-            hit = self._rollouts[key] = rollout_agent(self.scene, agent, strategies)
+            hit = self._rollouts[key] = self._rollout(agent, strategies)
         return hit
+
+    def _rollout(self, agent: str, strategies: np.ndarray) -> Trajectory:
+        s = committed(self.scene, agent, strategies)  # validated
+        st, player, time_cfg = self.scene.vehicle(agent), self.cfg.player(agent), self.cfg.time
+        paths = self._stores[agent].paths(s[:, WAYPOINTS])
+        profiles = plan_speeds(
+            paths, st.s, st.v, s[:, V_C], s[:, TAU], player.vehicle, time_cfg.dt, time_cfg.n_steps
+        )
+        return trajectory_of(self.cfg, agent, profiles)
 
     def payoffs_against(
         self,
@@ -103,83 +137,48 @@ class Game:
         :func:`gtp_env.model.payoff.payoff_lower_bound` from the row's speed plan, or a
         weaker one from its speed limits alone when that already reaches ``above`` (the
         plan is then skipped too: :mod:`gtp_env.kernels.respond`). The paths come from the
-        process's :class:`PathStore`, the payoffs from one compiled call
-        (:func:`gtp_env.model.payoff.strategy_payoffs_against`).
+        process's :class:`PathStore`, the payoffs from two compiled calls
+        (:mod:`gtp_env.kernels.against`): the numbers of
+        :func:`gtp_env.model.payoff.strategy_payoffs_against`, to the last bit.
         """
         strategies = np.ascontiguousarray(np.atleast_2d(strategies), dtype=np.float64)
-        memo = self._memo.setdefault((agent, trajectory_key(other)), {})
-        bounds = self._bounds.setdefault(agent, {})
-        keys = row_keys(strategies)  # each row's bytes
-        self.evaluations += len(keys)
-        q = list(map(memo.get, keys))  # Python floats, None where not known yet
-        if None not in q:
-            return np.array(q, dtype=np.float64)
-        missing = [i for i, qi in enumerate(q) if qi is None]
-        # the rows not known yet, each distinct strategy once (by first occurrence) with
-        # the highest payoff it must be compared with; a row whose known bound already
-        # reaches its threshold gets the bound
-        need: dict[bytes, list] = {}  # key -> [first row, threshold]
-        todo: list[int] = []  # the rows that wait for need's values
-        if above is None:
-            todo = missing
-            for i in missing:
-                k = keys[i]
-                if k not in need:
-                    need[k] = [i, -math.inf]
-        else:
-            bars = np.asarray(above, dtype=np.float64).tolist()
-            bound_of = bounds.get
-            for i in missing:
-                k = keys[i]
-                bar = bars[i]
-                b = bound_of(k)
-                if b is not None and b >= bar:
-                    q[i] = b
-                    continue
-                todo.append(i)
-                row = need.get(k)
-                if row is None:
-                    need[k] = [i, bar]
-                elif bar > row[1]:
-                    row[1] = bar
-        if not need:
-            return np.array(q, dtype=np.float64)
-        rows = np.array([r for r, _ in need.values()], dtype=np.intp)
-        s = committed(self.scene, agent, strategies.take(rows, axis=0), check=False)  # in the box
-        thresholds = None if above is None else np.array([t for _, t in need.values()])
-        st = self.scene.vehicle(agent)
-        values, exact = strategy_payoffs_against(
-            agent,
-            self._paths(agent, s[:, WAYPOINTS]),
-            s[:, V_C],
-            s[:, TAU],
-            st.s,
-            st.v,
-            other,
-            self.cfg,
-            thresholds,
-            self._params[agent],
-        )
-        for k, qi, e in zip(need, values.tolist(), exact.tolist(), strict=True):
-            (memo if e else bounds)[k] = qi
-        for i in todo:
-            k = keys[i]
-            q[i] = memo[k] if k in memo else bounds[k]
-        return np.array(q, dtype=np.float64)
-
-    def _paths(self, agent: str, waypoints: np.ndarray) -> PathBatch:
-        """The paths of waypoint rows (N, 4), from the store of fitted paths."""
-        return self._stores[agent].paths(waypoints)
+        key = (agent, trajectory_key(other))
+        terms = self._against.get(key)
+        if terms is None:
+            terms = self._against[key] = _other_terms(self.cfg, agent, other)
+        memo, ox, oy, oc, osn, od, oz, sizes = terms
+        c = self._player[agent]
+        n = len(strategies)
+        self.evaluations += n
+        q = np.empty(n)
+        slot = np.empty(n, dtype=np.int64)
+        need_rows = np.empty(n, dtype=np.int64)
+        need_bar = np.empty(n)
+        bound = np.empty(n)
+        kept = np.empty(n, dtype=np.int64)
+        use_above = above is not None
+        bars = np.ascontiguousarray(above, dtype=np.float64) if use_above else q
+        bounds = self._bounds[agent]
+        st = self._stores[agent]
+        m, n_kept, min_gtc, zone, own = against.respond(
+            strategies, bars, use_above, memo, bounds, c["fixed_wp"], c["has_fixed"],
+            st.index, st.seg, st.rows, st.feasible, st.count, st.fit, st.consts,
+            c["s0"], c["v0"], c["params"], c["route"], c["n_steps"],
+            path_kernel.GL_U, path_kernel.GL_W2, ox, oy, oc, osn, od, oz, sizes, agent == "ego",
+            q, slot, need_rows, need_bar, bound, kept,
+        )  # fmt: skip
+        if m:
+            i_safe = safety_indicator(min_gtc, c["g_crit"])  # eq. 9, numpy's exp
+            against.finish(
+                strategies, m, n_kept, i_safe, zone, own, c["weights"], bound, kept,
+                need_rows, memo, bounds, q, slot,
+            )  # fmt: skip
+        return q
 
     def payoffs_of(self, agent: str, own: Trajectory, other: Trajectory) -> np.ndarray:
         """Q of ``agent``'s rolled-out trajectories (N) against the other's one, shape (N,)."""
         self.evaluations += len(own)
         return payoff_against(agent, own, other, self.cfg)
-
-
-def row_keys(a: np.ndarray) -> list[bytes]:
-    """Each row of a C-contiguous float64 array (N, M) as its ``8 M`` bytes (dict keys)."""
-    return a.view(np.dtype((np.void, a.itemsize * a.shape[1]))).ravel().tolist()
 
 
 def trajectory_key(traj: Trajectory) -> bytes:
@@ -193,6 +192,60 @@ def trajectory_key(traj: Trajectory) -> bytes:
     return key
 
 
+def _player_constants(scene: Scene, agent: str) -> dict[str, Any]:
+    """What :func:`gtp_env.kernels.against.respond` reads of ``agent`` in ``scene``."""
+    cfg = scene.config
+    st = scene.vehicle(agent)
+    fixed = st.waypoints is not None
+    return {
+        "params": respond_params(cfg, agent),
+        "route": ROUTE_CODE[cfg.player(agent).route],
+        "n_steps": int(cfg.time.n_steps),
+        "fixed_wp": np.asarray(st.waypoints if fixed else np.zeros(4), dtype=np.float64),
+        "has_fixed": fixed,
+        "s0": float(st.s),
+        "v0": float(st.v),
+        "weights": assembly_weights(cfg),
+        "g_crit": cfg.safety.g_crit,
+    }
+
+
+def _other_terms(cfg: Any, agent: str, other: Trajectory) -> tuple:
+    """A new table of exact payoffs of ``agent``'s rows against ``other``, and the other
+    trajectory's arrays and the pair kernel's sizes (ego first) as
+    :func:`gtp_env.kernels.against.respond` reads them."""
+    terms = _own(other, cfg)
+    f = np.ascontiguousarray
+    arrays = (
+        f(other.x, dtype=np.float64),
+        f(other.y, dtype=np.float64),
+        f(terms["cos"], dtype=np.float64),
+        f(terms["sin"], dtype=np.float64),
+        f(terms["D"], dtype=np.float64),
+        f(terms["in_zone"], dtype=np.bool_),
+    )
+    veh, oveh, safety = cfg.player(agent).vehicle, other.vehicle, cfg.safety
+    mine = (
+        veh.length,
+        veh.width,
+        0.5 * veh.width + safety.d_safe,
+        rear_semi_axis(veh.length, safety.d_safe),
+    )
+    theirs = (
+        oveh.length,
+        oveh.width,
+        float(terms["d"]),
+        rear_semi_axis(oveh.length, safety.d_safe),
+    )
+    e, o = (mine, theirs) if agent == "ego" else (theirs, mine)
+    radii = pair_radii(e[0], e[1], o[0], o[1])
+    sizes = np.array(
+        [e[0], e[1], o[0], o[1], e[2], o[2], e[3], o[3], *radii, NO_INTERACTION_GTC],
+        dtype=np.float64,
+    )
+    return (rowtable.strategy_table(), *arrays, sizes)
+
+
 class PathStore:
     """Fitted paths of one route and road, by waypoints: the solver's costliest step.
 
@@ -200,68 +253,53 @@ class PathStore:
     the solves after it in an episode, visit the same waypoints again (their steps are
     fixed fractions of a fixed unit). The store keeps up to ``capacity`` paths (then
     starts over): a pure cache, so a solve's answer does not depend on what it holds.
+    Its paths are ``build_paths``' (approach and exit 250 m), fitted and looked up in
+    compiled code (:func:`gtp_env.kernels.against.stored_paths`).
     """
 
     def __init__(self, route: str, lane_width: float, R: float, capacity: int = 32768) -> None:
         self.route, self.lane_width, self.R, self.capacity = route, lane_width, R, capacity
-        self._index: dict[bytes, int] = {}
-        self._seg: np.ndarray | None = None  # (7, capacity, K)
-        self._rows = np.empty((3, capacity))  # s_end, max_abs_kappa, curve_end
-        self._feasible = np.empty(capacity, dtype=np.bool_)
+        self.index = rowtable.waypoint_table()
+        """A waypoint row's bits -> its slot."""
+        self.seg = np.empty((7, capacity, _N_ARCS[route] + 2))
+        """The stored paths' segments (:attr:`~gtp_env.model.paths.PathBatch.packed`)."""
+        self.rows = np.empty((3, capacity))
+        """s_end, max_abs_kappa, curve_end of each slot."""
+        self.feasible = np.empty(capacity, dtype=np.bool_)
+        self.count = np.zeros(1, dtype=np.int64)
+        """Slots in use."""
+        th1, th2, th3 = _HEADINGS[route]
+        code = path_kernel.ROUTE_CODES[route]
+        self.fit = np.array([code, lane_width / 2.0, R, th1, th2, th3, 250.0])
+        """:data:`gtp_env.kernels.against.FIT`."""
+        self.consts = _assembly_consts(route, float(lane_width), float(R), 250.0, 250.0)
+
+    def _indices(self, waypoints: np.ndarray) -> np.ndarray:
+        """Store slots of waypoint rows (N, 4), the missing rows fitted and kept."""
+        waypoints = np.ascontiguousarray(waypoints, dtype=np.float64)
+        idx = np.empty(len(waypoints), dtype=np.int64)
+        against.stored_paths(
+            waypoints, waypoints.view(np.int64), self.index, self.seg, self.rows,
+            self.feasible, self.count, self.fit, self.consts, path_kernel.GL_U,
+            path_kernel.GL_W2, idx,
+        )  # fmt: skip
+        return idx
 
     def known(self, waypoints: np.ndarray) -> np.ndarray:
         """(N,) bool: each row of ``waypoints`` (N, 4) is in the store."""
-        index = self._index
-        return np.array([k in index for k in row_keys(waypoints)], dtype=bool)
+        b = rowtable.bits(waypoints)
+        idx = np.empty(len(b), dtype=np.int64)
+        rowtable.lookup_paths(b, self.index, idx, np.empty(len(b), dtype=np.int64))
+        return idx >= 0
 
     def paths(self, waypoints: np.ndarray) -> PathBatch:
         """The :class:`~gtp_env.model.paths.PathBatch` of waypoint rows (N, 4) [m], finite
-        (the solver's: in the box); the rows not in the store are fitted
-        (:func:`gtp_env.model.paths.build_paths`) and kept."""
-        waypoints = np.ascontiguousarray(waypoints, dtype=np.float64)
-        keys = row_keys(waypoints)
-        idx = list(map(self._index.get, keys))  # None where not in the store
-        if None in idx:
-            idx = self._fit(waypoints, keys, idx)
-        idx = np.array(idx, dtype=np.intp)
-        seg = self._seg.take(idx, axis=1)  # (7, N, K), a new C-contiguous array
-        s_end, kappa, curve_end = self._rows.take(idx, axis=1)
-        return batch_from_packed(seg, self._feasible.take(idx), kappa, curve_end, s_end)
-
-    def _fit(self, waypoints: np.ndarray, keys: list[bytes], idx: list) -> list[int]:
-        """Fit and keep the rows of ``waypoints`` whose ``idx`` is None (each distinct row
-        once, by first occurrence); the store indices of all rows."""
-        index = self._index
-        missing: dict[bytes, int] = {}
-        for i, j in enumerate(idx):
-            if j is None:
-                missing.setdefault(keys[i], i)
-        if len(index) + len(missing) > self.capacity:  # full: start over
-            index.clear()
-            missing = {}
-            for i, k in enumerate(keys):
-                missing.setdefault(k, i)
-        rows = np.array(list(missing.values()), dtype=np.intp)
-        new = build_paths(
-            self.route,
-            waypoints.take(rows, axis=0),
-            self.lane_width,
-            self.R,
-            check=False,
-            cache=False,
-        )
-        if self._seg is None:
-            self._seg = np.empty((7, self.capacity, new.n_segments))
-        at = len(index)
-        end = at + len(rows)
-        self._seg[:, at:end] = new.packed
-        self._rows[0, at:end] = new.s_end
-        self._rows[1, at:end] = new.max_abs_kappa
-        self._rows[2, at:end] = new.curve_end
-        self._feasible[at:end] = new.feasible
-        for j, k in enumerate(missing, start=at):
-            index[k] = j
-        return list(map(index.get, keys))
+        (the solver's: in the box); the rows not in the store are fitted and kept (each
+        distinct row once): ``build_paths``' paths, field by field."""
+        idx = self._indices(waypoints)
+        seg = self.seg.take(idx, axis=1)  # (7, N, K), a new C-contiguous array
+        s_end, kappa, curve_end = self.rows.take(idx, axis=1)
+        return batch_from_packed(seg, self.feasible.take(idx), kappa, curve_end, s_end)
 
 
 _STORES: dict[tuple, PathStore] = {}

@@ -15,6 +15,10 @@ trajectories): the model (:mod:`gtp_env.model`) and the environment
 - :mod:`~gtp_env.kernels.pair`: min GTC and both safety zones of every pair (eqs. 7-12);
 - :mod:`~gtp_env.kernels.assembly`: eq. 9 and the assembly of C, the penalty and Q
   (eqs. 13-16), the one copy that the model and the environment share;
+- :mod:`~gtp_env.kernels.rowtable`: tables keyed by a row's bits (the solver's payoff memo
+  and path store);
+- :mod:`~gtp_env.kernels.against`: the solver's payoff call (memo, path store, fits, speed
+  plans, pair terms, assembly) in two compiled calls;
 - :mod:`~gtp_env.kernels.step`: the environment's step (one vehicle's rollout into its
   track buffer, zone scan, observation, payoff of the executed pair).
 """

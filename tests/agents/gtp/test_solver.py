@@ -278,29 +278,50 @@ def test_bad_solver_settings_raise():
         SolverConfig(search_min_step=0.0)
 
 
-def test_memoized_payoffs_equal_fresh_evaluations():
-    """The solver's payoff memo returns what a fresh evaluation returns, for repeated
-    strategies, duplicates inside one batch, and another trajectory of the other player."""
-    from agents.gtp.game import Game
+def _committed_scene():
+    """A scene in which both vehicles are in their curves, their waypoints committed."""
+    import dataclasses
+
+    from gtp_env.model.scene import VehicleState
+
+    scene = initial_scene(load_scenario("default"), 3)
+    states = {
+        a: VehicleState(s=3.0, v=5.0, waypoints=tuple(scene.nominal(a)[:4].tolist()))
+        for a in ("ego", "opponent")
+    }
+    return dataclasses.replace(scene, **states)
+
+
+@pytest.mark.parametrize("agent", ["ego", "opponent"])
+@pytest.mark.parametrize("committed", [False, True], ids=["free", "committed"])
+def test_memoized_payoffs_equal_fresh_evaluations(agent, committed):
+    """The solver's payoff memo returns what a fresh evaluation returns, for either
+    player, free or committed waypoints, repeated strategies, duplicates inside one
+    batch, and another trajectory of the other player."""
+    from agents.gtp.game import OTHER, Game
     from gtp_env.model.strategy import action_to_strategy, agent_bounds
 
     cfg = load_scenario("default")
-    scene = initial_scene(cfg, 3)
+    scene = _committed_scene() if committed else initial_scene(cfg, 3)
     rng = np.random.default_rng(0)
-    low, high = agent_bounds(cfg, "ego")
+    low, high = agent_bounds(cfg, agent)
     batch = action_to_strategy(rng.uniform(-1, 1, (12, 6)), low, high)
     batch = np.concatenate([batch, batch[:4]])  # duplicates inside the batch
     game = Game(scene, None)
-    waiting = scene.nominal("opponent")
+    other = OTHER[agent]
+    waiting = scene.nominal(other)
     waiting[TAU] = 2.0
-    opponents = [scene.nominal("opponent"), waiting]
-    for so in opponents + opponents:  # the second pass is served from the memo
-        q = game.payoffs_against("ego", batch, game.rollout("opponent", so))
-        fresh = evaluate(scene, batch, so[None])[0].ego.Q[:, 0]
-        np.testing.assert_array_equal(q, fresh)
+    waiting[V_C] *= 0.5  # another trajectory in the curve too
+    others = [scene.nominal(other), waiting]
+    for so in others + others:  # the second pass is served from the memo
+        q = game.payoffs_against(agent, batch, game.rollout(other, so))
+        pair = (batch, so[None]) if agent == "ego" else (so[None], batch)
+        fresh = evaluate(scene, *pair)[0]
+        want = fresh.ego.Q[:, 0] if agent == "ego" else fresh.opponent.Q[0, :]
+        np.testing.assert_array_equal(q, want)
     assert game.evaluations == 4 * len(batch)
     # one memo per trajectory of the other player, one entry per distinct strategy
-    assert sorted(len(m) for m in game._memo.values()) == [12, 12]
+    assert sorted(len(t[0]) for t in game._against.values()) == [12, 12]
 
 
 def test_game_rollouts_of_one_strategy_are_kept():

@@ -122,21 +122,26 @@ def test_two_agents_agree_whatever_the_store_holds():
     np.testing.assert_array_equal(warm_again.opponent, warm.opponent)
 
 
-def test_the_path_store_returns_the_fits_of_build_paths():
-    """Stored paths are build_paths' field by field, for new rows, stored rows, duplicates
-    in one batch, and after the store filled up and started over."""
+@pytest.mark.parametrize(
+    "route, nominal",
+    [("left", (0.4, 3.8, -5.0, 5.25)), ("straight", (1.75, 3.5, 1.75, 7.0)),
+     ("right", (2.5, 0.75, 5.0, 1.75))],
+)  # fmt: skip
+def test_the_path_store_returns_the_fits_of_build_paths(route, nominal):
+    """Stored paths are build_paths' field by field, on every route, for new rows, stored
+    rows, duplicates in one batch, and after the store filled up and started over."""
     rng = np.random.default_rng(0)
-    store = PathStore("left", CFG.road.lane_width, CFG.road.R, capacity=16)
-    base = np.array([0.4, 83.8, -5.0, 85.25])
+    store = PathStore(route, CFG.road.lane_width, CFG.road.R, capacity=16)
+    base = np.array(nominal) + np.array([0.0, CFG.road.R, 0.0, CFG.road.R])
     rows = base + rng.uniform(-0.2, 0.2, (12, 4))
     for batch in (rows[:6], rows[3:9], np.concatenate([rows[:2], rows[:2]]), rows):
         got = store.paths(batch)
-        want = build_paths("left", batch, CFG.road.lane_width, CFG.road.R)
+        want = build_paths(route, batch, CFG.road.lane_width, CFG.road.R)
         for f in fields(want):
             np.testing.assert_array_equal(getattr(got, f.name), getattr(want, f.name), f.name)
         np.testing.assert_array_equal(got.packed, want.packed)
         assert store.known(batch).all()
-    assert len(store._index) <= 16
+    assert store.count[0] == len(store.index) <= 16
     assert not store.known(base[None] + 1.0).any()
 
 
