@@ -146,34 +146,26 @@ class Game:
         terms = self._against.get(key)
         if terms is None:
             terms = self._against[key] = _other_terms(self.cfg, agent, other)
-        memo, ox, oy, oc, osn, od, oz, sizes = terms
+        memo, other_arrays, oz, sizes = terms
         c = self._player[agent]
         n = len(strategies)
         self.evaluations += n
-        q = np.empty(n)
-        slot = np.empty(n, dtype=np.int64)
-        need_rows = np.empty(n, dtype=np.int64)
-        need_bar = np.empty(n)
-        bound = np.empty(n)
-        kept = np.empty(n, dtype=np.int64)
+        iwork = np.empty((3, n), dtype=np.int64)
+        fwork = np.empty((3, n))
         use_above = above is not None
-        bars = np.ascontiguousarray(above, dtype=np.float64) if use_above else q
+        bars = np.ascontiguousarray(above, dtype=np.float64) if use_above else fwork[0]
         bounds = self._bounds[agent]
         st = self._stores[agent]
         m, n_kept, min_gtc, zone, own = against.respond(
-            strategies, bars, use_above, memo, bounds, c["fixed_wp"], c["has_fixed"],
-            st.index, st.seg, st.rows, st.feasible, st.count, st.fit, st.consts,
-            c["s0"], c["v0"], c["params"], c["route"], c["n_steps"],
-            path_kernel.GL_U, path_kernel.GL_W2, ox, oy, oc, osn, od, oz, sizes, agent == "ego",
-            q, slot, need_rows, need_bar, bound, kept,
+            strategies, bars, use_above, memo, bounds, st.index, st.seg, st.rows, st.feasible,
+            st.count, st.fit, c["player"], c["params"], other_arrays, oz, sizes, iwork, fwork,
         )  # fmt: skip
         if m:
             i_safe = safety_indicator(min_gtc, c["g_crit"])  # eq. 9, numpy's exp
             against.finish(
-                strategies, m, n_kept, i_safe, zone, own, c["weights"], bound, kept,
-                need_rows, memo, bounds, q, slot,
-            )  # fmt: skip
-        return q
+                strategies, m, n_kept, i_safe, zone, own, c["weights"], memo, bounds, iwork, fwork
+            )
+        return fwork[against.Q]
 
     def payoffs_of(self, agent: str, own: Trajectory, other: Trajectory) -> np.ndarray:
         """Q of ``agent``'s rolled-out trajectories (N) against the other's one, shape (N,)."""
@@ -197,14 +189,12 @@ def _player_constants(scene: Scene, agent: str) -> dict[str, Any]:
     cfg = scene.config
     st = scene.vehicle(agent)
     fixed = st.waypoints is not None
+    route = ROUTE_CODE[cfg.player(agent).route]
+    wp = st.waypoints if fixed else (0.0, 0.0, 0.0, 0.0)
+    player = [st.s, st.v, route, cfg.time.n_steps, float(fixed), float(agent == "ego"), *wp]
     return {
         "params": respond_params(cfg, agent),
-        "route": ROUTE_CODE[cfg.player(agent).route],
-        "n_steps": int(cfg.time.n_steps),
-        "fixed_wp": np.asarray(st.waypoints if fixed else np.zeros(4), dtype=np.float64),
-        "has_fixed": fixed,
-        "s0": float(st.s),
-        "v0": float(st.v),
+        "player": np.array(player, dtype=np.float64),  # gtp_env.kernels.against.PLAYER
         "weights": assembly_weights(cfg),
         "g_crit": cfg.safety.g_crit,
     }
@@ -216,14 +206,8 @@ def _other_terms(cfg: Any, agent: str, other: Trajectory) -> tuple:
     :func:`gtp_env.kernels.against.respond` reads them."""
     terms = _own(other, cfg)
     f = np.ascontiguousarray
-    arrays = (
-        f(other.x, dtype=np.float64),
-        f(other.y, dtype=np.float64),
-        f(terms["cos"], dtype=np.float64),
-        f(terms["sin"], dtype=np.float64),
-        f(terms["D"], dtype=np.float64),
-        f(terms["in_zone"], dtype=np.bool_),
-    )
+    arrays = np.stack([other.x, other.y, terms["cos"], terms["sin"], terms["D"]])  # (5, 1, T)
+    zone = f(terms["in_zone"], dtype=np.bool_)
     veh, oveh, safety = cfg.player(agent).vehicle, other.vehicle, cfg.safety
     mine = (
         veh.length,
@@ -243,7 +227,7 @@ def _other_terms(cfg: Any, agent: str, other: Trajectory) -> tuple:
         [e[0], e[1], o[0], o[1], e[2], o[2], e[3], o[3], *radii, NO_INTERACTION_GTC],
         dtype=np.float64,
     )
-    return (rowtable.strategy_table(), *arrays, sizes)
+    return rowtable.strategy_table(), f(arrays, dtype=np.float64), zone, sizes
 
 
 class PathStore:
@@ -270,17 +254,18 @@ class PathStore:
         """Slots in use."""
         th1, th2, th3 = _HEADINGS[route]
         code = path_kernel.ROUTE_CODES[route]
-        self.fit = np.array([code, lane_width / 2.0, R, th1, th2, th3, 250.0])
-        """:data:`gtp_env.kernels.against.FIT`."""
-        self.consts = _assembly_consts(route, float(lane_width), float(R), 250.0, 250.0)
+        consts = _assembly_consts(route, float(lane_width), float(R), 250.0, 250.0)
+        self.fit = np.concatenate([[code, lane_width / 2.0, R, th1, th2, th3, 250.0], consts])
+        """:data:`gtp_env.kernels.against.STORE`."""
 
     def _indices(self, waypoints: np.ndarray) -> np.ndarray:
         """Store slots of waypoint rows (N, 4), the missing rows fitted and kept."""
         waypoints = np.ascontiguousarray(waypoints, dtype=np.float64)
         idx = np.empty(len(waypoints), dtype=np.int64)
+        nfit = len(against.FIT)
         against.stored_paths(
             waypoints, waypoints.view(np.int64), self.index, self.seg, self.rows,
-            self.feasible, self.count, self.fit, self.consts, path_kernel.GL_U,
+            self.feasible, self.count, self.fit[:nfit], self.fit[nfit:], path_kernel.GL_U,
             path_kernel.GL_W2, idx,
         )  # fmt: skip
         return idx

@@ -87,57 +87,47 @@ def _stored_paths(wp, b, index, seg, rows, feasible, count, fit, consts, gl_u, g
 stored_paths = njit(_stored_paths)
 
 
-def _respond(
-    x,
-    above,
-    use_above,
-    memo,
-    bounds,
-    fixed_wp,
-    has_fixed,
-    index,
-    seg_store,
-    rows_store,
-    feas_store,
-    count,
-    fit,
-    consts,
-    s0,
-    v0,
-    params,
-    route,
-    n_steps,
-    gl_u,
-    gl_w2,
-    ox,
-    oy,
-    oc,
-    osn,
-    od,
-    oz,
-    pair_sizes,
-    is_ego,
-    q,
-    slot,
-    need_rows,
-    need_bar,
-    bound,
-    kept,
-):
+PLAYER = ("s0", "v0", "route", "n_steps", "has_fixed", "is_ego", "x2", "y2", "x3", "y3")
+"""Entries of :func:`respond`'s ``player`` array: the player's arc length [m] and speed
+[m/s] now, its route's code (:data:`gtp_env.kernels.own_terms.ROUTE_CODE`), the time
+steps, whether its waypoints are committed (1.0) and to which [m], and whether it is the
+ego (1.0)."""
+STORE = FIT + ("consts",)
+"""A store's ``fit`` array: :data:`FIT`, then the assembly constants of
+:func:`gtp_env.kernels.paths.assemble`."""
+Q, BAR, BOUND = range(3)
+"""Rows of :func:`respond`'s float work array (N each): every row's answer; the threshold
+of each row to evaluate; its bound, then its Q."""
+SLOT, NEED, KEPT = range(3)
+"""Rows of its int work array: each row's entry among the rows to evaluate (-1: known);
+those rows (their first occurrences); the ones under their thresholds."""
+
+
+def _respond(x, above, use_above, memo, bounds, index, seg_store, rows_store, feas_store,
+             count, store, player, params, other, oz, pair_sizes, iwork, fwork):  # fmt: skip
     """Steps 1-5 of the module docstring for the strategy rows ``x`` (N, 6).
 
-    ``ox, oy, oc, osn, od, oz``: (1, T) each, the other trajectory's position [m], cos
-    and sin of its heading, semi-major axis [m] and conflict-zone occupancy (bool);
-    ``pair_sizes``: le, we, lo,
-    wo, de, do, rear_e, rear_o, r_e, r_o, lb_r, the no-interaction gap (the pair
-    kernel's, ego first); ``is_ego``: the rows are the ego's.
+    ``store``: the path store's :data:`STORE` array; ``player``: :data:`PLAYER`;
+    ``params``: :data:`gtp_env.kernels.respond.PARAMS`; ``other`` (5, 1, T): the other
+    trajectory's position [m], cos and sin of its heading and semi-major axis [m], and
+    ``oz`` (1, T) its conflict-zone occupancy; ``pair_sizes``: le, we, lo, wo, de, do,
+    rear_e, rear_o, r_e, r_o, lb_r, the no-interaction gap (the pair kernel's, ego first);
+    ``iwork`` (3, N) int64 and ``fwork`` (3, N) float64: :data:`SLOT`... and :data:`Q`...
 
     Returns:
         ``(m, n_kept, min_gtc, zone, own)``: the distinct rows to evaluate (the first
-        ``m`` of ``need_rows``, their bounds in ``bound``), how many are under their
-        thresholds (``kept``, indices into them), and those rows' min GTC, own safety
-        zone (n_kept,) and own terms (5, n_kept).
+        ``m`` of ``iwork[NEED]``, their bounds in ``fwork[BOUND]``), how many are under
+        their thresholds (``iwork[KEPT]``, indices into them), and those rows' min GTC,
+        own safety zone (n_kept,) and own terms (5, n_kept).
     """
+    q, need_bar, bound = fwork[Q], fwork[BAR], fwork[BOUND]
+    slot, need_rows, kept = iwork[SLOT], iwork[NEED], iwork[KEPT]
+    fit, consts = store[: len(FIT)], store[len(FIT) :]
+    s0, v0, route, n_steps = player[0], player[1], int(player[2]), int(player[3])
+    has_fixed, is_ego = player[4] > 0.5, player[5] > 0.5
+    fixed_wp = player[6:10]
+    gl_u, gl_w2 = path_kernel.GL_U, path_kernel.GL_W2
+    ox, oy, oc, osn, od = other[0], other[1], other[2], other[3], other[4]
     b = x.view(np.int64)
     m = lookup_payoffs(b, above, use_above, memo, bounds, q, slot, need_rows, need_bar)
     n_rows = len(assembly.OWN_ROWS)
@@ -211,16 +201,16 @@ def _respond(
 respond = njit(_respond)
 
 
-def _finish(
-    x, m, n_kept, i_safe, zone, own, weights, bound, kept, need_rows, memo, bounds, q, slot
-):
+def _finish(x, m, n_kept, i_safe, zone, own, weights, memo, bounds, iwork, fwork):
     """Step 6 of the module docstring: Q of the kept rows (eqs. 13, 15, 16) into their
-    ``bound`` entries, the exact ones into ``memo``, the others into ``bounds``, and every
-    waiting row's ``q``."""
+    ``fwork[BOUND]`` entries, the exact ones into ``memo``, the others into ``bounds``,
+    and every waiting row's answer into ``fwork[Q]``."""
+    q, bound = fwork[Q], fwork[BOUND]
+    slot, need_rows, kept = iwork[SLOT], iwork[NEED], iwork[KEPT]
     b = x.view(np.int64)
     exact = np.zeros(m, dtype=np.bool_)
     for r in range(n_kept):
-        _, _, _, Q = assembly.assemble(
+        _, _, _, q_row = assembly.assemble(
             zone[r],
             own[assembly.LANE, r],
             own[assembly.OFF_ROAD, r],
@@ -230,7 +220,7 @@ def _finish(
             own[assembly.I_EFF, r],
             weights,
         )
-        bound[kept[r]] = Q
+        bound[kept[r]] = q_row
         exact[kept[r]] = True
     for j in range(m):
         i = need_rows[j]
