@@ -134,7 +134,8 @@ def env_rate(opponent: str, seconds: float, seed: int = 0) -> dict:
     for ``seconds``."""
     env = gymnasium.make("gtp_env/UnprotectedLeftTurn-v0", opponent=opponent)
     rng = np.random.default_rng(seed)
-    env.reset(seed=seed)  # compiles outside the timing
+    env.reset(seed=seed)  # one reset and one step outside the timing: numba's compiled
+    env.step(rng.uniform(-1, 1, 6).astype(np.float32))  # kernels load on first use (~1 s)
     steps, episodes = 0, 0
     env.reset(seed=seed)
     t0, cpu0 = time.perf_counter(), time.thread_time()
