@@ -31,11 +31,13 @@ from typing import Any
 import numba
 
 
-def njit(fn: Callable | None = None, *, inline: bool = False) -> Any:
+def njit(fn: Callable | None = None, *, inline: bool = False, nogil: bool = True) -> Any:
     """``numba.njit`` with the project's options: cached on disk, the GIL released,
     no fastmath (compiled and numpy code agree to the last bit); ``inline=True``
-    inlines the function into its compiled callers."""
-    options: dict[str, Any] = {"cache": True, "nogil": True}
+    inlines the function into its compiled callers; ``nogil=False`` keeps the GIL (a
+    kernel that writes to a table the process shares, which two threads must not write
+    at once)."""
+    options: dict[str, Any] = {"cache": True, "nogil": nogil}
     if inline:
         options["inline"] = "always"
     if fn is None:

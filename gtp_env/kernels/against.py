@@ -84,7 +84,7 @@ def _stored_paths(wp, b, index, seg, rows, feasible, count, fit, consts, gl_u, g
     count[0] = at + m
 
 
-stored_paths = njit(_stored_paths)
+stored_paths = njit(_stored_paths, nogil=False)  # the path store is the process's
 
 
 PLAYER = ("s0", "v0", "route", "n_steps", "has_fixed", "is_ego", "x2", "y2", "x3", "y3")
@@ -198,7 +198,7 @@ def _respond(x, above, use_above, memo, bounds, index, seg_store, rows_store, fe
     return m, n_kept, min_gtc, zone, own
 
 
-respond = njit(_respond)
+respond = njit(_respond, nogil=False)  # it writes to the process's path store
 
 
 def _finish(x, m, n_kept, i_safe, zone, own, weights, memo, bounds, iwork, fwork):

@@ -98,7 +98,7 @@ def lookup_payoffs(b, above, use_above, memo, bounds, q, slot, need_rows, need_b
     return m
 
 
-@njit
+@njit(nogil=False)  # the path store is the process's: read with the GIL held
 def lookup_paths(b, index, idx, missing):
     """Store indices of waypoint rows ``b`` (N, 4) into ``idx`` (-1: not stored), and the
     first occurrence of each distinct missing row into ``missing``; returns their count."""
@@ -118,7 +118,7 @@ def lookup_paths(b, index, idx, missing):
     return m
 
 
-@njit
+@njit(nogil=False)
 def store_paths(b, rows, at, index, idx):
     """Index the waypoint rows ``b[rows]`` at store slots ``at, at + 1, ...``, then fill
     every row's ``idx`` from the index."""
