@@ -168,33 +168,21 @@ def _respond(x, above, use_above, memo, bounds, index, seg_store, rows_store, fe
     if n_kept == 0:
         return m, 0, np.empty(0), np.empty(0), own
     p = pair_sizes
-    zone = np.empty(n_kept)
-    min_gtc = np.empty(n_kept)
-    if is_ego:
-        shape = (n_kept, 1)
-    else:
-        shape = (1, n_kept)
+    mine = (xs, ys, cos_w, sin_w, D, in_zone)
+    theirs = (ox, oy, oc, osn, od, oz)
+    first, second = (mine, theirs) if is_ego else (theirs, mine)  # the kernel: ego first
+    shape = (n_kept, 1) if is_ego else (1, n_kept)
     out_gtc = np.empty(shape)
-    out_arg = np.empty(shape, dtype=np.int64)
     out_ze = np.empty(shape)
     out_zo = np.empty(shape)
-    out_hit = np.empty(shape, dtype=np.bool_)
-    if is_ego:
-        pair_kernel._compiled(
-            xs, ys, cos_w, sin_w, D, in_zone, ox, oy, oc, osn, od, oz,
-            p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7], p[8], p[9], p[10], p[11],
-            out_gtc, out_arg, out_ze, out_zo, out_hit,
-        )  # fmt: skip
-        for r in range(n_kept):
-            min_gtc[r], zone[r] = out_gtc[r, 0], out_ze[r, 0]
-    else:
-        pair_kernel._compiled(
-            ox, oy, oc, osn, od, oz, xs, ys, cos_w, sin_w, D, in_zone,
-            p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7], p[8], p[9], p[10], p[11],
-            out_gtc, out_arg, out_ze, out_zo, out_hit,
-        )  # fmt: skip
-        for r in range(n_kept):
-            min_gtc[r], zone[r] = out_gtc[0, r], out_zo[0, r]
+    pair_kernel._compiled(
+        *first, *second, p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7], p[8], p[9], p[10],
+        p[11], out_gtc, np.empty(shape, dtype=np.int64), out_ze, out_zo,
+        np.empty(shape, dtype=np.bool_),
+    )  # fmt: skip
+    own_zone = out_ze if is_ego else out_zo
+    min_gtc = out_gtc.reshape(n_kept)
+    zone = own_zone.reshape(n_kept)
     return m, n_kept, min_gtc, zone, own
 
 
