@@ -55,6 +55,8 @@ def _stored_paths(wp, b, index, seg, rows, feasible, count, fit, consts, gl_u, g
         index.clear()
         count[0] = 0
         m = lookup_paths(b, index, idx, missing)
+        if m > capacity:
+            raise ValueError("a batch has more distinct waypoint rows than the path store holds")
     route = int(fit[0])
     new = np.empty((m, 4))
     for j in range(m):

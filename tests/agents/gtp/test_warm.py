@@ -129,20 +129,25 @@ def test_two_agents_agree_whatever_the_store_holds():
 )  # fmt: skip
 def test_the_path_store_returns_the_fits_of_build_paths(route, nominal):
     """Stored paths are build_paths' field by field, on every route, for new rows, stored
-    rows, duplicates in one batch, and after the store filled up and started over."""
+    rows, duplicates in one batch, and after the store filled up and started over; a
+    batch larger than the store is refused."""
     rng = np.random.default_rng(0)
-    store = PathStore(route, CFG.road.lane_width, CFG.road.R, capacity=16)
+    store = PathStore(route, CFG.road.lane_width, CFG.road.R, capacity=8)
     base = np.array(nominal) + np.array([0.0, CFG.road.R, 0.0, CFG.road.R])
     rows = base + rng.uniform(-0.2, 0.2, (12, 4))
-    for batch in (rows[:6], rows[3:9], np.concatenate([rows[:2], rows[:2]]), rows):
+    batches = (rows[:6], rows[3:9], np.concatenate([rows[:2], rows[:2]]), rows[6:12])
+    for batch in batches:  # the second and the fourth overflow the store: it starts over
         got = store.paths(batch)
         want = build_paths(route, batch, CFG.road.lane_width, CFG.road.R)
         for f in fields(want):
             np.testing.assert_array_equal(getattr(got, f.name), getattr(want, f.name), f.name)
         np.testing.assert_array_equal(got.packed, want.packed)
         assert store.known(batch).all()
-    assert store.count[0] == len(store.index) <= 16
+        assert store.count[0] == len(store.index) <= 8
+    assert not store.known(rows[:3]).any()  # forgotten when it started over
     assert not store.known(base[None] + 1.0).any()
+    with pytest.raises(ValueError, match="more distinct waypoint rows"):
+        store.paths(rows[:9])
 
 
 def test_a_stale_check_refines_in_full_only_after_a_cold_solve():
