@@ -36,9 +36,9 @@ from gtp_env.kernels.rowtable import lookup_paths, lookup_payoffs, store_paths
 RIGHT = path_kernel.ROUTE_CODES["right"]
 
 FIT = ("route", "x1", "y1", "th1", "th2", "th3", "exit_length")
-"""Entries of a store's ``fit`` array: the route's code (:data:`~gtp_env.kernels.paths.
-ROUTE_CODES`), the turn start ``p1`` [m], the headings at ``p1, p2, p3`` [rad], the exit
-length [m]."""
+"""The first entries of a store's constants (:data:`STORE`), what its fits read: the
+route's code (:data:`gtp_env.kernels.paths.ROUTE_CODES`), the turn start ``p1`` [m],
+the headings at ``p1, p2, p3`` [rad], the exit length [m]."""
 
 
 def _stored_paths(wp, b, index, seg, rows, feasible, count, fit, consts, gl_u, gl_w2, idx):
