@@ -14,8 +14,9 @@ J <= 1e-3 (:func:`agents.equilibrium_gap`, ``--budget`` samples a player)::
     taskset -c 1 .venv/bin/python benchmarks/ab_play.py --b '{"warm_min_step": 0.04}' \\
         --first-seed 31000 --episodes 10
 
-The solver's defaults were tuned on in-play seeds 0-99, 31000-31019, 53000-53019 and
-64000-64019: give a fresh ``--first-seed`` for a held-out figure.
+The solver's defaults were tuned on in-play seeds 0-99 and 31000-31019; 47000-, 53000-,
+64000-, 72000- and 91000-91019 have been held-out ranges: give a fresh ``--first-seed``
+for a held-out figure.
 """
 
 from __future__ import annotations

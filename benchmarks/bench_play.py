@@ -23,8 +23,10 @@ In one run, pinned to one core (``taskset -c 1``):
   with a random ego against the ``gtp`` opponent and against ``nominal``, steps per
   second of wall time, each for ``--env-seconds``, and their ratio.
 
-The solver's choices were tuned on in-play seeds 0-19 and scenes 0-99; the default
-``--first-seed 31000`` is a range no choice was made on. ``--out`` writes the raw
+The solver's choices were tuned on in-play seeds 0-99 and 31000-31019 and scenes 0-199
+(the default ``--first-seed 31000`` is a tuning range); seeds 47000-, 53000-, 64000-,
+72000- and 91000-91019 have been held-out ranges: give a fresh ``--first-seed`` for a
+held-out figure. ``--out`` writes the raw
 records as JSON (atomically).
 """
 
