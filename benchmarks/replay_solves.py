@@ -32,31 +32,23 @@ from pathlib import Path
 import numpy as np
 
 import agents.gtp.game as game_module
-import gtp_env
-from agents import GTPAgent, solve
+from agents import solve
 from gtp_env.io import atomic_path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from machine import cpu_model  # noqa: E402 (a sibling script)
+from bench_play import play  # noqa: E402 (sibling scripts)
+from machine import cpu_model  # noqa: E402
 
 
 def record(first_seed: int, episodes: int) -> list[tuple]:
     """``(seed, scene, warm start or None)`` of each of the ego agent's solves in GTP-vs-GTP
-    receding episodes from ``first_seed``."""
-    env = gtp_env.parallel_env(mode="receding")
-    players = {a: GTPAgent() for a in env.possible_agents}
-    games = []
-    for seed in range(first_seed, first_seed + episodes):
-        obs, infos = env.reset(seed=seed)
-        for p in players.values():
-            p.reset(seed=seed)
-        while env.agents:
-            actions = {}
-            for name in env.agents:
-                if name == "ego":
-                    games.append((seed, infos[name]["scene"], players[name].last_equilibrium))
-                actions[name] = players[name].act(obs[name], infos[name])
-            obs, _, _, _, infos = env.step(actions)
+    receding episodes from ``first_seed`` (``bench_play.play``'s episodes: the warm start of
+    a solve is the agent's previous equilibrium of the episode)."""
+    games, last = [], {}
+    for r in play(episodes, first_seed, progress=False):
+        if r["agent"] == "ego":
+            games.append((r["seed"], r["scene"], None if r["cold"] else last[r["seed"]]))
+            last[r["seed"]] = r["eq"]
     return games
 
 
