@@ -16,7 +16,6 @@ from typing import Any
 import numpy as np
 
 from gtp_env.config import AGENTS
-from gtp_env.geometry.ellipse import rear_semi_axis
 from gtp_env.kernels import against, rowtable
 from gtp_env.kernels import paths as path_kernel
 from gtp_env.kernels.own_terms import ROUTE_CODE
@@ -32,6 +31,7 @@ from gtp_env.model.paths import (
 from gtp_env.model.payoff import (
     _own,
     assembly_weights,
+    pair_sizes_against,
     payoff_against,
     respond_params,
     safety_indicator,
@@ -205,29 +205,11 @@ def _other_terms(cfg: Any, agent: str, other: Trajectory) -> tuple:
     trajectory's arrays and the pair kernel's sizes (ego first) as
     :func:`gtp_env.kernels.against.respond` reads them."""
     terms = _own(other, cfg)
-    f = np.ascontiguousarray
     arrays = np.stack([other.x, other.y, terms["cos"], terms["sin"], terms["D"]])  # (5, 1, T)
-    zone = f(terms["in_zone"], dtype=np.bool_)
-    veh, oveh, safety = cfg.player(agent).vehicle, other.vehicle, cfg.safety
-    mine = (
-        veh.length,
-        veh.width,
-        0.5 * veh.width + safety.d_safe,
-        rear_semi_axis(veh.length, safety.d_safe),
-    )
-    theirs = (
-        oveh.length,
-        oveh.width,
-        float(terms["d"]),
-        rear_semi_axis(oveh.length, safety.d_safe),
-    )
-    e, o = (mine, theirs) if agent == "ego" else (theirs, mine)
-    radii = pair_radii(e[0], e[1], o[0], o[1])
-    sizes = np.array(
-        [e[0], e[1], o[0], o[1], e[2], o[2], e[3], o[3], *radii, NO_INTERACTION_GTC],
-        dtype=np.float64,
-    )
-    return rowtable.strategy_table(), f(arrays, dtype=np.float64), zone, sizes
+    zone = np.ascontiguousarray(terms["in_zone"], dtype=np.bool_)
+    size = pair_sizes_against(agent, other, cfg)
+    sizes = np.array([*size, *pair_radii(*size[:4]), NO_INTERACTION_GTC], dtype=np.float64)
+    return rowtable.strategy_table(), arrays, zone, sizes
 
 
 class PathStore:

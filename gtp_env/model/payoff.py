@@ -425,6 +425,20 @@ def respond_params(cfg: ScenarioConfig, agent: str) -> np.ndarray:
     return np.array([float(values[k]) for k in respond.PARAMS])
 
 
+def pair_sizes_against(agent: str, other: Trajectory, cfg: ScenarioConfig) -> tuple[float, ...]:
+    """The size arguments of the pair kernel
+    (:func:`gtp_env.kernels.pair.pair_terms_compiled`) for ``agent``'s rows against the
+    other player's trajectory, ego first: both bodies' length and width, the semi-minor
+    axes ``de``, ``do`` and the rear semi-axes of both safety zones [m]."""
+    veh, oveh, safety = cfg.player(agent).vehicle, other.vehicle, cfg.safety
+    mine = (veh.length, veh.width, 0.5 * veh.width + safety.d_safe)
+    theirs = (oveh.length, oveh.width, float(_own(other, cfg)["d"]))
+    mine += (rear_semi_axis(veh.length, safety.d_safe),)
+    theirs += (rear_semi_axis(oveh.length, safety.d_safe),)
+    e, o = (mine, theirs) if agent == "ego" else (theirs, mine)
+    return e[0], e[1], o[0], o[1], e[2], o[2], e[3], o[3]
+
+
 def strategy_payoffs_against(
     agent: str,
     paths: PathBatch,
@@ -479,21 +493,13 @@ def strategy_payoffs_against(
     mine = (own["x"], own["y"], own["cos"], own["sin"], own["D"], own["in_zone"])
     theirs = (other.x, other.y, other_own["cos"], other_own["sin"], other_own["D"])
     theirs += (other_own["in_zone"],)
-    veh, oveh, safety = cfg.player(agent).vehicle, other.vehicle, cfg.safety
-    sizes_e, sizes_o = (veh.length, veh.width), (oveh.length, oveh.width)
-    d_e, d_o = 0.5 * veh.width + safety.d_safe, other_own["d"]
-    rear_e = rear_semi_axis(veh.length, safety.d_safe)
-    rear_o = rear_semi_axis(oveh.length, safety.d_safe)
-    if agent == "ego":
-        min_gtc, _, zone, _, _ = pair_terms_compiled(
-            *mine, *theirs, *sizes_e, *sizes_o, d_e, float(d_o), rear_e, rear_o, NO_INTERACTION_GTC
-        )
-    else:
-        min_gtc, _, _, zone, _ = pair_terms_compiled(
-            *theirs, *mine, *sizes_o, *sizes_e, float(d_o), d_e, rear_o, rear_e, NO_INTERACTION_GTC
-        )
+    first, second = (mine, theirs) if agent == "ego" else (theirs, mine)  # the kernel: ego first
+    min_gtc, _, zone_e, zone_o, _ = pair_terms_compiled(
+        *first, *second, *pair_sizes_against(agent, other, cfg), NO_INTERACTION_GTC
+    )
+    zone = zone_e if agent == "ego" else zone_o
     m = kept.size
-    i_safe = safety_indicator(min_gtc.reshape(m, 1), safety.g_crit)  # eq. 9
+    i_safe = safety_indicator(min_gtc.reshape(m, 1), cfg.safety.g_crit)  # eq. 9
     out = np.empty((len(assembly.OUT_ROWS), m, 1))
     assembly.assemble_player(
         f(zone.reshape(m, 1)), own["rows"], f(i_safe), assembly_weights(cfg), True, out
