@@ -46,6 +46,10 @@ HELDOUT_BASE=19 series dqn_oneshot_vs_gtp dqn_oneshot_discrete_vs_gtp gtp gtp \
 # series above: give it its own OUT (ONLY=dqn_oneshot_vs_gtp_capped OUT=runs/h18k)
 HELDOUT_BASE=20 series dqn_oneshot_vs_gtp_capped dqn_oneshot_discrete_vs_gtp gtp gtp \
   --algo dqn --env oneshot_discrete --opponent gtp --config configs/baselines/dqn_capped.yml
+# one-shot SAC at about a 1M-step PPO seed's wall time (configs/baselines/sac.yml)
+series sac_oneshot_vs_gtp sac_oneshot_vs_gtp gtp gtp --algo sac --env oneshot --opponent gtp
+series sac_oneshot_vs_nominal sac_oneshot_vs_nominal nominal gtp,nominal \
+  --algo sac --env oneshot --opponent nominal
 series ppo_receding_vs_nominal ppo_receding_vs_nominal nominal gap_acceptance,nominal \
   --algo ppo --env receding --opponent nominal
 series sac_receding_vs_nominal sac_receding_vs_nominal nominal gap_acceptance,nominal \

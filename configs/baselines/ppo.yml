@@ -45,9 +45,9 @@ gtp_env/UnprotectedLeftTurnOneShot-v0:
       n_eval_episodes: 50
     gtp:
       scene_pool: 1000      # GTP decisions pre-solved once on these scenes (exact in one-shot)
-      # issue 18: 300k steps x 3 seeds (200-900 steps/s on one shared core: 6-25 min a
-      # seed; 1M did not fit the session), a curve point every 10k steps on 50 scenes
-      n_timesteps: 300000
+      # issue 18: 1M steps x 3 seeds (about 490 steps/s on one core of the 2-core AMD
+      # EPYC, 2026-12-24: 34 min a seed), a curve point every 10k steps on 50 scenes
+      n_timesteps: 1000000
       eval_freq: 10000
       n_eval_episodes: 50
     self:

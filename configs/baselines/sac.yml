@@ -25,8 +25,18 @@ default:
 gtp_env/UnprotectedLeftTurnOneShot-v0:
   n_timesteps: 15000
   opponents:
+    # issue 18: about the wall time of a 1M-step PPO seed at SAC's rate (about 173 steps/s
+    # on one core of the 2-core AMD EPYC, 2026-12-24 probe: 250k steps in 24 min), a curve
+    # point every 10k steps on 50 scenes, as PPO's
+    nominal:
+      n_timesteps: 250000
+      eval_freq: 10000
+      n_eval_episodes: 50
     gtp:
       scene_pool: 1000
+      n_timesteps: 250000
+      eval_freq: 10000
+      n_eval_episodes: 50
     self:
       n_timesteps: 20000
 
