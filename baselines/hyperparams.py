@@ -38,6 +38,7 @@ TRAIN_KEYS = (
     "save_freq",
     "torch_threads",
     "log_std_init_per_dim",
+    "action_mean_init_per_dim",
     "action_residual",
 )
 """Keys of a hyper-parameter entry read by the training script; the others go to the algorithm."""

@@ -362,6 +362,8 @@ def _model(args: TrainArgs, venv: Any, run_dir: Path) -> Any:
         )
         if args.log_std_init_per_dim is not None:
             _init_log_std(model, args.log_std_init_per_dim)
+        if args.action_mean_init_per_dim is not None:
+            _init_action_mean(model, args.action_mean_init_per_dim)
         # saved with the model: agents.sb3_agent.SB3Agent plays the residual, and indexes
         # the lattice, as trained
         model.action_residual = args.action_residual
@@ -392,6 +394,33 @@ def _model(args: TrainArgs, venv: Any, run_dir: Path) -> Any:
             f"already at {model.num_timesteps}: nothing left to train"
         )
     return model
+
+
+def _init_action_mean(model: Any, values: Any) -> None:
+    """Set a Gaussian policy's initial mean action per dimension (the action head's bias).
+
+    The head's weights start near 0 (SB3's orthogonal init with gain 0.01), so the mean
+    action starts at ``values`` in every state. With the default 0 the wait ``tau``
+    starts mid-box: every car stops at its line at every decision, and in self-play
+    neither ever sees the no-wait face ``tau = 0`` (below -1 the action is clipped onto
+    it).
+    """
+    import torch
+
+    head = getattr(model.policy, "action_net", None)
+    if head is None or getattr(head, "bias", None) is None:
+        raise ValueError(
+            f"action_mean_init_per_dim needs an on-policy Gaussian policy with an action "
+            f"head (PPO, A2C); {type(model).__name__} has none"
+        )
+    v = torch.as_tensor(np.asarray(values, dtype=np.float32))
+    if v.shape != head.bias.shape:
+        raise ValueError(
+            f"action_mean_init_per_dim must have {tuple(head.bias.shape)} values, got "
+            f"{tuple(v.shape)}"
+        )
+    with torch.no_grad():
+        head.bias.copy_(v)
 
 
 def _init_log_std(model: Any, values: Any) -> None:

@@ -105,6 +105,9 @@ class TrainArgs:
     log_std_init_per_dim: list[float] | None = None
     """``log_std_init_per_dim``: initial log standard deviation of a Gaussian policy per
     action dimension, or None (the algorithm's)."""
+    action_mean_init_per_dim: list[float] | None = None
+    """``action_mean_init_per_dim``: initial mean of a Gaussian policy per action dimension
+    (normalized action units; the action head's bias), or None (the algorithm's: 0)."""
     action_residual: dict[str, Any] | None = None
     """``action_residual``: ``{"scale": [6 numbers], "anchor": "nominal"}``, the policy's
     action a correction around the nominal strategy (:mod:`agents.residual`), or None."""
@@ -273,6 +276,7 @@ class TrainArgs:
             torch_threads=torch_threads,
             pipeline_workers=pipeline_workers,
             log_std_init_per_dim=train_hp.get("log_std_init_per_dim"),
+            action_mean_init_per_dim=train_hp.get("action_mean_init_per_dim"),
             action_residual=residual,
             algo_kwargs=algo_kwargs,
             hyperparams=hp,

@@ -95,6 +95,27 @@ def test_a_failure_while_setting_up_removes_the_run_folder(tmp_path):
     assert list(tmp_path.iterdir()) == []
 
 
+def test_action_mean_init_sets_the_first_policy_mean(tmp_path):
+    from stable_baselines3 import PPO
+
+    mean = [0.0, 0.0, 0.0, 0.0, 0.0, -1.5]  # the wait starts on its no-wait face
+    run = _train(tmp_path, config=_config(action_mean_init_per_dim=mean, learning_rate=0.0))
+    model = PPO.load(run / "model.zip", device="cpu")
+    obs = model.observation_space.sample()
+    action, _ = model.predict(obs, deterministic=True)
+    assert action[5] == -1.0  # clipped onto the box: tau = 0
+    assert model.policy.action_net.bias.detach().numpy() == pytest.approx(mean)
+    with pytest.raises(ValueError, match="action_mean_init_per_dim must have"):
+        _train(tmp_path / "bad", config=_config(action_mean_init_per_dim=[0.0]))
+    with pytest.raises(ValueError, match="action_mean_init_per_dim needs an on-policy"):
+        sac = {"policy_kwargs": {"net_arch": [8]}, "n_envs": 1, "eval_freq": 10**6}
+        _train(
+            tmp_path / "sac",
+            algo="sac",
+            config={"default": {**sac, "action_mean_init_per_dim": mean}},
+        )
+
+
 def test_an_interrupted_run_keeps_its_model_and_summary(tmp_path, monkeypatch):
     import stable_baselines3
 
