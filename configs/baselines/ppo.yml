@@ -89,6 +89,14 @@ gtp_env/UnprotectedLeftTurn-v0:
       # slot steps/s on one core (2026-12-23 probe): about 20 min a seed
       n_timesteps: 1000000
       eval_freq: 10000
+      # out of the self-play wait (docs/rl.md, 2026-12-24 probes): with the defaults both
+      # cars stop at their lines from the first evaluation on. Start on the no-wait face
+      # (the wait's mean action -1.5, clipped onto tau = 0), with little noise on every
+      # dimension (two cars exploring at once collide, and PPO learns to wait from it),
+      # and the capped log reward (a collision about 2.3 below a wait, not 6.3)
+      action_mean_init_per_dim: [0.0, 0.0, 0.0, 0.0, 0.0, -1.5]
+      log_std_init_per_dim: [-3.0, -3.0, -3.0, -3.0, -3.0, -3.0]
+      reward_transform: log_capped
 
 gtp_env/UnprotectedLeftTurnOneShotDiscrete-v0:
   n_timesteps: 30000
