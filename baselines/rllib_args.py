@@ -40,6 +40,7 @@ KEYS = (
     "eval_freq",
     "n_eval_episodes",
     "log_std_init_per_dim",
+    "action_mean_init_per_dim",
     "model",
 )
 """Keys of a hyper-parameter entry read here; every other key goes to ``PPOConfig.training``."""
@@ -105,6 +106,9 @@ class RLlibArgs:
     log_std_init_per_dim: list[float] | None = None
     """``log_std_init_per_dim``: initial log standard deviation per action dimension
     (needs ``model.free_log_std``), or None (RLlib's)."""
+    action_mean_init_per_dim: list[float] | None = None
+    """``action_mean_init_per_dim``: initial mean action per dimension (normalized units;
+    needs ``model.free_log_std``), or None (RLlib's)."""
     model: dict[str, Any]
     """``model``: fields of RLlib's ``DefaultModelConfig`` (``fcnet_hiddens``, ...)."""
     training: dict[str, Any]
@@ -264,6 +268,9 @@ class RLlibArgs:
         torch_threads = _count("torch_threads", own.get("torch_threads", 1))
         model = _check_model(_mapping("model", own.get("model")))
         log_std = _check_log_std(own.get("log_std_init_per_dim"), model, env_id)
+        mean = _check_per_dim(
+            "action_mean_init_per_dim", own.get("action_mean_init_per_dim"), model, env_id
+        )
         _check_training(training)
 
         # ---- files
@@ -293,6 +300,7 @@ class RLlibArgs:
             eval_freq=eval_freq,
             n_eval_episodes=n_eval,
             log_std_init_per_dim=log_std,
+            action_mean_init_per_dim=mean,
             model=model,
             training=training,
             hyperparams=hp,
@@ -419,20 +427,26 @@ def _check_model(model: dict[str, Any]) -> dict[str, Any]:
 
 def _check_log_std(values: Any, model: Mapping[str, Any], env_id: str) -> list[float] | None:
     """``log_std_init_per_dim``: one finite number per action dimension, with a free log std."""
+    return _check_per_dim("log_std_init_per_dim", values, model, env_id)
+
+
+def _check_per_dim(
+    key: str, values: Any, model: Mapping[str, Any], env_id: str
+) -> list[float] | None:
+    """``key``: one number in (-20, 20) per action dimension, with a free log std (the
+    policy head then outputs the means alone)."""
     if values is None:
         return None
     from gtp_env.model.strategy import STRATEGY_DIM
 
     if env_action_type(env_id) != "continuous" or not model.get("free_log_std"):
         raise ValueError(
-            "log_std_init_per_dim needs continuous actions and model.free_log_std: true "
+            f"{key} needs continuous actions and model.free_log_std: true "
             f"(env {env_id}, free_log_std {model.get('free_log_std')!r}); set it to null"
         )
     ok = isinstance(values, list | tuple) and len(values) == STRATEGY_DIM
     if not ok or not all(isinstance(v, int | float) and abs(v) < 20 for v in values):
-        raise ValueError(
-            f"log_std_init_per_dim must be {STRATEGY_DIM} numbers in (-20, 20), got {values!r}"
-        )
+        raise ValueError(f"{key} must be {STRATEGY_DIM} numbers in (-20, 20), got {values!r}")
     return [float(v) for v in values]
 
 

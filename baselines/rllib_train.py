@@ -183,9 +183,44 @@ def build_algorithm(args: RLlibArgs, num_env_runners: int) -> Any:
     algo = ppo_config(args, num_env_runners).build_algo()
     if args.resume:
         algo.restore_from_path(args.resume)
-    elif args.log_std_init_per_dim is not None:
-        set_log_std(algo, args.module_ids, args.log_std_init_per_dim)
+    else:
+        if args.log_std_init_per_dim is not None:
+            set_log_std(algo, args.module_ids, args.log_std_init_per_dim)
+        if args.action_mean_init_per_dim is not None:
+            set_action_mean(algo, args.module_ids, args.action_mean_init_per_dim)
     return algo
+
+
+def set_action_mean(algo: Any, module_ids: tuple[str, ...], values: list[float]) -> None:
+    """Start each module's mean action at ``values`` in every state: the policy head's last
+    bias set to them and its weights scaled by 0.01 (as SB3 initializes its action head),
+    then the env runners' weights synced. With RLlib's own init the wait ``tau`` starts
+    anywhere in its box; ``-1.5`` there starts the cars on the no-wait face ``tau = 0``."""
+    weights = algo.learner_group.get_weights()
+    for mid in module_ids:
+        layers = sorted(  # by layer number: "pi.net.mlp.0", ..., "pi.net.mlp.10"
+            (
+                k[: -len(".bias")]
+                for k in weights[mid]
+                if k.startswith("pi.") and k.endswith(".bias")
+            ),
+            key=lambda name: [int(t) if t.isdigit() else -1 for t in name.split(".")],
+        )
+        if not layers:
+            raise ValueError(f"module {mid!r} has no policy head ({sorted(weights[mid])})")
+        last = layers[-1]
+        bias = np.asarray(weights[mid][last + ".bias"])
+        if bias.shape != (len(values),):
+            raise ValueError(
+                f"action_mean_init_per_dim has {len(values)} values, module {mid!r}'s "
+                f"policy head outputs {bias.shape} (free_log_std: the means alone)"
+            )
+        weights[mid][last + ".bias"] = np.asarray(values, dtype=bias.dtype)
+        weights[mid][last + ".weight"] = np.asarray(weights[mid][last + ".weight"]) * 0.01
+    algo.learner_group.set_weights(weights)
+    algo.env_runner_group.sync_weights(
+        from_worker_or_learner_group=algo.learner_group, inference_only=True
+    )
 
 
 def set_log_std(algo: Any, module_ids: tuple[str, ...], values: list[float]) -> None:

@@ -261,6 +261,36 @@ def test_shared_policy_and_same_seed(session, tmp_path: Path) -> None:
     assert env.action_space("ego").contains(ego) and not np.array_equal(ego, opp)
 
 
+def test_action_mean_init_starts_every_module_there(session, tmp_path: Path) -> None:
+    """``action_mean_init_per_dim`` puts each module's mean action at the given values in
+    every state (the wait on its no-wait face here); with ``lr`` 0 the trained modules keep it."""
+    import gtp_env
+    from agents import RLlibAgent
+    from baselines.rllib_train import train_rllib
+
+    mean = [0.0, 0.0, 0.0, 0.0, 0.0, -1.5]
+    entry = {**TINY["default"], "action_mean_init_per_dim": mean, "lr": 0.0}
+    run = train_rllib(
+        "oneshot",
+        "independent",
+        config={"default": entry},
+        out_dir=tmp_path,
+        num_env_runners=0,
+        seed=4,
+        progress=False,
+    )
+    agent = RLlibAgent(run)
+    env = gtp_env.parallel_env(mode="one_shot")
+    for seed in (0, 1):
+        obs, infos = env.reset(seed=seed)
+        action = agent.act(obs["ego"], infos["ego"])
+        assert action[5] == -1.0  # clipped onto the box: tau = 0
+        assert np.abs(action[:5]).max() < 0.1
+    bad = {**TINY["default"], "action_mean_init_per_dim": [0.0]}
+    with pytest.raises(ValueError, match="action_mean_init_per_dim must be 6 numbers"):
+        train_rllib("oneshot", "independent", config={"default": bad}, out_dir=tmp_path / "bad")
+
+
 def test_resume_continues_the_step_count(session, run_dir: Path, tmp_path: Path) -> None:
     """``--resume <checkpoint>`` restores the modules and continues up to the new total."""
     import torch
