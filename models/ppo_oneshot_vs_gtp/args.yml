@@ -1,14 +1,15 @@
 algo: ppo
 env_id: gtp_env/UnprotectedLeftTurnOneShot-v0
 opponent: gtp
-timesteps: 300000
-seed: 0
-out_dir: runs/h18
+timesteps: 1000000
+seed: 1
+out_dir: runs/h18p
 config: null
 resume: null
 n_envs: 2
 vec_env: pipelined
-progress: true
+progress: false
 reproduce: gtp-udrive train --algo ppo --env gtp_env/UnprotectedLeftTurnOneShot-v0
-  --opponent gtp --timesteps 300000 --seed 0 --out runs/h18 --n-envs 2 --vec-env pipelined
-cwd: /work/main
+  --opponent gtp --timesteps 1000000 --seed 1 --out runs/h18p --n-envs 2 --vec-env
+  pipelined
+cwd: /work/run18

@@ -11,7 +11,7 @@ gtp_env/UnprotectedLeftTurnOneShot-v0:
   - -2.0
   - -1.0
   - -1.0
-  n_timesteps: 300000
+  n_timesteps: 1000000
   n_envs: 2
   vec_env: pipelined
   torch_threads: 1
