@@ -12,7 +12,7 @@ from baselines import median_curves
 ONESHOT = "gtp_env/UnprotectedLeftTurnOneShot-v0"
 
 
-def _series(tmp_path, n_runs=2, missing=False):
+def _series(tmp_path, n_runs=2, missing=False, successes=False):
     runs = {}
     for k in range(n_runs):
         run = tmp_path / f"dqn_oneshot_discrete_vs_gtp_seed{k}"
@@ -23,7 +23,10 @@ def _series(tmp_path, n_runs=2, missing=False):
         if not (missing and k == 1):
             results = np.full((4, 3), -0.25)
             results[2, 1] = -300.0  # one collision in the third evaluation
-            np.savez(run / "evaluations.npz", timesteps=np.arange(1, 5) * 1000, results=results)
+            extra = {"successes": results > -5} if successes else {}
+            np.savez(
+                run / "evaluations.npz", timesteps=np.arange(1, 5) * 1000, results=results, **extra
+            )
         runs[str(k)] = {"run_dir": str(run)}
     manifest = tmp_path / "series_seeds.json"
     manifest.write_text(json.dumps({"name": "dqn_oneshot_discrete_vs_gtp", "seeds": runs}))
@@ -35,6 +38,23 @@ def test_the_figure_is_written(tmp_path):
     assert median_curves.main([str(_series(tmp_path)), "--out", str(out)]) == 0
     assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert not list(tmp_path.glob(".*"))  # written atomically, no temporary left
+
+
+def _png_width(path):
+    return int.from_bytes(path.read_bytes()[16:20], "big")
+
+
+def test_the_cleared_share_gets_a_panel_and_the_reference_can_be_left_out(tmp_path, monkeypatch):
+    from baselines import curves
+
+    def no_reference(*args, **kwargs):
+        raise AssertionError("no reference agent was asked for")
+
+    monkeypatch.setattr(curves, "scene_payoffs", no_reference)
+    out = tmp_path / "cleared.png"
+    manifest = _series(tmp_path, successes=True)
+    assert median_curves.main([str(manifest), "--reference-agent", "none", "--out", str(out)]) == 0
+    assert _png_width(out) == 1600  # three panels of the 16 x 3.8 in figure at 100 dpi
 
 
 def test_a_run_without_evaluations_is_named(tmp_path, capsys):
