@@ -49,6 +49,17 @@ gtp_env/UnprotectedLeftTurn-v0:
   n_timesteps: 200000
   num_envs_per_env_runner: 8
   train_batch_size_per_learner: 1024
+  opponents:
+    # out of the wait (docs/rl.md, 2026-12-24): both modules start on the no-wait face (the
+    # wait's mean action -1.5, clipped onto tau = 0) with little noise and the capped log
+    # reward, as the SB3 self-play entry; the shipped rllib_receding_independent is seed 0
+    # trained 200k steps and resumed to 500k. The shipped rllib_receding_shared is still
+    # the 2026-12-23 run of the entry above (200k steps; it waits).
+    independent:
+      n_timesteps: 500000
+      reward_transform: log_capped
+      log_std_init_per_dim: [-3.0, -3.0, -3.0, -3.0, -3.0, -3.0]
+      action_mean_init_per_dim: [0.0, 0.0, 0.0, 0.0, 0.0, -1.5]
 
 gtp_env/UnprotectedLeftTurnOneShotDiscrete-v0:
   log_std_init_per_dim: null

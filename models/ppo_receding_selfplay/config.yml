@@ -7,15 +7,15 @@ gtp_env/UnprotectedLeftTurn-v0:
   log_std_init_per_dim:
   - -3.0
   - -3.0
-  - -2.0
-  - -2.0
-  - -1.0
-  - -1.0
+  - -3.0
+  - -3.0
+  - -3.0
+  - -3.0
   n_timesteps: 1000000
   n_envs: 2
   vec_env: flat
   torch_threads: 1
-  reward_transform: log1p
+  reward_transform: log_capped
   eval_freq: 10000
   n_eval_episodes: 20
   save_freq: 10000
@@ -27,3 +27,10 @@ gtp_env/UnprotectedLeftTurn-v0:
   gae_lambda: 0.95
   clip_range: 0.2
   ent_coef: 0.0
+  action_mean_init_per_dim:
+  - 0.0
+  - 0.0
+  - 0.0
+  - 0.0
+  - 0.0
+  - -1.5

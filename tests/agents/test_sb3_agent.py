@@ -174,15 +174,15 @@ def test_models_are_shipped():
 
 
 NOT_DRIVERS = {
-    "ppo_receding_selfplay": "waits at its line for the whole 30 s episode (self-play deadlock)",
+    "ppo_receding_selfplay": "its self-play convention has the left-turner go first: as the "
+    "ego against nominal, which never yields, it collides in 17.5% of the held-out episodes",
     "sac_receding_vs_nominal": "at its 200k-step budget the median seed mostly waits and "
     "collides in 5.5% of the held-out episodes against nominal",
 }
-"""Shipped receding models that models/README.md documents as not (yet) driving: they are
-no better than random against ``nominal`` (held out: Q 0.465 and 62.7; random gets 0.417 on
-this file's 50 episodes), so they are not asked to be; the self-play one is held to its
-documented behaviour below."""
-WAITERS = {"ppo_receding_selfplay"}
+"""Shipped receding models that models/README.md documents as no better than random against
+``nominal`` (held out: Q 386 and 62.7; random gets 0.417 on this file's 50 episodes), so
+they are not asked to be; the self-play one is held to its documented behaviour below."""
+SELF_PLAYERS = {"ppo_receding_selfplay"}
 AGAINST_RATIONAL = {
     "dqn_oneshot_vs_gtp": "its lattice has no wait and it expects a rational opponent: "
     "against nominal, which never yields, it collides as GTP-UDrive's one-shot play does",
@@ -206,26 +206,23 @@ def test_shipped_model_beats_random_against_nominal(path):
         assert q_model < q_random, (role, opponent, q_model, q_random)
 
 
-@pytest.mark.parametrize("name", sorted(WAITERS))
-def test_shipped_waiting_models_wait_as_documented(name):
-    """As the ego against ``nominal`` in 30 s receding episodes: no collision, and the
-    ego never leaves the conflict zone's far side (every episode a timeout)."""
-    from gtp_env.registry import make_agent
-
+@pytest.mark.parametrize("name", sorted(SELF_PLAYERS))
+def test_shipped_self_play_model_gets_both_cars_through_with_itself(name):
+    """Driving both cars in 30 s receding episodes, the shared policy gets both through in
+    most scenes (the tournament: 59 of 60), rather than the wait of the 2026-12-23 model."""
     path = REPO / "models" / f"{name}.zip"
     assert path.stem in SHIPPED_ENV
-    agent, other = SB3Agent(path), make_agent("nominal")
+    agent = SB3Agent(path)
+    assert agent.role_indicator
     env = gtp_env.parallel_env(mode="receding")
     outcomes = []
     for seed in range(10):
         obs, infos = env.reset(seed=seed)
         agent.reset(seed=seed)
-        other.reset(seed=seed)
         while env.agents:
-            acts = {a: (agent if a == "ego" else other).act(obs[a], infos[a]) for a in env.agents}
-            obs, _, _, _, infos = env.step(acts)
+            obs, _, _, _, infos = env.step({a: agent.act(obs[a], infos[a]) for a in env.agents})
         outcomes.append(infos["ego"]["outcome"])
-    assert outcomes == ["timeout"] * 10, outcomes
+    assert outcomes.count("cleared") >= 8, outcomes
 
 
 @pytest.mark.slow
