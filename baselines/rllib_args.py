@@ -267,7 +267,9 @@ class RLlibArgs:
         n_eval = _count("n_eval_episodes", own.get("n_eval_episodes", 20), low=0)
         torch_threads = _count("torch_threads", own.get("torch_threads", 1))
         model = _check_model(_mapping("model", own.get("model")))
-        log_std = _check_log_std(own.get("log_std_init_per_dim"), model, env_id)
+        log_std = _check_per_dim(
+            "log_std_init_per_dim", own.get("log_std_init_per_dim"), model, env_id
+        )
         mean = _check_per_dim(
             "action_mean_init_per_dim", own.get("action_mean_init_per_dim"), model, env_id
         )
@@ -423,11 +425,6 @@ def _check_model(model: dict[str, Any]) -> dict[str, Any]:
             f"DefaultModelConfig such as fcnet_hiddens, fcnet_activation, free_log_std"
         )
     return model
-
-
-def _check_log_std(values: Any, model: Mapping[str, Any], env_id: str) -> list[float] | None:
-    """``log_std_init_per_dim``: one finite number per action dimension, with a free log std."""
-    return _check_per_dim("log_std_init_per_dim", values, model, env_id)
 
 
 def _check_per_dim(

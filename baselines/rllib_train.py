@@ -191,6 +191,14 @@ def build_algorithm(args: RLlibArgs, num_env_runners: int) -> Any:
     return algo
 
 
+def _push_weights(algo: Any, weights: dict) -> None:
+    """Set the learners' module weights and sync the env runners' to them."""
+    algo.learner_group.set_weights(weights)
+    algo.env_runner_group.sync_weights(
+        from_worker_or_learner_group=algo.learner_group, inference_only=True
+    )
+
+
 def set_action_mean(algo: Any, module_ids: tuple[str, ...], values: list[float]) -> None:
     """Start each module's mean action at ``values`` in every state: the policy head's last
     bias set to them and its weights scaled by 0.01 (as SB3 initializes its action head),
@@ -217,10 +225,7 @@ def set_action_mean(algo: Any, module_ids: tuple[str, ...], values: list[float])
             )
         weights[mid][last + ".bias"] = np.asarray(values, dtype=bias.dtype)
         weights[mid][last + ".weight"] = np.asarray(weights[mid][last + ".weight"]) * 0.01
-    algo.learner_group.set_weights(weights)
-    algo.env_runner_group.sync_weights(
-        from_worker_or_learner_group=algo.learner_group, inference_only=True
-    )
+    _push_weights(algo, weights)
 
 
 def set_log_std(algo: Any, module_ids: tuple[str, ...], values: list[float]) -> None:
@@ -244,10 +249,7 @@ def set_log_std(algo: Any, module_ids: tuple[str, ...], values: list[float]) -> 
                 f"log_std_init_per_dim has {len(values)} values, module {mid!r} {old.shape}"
             )
         weights[mid][keys[0]] = np.asarray(values, dtype=old.dtype)
-    algo.learner_group.set_weights(weights)
-    algo.env_runner_group.sync_weights(
-        from_worker_or_learner_group=algo.learner_group, inference_only=True
-    )
+    _push_weights(algo, weights)
 
 
 # --------------------------------------------------------------------------- #

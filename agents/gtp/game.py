@@ -207,7 +207,7 @@ def _other_terms(cfg: Any, agent: str, other: Trajectory) -> tuple:
     terms = _own(other, cfg)
     arrays = np.stack([other.x, other.y, terms["cos"], terms["sin"], terms["D"]])  # (5, 1, T)
     zone = np.ascontiguousarray(terms["in_zone"], dtype=np.bool_)
-    size = pair_sizes_against(agent, other, cfg)
+    size = pair_sizes_against(agent, other, terms["d"], cfg)
     sizes = np.array([*size, *pair_radii(*size[:4]), NO_INTERACTION_GTC], dtype=np.float64)
     return rowtable.strategy_table(), arrays, zone, sizes
 

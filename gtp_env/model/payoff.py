@@ -425,14 +425,18 @@ def respond_params(cfg: ScenarioConfig, agent: str) -> np.ndarray:
     return np.array([float(values[k]) for k in respond.PARAMS])
 
 
-def pair_sizes_against(agent: str, other: Trajectory, cfg: ScenarioConfig) -> tuple[float, ...]:
+def pair_sizes_against(
+    agent: str, other: Trajectory, other_d: float, cfg: ScenarioConfig
+) -> tuple[float, ...]:
     """The size arguments of the pair kernel
     (:func:`gtp_env.kernels.pair.pair_terms_compiled`) for ``agent``'s rows against the
     other player's trajectory, ego first: both bodies' length and width, the semi-minor
-    axes ``de``, ``do`` and the rear semi-axes of both safety zones [m]."""
+    axes ``de``, ``do`` and the rear semi-axes of both safety zones [m]. ``other_d``: the
+    other trajectory's semi-minor axis [m] (``_own(other, cfg)["d"]``, which the callers
+    have already computed)."""
     veh, oveh, safety = cfg.player(agent).vehicle, other.vehicle, cfg.safety
     mine = (veh.length, veh.width, 0.5 * veh.width + safety.d_safe)
-    theirs = (oveh.length, oveh.width, float(_own(other, cfg)["d"]))
+    theirs = (oveh.length, oveh.width, float(other_d))
     mine += (rear_semi_axis(veh.length, safety.d_safe),)
     theirs += (rear_semi_axis(oveh.length, safety.d_safe),)
     e, o = (mine, theirs) if agent == "ego" else (theirs, mine)
@@ -495,7 +499,7 @@ def strategy_payoffs_against(
     theirs += (other_own["in_zone"],)
     first, second = (mine, theirs) if agent == "ego" else (theirs, mine)  # the kernel: ego first
     min_gtc, _, zone_e, zone_o, _ = pair_terms_compiled(
-        *first, *second, *pair_sizes_against(agent, other, cfg), NO_INTERACTION_GTC
+        *first, *second, *pair_sizes_against(agent, other, other_own["d"], cfg), NO_INTERACTION_GTC
     )
     zone = zone_e if agent == "ego" else zone_o
     m = kept.size
