@@ -110,6 +110,41 @@ def load_hyperparams(
     return merged
 
 
+SCHEDULE_KEYS = ("learning_rate", "clip_range", "clip_range_vf")
+"""Algorithm keys that take rl-baselines3-zoo's ``lin_<value>``: a value decayed linearly
+from ``<value>`` at the first step to 0 at the last (:func:`with_schedules`)."""
+
+
+def with_schedules(algo_kwargs: Mapping[str, Any]) -> dict[str, Any]:
+    """``algo_kwargs`` with each ``lin_<value>`` of :data:`SCHEDULE_KEYS` made a
+    ``stable_baselines3.common.utils.LinearSchedule`` from ``<value>`` to 0 (picklable:
+    a saved model loads without this package's code).
+
+    Raises:
+        ValueError: a string of those keys that is not ``lin_`` and a finite number > 0.
+    """
+    from stable_baselines3.common.utils import LinearSchedule
+
+    out = dict(algo_kwargs)
+    for key in SCHEDULE_KEYS:
+        value = out.get(key)
+        if not isinstance(value, str):
+            continue
+        start = None
+        if value.startswith("lin_"):
+            try:
+                start = float(value[4:])
+            except ValueError:
+                start = None
+        if start is None or not (0.0 < start < float("inf")):
+            raise ValueError(
+                f"{key} {value!r}: expected a number or 'lin_<value>' (a linear decay from"
+                f" <value> > 0 to 0, e.g. 'lin_5.0e-4')"
+            )
+        out[key] = LinearSchedule(start=start, end=0.0, end_fraction=1.0)
+    return out
+
+
 def split_hyperparams(hp: Mapping[str, Any]) -> tuple[dict[str, Any], dict[str, Any]]:
     """(training keys, algorithm kwargs) of a merged entry."""
     train = {k: v for k, v in hp.items() if k in TRAIN_KEYS}

@@ -63,7 +63,7 @@ from typing import Any
 import numpy as np
 
 from baselines.envs import env_short, make_vec_env
-from baselines.hyperparams import opponent_key
+from baselines.hyperparams import opponent_key, with_schedules
 from baselines.mixture import cached_member
 from baselines.run_folder import (
     make_run_dir,
@@ -358,7 +358,7 @@ def _model(args: TrainArgs, venv: Any, run_dir: Path) -> Any:
             device="cpu",
             tensorboard_log=tb_dir,
             verbose=0,
-            **args.algo_kwargs,
+            **with_schedules(args.algo_kwargs),
         )
         if args.log_std_init_per_dim is not None:
             _init_log_std(model, args.log_std_init_per_dim)

@@ -27,7 +27,13 @@ from baselines.envs import (
     make_opponent,
     resolve_env_id,
 )
-from baselines.hyperparams import TRAIN_KEYS, load_hyperparams, opponent_key, split_hyperparams
+from baselines.hyperparams import (
+    TRAIN_KEYS,
+    load_hyperparams,
+    opponent_key,
+    split_hyperparams,
+    with_schedules,
+)
 from baselines.wrappers import check_reward_transform
 
 ALGOS = ("ppo", "sac", "dqn")
@@ -229,6 +235,7 @@ class TrainArgs:
         policy = train_hp.get("policy", "MlpPolicy")
         # ---- the algorithm fits the env, its kwargs and the machine
         _check_algo(algo, env_id, algo_kwargs, policy)
+        with_schedules(algo_kwargs)  # ValueError for a bad 'lin_' value
         selfplay = opponent == "self"
         if vec_env == "pipelined" and not selfplay:
             if algo != "ppo" or env_mode(env_id) != "one_shot":

@@ -3,8 +3,9 @@
 # `opponents: {<name>: {...}}` is merged last for that opponent (`self` = self-play).
 # Training keys (baselines.train_args.TrainArgs): n_timesteps, policy, n_envs, vec_env,
 # pipeline_workers, reward_transform, env_kwargs, opponent_kwargs, scene_pool, eval_freq,
-# n_eval_episodes, save_freq, torch_threads, log_std_init_per_dim. Every other key goes to
-# stable_baselines3.PPO.
+# n_eval_episodes, save_freq, torch_threads, log_std_init_per_dim, action_mean_init_per_dim,
+# action_residual. Every other key goes to stable_baselines3.PPO; learning_rate and
+# clip_range also take 'lin_<value>', a linear decay from <value> to 0.
 default:
   policy: MlpPolicy
   policy_kwargs: {net_arch: [64, 64]}
@@ -97,6 +98,10 @@ gtp_env/UnprotectedLeftTurn-v0:
       action_mean_init_per_dim: [0.0, 0.0, 0.0, 0.0, 0.0, -1.5]
       log_std_init_per_dim: [-3.0, -3.0, -3.0, -3.0, -3.0, -3.0]
       reward_transform: log_capped
+      # the constant rate let seed 2 drift back into the wait after 820k (2026-12-24):
+      # decayed linearly to 0 over the run (rl-baselines3-zoo's lin_), the late updates
+      # move the policy less
+      learning_rate: lin_5.0e-4
 
 gtp_env/UnprotectedLeftTurnOneShotDiscrete-v0:
   n_timesteps: 30000

@@ -51,6 +51,9 @@ def _train(out, algo="ppo", env="oneshot", **kwargs):
         ({"config": _config(env_kwargs=[1, 2])}, r"env_kwargs must be a mapping"),
         ({"config": _config(reward_transform="log1P")}, r"reward_transform .*'log1P'"),
         ({"config": _config(policy=3)}, r"policy must be a policy name"),
+        ({"config": _config(learning_rate="lin_x")}, r"learning_rate 'lin_x': expected a number"),
+        ({"config": _config(clip_range="lin_-0.2")}, r"clip_range 'lin_-0.2': expected"),
+        ({"config": _config(learning_rate="5e-4")}, r"learning_rate '5e-4': expected"),
         ({"opponent": "no_such_agent"}, r"no_such_agent"),
     ],
 )
@@ -114,6 +117,18 @@ def test_action_mean_init_sets_the_first_policy_mean(tmp_path):
             algo="sac",
             config={"default": {**sac, "action_mean_init_per_dim": mean}},
         )
+
+
+def test_a_linear_learning_rate_decays_to_zero_and_is_saved(tmp_path):
+    from stable_baselines3 import PPO
+
+    run = _train(tmp_path, config=_config(learning_rate="lin_1.0e-3"), timesteps=64)
+    model = PPO.load(run / "model.zip", device="cpu")  # loads without this package's code
+    assert model.lr_schedule(1.0) == pytest.approx(1e-3)
+    assert model.lr_schedule(0.25) == pytest.approx(2.5e-4)
+    # the rate of the last update, made after the last rollout: every step taken
+    assert model.policy.optimizer.param_groups[0]["lr"] == 0.0
+    assert "lin_1.0e-3" in (run / "config.yml").read_text()  # recorded as written
 
 
 def test_an_interrupted_run_keeps_its_model_and_summary(tmp_path, monkeypatch):
