@@ -18,8 +18,10 @@ import numpy as np
 from gtp_env.config import AGENTS
 from gtp_env.kernels import against, rowtable
 from gtp_env.kernels import paths as path_kernel
+from gtp_env.kernels import trajectory as trajectory_kernel
 from gtp_env.kernels.own_terms import ROUTE_CODE
 from gtp_env.kernels.pair import pair_radii
+from gtp_env.model.frozen import frozen
 from gtp_env.model.pair_reference import NO_INTERACTION_GTC
 from gtp_env.model.paths import (
     _HEADINGS,
@@ -36,7 +38,7 @@ from gtp_env.model.payoff import (
     respond_params,
     safety_indicator,
 )
-from gtp_env.model.rollout import Trajectory, plan_speeds, trajectory_of
+from gtp_env.model.rollout import Trajectory, time_grid
 from gtp_env.model.scene import Scene, committed
 from gtp_env.model.strategy import (
     TAU,
@@ -113,13 +115,28 @@ class Game:
         return hit
 
     def _rollout(self, agent: str, strategies: np.ndarray) -> Trajectory:
+        """The rollout of ``plan_speeds`` and ``trajectory_of``, to the last bit, in one
+        compiled call (:func:`gtp_env.kernels.trajectory.roll_rows`) on the stored paths."""
         s = committed(self.scene, agent, strategies)  # validated
         st, player, time_cfg = self.scene.vehicle(agent), self.cfg.player(agent), self.cfg.time
-        paths = self._stores[agent].paths(s[:, WAYPOINTS])
-        profiles = plan_speeds(
-            paths, st.s, st.v, s[:, V_C], s[:, TAU], player.vehicle, time_cfg.dt, time_cfg.n_steps
-        )
-        return trajectory_of(self.cfg, agent, profiles)
+        store = self._stores[agent]
+        idx = store._indices(s[:, WAYPOINTS])
+        s_end, max_abs_kappa, _ = store.rows.take(idx, axis=1)
+        n = len(s)
+        s_out, v_out, skipped, xc, yc, thc, kappa, x, y, th = trajectory_kernel.roll_rows(
+            store.seg.take(idx, axis=1), s_end, np.full(n, float(st.s)), np.full(n, float(st.v)),
+            np.ascontiguousarray(s[:, V_C]), np.ascontiguousarray(s[:, TAU]),
+            self._player[agent]["params"], time_cfg.n_steps, path_kernel.GL_U, path_kernel.GL_W2,
+        )  # fmt: skip
+        a = np.zeros_like(v_out)
+        a[:, :-1] = np.diff(v_out, axis=1) / time_cfg.dt
+        return frozen(
+            Trajectory, t=time_grid(v_out.shape[1], time_cfg.dt), s=s_out, v=v_out, a=a, x=x,
+            y=y, theta=th, xc=xc, yc=yc, thetac=thc, kappa=kappa,
+            feasible=store.feasible.take(idx), max_abs_kappa=max_abs_kappa,
+            stop_skipped=skipped, route=player.route, approach=player.approach,
+            vehicle=player.vehicle, cache={},
+        )  # fmt: skip
 
     def payoffs_against(
         self,
