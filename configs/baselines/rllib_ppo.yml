@@ -53,13 +53,15 @@ gtp_env/UnprotectedLeftTurn-v0:
     # out of the wait (docs/rl.md, 2026-12-24): both modules start on the no-wait face (the
     # wait's mean action -1.5, clipped onto tau = 0) with little noise and the capped log
     # reward, as the SB3 self-play entry; the shipped rllib_receding_independent is seed 0
-    # trained 200k steps and resumed to 500k. The shipped rllib_receding_shared is still
-    # the 2026-12-23 run of the entry above (200k steps; it waits).
-    independent:
+    # trained 200k steps and resumed to 500k. One module for both cars (shared) gets the
+    # same entry (2026-12-24, fourth session: with the env entry alone it waited at its
+    # line in every episode, 200k steps)
+    independent: &out_of_the_wait
       n_timesteps: 500000
       reward_transform: log_capped
       log_std_init_per_dim: [-3.0, -3.0, -3.0, -3.0, -3.0, -3.0]
       action_mean_init_per_dim: [0.0, 0.0, 0.0, 0.0, 0.0, -1.5]
+    shared: *out_of_the_wait
 
 gtp_env/UnprotectedLeftTurnOneShotDiscrete-v0:
   log_std_init_per_dim: null

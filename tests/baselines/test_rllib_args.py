@@ -20,7 +20,8 @@ def test_defaults_from_the_config(tmp_path) -> None:
     # the receding independent entry (out of the wait) over the env entry over default
     assert args.timesteps == 500_000 and args.num_env_runners is None
     assert args.reward_transform == "log_capped" and args.action_mean_init_per_dim[5] == -1.5
-    assert RLlibArgs.resolve("receding", "shared", out_dir=tmp_path).timesteps == 200_000
+    shared = RLlibArgs.resolve("receding", "shared", out_dir=tmp_path)  # the same entry
+    assert shared.timesteps == 500_000 and shared.reward_transform == "log_capped"
     assert args.training["train_batch_size_per_learner"] == 1024  # the env entry over default
     assert args.training["lr"] == 5.0e-4  # from default
     assert args.env_config()["role_indicator"] is False
