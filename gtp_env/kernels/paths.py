@@ -336,6 +336,26 @@ def _sample(
                 thw[i, t] = th
 
 
+def _sample_packed(seg, s_end, s, gl_u, gl_w2, phi, cx, cy):
+    """:func:`sample` of packed paths ``seg`` (7, N, K) (seg_start, x0, y0, theta0,
+    kappa0, dk, length) at arc lengths ``s`` (N, T) [m], into new arrays: ``xc, yc,
+    thetac, kappa, x, y, theta`` (N, T) each."""
+    n, T = s.shape
+    xc = np.empty((n, T))
+    yc = np.empty((n, T))
+    thc = np.empty((n, T))
+    kappa = np.empty((n, T))
+    x = np.empty((n, T))
+    y = np.empty((n, T))
+    th = np.empty((n, T))
+    sample(
+        seg[0], seg[1], seg[2], seg[3], seg[4], seg[5], s_end, s, gl_u, gl_w2, phi, cx, cy,
+        xc, yc, thc, kappa, x, y, th,
+    )  # fmt: skip
+    return xc, yc, thc, kappa, x, y, th
+
+
 _nanmax = njit(_nanmax, inline=True)
 assemble = njit(_assemble)
 sample = njit(_sample)
+sample_packed = njit(_sample_packed, inline=True)

@@ -187,8 +187,6 @@ def _plan_own(
     if m == 0:
         return _no_rows(T)
     # -- 4. the rows left: trajectory, eq. 12's semi-major axis, own terms
-    x = np.empty((m, T))
-    y = np.empty((m, T))
     cos_w = np.empty((m, T))
     sin_w = np.empty((m, T))
     D = np.empty((m, T))
@@ -207,32 +205,8 @@ def _plan_own(
             s_k[r, k] = s_all[c, k]
             D[r, k] = p[TTC] * v_all[c, k]
             D[r, k] += p[HALF_LENGTH]
-    xc = np.empty((m, T))
-    yc = np.empty((m, T))
-    thc = np.empty((m, T))
-    kappa = np.empty((m, T))
-    thw = np.empty((m, T))
-    path_kernel.sample(
-        seg_k[0],
-        seg_k[1],
-        seg_k[2],
-        seg_k[3],
-        seg_k[4],
-        seg_k[5],
-        sub_end,
-        s_k,
-        gl_u,
-        gl_w2,
-        p[PHI],
-        p[CX],
-        p[CY],
-        xc,
-        yc,
-        thc,
-        kappa,
-        x,
-        y,
-        thw,
+    xc, yc, thc, _, x, y, _ = path_kernel.sample_packed(
+        seg_k, sub_end, s_k, gl_u, gl_w2, p[PHI], p[CX], p[CY]
     )
     lane = np.empty(m)
     off = np.empty(m)

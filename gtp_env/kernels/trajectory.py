@@ -42,17 +42,9 @@ def _roll_rows(seg, s_end, s0, v0, v_c, tau, params, n_steps, gl_u, gl_w2):
         seg[0], seg[4], seg[5], seg[6], s0, v0, v_c, tau, p[P.A_MAX], p[P.B_MAX], p[P.B_PLAN],
         p[P.A_LAT], p[P.DT], n_steps, p[P.DS], p[P.S_STOP], p[P.STOP_REACH], s, v, skipped,
     )  # fmt: skip
-    xc = np.empty((n, T))
-    yc = np.empty((n, T))
-    thc = np.empty((n, T))
-    kappa = np.empty((n, T))
-    x = np.empty((n, T))
-    y = np.empty((n, T))
-    th = np.empty((n, T))
-    path_kernel.sample(
-        seg[0], seg[1], seg[2], seg[3], seg[4], seg[5], s_end, s, gl_u, gl_w2, p[P.PHI],
-        p[P.CX], p[P.CY], xc, yc, thc, kappa, x, y, th,
-    )  # fmt: skip
+    xc, yc, thc, kappa, x, y, th = path_kernel.sample_packed(
+        seg, s_end, s, gl_u, gl_w2, p[P.PHI], p[P.CX], p[P.CY]
+    )
     return s, v, skipped, xc, yc, thc, kappa, x, y, th
 
 
