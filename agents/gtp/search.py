@@ -347,7 +347,6 @@ def best_deviation(
         that found it (None: another basin, or no gain).
     """
     low, high = game.bounds[agent]
-    moves = player_moves(game, agent)
     x0 = canonical(game, agent, x0)
     q0 = float(game.payoffs_against(agent, x0[None, :], other)[0])
     hops = []  # the other side of the wait: stopping is discontinuous at tau = 0
@@ -355,22 +354,31 @@ def best_deviation(
         h = x0.copy()
         h[TAU] = min(high[TAU], w)
         hops.append(h)
-    scaled = [x0 + f * step * STEP_SCALE * moves for f in CHECK_SCALES]
-    cand = [*scaled, np.stack(hops)]
-    for base in [x0, *hops]:
-        c = np.tile(base, (5, 1))
-        c[:, V_C] = np.linspace(low[V_C], high[V_C], 5)
-        cand.append(c)
-    if game.scene.vehicle(agent).waypoints is None:
-        good = good_waypoints(game.scene, agent)
-        for base in [x0, *hops]:
-            c = np.tile(base, (len(good), 1))
-            c[:, WAYPOINTS] = good
-            cand.append(c)
+    offsets, ends = _check_offsets(game, agent, step)
+    speeds = _speed_levels(low[V_C], high[V_C])
+    good = (
+        good_waypoints(game.scene, agent) if game.scene.vehicle(agent).waypoints is None else None
+    )
     n_pool = 0 if pool is None else len(pool)
+    bases = [x0, *hops]
+    n_good = 0 if good is None else len(good)
+    cand = np.empty((len(offsets) + len(hops) + len(bases) * (len(speeds) + n_good) + n_pool, 6))
+    np.add(x0, offsets, out=cand[: len(offsets)])  # the moves at each scale
+    at = len(offsets)
+    for h in hops:
+        cand[at] = h
+        at += 1
+    for base in bases:  # each side of the wait at five cruise speeds
+        cand[at : at + len(speeds)] = base
+        cand[at : at + len(speeds), V_C] = speeds
+        at += len(speeds)
+    for base in bases if good is not None else ():  # and on the gentlest waypoints
+        cand[at : at + n_good] = base
+        cand[at : at + n_good, WAYPOINTS] = good
+        at += n_good
     if pool is not None:
-        cand.append(pool)
-    cand = np.concatenate(cand).clip(low, high)
+        cand[at:] = pool
+    np.clip(cand, low, high, out=cand)
     cheap = np.all(cand[:, WAYPOINTS] == x0[WAYPOINTS], axis=1)
     cheap[len(cand) - n_pool :] = True
     q = np.full(len(cand), np.inf)
@@ -382,5 +390,37 @@ def best_deviation(
     k = int(np.argmin(q))
     if q[k] >= q0:
         return x0, q0, q0, None
-    scale = np.searchsorted(np.cumsum([len(c) for c in scaled]), k, side="right")
-    return cand[k], float(q[k]), q0, CHECK_SCALES[scale] * step if scale < len(scaled) else None
+    scale = np.searchsorted(ends, k, side="right")
+    return cand[k], float(q[k]), q0, CHECK_SCALES[scale] * step if scale < len(ends) else None
+
+
+_OFFSETS: dict[tuple, tuple[np.ndarray, np.ndarray]] = {}
+
+
+def _check_offsets(game: Game, agent: str, step: float) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`best_deviation`'s moves, each scale of :data:`CHECK_SCALES` times ``step``
+    times :data:`STEP_SCALE` (stacked, read-only), and where each scale's rows end; kept
+    per route, commitment and step (every check of a solve asks for them)."""
+    committed_wp = game.scene.vehicle(agent).waypoints is not None
+    key = (game.cfg.player(agent).route, committed_wp, float(step))
+    hit = _OFFSETS.get(key)
+    if hit is None:
+        moves = player_moves(game, agent)
+        scaled = [f * step * STEP_SCALE * moves for f in CHECK_SCALES]
+        offsets = np.concatenate(scaled)
+        offsets.flags.writeable = False
+        hit = _OFFSETS[key] = (offsets, np.cumsum([len(c) for c in scaled]))
+    return hit
+
+
+_SPEEDS: dict[tuple[float, float], np.ndarray] = {}
+
+
+def _speed_levels(low: float, high: float) -> np.ndarray:
+    """Five cruise speeds evenly over ``[low, high]`` [m/s] (read-only, kept per box)."""
+    key = (float(low), float(high))
+    hit = _SPEEDS.get(key)
+    if hit is None:
+        hit = _SPEEDS[key] = np.linspace(low, high, 5)
+        hit.flags.writeable = False
+    return hit
