@@ -19,7 +19,7 @@ gtp_env/UnprotectedLeftTurn-v0:
   eval_freq: 10000
   n_eval_episodes: 20
   save_freq: 10000
-  learning_rate: 0.0005
+  learning_rate: lin_5.0e-4
   n_steps: 256
   batch_size: 64
   n_epochs: 10
