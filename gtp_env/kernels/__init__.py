@@ -19,6 +19,8 @@ trajectories): the model (:mod:`gtp_env.model`) and the environment
   and path store);
 - :mod:`~gtp_env.kernels.against`: the solver's payoff call (memo, path store, fits, speed
   plans, pair terms, assembly) in two compiled calls;
+- :mod:`~gtp_env.kernels.trajectory`: strategy rows rolled out from their packed paths
+  (speed plan and sampling) in one compiled call, for the solver's rollouts;
 - :mod:`~gtp_env.kernels.step`: the environment's step (one vehicle's rollout into its
   track buffer, zone scan, observation, payoff of the executed pair).
 """
