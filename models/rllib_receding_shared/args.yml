@@ -1,9 +1,9 @@
 backend: rllib
 env_id: gtp_env/UnprotectedLeftTurn-v0
 policies: shared
-timesteps: 200000
+timesteps: 500000
 seed: 0
-out_dir: /tmp/rllib_work/runs
+out_dir: /work/runV/runs/h18v
 config: null
 resume: null
 ray_address: null
@@ -12,6 +12,6 @@ num_envs_per_env_runner: 8
 num_learners: 0
 progress: false
 reproduce: gtp-udrive train --backend rllib --env gtp_env/UnprotectedLeftTurn-v0 --policies
-  shared --timesteps 200000 --seed 0 --out /tmp/rllib_work/runs --num-env-runners
+  shared --timesteps 500000 --seed 0 --out /work/runV/runs/h18v --num-env-runners
   0 --envs-per-runner 8
-cwd: /work/main
+cwd: /work/runV

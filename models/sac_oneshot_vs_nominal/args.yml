@@ -1,15 +1,15 @@
 algo: sac
 env_id: gtp_env/UnprotectedLeftTurnOneShot-v0
 opponent: nominal
-timesteps: 15000
-seed: 0
-out_dir: runs/shipped
+timesteps: 250000
+seed: 2
+out_dir: runs/h18t
 config: null
 resume: null
 n_envs: 2
-vec_env: dummy
-progress: true
+vec_env: flat
+progress: false
 reproduce: gtp-udrive train --algo sac --env gtp_env/UnprotectedLeftTurnOneShot-v0
-  --opponent nominal --timesteps 15000 --seed 0 --out runs/shipped --n-envs 2 --vec-env
-  dummy
-cwd: /work/main
+  --opponent nominal --timesteps 250000 --seed 2 --out runs/h18t --n-envs 2 --vec-env
+  flat
+cwd: /work/runS
