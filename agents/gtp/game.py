@@ -119,12 +119,10 @@ class Game:
         compiled call (:func:`gtp_env.kernels.trajectory.roll_rows`) on the stored paths."""
         s = committed(self.scene, agent, strategies)  # validated
         st, player, time_cfg = self.scene.vehicle(agent), self.cfg.player(agent), self.cfg.time
-        store = self._stores[agent]
-        idx = store._indices(s[:, WAYPOINTS])
-        s_end, max_abs_kappa, _ = store.rows.take(idx, axis=1)
+        seg, feasible, max_abs_kappa, _, s_end = self._stores[agent].packed(s[:, WAYPOINTS])
         n = len(s)
         s_out, v_out, skipped, xc, yc, thc, kappa, x, y, th = trajectory_kernel.roll_rows(
-            store.seg.take(idx, axis=1), s_end, np.full(n, float(st.s)), np.full(n, float(st.v)),
+            seg, s_end, np.full(n, float(st.s)), np.full(n, float(st.v)),
             np.ascontiguousarray(s[:, V_C]), np.ascontiguousarray(s[:, TAU]),
             self._player[agent]["params"], time_cfg.n_steps, path_kernel.GL_U, path_kernel.GL_W2,
         )  # fmt: skip
@@ -133,7 +131,7 @@ class Game:
         return frozen(
             Trajectory, t=time_grid(v_out.shape[1], time_cfg.dt), s=s_out, v=v_out, a=a, x=x,
             y=y, theta=th, xc=xc, yc=yc, thetac=thc, kappa=kappa,
-            feasible=store.feasible.take(idx), max_abs_kappa=max_abs_kappa,
+            feasible=feasible, max_abs_kappa=max_abs_kappa,
             stop_skipped=skipped, route=player.route, approach=player.approach,
             vehicle=player.vehicle, cache={},
         )  # fmt: skip
@@ -276,14 +274,20 @@ class PathStore:
         rowtable.lookup_paths(b, self.index, idx, np.empty(len(b), dtype=np.int64))
         return idx >= 0
 
-    def paths(self, waypoints: np.ndarray) -> PathBatch:
-        """The :class:`~gtp_env.model.paths.PathBatch` of waypoint rows (N, 4) [m], finite
-        (the solver's: in the box); the rows not in the store are fitted and kept (each
-        distinct row once): ``build_paths``' paths, field by field."""
+    def packed(self, waypoints: np.ndarray) -> tuple[np.ndarray, ...]:
+        """``(seg, feasible, max_abs_kappa, curve_end, s_end)`` of waypoint rows (N, 4) [m],
+        finite (the solver's: in the box), as new arrays: the segments (7, N, K)
+        (:attr:`~gtp_env.model.paths.PathBatch.packed`), then (N,) each; the rows not in
+        the store are fitted and kept (each distinct row once)."""
         idx = self._indices(waypoints)
         seg = self.seg.take(idx, axis=1)  # (7, N, K), a new C-contiguous array
         s_end, kappa, curve_end = self.rows.take(idx, axis=1)
-        return batch_from_packed(seg, self.feasible.take(idx), kappa, curve_end, s_end)
+        return seg, self.feasible.take(idx), kappa, curve_end, s_end
+
+    def paths(self, waypoints: np.ndarray) -> PathBatch:
+        """The :class:`~gtp_env.model.paths.PathBatch` of waypoint rows (N, 4) [m]
+        (:meth:`packed`'s): ``build_paths``' paths, field by field."""
+        return batch_from_packed(*self.packed(waypoints))
 
 
 _STORES: dict[tuple, PathStore] = {}

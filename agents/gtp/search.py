@@ -214,7 +214,7 @@ def local_best_response(
         # since leaving a stop may pay only together with a slower cruise, two moves a
         # local search does not make at once
         for base in (x0, hop):
-            for v in np.linspace(low[V_C], high[V_C], 5):
+            for v in _speed_levels(low[V_C], high[V_C]):
                 c = base.copy()
                 c[V_C] = v
                 cand.append(c)
