@@ -61,6 +61,8 @@ series ppo_oneshot_selfplay ppo_oneshot_vs_self nominal gtp,nominal \
   --algo ppo --env oneshot --opponent self
 series ppo_receding_selfplay ppo_receding_vs_self nominal gap_acceptance,nominal \
   --algo ppo --env receding --opponent self
+series sac_oneshot_selfplay sac_oneshot_vs_self nominal gtp,nominal \
+  --algo sac --env oneshot --opponent self
 
 # the population policy (issue 18 item 5): held out against each member of the mixture
 name=ppo_oneshot_population

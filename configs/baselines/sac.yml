@@ -37,8 +37,12 @@ gtp_env/UnprotectedLeftTurnOneShot-v0:
       n_timesteps: 250000
       eval_freq: 10000
       n_eval_episodes: 50
+    # issue 18: about a 1M-step PPO one-shot self-play seed's wall time (1,942 s) at SAC
+    # self-play's rate (about 97 steps/s on one core of the 2-core AMD EPYC), so 200k steps
     self:
-      n_timesteps: 20000
+      n_timesteps: 200000
+      eval_freq: 10000
+      n_eval_episodes: 50
 
 gtp_env/UnprotectedLeftTurn-v0:
   n_timesteps: 20000
