@@ -16,7 +16,9 @@ that takes an agent by name resolve it here. A name is one of:
 
 :func:`resolve_agent` turns the name into a spec ``{"label", "kind", "name" | "path"}``
 (plain data, so it crosses process boundaries and lands in a run's metadata);
-:func:`build_agent` turns the spec into the agent.
+:func:`build_agent` turns the spec into the agent. A shipped model's spec also lists
+every training seed's model shipped beside it (``"training_seeds"``,
+:func:`training_seed_models`); :func:`at_training_seed` picks one of them.
 """
 
 from __future__ import annotations
@@ -79,6 +81,10 @@ CHECKPOINT_AGENT = "rllib"
 """The registered agent that needs an RLlib checkpoint folder: given by path, never by name."""
 RLLIB_PREFIX = "rllib:"
 """Prefix of an RLlib checkpoint folder in an agent name (``rllib:runs/my_run``)."""
+SEEDS_SUBDIR = "seeds"
+"""Subfolder of a shipped model's record folder (``models/<stem>/``) holding every training
+seed's final model: ``seed<k>.zip`` (stable-baselines3) or ``seed<k>/`` (an RLlib module
+folder). The shipped model itself is the median seed's (``baselines.seeds``)."""
 
 
 def models_dir() -> Path:
@@ -103,6 +109,47 @@ def checkpoint_label(path: str | os.PathLike) -> str:
     return p.parent.name if p.name == "checkpoint" else p.name
 
 
+def training_seed_models(folder: str | os.PathLike) -> list[dict[str, Any]]:
+    """Every training seed's model shipped in ``folder/seeds/`` (:data:`SEEDS_SUBDIR`), by
+    seed: ``[{"seed": k, "path": ...}, ...]`` (empty when the folder has none).
+
+    Raises:
+        ValueError: a file or folder there not named ``seed<k>.zip`` / ``seed<k>/``.
+    """
+    seeds_dir = Path(folder) / SEEDS_SUBDIR
+    if not seeds_dir.is_dir():
+        return []
+    found = []
+    for entry in seeds_dir.iterdir():
+        stem = entry.name.removesuffix(".zip") if entry.is_file() else entry.name
+        number = stem.removeprefix("seed")
+        if not (stem.startswith("seed") and number.isdigit()):
+            raise ValueError(
+                f"{entry}: expected training seed models named seed<k>.zip or seed<k>/ in "
+                f"{seeds_dir}"
+            )
+        found.append({"seed": int(number), "path": str(entry.resolve())})
+    return sorted(found, key=lambda m: m["seed"])
+
+
+def at_training_seed(spec: Mapping[str, Any], index: int) -> dict[str, Any]:
+    """The spec of ``spec``'s ``index``-th training seed (by seed number) when it ships
+    several (:func:`training_seed_models`), else ``spec`` unchanged.
+
+    Raises:
+        ValueError: ``spec`` has training seeds but fewer than ``index + 1``.
+    """
+    seeds = spec.get("training_seeds") or []
+    if not seeds:
+        return dict(spec)
+    if not 0 <= index < len(seeds):
+        raise ValueError(
+            f"agent {spec['label']!r} ships {len(seeds)} training seeds "
+            f"({[m['seed'] for m in seeds]}); training seed number {index + 1} was asked for"
+        )
+    return {**spec, "path": seeds[index]["path"], "training_seed": seeds[index]["seed"]}
+
+
 def names_help() -> str:
     """The names :func:`resolve_agent` accepts, as a sentence for ``--help``."""
     return (
@@ -117,7 +164,9 @@ def resolve_agent(text: str, role: str, mode: str) -> dict[str, Any]:
     """A picklable agent spec ``{"label", "kind", "name" | "path"}`` from a command-line name.
 
     ``kind`` is ``"registered"``, ``"model"`` (an SB3 file) or ``"rllib"`` (a checkpoint
-    folder). Registered names and aliases win over a folder of the same name.
+    folder). Registered names and aliases win over a folder of the same name. A shipped
+    model's spec adds ``"training_seeds"`` (:func:`training_seed_models`; empty when only
+    the shipped seed is there).
 
     Args:
         text: a registered name, a shipped-model alias, ``path.zip``, ``label=path.zip``, or
@@ -149,12 +198,13 @@ def resolve_agent(text: str, role: str, mode: str) -> dict[str, Any]:
             raise ValueError(
                 f"{text!r} as {role} in {mode} mode needs {file}, which does not exist"
             )
-        return {"label": text, "kind": "model", "path": str(file)}
+        seeds = training_seed_models(file.with_suffix(""))
+        return {"label": text, "kind": "model", "path": str(file), "training_seeds": seeds}
     if text in RLLIB_ALIASES:
         folder = models_dir() / RLLIB_ALIASES[text].format(mode=MODE_SHORT[mode])
         if not folder.is_dir():
             raise ValueError(f"{text!r} in {mode} mode needs {folder}, which does not exist")
-        return _rllib_spec(str(folder), text)
+        return {**_rllib_spec(str(folder), text), "training_seeds": training_seed_models(folder)}
     if text == MODEL_AGENT:
         raise ValueError(
             f"agent {MODEL_AGENT!r} needs a model file: give the model as path/to/model.zip or "

@@ -21,8 +21,10 @@ a documented choice, never the best of many. Its held-out figures are measured
 on scenes none of the seeds trained or was evaluated on (``models/README.md``).
 
 ``--ship NAME`` copies the chosen run into ``models/NAME.zip`` and
-``models/NAME/`` (its records and curve) and draws the learning curves of all
-seeds (:mod:`baselines.curves`) into ``models/NAME/curves.png``.
+``models/NAME/`` (its records and curve), every seed's final model into
+``models/NAME/seeds/seed<k>.zip`` (for ``gtp-udrive evaluate --training-seeds``), and
+draws the learning curves of all seeds (:mod:`baselines.curves`) into
+``models/NAME/curves.png``.
 """
 
 from __future__ import annotations
@@ -210,7 +212,8 @@ def ship(
     reference_agent: str | None = None,
 ) -> Path:
     """Copy the chosen seed's final ``model.zip`` to ``models_dir/<ship_name>.zip``, its
-    records and the seeds' manifest to ``models_dir/<ship_name>/``, and draw every
+    records and the seeds' manifest to ``models_dir/<ship_name>/``, every seed's model to
+    ``models_dir/<ship_name>/seeds/`` (:func:`ship_training_seeds`), and draw every
     seed's learning curves into ``models_dir/<ship_name>/curves.png`` (with
     ``reference_agent``'s ``-Q`` on the same scenes, :func:`baselines.curves.scene_reference`);
     returns the zip."""
@@ -227,6 +230,7 @@ def ship(
         if (run / rec).exists():
             shutil.copyfile(run / rec, folder / rec)
     write_json(folder / "seeds.json", manifest)
+    ship_training_seeds(manifest, folder)
     runs = [Path(r["run_dir"]) for r in manifest["seeds"].values()]
     reference, label = None, "reference"
     if reference_agent:
@@ -234,6 +238,27 @@ def ship(
         label = f"{reference_agent} as the ego, same scenes ({reference:.3f})"
     plot_learning_curves(runs, folder / "curves.png", manifest["name"], reference, label)
     return target
+
+
+def ship_training_seeds(manifest: Mapping[str, Any], folder: str | Path) -> list[Path]:
+    """Copy every seed's final ``model.zip`` of ``manifest`` to ``folder/seeds/seed<k>.zip``
+    (:data:`agents.resolve.SEEDS_SUBDIR`: what ``gtp-udrive evaluate --training-seeds``
+    plays), each atomically, and remove seed files of seeds the manifest does not list;
+    returns the files."""
+    from agents.resolve import SEEDS_SUBDIR
+
+    seeds_dir = Path(folder) / SEEDS_SUBDIR
+    seeds_dir.mkdir(parents=True, exist_ok=True)
+    written = []
+    for seed, record in sorted(manifest["seeds"].items(), key=lambda kv: int(kv[0])):
+        target = seeds_dir / f"seed{int(seed)}.zip"
+        partial = target.with_suffix(".zip.partial")
+        shutil.copyfile(Path(record["run_dir"]) / "model.zip", partial)
+        partial.replace(target)
+        written.append(target)
+    for stale in set(seeds_dir.glob("seed*.zip")) - set(written):
+        stale.unlink()
+    return written
 
 
 def build_parser() -> argparse.ArgumentParser:

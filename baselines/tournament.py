@@ -36,6 +36,12 @@ deterministic ``gtp`` agent and best responses to the same opponent strategy
 are computed once per scene and reused across pairs (exact, see
 :class:`agents.cached.CachedAgent`). A chunk's play: :mod:`baselines.tournament_play`.
 
+**Training seeds** (``--training-seeds``): seed ``k`` then also plays training seed ``k``
+(by seed number) of every shipped model that ships its training seeds beside it
+(``models/<name>/seeds/``, :func:`agents.resolve.training_seed_models`), so each seed is a
+draw of both the scenes and the learner, and the CIs cover the spread over training
+seeds; the other agents play the same model in every seed.
+
 Every argument and agent is checked (agents built once) before anything is played.
 Outputs in ``--out`` (written only once every episode was played, each
 atomically): ``results.csv`` (one row per
@@ -136,6 +142,29 @@ def _resolve_all(names: Sequence[str], role: str, mode: str) -> list[dict[str, A
     return specs
 
 
+def _check_training_seeds(specs: Sequence[Mapping[str, Any]], seeds: int) -> list[str]:
+    """The labels of the agents whose training seeds ``--training-seeds`` plays: each
+    shipped model that ships its training seeds (:func:`agents.resolve.training_seed_models`).
+
+    Raises:
+        ValueError: no agent ships training seeds, or one ships fewer than ``seeds``.
+    """
+    varied = [s for s in specs if s.get("training_seeds")]
+    if not varied:
+        raise ValueError(
+            "--training-seeds: none of the agents ships its training seeds (a shipped "
+            f"model's models/<name>/seeds/); agents: {[s['label'] for s in specs]}"
+        )
+    for s in varied:
+        if len(s["training_seeds"]) < seeds:
+            raise ValueError(
+                f"--training-seeds: agent {s['label']!r} ships {len(s['training_seeds'])} "
+                f"training seeds, fewer than --seeds ({seeds}); use --seeds "
+                f"{len(s['training_seeds'])} or fewer"
+            )
+    return list(dict.fromkeys(s["label"] for s in varied))
+
+
 def _make_out(out: Path) -> None:
     """Create the output folder ``out`` (before anything is played).
 
@@ -200,6 +229,7 @@ def run_tournament(
     command: str | None = None,
     backend: str = "processes",
     ray_address: str | None = None,
+    training_seeds: bool = False,
 ) -> dict[str, Any]:
     """Play every ego against every opponent and write the outputs (module docstring).
 
@@ -222,6 +252,9 @@ def run_tournament(
         command: the command line to record (None: ``sys.argv``).
         backend: ``"processes"`` (a spawn pool on this machine) or ``"ray"`` (Ray actors).
         ray_address: the Ray cluster of ``backend="ray"`` (None: a local Ray session).
+        training_seeds: seed ``k`` also plays training seed ``k`` of every shipped model
+            that ships its training seeds (:func:`_check_training_seeds`), so the CIs
+            cover training seeds as well as scenes; the other agents play as they are.
 
     Returns:
         ``{"rows": per-pair aggregates, "files": written file names, "wall_time_s": ...}``.
@@ -248,6 +281,7 @@ def run_tournament(
     load_scenario(scenario)  # a bad scenario fails here, not in a worker
     ego_specs = _resolve_all(egos, "ego", mode)
     opp_specs = _resolve_all(opponents, "opponent", mode)
+    varied = _check_training_seeds(ego_specs + opp_specs, seeds) if training_seeds else []
     out = check_out_dir(out_dir)
     gtp_kwargs = {} if gtp_budget_ms is None else {"budget_ms": float(gtp_budget_ms)}
     setup = {
@@ -257,11 +291,13 @@ def run_tournament(
         "scenario": scenario,
         "br_budget": int(br_budget),
         "gtp_kwargs": gtp_kwargs,
+        "training_seeds": bool(training_seeds),
     }
     if workers == 1 and backend == "processes":
         tournament_play.setup_worker(setup)  # the agents, built (and checked) once here
-    else:
-        tournament_play.build_all(setup)  # one clear error here, not one per pool worker
+    else:  # one clear error here, not one per pool worker
+        for k in range(seeds if training_seeds else 1):
+            tournament_play.build_all(setup, k if training_seeds else None)
     _make_out(out)
     scene_seeds = {
         k: np.random.SeedSequence([base_seed, k]).generate_state(episodes).tolist()
@@ -282,6 +318,11 @@ def run_tournament(
         f"Tournament: {mode} mode, scenario {scenario!r}, {episodes} episodes x {seeds} seeds "
         f"per pair; mean ± 95% CI over seeds (Student's t). Lower Q is better.\n\n"
     )
+    if varied:
+        header += (
+            f"Seed k also plays training seed k of {', '.join(varied)}: the CIs cover "
+            "their training seeds as well as the scenes.\n\n"
+        )
     rows, files = render(
         records,
         n_pairs * episodes * seeds,
@@ -304,6 +345,7 @@ def run_tournament(
         "ray_address": ray_address,
         "br_budget": br_budget,
         "gtp_budget_ms": gtp_budget_ms,
+        "training_seeds": varied,
         "base_seed": base_seed,
         "chunk": chunk,
         "wall_time_s": round(wall, 2),
@@ -365,6 +407,12 @@ def build_parser(prog: str = "gtp-udrive evaluate") -> argparse.ArgumentParser:
     )
     p.add_argument("--base-seed", type=int, default=0, help="seed of the scene seeds")
     p.add_argument("--chunk", type=int, default=10, help="scenes per worker task")
+    p.add_argument(
+        "--training-seeds",
+        action="store_true",
+        help="seed k also plays training seed k of every shipped model that ships its "
+        "training seeds (models/<name>/seeds/): CIs over training seeds and scenes",
+    )
     p.add_argument("--no-progress", dest="progress", action="store_false", help="no progress bar")
     return p
 
@@ -388,6 +436,7 @@ def main(argv: list[str] | None = None) -> int:
         progress=a.progress,
         backend=a.backend,
         ray_address=a.ray_address,
+        training_seeds=a.training_seeds,
     )
     print((Path(res["out_dir"]) / "results.md").read_text(encoding="utf-8"))
     print(f"wrote {', '.join(res['files'])} to {res['out_dir']} in {res['wall_time_s']:.1f} s")

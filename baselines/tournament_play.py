@@ -3,7 +3,8 @@
 A chunk :func:`run_chunk` plays is ``(seed index, [(episode index, scene seed), ...])``:
 every ego against every opponent on each of its scenes (:func:`play_episode`), with the
 ego's best-response gap in one-shot mode (:func:`best_response_gap`). The agents
-(:func:`build_all`) and environments live in the process's state, built by
+(:func:`build_all`; per training seed, :func:`agents_for`) and environments live in the
+process's state, built by
 :func:`setup_worker` (in the tournament's process with one worker) or by
 :func:`init_worker` (a pool initializer).
 """
@@ -19,7 +20,7 @@ from typing import Any
 import numpy as np
 
 from agents.cached import CachedAgent
-from agents.resolve import build_agent
+from agents.resolve import at_training_seed, build_agent
 from baselines.metrics import episode_metrics
 
 OTHER_SEED = 0x5BD1E995
@@ -61,11 +62,30 @@ def _build_checked(spec: Mapping[str, Any], role: str, setup: Mapping[str, Any])
         raise ValueError(f"{what} cannot be built: {err}{expected}") from err
 
 
-def build_all(setup: Mapping[str, Any]) -> tuple[dict[str, Any], dict[str, Any]]:
-    """Every ego and opponent agent of ``setup``, by label."""
-    egos = {s["label"]: _build_checked(s, "ego", setup) for s in setup["egos"]}
-    opps = {s["label"]: _build_checked(s, "opponent", setup) for s in setup["opponents"]}
+def build_all(
+    setup: Mapping[str, Any], training_seed: int | None = None
+) -> tuple[dict[str, Any], dict[str, Any]]:
+    """Every ego and opponent agent of ``setup``, by label; with ``training_seed``, each
+    shipped model's ``training_seed``-th training seed (:func:`agents.resolve.at_training_seed`;
+    the other agents as they are)."""
+
+    def at(spec: Mapping[str, Any]) -> Mapping[str, Any]:
+        return spec if training_seed is None else at_training_seed(spec, training_seed)
+
+    egos = {s["label"]: _build_checked(at(s), "ego", setup) for s in setup["egos"]}
+    opps = {s["label"]: _build_checked(at(s), "opponent", setup) for s in setup["opponents"]}
     return egos, opps
+
+
+def agents_for(k: int) -> tuple[dict[str, Any], dict[str, Any]]:
+    """This process's egos and opponents for seed ``k`` of the tournament: the same agents
+    for every seed, or with ``setup["training_seeds"]`` those of training seed ``k`` (built
+    on first use)."""
+    if not _W["setup"].get("training_seeds"):
+        return _W["egos"], _W["opps"]
+    if k not in _W["by_seed"]:
+        _W["by_seed"][k] = build_all(_W["setup"], k)
+    return _W["by_seed"][k]
 
 
 def _action_type(agent: Any) -> str:
@@ -90,8 +110,12 @@ def setup_worker(setup: dict[str, Any]) -> None:
 
         torch.set_num_threads(1)
     _W["setup"] = setup
-    _W["egos"], _W["opps"] = build_all(setup)
     _W["envs"] = {}
+    if setup.get("training_seeds"):  # agents per training seed, seed 0's now (its errors here)
+        _W["by_seed"] = {}
+        agents_for(0)
+    else:
+        _W["egos"], _W["opps"] = build_all(setup)
 
 
 def init_worker(setup: dict[str, Any]) -> None:
@@ -195,11 +219,12 @@ def run_chunk(task: tuple[int, list[tuple[int, int]]]) -> list[dict[str, Any]]:
         raise _W["init_error"]
     k, scenes = task
     setup = _W["setup"]
+    egos, opps = agents_for(k)
     out = []
     for i, scene_seed in scenes:
         memo_br: dict = {}
-        for ego_label, ego in _W["egos"].items():
-            for opp_label, opp in _W["opps"].items():
+        for ego_label, ego in egos.items():
+            for opp_label, opp in opps.items():
                 env = _env(ego, opp)
                 t0 = time.perf_counter()
                 ep = play_episode(env, ego, opp, scene_seed)

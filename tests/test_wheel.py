@@ -157,6 +157,11 @@ def test_wheel_carries_the_data(wheel):
         *(f"agents/models/{p.name}" for p in (REPO / "models").glob("*.zip")),
         "agents/models/README.md",
         *(f"agents/models/{p.parent.name}/{p.name}" for p in (REPO / "models").glob("*/*.png")),
+        *(  # every training seed's model, for evaluate --training-seeds
+            f"agents/models/{p.relative_to(REPO / 'models').as_posix()}"
+            for p in (REPO / "models").glob("*/seeds/**/*")
+            if p.is_file()
+        ),
     }
     assert expected - names == set()
     assert any(n.endswith(".dist-info/licenses/LICENSE") for n in names)

@@ -95,6 +95,14 @@ def test_seeds_series_resumes_ships_the_median_and_draws_curves(tmp_path: Path):
     assert target.read_bytes() == (chosen / "model.zip").read_bytes()
     for f in ("curves.png", "seeds.json", "summary.json", "evaluations.npz", "eval_clock.npz"):
         assert (models / "ppo_test" / f).stat().st_size > 0
+    # every seed's final model beside it, for evaluate --training-seeds; a stale one removed
+    (models / "ppo_test" / "seeds" / "seed7.zip").write_bytes(b"old")
+    ship(manifest, "ppo_test", models)
+    shipped = sorted(p.name for p in (models / "ppo_test" / "seeds").iterdir())
+    assert shipped == ["seed0.zip", "seed1.zip", "seed2.zip"]
+    for seed, rec in manifest["seeds"].items():
+        copy = models / "ppo_test" / "seeds" / f"seed{seed}.zip"
+        assert copy.read_bytes() == (Path(rec["run_dir"]) / "model.zip").read_bytes()
     # held-out: every seed's final model and a reference on the tournament's scenes
     doc = evaluate_series(
         out / f"{name}_seeds.json",
