@@ -71,8 +71,8 @@ def run_record(run: str | Path) -> dict[str, Any]:
     ev = np.load(run / "evaluations.npz")
     ego, opp = ev["results_ego"][-1], ev["results_opponent"][-1]
     return {
-        "run_dir": str(run),
-        "modules_dir": str(modules_dir(run)),
+        "run_dir": _relative(run),
+        "modules_dir": _relative(modules_dir(run)),
         "seed": int(args["seed"]),
         "args": {k: args.get(k) for k in SAME},
         "num_timesteps": int(summary["num_timesteps"]),
@@ -85,6 +85,14 @@ def run_record(run: str | Path) -> dict[str, Any]:
         "final_eval_step": int(ev["timesteps"][-1]),
         "final_collision": float(ev["collision"][-1].mean()) if "collision" in ev.files else None,
     }
+
+
+def _relative(path: Path) -> str:
+    """``path`` relative to the working directory when inside it (as the SB3 manifests')."""
+    try:
+        return str(path.relative_to(Path.cwd().resolve()))
+    except ValueError:
+        return str(path)
 
 
 def build_manifest(runs: Sequence[str | Path]) -> dict[str, Any]:

@@ -1,0 +1,18 @@
+backend: rllib
+env_id: gtp_env/UnprotectedLeftTurn-v0
+policies: independent
+timesteps: 500000
+seed: 0
+out_dir: /tmp/s20/rllib_go2
+config: /tmp/s20/rllib_go.yml
+resume: /tmp/s20/rllib_go/rllib_ppo_receding_independent_seed0/checkpoint
+ray_address: null
+num_env_runners: 0
+num_envs_per_env_runner: 8
+num_learners: 0
+progress: false
+reproduce: gtp-udrive train --backend rllib --env gtp_env/UnprotectedLeftTurn-v0 --policies
+  independent --timesteps 500000 --seed 0 --out /tmp/s20/rllib_go2 --config /tmp/s20/rllib_go.yml
+  --resume /tmp/s20/rllib_go/rllib_ppo_receding_independent_seed0/checkpoint --num-env-runners
+  0 --envs-per-runner 8
+cwd: /work/main
