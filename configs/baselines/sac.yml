@@ -38,9 +38,10 @@ gtp_env/UnprotectedLeftTurnOneShot-v0:
       eval_freq: 10000
       n_eval_episodes: 50
     # issue 18: about a 1M-step PPO one-shot self-play seed's wall time (1,942 s) at SAC
-    # self-play's rate (about 97 steps/s on one core of the 2-core AMD EPYC), so 200k steps
+    # self-play's rate (290 steps/s on one core of the 2-core AMD EPYC beside another job,
+    # 2026-12-24 probe: 200k steps in 691 s), so 500k steps
     self:
-      n_timesteps: 200000
+      n_timesteps: 500000
       eval_freq: 10000
       n_eval_episodes: 50
 
