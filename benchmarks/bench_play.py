@@ -131,13 +131,15 @@ def certify(records: list[dict], budget: int) -> None:
         r["certified_J"] = equilibrium_gap(r["scene"], eq.ego, eq.opponent, budget=budget).J
 
 
-def env_rate(opponent: str, seconds: float, seed: int = 0) -> dict:
-    """Random-ego steps per second of wall time (and of CPU time) against ``opponent``,
-    for ``seconds``."""
-    env = gymnasium.make("gtp_env/UnprotectedLeftTurn-v0", opponent=opponent)
+def random_ego_loop(env, seconds: float, seed: int, after_step=None) -> dict:
+    """Step ``env`` (a Gymnasium env of the ego) with uniform random actions for ``seconds``
+    of wall time, its episodes from ``seed`` (+1 each): ``{"steps", "episodes", "wall_s",
+    "cpu_s"}``. One reset and one step come first, outside the timing (numba's compiled
+    kernels load on first use, about 1 s). ``after_step()``, if given, runs after each step
+    that did not end an episode, inside the timing (its caller subtracts its time)."""
     rng = np.random.default_rng(seed)
-    env.reset(seed=seed)  # one reset and one step outside the timing: numba's compiled
-    env.step(rng.uniform(-1, 1, 6).astype(np.float32))  # kernels load on first use (~1 s)
+    env.reset(seed=seed)
+    env.step(rng.uniform(-1, 1, 6).astype(np.float32))
     steps, episodes = 0, 0
     env.reset(seed=seed)
     t0, cpu0 = time.perf_counter(), time.thread_time()
@@ -147,7 +149,22 @@ def env_rate(opponent: str, seconds: float, seed: int = 0) -> dict:
         if term or trunc:
             episodes += 1
             env.reset(seed=seed + episodes)
-    wall, cpu = time.perf_counter() - t0, time.thread_time() - cpu0
+        elif after_step is not None:
+            after_step()
+    return {
+        "steps": steps,
+        "episodes": episodes,
+        "wall_s": time.perf_counter() - t0,
+        "cpu_s": time.thread_time() - cpu0,
+    }
+
+
+def env_rate(opponent: str, seconds: float, seed: int = 0) -> dict:
+    """Random-ego steps per second of wall time (and of CPU time) against ``opponent``,
+    for ``seconds``."""
+    env = gymnasium.make("gtp_env/UnprotectedLeftTurn-v0", opponent=opponent)
+    run = random_ego_loop(env, seconds, seed)
+    steps, episodes, wall, cpu = run["steps"], run["episodes"], run["wall_s"], run["cpu_s"]
     return {
         "steps": steps,
         "episodes": episodes,

@@ -43,7 +43,8 @@ from gtp_env.model.scene import rollout_agent
 from gtp_env.model.strategy import TAU, agent_bounds
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from convergence import payoff_yardstick  # noqa: E402 (a sibling script)
+from bench_play import random_ego_loop  # noqa: E402 (a sibling script)
+from convergence import payoff_yardstick  # noqa: E402
 from machine import cpu_model, usable_cpus  # noqa: E402
 
 STATES = ("neither through", "opponent through", "ego through", "both through")
@@ -85,18 +86,16 @@ def run(seconds: float, seed: int, coupling: int) -> dict:
     """Step the env for ``seconds`` (module docstring); the raw figures."""
     env = gymnasium.make("gtp_env/UnprotectedLeftTurn-v0", opponent="gtp")
     par, opponent = env.unwrapped.par, env.unwrapped.opponent
-    rng, check_rng = np.random.default_rng(seed), np.random.default_rng(seed + 1)
-    env.reset(seed=seed)  # one step outside the timing: numba's kernels load on first use
-    env.step(rng.uniform(-1, 1, 6).astype(np.float32))
+    check_rng = np.random.default_rng(seed + 1)
     solves: list[dict] = []
     act = opponent.act
-
-    overhead = [0.0]  # the states' CPU time, not the env's
+    excluded = [0.0]  # the states' and the coupling checks' CPU time, not the env's
 
     def timed_act(observation, info):
         c = time.thread_time()
         state = crossing_state(par, par.cfg)
-        overhead[0] += time.thread_time() - c
+        if solves:  # (the first solve is the warm-up step's, outside the timing)
+            excluded[0] += time.thread_time() - c
         warm = opponent.last_equilibrium is not None
         t0 = time.thread_time()
         out = act(observation, info)
@@ -105,21 +104,9 @@ def run(seconds: float, seed: int, coupling: int) -> dict:
         solves.append({"ms": ms, "warm": warm, "held": bool(eq_info.get("held")), "state": state})
         return out
 
-    opponent.act = timed_act
     checks = {s: {"states": 0, "ego": 0, "opponent": 0} for s in STATES[1:]}
-    steps = episodes = 0
-    env.reset(seed=seed)
-    check_cpu = 0.0
-    t0, c0 = time.perf_counter(), time.thread_time()
-    while time.perf_counter() - t0 < seconds:
-        _, _, term, trunc, _ = env.step(rng.uniform(-1, 1, 6).astype(np.float32))
-        steps += 1
-        if term or trunc:
-            episodes += 1
-            env.reset(seed=seed + episodes)
-            continue
-        if not coupling:
-            continue
+
+    def check_coupling():
         c = time.thread_time()
         state = crossing_state(par, par.cfg)
         if state != STATES[0]:
@@ -127,11 +114,15 @@ def run(seconds: float, seed: int, coupling: int) -> dict:
             checks[state]["states"] += 1
             checks[state]["ego"] += dep["ego"]
             checks[state]["opponent"] += dep["opponent"]
-        check_cpu += time.thread_time() - c
-    cpu = time.thread_time() - c0 - check_cpu - overhead[0]
+        excluded[0] += time.thread_time() - c
+
+    opponent.act = timed_act
+    loop = random_ego_loop(env, seconds, seed, check_coupling if coupling else None)
+    solves[:] = solves[1:]  # the warm-up step's solve, outside the timing
+    cpu = loop["cpu_s"] - excluded[0]
     return {
-        "steps": steps,
-        "episodes": episodes,
+        "steps": loop["steps"],
+        "episodes": loop["episodes"],
         "cpu_s": cpu,
         "solves": solves,
         "coupling": checks,
