@@ -17,8 +17,9 @@ of the two cars together (the mean of ``results_ego`` and ``results_opponent``).
 
 ``--ship NAME`` writes ``models/NAME/``: the chosen seed's MultiRLModule and records
 (:data:`RECORDS`), the manifest ``seeds.json`` and every seed's modules and records in
-``seeds/seed<k>/`` (the modules are what ``gtp-udrive evaluate --training-seeds`` plays). The folder is
-built beside the old one and swapped in at the end, so a failure leaves the old one.
+``seeds/seed<k>/`` (the modules are what ``gtp-udrive evaluate --training-seeds`` plays).
+The folder is built beside the old one and swapped in at the end, so a failure leaves the
+old one.
 """
 
 from __future__ import annotations

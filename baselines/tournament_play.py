@@ -78,14 +78,13 @@ def build_all(
 
 
 def agents_for(k: int) -> tuple[dict[str, Any], dict[str, Any]]:
-    """This process's egos and opponents for seed ``k`` of the tournament: the same agents
-    for every seed, or with ``setup["training_seeds"]`` those of training seed ``k`` (built
-    on first use)."""
-    if not _W["setup"].get("training_seeds"):
-        return _W["egos"], _W["opps"]
-    if k not in _W["by_seed"]:
-        _W["by_seed"][k] = build_all(_W["setup"], k)
-    return _W["by_seed"][k]
+    """This process's egos and opponents for seed ``k`` of the tournament (built on first
+    use): the same agents for every seed, or with ``setup["training_seeds"]`` those of
+    training seed ``k``."""
+    key = k if _W["setup"].get("training_seeds") else None
+    if key not in _W["agents"]:
+        _W["agents"][key] = build_all(_W["setup"], key)
+    return _W["agents"][key]
 
 
 def _action_type(agent: Any) -> str:
@@ -98,7 +97,8 @@ def _action_type(agent: Any) -> str:
 # --------------------------------------------------------------------------- #
 
 _W: dict[str, Any] = {}
-"""This process's ``setup``, agents (``egos``, ``opps``) and environments by action types
+"""This process's ``setup``, agents (``agents``: (egos, opponents) by training seed, or under
+None for all seeds) and environments by action types
 (or the ``init_error`` of :func:`init_worker`)."""
 
 
@@ -111,11 +111,8 @@ def setup_worker(setup: dict[str, Any]) -> None:
         torch.set_num_threads(1)
     _W["setup"] = setup
     _W["envs"] = {}
-    if setup.get("training_seeds"):  # agents per training seed, seed 0's now (its errors here)
-        _W["by_seed"] = {}
-        agents_for(0)
-    else:
-        _W["egos"], _W["opps"] = build_all(setup)
+    _W["agents"] = {}
+    agents_for(0)  # built now, so that a bad agent fails here
 
 
 def init_worker(setup: dict[str, Any]) -> None:
