@@ -56,7 +56,9 @@ gtp_env/UnprotectedLeftTurn-v0:
       n_timesteps: 200000
       eval_freq: 10000
     gtp:
-      n_timesteps: 5000
-      eval_freq: 2500
-      n_eval_episodes: 5
-      opponent_kwargs: {budget_ms: 20}
+      # issue 18: 200k steps x 3 seeds, the floor item 1 sets for receding against gtp
+      # (PPO's budget for this opponent); a curve point every 10k steps on 20 scenes
+      n_timesteps: 200000
+      eval_freq: 10000
+      n_eval_episodes: 20
+      opponent_kwargs: {budget_ms: 20}   # a re-solve per 0.5 s decision: small anytime budget
