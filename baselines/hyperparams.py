@@ -150,3 +150,23 @@ def split_hyperparams(hp: Mapping[str, Any]) -> tuple[dict[str, Any], dict[str, 
     train = {k: v for k, v in hp.items() if k in TRAIN_KEYS}
     algo = {k: v for k, v in hp.items() if k not in TRAIN_KEYS}
     return train, algo
+
+
+def config_count(name: str, value: Any, low: int = 1, high: int | None = None) -> int:
+    """``value`` as an integer in ``[low, high]`` (:func:`gtp_env.checks.check_int`), also
+    taking an integral float (YAML reads ``3.0e4`` as a float); ``name`` is the option or
+    config key the error message names."""
+    from gtp_env.checks import check_int
+
+    if isinstance(value, float) and value.is_integer():
+        value = int(value)
+    return check_int(name, value, low, high)
+
+
+def config_mapping(name: str, value: Any) -> dict[str, Any]:
+    """A config entry that must be a mapping of keyword arguments (None: empty)."""
+    if value is None:
+        return {}
+    if not isinstance(value, Mapping):
+        raise ValueError(f"{name} must be a mapping of keyword arguments, got {value!r}")
+    return dict(value)

@@ -21,7 +21,7 @@ from pathlib import Path
 from typing import Any
 
 from baselines.envs import env_action_type, env_mode, env_short, resolve_env_id
-from baselines.hyperparams import load_hyperparams
+from baselines.hyperparams import config_count, config_mapping, load_hyperparams
 from baselines.rllib_env import POLICIES, module_ids
 from gtp_env.envs.rewards import check_reward_transform
 
@@ -236,21 +236,21 @@ class RLlibArgs:
         policies = str(policies if policies is not None else own.get("policies", "independent"))
         if policies not in POLICIES:
             raise ValueError(f"--policies (policies) must be one of {POLICIES}, got {policies!r}")
-        timesteps = _count(
+        timesteps = config_count(
             "--timesteps (n_timesteps)",
             timesteps if timesteps is not None else own.get("n_timesteps", 20_000),
         )
-        seed = _count("--seed", seed, low=0, high=2**31 - 1)
+        seed = config_count("--seed", seed, low=0, high=2**31 - 1)
         runners = num_env_runners if num_env_runners is not None else own.get("num_env_runners")
         if runners is not None:
-            runners = _count("--num-env-runners (num_env_runners)", runners, low=0)
-        envs_per_runner = _count(
+            runners = config_count("--num-env-runners (num_env_runners)", runners, low=0)
+        envs_per_runner = config_count(
             "--envs-per-runner (num_envs_per_env_runner)",
             num_envs_per_env_runner
             if num_envs_per_env_runner is not None
             else own.get("num_envs_per_env_runner", 16),
         )
-        learners = _count(
+        learners = config_count(
             "--num-learners (num_learners)",
             num_learners if num_learners is not None else own.get("num_learners", 0),
             low=0,
@@ -262,11 +262,11 @@ class RLlibArgs:
 
         # ---- the config's own keys
         reward_transform = check_reward_transform(own.get("reward_transform", "log1p"))
-        env_kwargs = _mapping("env_kwargs", own.get("env_kwargs"))
-        eval_freq = _count("eval_freq", own.get("eval_freq", max(timesteps // 5, 1)))
-        n_eval = _count("n_eval_episodes", own.get("n_eval_episodes", 20), low=0)
-        torch_threads = _count("torch_threads", own.get("torch_threads", 1))
-        model = _check_model(_mapping("model", own.get("model")))
+        env_kwargs = config_mapping("env_kwargs", own.get("env_kwargs"))
+        eval_freq = config_count("eval_freq", own.get("eval_freq", max(timesteps // 5, 1)))
+        n_eval = config_count("n_eval_episodes", own.get("n_eval_episodes", 20), low=0)
+        torch_threads = config_count("torch_threads", own.get("torch_threads", 1))
+        model = _check_model(config_mapping("model", own.get("model")))
         log_std = _check_per_dim(
             "log_std_init_per_dim", own.get("log_std_init_per_dim"), model, env_id
         )
@@ -393,24 +393,6 @@ def build_parser(prog: str = "gtp-udrive train --backend rllib") -> argparse.Arg
 # --------------------------------------------------------------------------- #
 # Checks
 # --------------------------------------------------------------------------- #
-
-
-def _count(name: str, value: Any, low: int = 1, high: int | None = None) -> int:
-    """:func:`gtp_env.checks.check_int`, also taking an integral float (YAML's ``2.0e4``)."""
-    from gtp_env.checks import check_int
-
-    if isinstance(value, float) and value.is_integer():
-        value = int(value)
-    return check_int(name, value, low, high)
-
-
-def _mapping(name: str, value: Any) -> dict[str, Any]:
-    """A config entry that must be a mapping (None: empty)."""
-    if value is None:
-        return {}
-    if not isinstance(value, Mapping):
-        raise ValueError(f"{name} must be a mapping of keyword arguments, got {value!r}")
-    return dict(value)
 
 
 def _check_model(model: dict[str, Any]) -> dict[str, Any]:

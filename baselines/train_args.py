@@ -29,6 +29,8 @@ from baselines.envs import (
 )
 from baselines.hyperparams import (
     TRAIN_KEYS,
+    config_count,
+    config_mapping,
     load_hyperparams,
     opponent_key,
     split_hyperparams,
@@ -206,32 +208,32 @@ class TrainArgs:
         hp = load_hyperparams(algo, env_id, opponent, config)
         train_hp, algo_kwargs = split_hyperparams(hp)
         # ---- budget, vectorized envs and the config's training keys (option over config)
-        timesteps = _count(
+        timesteps = config_count(
             "--timesteps (n_timesteps)",
             timesteps if timesteps is not None else train_hp.get("n_timesteps", 10_000),
         )
-        seed = _count("--seed", seed, low=0, high=2**32 - 1)
-        n_envs = _count(
+        seed = config_count("--seed", seed, low=0, high=2**32 - 1)
+        n_envs = config_count(
             "--n-envs (n_envs)", n_envs if n_envs is not None else train_hp.get("n_envs", 2)
         )
         vec_env = vec_env or train_hp.get("vec_env", "flat")
         if vec_env not in VEC_ENVS:
             raise ValueError(f"vec_env must be one of {list(VEC_ENVS)}, got {vec_env!r}")
         reward_transform = train_hp.get("reward_transform")
-        env_kwargs = _mapping("env_kwargs", train_hp.get("env_kwargs"))
+        env_kwargs = config_mapping("env_kwargs", train_hp.get("env_kwargs"))
         # ValueError for an unknown transform, or log_capped on a dense reward
         check_reward_transform(
             reward_transform, None if env_mode(env_id) == "one_shot" else env_kwargs.get("reward")
         )
-        opp_kwargs = _mapping("opponent_kwargs", train_hp.get("opponent_kwargs"))
+        opp_kwargs = config_mapping("opponent_kwargs", train_hp.get("opponent_kwargs"))
         pool_size = train_hp.get("scene_pool")
         if pool_size is not None:
-            pool_size = _count("scene_pool", pool_size)
-        n_eval = _count("n_eval_episodes", train_hp.get("n_eval_episodes", 20))
-        eval_freq = _count("eval_freq", train_hp.get("eval_freq", max(timesteps // 10, 1)))
-        save_freq = _count("save_freq", train_hp.get("save_freq", max(timesteps // 5, 1)))
-        torch_threads = _count("torch_threads", train_hp.get("torch_threads", 1))
-        pipeline_workers = _count("pipeline_workers", train_hp.get("pipeline_workers", 1))
+            pool_size = config_count("scene_pool", pool_size)
+        n_eval = config_count("n_eval_episodes", train_hp.get("n_eval_episodes", 20))
+        eval_freq = config_count("eval_freq", train_hp.get("eval_freq", max(timesteps // 10, 1)))
+        save_freq = config_count("save_freq", train_hp.get("save_freq", max(timesteps // 5, 1)))
+        torch_threads = config_count("torch_threads", train_hp.get("torch_threads", 1))
+        pipeline_workers = config_count("pipeline_workers", train_hp.get("pipeline_workers", 1))
         policy = train_hp.get("policy", "MlpPolicy")
         # ---- the algorithm fits the env, its kwargs and the machine
         _check_algo(algo, env_id, algo_kwargs, policy)
@@ -362,25 +364,6 @@ def build_parser(prog: str = "gtp-udrive train") -> argparse.ArgumentParser:
 # --------------------------------------------------------------------------- #
 # Checks
 # --------------------------------------------------------------------------- #
-
-
-def _count(name: str, value: Any, low: int = 1, high: int | None = None) -> int:
-    """:func:`gtp_env.checks.check_int`, also taking an integral float (YAML reads
-    ``3.0e4`` as a float)."""
-    from gtp_env.checks import check_int
-
-    if isinstance(value, float) and value.is_integer():
-        value = int(value)
-    return check_int(name, value, low, high)
-
-
-def _mapping(name: str, value: Any) -> dict[str, Any]:
-    """A config entry that must be a mapping (None: empty)."""
-    if value is None:
-        return {}
-    if not isinstance(value, Mapping):
-        raise ValueError(f"{name} must be a mapping of keyword arguments, got {value!r}")
-    return dict(value)
 
 
 def _residual(spec: Any, env_id: str, vec_env: str, selfplay: bool) -> dict[str, Any] | None:

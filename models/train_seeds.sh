@@ -56,6 +56,7 @@ series sac_receding_vs_nominal sac_receding_vs_nominal nominal gap_acceptance,no
   --algo sac --env receding --opponent nominal
 # receding against the equilibrium player (budget_ms 20 in training), held out against gtp
 series ppo_receding_vs_gtp ppo_receding_vs_gtp gtp gtp,ppo --algo ppo --env receding --opponent gtp
+series sac_receding_vs_gtp sac_receding_vs_gtp gtp gtp,ppo_gtp --algo sac --env receding --opponent gtp
 # self-play (one policy drives both cars), held out as the ego against nominal
 series ppo_oneshot_selfplay ppo_oneshot_vs_self nominal gtp,nominal \
   --algo ppo --env oneshot --opponent self
