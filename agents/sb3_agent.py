@@ -12,7 +12,9 @@ self-play policy (:mod:`baselines.selfplay`) was trained on that vector plus
 the one-hot role (``ego`` = (1, 0), ``opponent`` = (0, 1)); the agent appends
 it from ``info["agent"]`` when the model's observation space asks for it. A policy
 trained with residual actions (:mod:`agents.residual`; the model's ``action_residual``)
-is played as a correction around the nominal strategy of ``info["scene"]``. A discrete
+is played as a correction around the nominal strategy of ``info["scene"]``, one trained
+through a no-wait band (:mod:`agents.wait_band`; the model's ``no_wait_band``) through
+the same band. A discrete
 model trained on another lattice than the default (the config's ``env_kwargs: {lattice:
 ...}``; the model's ``lattice``) says so in :attr:`SB3Agent.lattice_spec`, which the
 evaluation code passes to the environment (:func:`gtp_env.envs.lattice.players_lattice`).
@@ -126,6 +128,8 @@ class SB3Agent:
 
         # a policy trained on corrections around the nominal strategy (baselines.train)
         self.residual = ResidualAction.from_spec(getattr(self.model, "action_residual", None))
+        # a policy trained through a no-wait band on its wait action (agents.wait_band)
+        self.no_wait_band = getattr(self.model, "no_wait_band", None)
         from gtp_env.envs.lattice import agent_spec
 
         # the lattice a discrete policy's actions index, as trained (None: the default); a
@@ -173,6 +177,10 @@ class SB3Agent:
             return int(np.asarray(action).reshape(()))
         if self.residual is not None:
             return self.residual.apply(action, info)
+        if self.no_wait_band is not None:
+            from agents.wait_band import apply_band
+
+            return apply_band(np.asarray(action).reshape(-1), self.no_wait_band)
         return np.asarray(action, dtype=np.float32).reshape(-1)
 
     def _shielded(self, obs: np.ndarray) -> int:

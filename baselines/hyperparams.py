@@ -40,6 +40,7 @@ TRAIN_KEYS = (
     "log_std_init_per_dim",
     "action_mean_init_per_dim",
     "action_residual",
+    "no_wait_band",
 )
 """Keys of a hyper-parameter entry read by the training script; the others go to the algorithm."""
 

@@ -320,13 +320,18 @@ def _train_venv(args: TrainArgs, run_dir: Path, scenes: Scenes):
             cache=scenes.cache,
             pipeline_workers=args.pipeline_workers,
         )
-    venv = VecEnvTimer(_with_residual(args, venv))
+    venv = VecEnvTimer(_with_action_map(args, venv))
     venv.seed(args.seed)
     return venv
 
 
-def _with_residual(args: TrainArgs, venv: Any) -> Any:
-    """``venv`` playing the policy's actions as residuals (``action_residual``), or as is."""
+def _with_action_map(args: TrainArgs, venv: Any) -> Any:
+    """``venv`` playing the policy's actions as residuals (``action_residual``), through a
+    no-wait band (``no_wait_band``), or as they are."""
+    if args.no_wait_band is not None:
+        from baselines.wrappers import NoWaitBandVecEnv
+
+        return NoWaitBandVecEnv(venv, args.no_wait_band)
     if args.action_residual is None:
         return venv
     from agents.residual import ResidualAction
@@ -367,6 +372,7 @@ def _model(args: TrainArgs, venv: Any, run_dir: Path) -> Any:
         # saved with the model: agents.sb3_agent.SB3Agent plays the residual, and indexes
         # the lattice, as trained
         model.action_residual = args.action_residual
+        model.no_wait_band = args.no_wait_band
         model.lattice = args.env_kwargs.get("lattice")
         return model
     model = algo_class.load(args.resume, env=venv, device="cpu", tensorboard_log=tb_dir)
@@ -381,6 +387,11 @@ def _model(args: TrainArgs, venv: Any, run_dir: Path) -> Any:
         raise ValueError(
             f"the checkpoint {args.resume} was trained with action_residual {saved!r}, the "
             f"config asks for {args.action_residual!r}"
+        )
+    if getattr(model, "no_wait_band", None) != args.no_wait_band:
+        raise ValueError(
+            f"the checkpoint {args.resume} was trained with no_wait_band "
+            f"{getattr(model, 'no_wait_band', None)!r}, the config asks for {args.no_wait_band!r}"
         )
     if getattr(model, "lattice", None) != args.env_kwargs.get("lattice"):
         raise ValueError(
@@ -482,7 +493,7 @@ def _evaluation(
         role_indicator=args.selfplay,
     )
     # the same wrapper type as training: no SB3 warning
-    eval_env = VecEnvTimer(_with_residual(args, DummyVecEnv([eval_fn])))
+    eval_env = VecEnvTimer(_with_action_map(args, DummyVecEnv([eval_fn])))
     callbacks = [
         EvalCallback(
             eval_env,

@@ -119,6 +119,10 @@ class TrainArgs:
     action_residual: dict[str, Any] | None = None
     """``action_residual``: ``{"scale": [6 numbers], "anchor": "nominal"}``, the policy's
     action a correction around the nominal strategy (:mod:`agents.residual`), or None."""
+    no_wait_band: float | None = None
+    """``no_wait_band``: the share in (0, 1) of the wait action's range played as "do not
+    stop" (:mod:`agents.wait_band`: SAC's squashed actions never reach the no-wait face),
+    or None."""
 
     # --- the rest of the config
     algo_kwargs: dict[str, Any]
@@ -253,6 +257,7 @@ class TrainArgs:
             if (os.cpu_count() or 1) < 2:
                 vec_env = "flat"  # no second core to run the worker on: the same model in-process
         residual = _residual(train_hp.get("action_residual"), env_id, vec_env, selfplay)
+        band = _wait_band(train_hp.get("no_wait_band"), env_id, vec_env, selfplay, residual)
         # ---- files and the opponent
         if resume:
             _check_resume(resume, algo)
@@ -287,6 +292,7 @@ class TrainArgs:
             log_std_init_per_dim=train_hp.get("log_std_init_per_dim"),
             action_mean_init_per_dim=train_hp.get("action_mean_init_per_dim"),
             action_residual=residual,
+            no_wait_band=band,
             algo_kwargs=algo_kwargs,
             hyperparams=hp,
         )
@@ -385,6 +391,31 @@ def _residual(spec: Any, env_id: str, vec_env: str, selfplay: bool) -> dict[str,
             "episodes ahead: use 'flat'"
         )
     return residual.spec()
+
+
+def _wait_band(
+    band: Any, env_id: str, vec_env: str, selfplay: bool, residual: dict[str, Any] | None
+) -> float | None:
+    """The checked ``no_wait_band`` share (:func:`agents.wait_band.check_band`), or None;
+    ValueError where it cannot apply."""
+    if band is None:
+        return None
+    from agents.wait_band import check_band
+
+    band = check_band(band)
+    if env_action_type(env_id) != "continuous" or selfplay:
+        raise ValueError(
+            f"no_wait_band is for a continuous ego against a fixed opponent, not "
+            f"{'self-play' if selfplay else env_id}"
+        )
+    if residual is not None:
+        raise ValueError(
+            "no_wait_band and action_residual do not combine (a residual's anchor already "
+            "plays the no-wait face): give one"
+        )
+    if vec_env == "pipelined":
+        raise ValueError("no_wait_band maps the actions of a VecEnv that steps them: use 'flat'")
+    return band
 
 
 def _check_algo(algo: str, env_id: str, algo_kwargs: Mapping[str, Any], policy: Any) -> None:

@@ -274,6 +274,31 @@ class ResidualActionVecEnv(VecEnvWrapper):
         return self.venv.step_wait()
 
 
+class NoWaitBandVecEnv(VecEnvWrapper):
+    """Plays each policy action through a no-wait band on its wait dimension
+    (:func:`agents.wait_band.apply_band`): the lowest share ``band`` of the wait action's
+    range is played as "do not stop"."""
+
+    def __init__(self, venv: VecEnv, band: float) -> None:
+        from agents.wait_band import check_band
+
+        if hasattr(venv, "next_observations"):
+            raise ValueError("a no-wait band needs a VecEnv that steps its actions; use 'flat'")
+        super().__init__(venv)
+        self.band = check_band(band)
+
+    def reset(self) -> Any:
+        return self.venv.reset()
+
+    def step_async(self, actions: np.ndarray) -> None:
+        from agents.wait_band import apply_band
+
+        self.venv.step_async(apply_band(actions, self.band))
+
+    def step_wait(self) -> Any:
+        return self.venv.step_wait()
+
+
 # --------------------------------------------------------------------------- #
 # Timing
 # --------------------------------------------------------------------------- #

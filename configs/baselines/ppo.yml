@@ -4,8 +4,8 @@
 # Training keys (baselines.train_args.TrainArgs): n_timesteps, policy, n_envs, vec_env,
 # pipeline_workers, reward_transform, env_kwargs, opponent_kwargs, scene_pool, eval_freq,
 # n_eval_episodes, save_freq, torch_threads, log_std_init_per_dim, action_mean_init_per_dim,
-# action_residual. Every other key goes to stable_baselines3.PPO; learning_rate and
-# clip_range also take 'lin_<value>', a linear decay from <value> to 0.
+# action_residual, no_wait_band. Every other key goes to stable_baselines3.PPO;
+# learning_rate and clip_range also take 'lin_<value>', a linear decay from <value> to 0.
 default:
   policy: MlpPolicy
   policy_kwargs: {net_arch: [64, 64]}
