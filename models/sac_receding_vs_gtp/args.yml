@@ -1,14 +1,14 @@
 algo: sac
 env_id: gtp_env/UnprotectedLeftTurn-v0
 opponent: gtp
-timesteps: 5000
-seed: 0
-out_dir: runs/shipped
+timesteps: 200000
+seed: 2
+out_dir: runs/h18s
 config: null
 resume: null
 n_envs: 2
-vec_env: dummy
-progress: true
+vec_env: flat
+progress: false
 reproduce: gtp-udrive train --algo sac --env gtp_env/UnprotectedLeftTurn-v0 --opponent
-  gtp --timesteps 5000 --seed 0 --out runs/shipped --n-envs 2 --vec-env dummy
-cwd: /work/main
+  gtp --timesteps 200000 --seed 2 --out runs/h18s --n-envs 2 --vec-env flat
+cwd: /work/runS

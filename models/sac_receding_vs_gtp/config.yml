@@ -4,13 +4,13 @@ gtp_env/UnprotectedLeftTurn-v0:
     net_arch:
     - 64
     - 64
-  n_timesteps: 5000
+  n_timesteps: 200000
   n_envs: 2
-  vec_env: dummy
+  vec_env: flat
   torch_threads: 1
   reward_transform: log1p
-  eval_freq: 2500
-  n_eval_episodes: 5
+  eval_freq: 10000
+  n_eval_episodes: 20
   save_freq: 5000
   learning_rate: 0.001
   buffer_size: 100000

@@ -178,9 +178,13 @@ NOT_DRIVERS = {
     "ego against nominal, which never yields, it collides in 17.5% of the held-out episodes",
     "sac_receding_vs_nominal": "at its 200k-step budget the median seed mostly waits and "
     "collides in 5.5% of the held-out episodes against nominal",
+    "sac_receding_vs_gtp": "at its 200k-step budget no seed clears a crossing against gtp: "
+    "it waits (held out Q 0.453, nothing cleared), so against nominal it loses to random's "
+    "crossings by the time term",
 }
 """Shipped receding models that models/README.md documents as no better than random against
-``nominal`` (held out: Q 386 and 62.7; random gets 0.417 on this file's 50 episodes), so
+``nominal`` (held out: Q 386 and 62.7; random gets 0.417 on this file's 50 episodes; the
+SAC trained against ``gtp``, which waits, gets 0.404 in its test here, random 0.312), so
 they are not asked to be; the self-play one is held to its documented behaviour below."""
 SELF_PLAYERS = {"ppo_receding_selfplay"}
 AGAINST_RATIONAL = {
