@@ -79,9 +79,11 @@ gtp_env/UnprotectedLeftTurn-v0:
       n_timesteps: 1000000
       eval_freq: 10000
     gtp:
-      # issue 18: 200k steps x 3 seeds, about 97 steps/s on one core with the compiled
-      # fits of issue 19 (2026-12-23 probe, seed 0): about 35 min a seed
-      n_timesteps: 200000
+      # issue 18: 400k steps x 3 seeds, about 97 steps/s on one core with the compiled
+      # fits of issue 19 (2026-12-23 probe, seed 0): about 70 min a seed. The shipped
+      # seeds were trained in two stages: 200k, then each resumed from its 200k model
+      # to 400k (--resume, 2026-12-24, sixth session; models/README.md)
+      n_timesteps: 400000
       eval_freq: 10000
       n_eval_episodes: 20
       opponent_kwargs: {budget_ms: 20}   # a re-solve per 0.5 s decision: small anytime budget

@@ -1,15 +1,15 @@
 algo: ppo
 env_id: gtp_env/UnprotectedLeftTurn-v0
 opponent: gtp
-timesteps: 200000
-seed: 0
-out_dir: runs/h18e
-config: /tmp/s4/ppo_probe_gtp.yml
-resume: null
+timesteps: 400000
+seed: 1
+out_dir: runs/h18p
+config: null
+resume: /work/main/models/ppo_receding_vs_gtp/seeds/seed1.zip
 n_envs: 2
 vec_env: flat
 progress: false
 reproduce: gtp-udrive train --algo ppo --env gtp_env/UnprotectedLeftTurn-v0 --opponent
-  gtp --timesteps 200000 --seed 0 --out runs/h18e --n-envs 2 --config /tmp/s4/ppo_probe_gtp.yml
+  gtp --timesteps 400000 --seed 1 --out runs/h18p --n-envs 2 --resume /work/main/models/ppo_receding_vs_gtp/seeds/seed1.zip
   --vec-env flat
-cwd: /work/main
+cwd: /work/runS

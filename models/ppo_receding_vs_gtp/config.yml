@@ -11,7 +11,7 @@ gtp_env/UnprotectedLeftTurn-v0:
   - -2.0
   - -1.0
   - -1.0
-  n_timesteps: 200000
+  n_timesteps: 400000
   n_envs: 2
   vec_env: flat
   torch_threads: 1
