@@ -4,9 +4,9 @@ Issue 18 item 7. A strategy's wait ``tau`` [s] stops the car at its line wheneve
 above 0 (DESIGN.md section 5), so "do not stop" is the face ``tau = 0`` of the strategy
 box, the normalized action -1 exactly. PPO's Gaussian actions are clipped to the box, so
 every sample at or below -1 is that face and PPO explores it. SAC's are squashed by a
-tanh, which reaches -1 only where float32 rounds it there: its samples never do, so a SAC
-policy stops at the line in every decision and never learns what not stopping would give
-(its models stop in every held-out scene, models/README.md).
+tanh, which reaches -1 only where float32 rounds it there: its samples never do, so every
+decision of a SAC policy plans a wait at the line and it never learns what not stopping
+would give (the one-shot SAC models stop in every held-out scene, models/README.md).
 
 With a band of share ``w`` the wait action ``a`` in ``[-1, 1]`` is played as
 
