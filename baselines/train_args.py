@@ -372,6 +372,16 @@ def build_parser(prog: str = "gtp-udrive train") -> argparse.ArgumentParser:
 # --------------------------------------------------------------------------- #
 
 
+def _check_fixed_opponent_ego(key: str, env_id: str, selfplay: bool) -> None:
+    """ValueError unless the config key ``key`` (an action map) trains a continuous ego
+    against a fixed opponent."""
+    if env_action_type(env_id) != "continuous" or selfplay:
+        raise ValueError(
+            f"{key} is for a continuous ego against a fixed opponent, not "
+            f"{'self-play' if selfplay else env_id}"
+        )
+
+
 def _residual(spec: Any, env_id: str, vec_env: str, selfplay: bool) -> dict[str, Any] | None:
     """The checked ``action_residual`` entry (:class:`agents.residual.ResidualAction`) as its
     spec, or None; ValueError where it cannot apply."""
@@ -380,11 +390,7 @@ def _residual(spec: Any, env_id: str, vec_env: str, selfplay: bool) -> dict[str,
     residual = ResidualAction.from_spec(spec)
     if residual is None:
         return None
-    if env_action_type(env_id) != "continuous" or selfplay:
-        raise ValueError(
-            f"action_residual is for a continuous ego against a fixed opponent, not "
-            f"{'self-play' if selfplay else env_id}"
-        )
+    _check_fixed_opponent_ego("action_residual", env_id, selfplay)
     if vec_env == "pipelined":
         raise ValueError(
             "action_residual reads each env's scene as it steps; vec_env 'pipelined' prepares "
@@ -403,11 +409,7 @@ def _wait_band(
     from agents.wait_band import check_band
 
     band = check_band(band)
-    if env_action_type(env_id) != "continuous" or selfplay:
-        raise ValueError(
-            f"no_wait_band is for a continuous ego against a fixed opponent, not "
-            f"{'self-play' if selfplay else env_id}"
-        )
+    _check_fixed_opponent_ego("no_wait_band", env_id, selfplay)
     if residual is not None:
         raise ValueError(
             "no_wait_band and action_residual do not combine (a residual's anchor already "

@@ -231,11 +231,37 @@ def cleared(outcome: Any) -> bool:
 
 
 # --------------------------------------------------------------------------- #
-# Residual actions
+# Action maps: residual actions, the no-wait band
 # --------------------------------------------------------------------------- #
 
 
-class ResidualActionVecEnv(VecEnvWrapper):
+class _ActionMapVecEnv(VecEnvWrapper):
+    """Plays each batch of policy actions as :meth:`played` maps it; refuses the pipelined
+    VecEnv (its episodes are prepared ahead of the actions) with the subclass's
+    ``pipelined_error``."""
+
+    pipelined_error: str
+
+    def __init__(self, venv: VecEnv) -> None:
+        if hasattr(venv, "next_observations"):  # the mark of baselines.pipeline's VecEnv
+            raise ValueError(self.pipelined_error)
+        super().__init__(venv)
+
+    def played(self, actions: np.ndarray) -> np.ndarray:
+        """The env actions of the policy's ``actions`` (n_envs, 6)."""
+        raise NotImplementedError
+
+    def reset(self) -> Any:
+        return self.venv.reset()
+
+    def step_async(self, actions: np.ndarray) -> None:
+        self.venv.step_async(self.played(actions))
+
+    def step_wait(self) -> Any:
+        return self.venv.step_wait()
+
+
+class ResidualActionVecEnv(_ActionMapVecEnv):
     """Plays each policy action as a correction around the anchor strategy of that env's
     scene (:meth:`agents.residual.ResidualAction.apply`, the ego's role).
 
@@ -244,59 +270,46 @@ class ResidualActionVecEnv(VecEnvWrapper):
     ``subproc``, not ``pipelined`` (its episodes are prepared ahead).
     """
 
+    pipelined_error = (
+        "residual actions need a VecEnv that steps its episode in order, "
+        "not the pipelined one; use vec_env 'flat'"
+    )
+
     def __init__(self, venv: VecEnv, residual: Any) -> None:
         from agents.residual import ResidualAction
 
         if not isinstance(residual, ResidualAction):
             raise ValueError(f"ResidualActionVecEnv needs a ResidualAction, got {residual!r}")
-        if hasattr(venv, "next_observations"):
-            raise ValueError(
-                "residual actions need a VecEnv that steps its episode in order, "
-                "not the pipelined one; use vec_env 'flat'"
-            )
         super().__init__(venv)
         self.residual = residual
 
-    def reset(self) -> Any:
-        return self.venv.reset()
-
-    def step_async(self, actions: np.ndarray) -> None:
+    def played(self, actions: np.ndarray) -> np.ndarray:
         scenes = self.venv.get_attr("scene")
-        played = np.stack(
+        return np.stack(
             [
                 self.residual.apply(a, {"agent": "ego", "scene": scene})
                 for a, scene in zip(actions, scenes, strict=True)
             ]
         )
-        self.venv.step_async(played)
-
-    def step_wait(self) -> Any:
-        return self.venv.step_wait()
 
 
-class NoWaitBandVecEnv(VecEnvWrapper):
+class NoWaitBandVecEnv(_ActionMapVecEnv):
     """Plays each policy action through a no-wait band on its wait dimension
     (:func:`agents.wait_band.apply_band`): the lowest share ``band`` of the wait action's
     range is played as "do not stop"."""
 
+    pipelined_error = "a no-wait band needs a VecEnv that steps its actions; use 'flat'"
+
     def __init__(self, venv: VecEnv, band: float) -> None:
         from agents.wait_band import check_band
 
-        if hasattr(venv, "next_observations"):
-            raise ValueError("a no-wait band needs a VecEnv that steps its actions; use 'flat'")
         super().__init__(venv)
         self.band = check_band(band)
 
-    def reset(self) -> Any:
-        return self.venv.reset()
-
-    def step_async(self, actions: np.ndarray) -> None:
+    def played(self, actions: np.ndarray) -> np.ndarray:
         from agents.wait_band import apply_band
 
-        self.venv.step_async(apply_band(actions, self.band))
-
-    def step_wait(self) -> Any:
-        return self.venv.step_wait()
+        return apply_band(actions, self.band)
 
 
 # --------------------------------------------------------------------------- #
