@@ -1,0 +1,256 @@
+"""A safety critic fitted on saved payoff tables, and its threshold cross-validated there.
+
+:mod:`baselines.safety_critic` builds a critic's data by playing every lattice row of each
+scene of a DQN run (its pool and a few thousand more scenes). A payoff table of
+:mod:`baselines.lattice_oracle` (``--save``) holds the same data for any number of scenes:
+each row's Q and collision against the opponent's answer, and the scene's first
+observation. This module fits the critic (:func:`baselines.safety_critic.fit_critic`, the
+same MLP and training) on such tables and attaches it to discrete models, so a critic can
+learn from tens of thousands of scenes solved once for all seeds (issue 18: the shielded
+DQN's last unsafe picks sit in a pattern of 1% of the scenes).
+
+::
+
+    # the threshold: a critic fitted on all tables but one, each model played on that one
+    python -m baselines.table_critic cv --tables t26.npz t27.npz \\
+        --models models/dqn_oneshot_vs_gtp_capped/seeds/seed*.zip
+    # a critic per model on all tables, attached: <out>/<model stem>_shielded.zip
+    python -m baselines.table_critic fit --tables t26.npz t27.npz --threshold 0.01 \\
+        --models models/dqn_oneshot_vs_gtp_capped/seeds/seed*.zip --out runs/crit
+
+Each critic's torch seed is its model's training seed (a ``seed<k>`` file name, else 0).
+Tables must share one lattice, the models' own, and hold disjoint scenes.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import re
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from agents.safety import UNSAFE_Q, SafetyCritic, shielded_rows, unsafe_rows
+
+THRESHOLDS = (0.001, 0.002, 0.005, 0.01, 0.02, 0.05)
+"""The thresholds :func:`cross_validate` compares by default."""
+
+
+def load_tables(paths: Sequence[str | Path]) -> list[dict[str, np.ndarray]]:
+    """The payoff tables of ``paths``, checked to share one lattice and no scene."""
+    if not paths:
+        raise ValueError("give at least one payoff table")
+    tables, seen = [], {}
+    for path in paths:
+        with np.load(path) as f:
+            table = {k: f[k] for k in f.files}
+        missing = {"obs", "Q", "collision", "seeds", "lattice"} - set(table)
+        if missing:
+            raise ValueError(f"{path} lacks {sorted(missing)}: rebuild it with lattice_oracle")
+        if tables and str(table["lattice"]) != str(tables[0]["lattice"]):
+            raise ValueError(f"{path} has another lattice than {paths[0]}")
+        for s in table["seeds"].tolist():
+            if s in seen:
+                raise ValueError(f"scene {s} is in both {seen[s]} and {path}")
+            seen[s] = path
+        tables.append(table)
+    return tables
+
+
+def model_seed(path: str | Path) -> int:
+    """The training seed in a model's file name (``seed<k>.zip``, ``..._seed<k>/model.zip``),
+    else 0."""
+    m = re.search(r"seed(\d+)", str(path))
+    return int(m[1]) if m else 0
+
+
+def q_values(model_path: str | Path, obs: np.ndarray) -> np.ndarray:
+    """A discrete model's Q-values of every row for observations ``obs`` (N, d): (N, K)."""
+    import torch
+
+    from agents.sb3_agent import SB3Agent
+
+    agent = SB3Agent(model_path)
+    if agent.algo != "DQN":
+        raise ValueError(f"{model_path} is a {agent.algo}; a safety critic shields a DQN")
+    with torch.no_grad():
+        return agent.model.q_net(torch.as_tensor(np.asarray(obs, np.float32))).numpy()
+
+
+def check_model(model_path: str | Path, table: dict[str, np.ndarray]) -> None:
+    """Refuse a model trained on another lattice than the tables'."""
+    from agents.sb3_agent import SB3Agent
+    from baselines.table_play import check_lattice
+
+    check_lattice(str(model_path), SB3Agent(model_path), table)
+
+
+def _stack(tables: Sequence[dict[str, np.ndarray]]) -> tuple[np.ndarray, np.ndarray]:
+    obs = np.concatenate([t["obs"] for t in tables])
+    unsafe = np.concatenate([unsafe_rows(t["Q"], t["collision"]) for t in tables])
+    return obs, unsafe
+
+
+def fit_on_tables(
+    tables: Sequence[dict[str, np.ndarray]], seed: int, threshold: float, epochs: int
+) -> SafetyCritic:
+    """A critic (the ego label: a collision or Q > UNSAFE_Q) on every scene of ``tables``."""
+    from baselines.safety_critic import fit_critic
+
+    obs, unsafe = _stack(tables)
+    return fit_critic(
+        obs,
+        unsafe,
+        epochs=epochs,
+        seed=seed,
+        threshold=threshold,
+        info={"scenes": len(obs), "label": "Q > 1 or a collision, from payoff tables"},
+    )
+
+
+def scores(rows: np.ndarray, table: dict[str, np.ndarray]) -> dict[str, float]:
+    """Mean Q, unsafe picks and collisions of one row per scene."""
+    q = table["Q"][np.arange(len(rows)), rows]
+    safe = q <= UNSAFE_Q
+    return {
+        "Q_mean": float(q.mean()),
+        "unsafe": int((q > UNSAFE_Q).sum()),
+        "collisions": int(table["collision"][np.arange(len(rows)), rows].sum()),
+        "Q_mean_safe": float(q[safe].mean()) if safe.any() else float("nan"),
+    }
+
+
+def _mean_of_numbers(values: Sequence[float]) -> float:
+    """The mean of the values that are not NaN (NaN if none is)."""
+    kept = [v for v in values if not np.isnan(v)]
+    return float(np.mean(kept)) if kept else float("nan")
+
+
+def cross_validate(
+    tables: Sequence[dict[str, np.ndarray]],
+    models: Sequence[str | Path],
+    thresholds: Sequence[float] = THRESHOLDS,
+    epochs: int | None = None,
+) -> dict[str, Any]:
+    """Leave one table out: a critic per model fitted on the other tables, the model played
+    under it on the left-out table at every threshold.
+
+    Returns:
+        ``{"folds": [...], "total": {threshold: {"Q_mean", "unsafe", "collisions"}},
+        "chosen": the threshold with the lowest mean Q among those without an unsafe pick
+        (None if every threshold has one)}``.
+    """
+    from baselines.safety_critic import EPOCHS
+
+    if len(tables) < 2:
+        raise ValueError(f"cross-validation needs at least 2 tables, got {len(tables)}")
+    folds = []
+    for i, held in enumerate(tables):
+        rest = [t for j, t in enumerate(tables) if j != i]
+        for path in models:
+            check_model(path, held)
+            critic = fit_on_tables(rest, model_seed(path), max(thresholds), epochs or EPOCHS)
+            q = q_values(path, held["obs"])
+            p = critic.unsafe_probability(held["obs"])
+            unshielded = scores(q.argmax(axis=1), held)
+            by_t = {str(t): scores(shielded_rows(q, p, t), held) for t in thresholds}
+            folds.append({"table": i, "model": str(path), "unshielded": unshielded, **by_t})
+    total = {}
+    for t in thresholds:
+        rows = [f[str(t)] for f in folds]
+        total[str(t)] = {
+            "Q_mean": float(np.mean([r["Q_mean"] for r in rows])),
+            "unsafe": int(sum(r["unsafe"] for r in rows)),
+            "collisions": int(sum(r["collisions"] for r in rows)),
+            "Q_mean_safe": _mean_of_numbers([r["Q_mean_safe"] for r in rows]),
+        }
+    clean = [t for t in thresholds if total[str(t)]["unsafe"] == 0]
+    chosen = min(clean, key=lambda t: total[str(t)]["Q_mean"]) if clean else None
+    return {"folds": folds, "total": total, "chosen": chosen}
+
+
+def shield_models(
+    tables: Sequence[dict[str, np.ndarray]],
+    models: Sequence[str | Path],
+    out_dir: str | Path,
+    threshold: float,
+    epochs: int | None = None,
+    table_paths: Sequence[str] = (),
+) -> list[Path]:
+    """A critic per model on all ``tables``, attached (:func:`baselines.safety_critic.attach`)
+    as ``<out_dir>/<stem>_shielded.zip``, with ``<stem>_shielded_critic.json`` beside it (the
+    critic's scenes and figures)."""
+    import time
+
+    from baselines.run_folder import write_json
+    from baselines.safety_critic import EPOCHS, attach
+
+    out = []
+    scene_seeds = np.concatenate([t["seeds"] for t in tables]).tolist()
+    _, unsafe = _stack(tables)
+    for path in models:
+        check_model(path, tables[0])
+        t0 = time.perf_counter()
+        critic = fit_on_tables(tables, model_seed(path), threshold, epochs or EPOCHS)
+        fit_s = time.perf_counter() - t0
+        stem = Path(path).stem if Path(path).stem != "model" else Path(path).parent.name
+        target = attach(path, critic, Path(out_dir) / f"{stem}_shielded.zip")
+        write_json(
+            Path(out_dir) / f"{stem}_shielded_critic.json",
+            {
+                "model": str(path),
+                "shielded": str(target),
+                "tables": list(table_paths),
+                "scenes": len(scene_seeds),
+                "unsafe_share": float(unsafe.mean()),
+                "threshold": threshold,
+                "epochs": epochs or EPOCHS,
+                "seed": model_seed(path),
+                "fit_s": round(fit_s, 1),
+                "scene_seeds": scene_seeds,
+            },
+        )
+        out.append(target)
+    return out
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    from baselines.run_folder import write_json
+
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("command", choices=("cv", "fit"))
+    p.add_argument("--tables", nargs="+", required=True, help="payoff tables (.npz)")
+    p.add_argument("--models", nargs="+", required=True, help="DQN model files (.zip)")
+    p.add_argument("--thresholds", default=",".join(map(str, THRESHOLDS)), help="cv: compared")
+    p.add_argument("--threshold", type=float, default=None, help="fit: the critic's threshold")
+    p.add_argument("--epochs", type=int, default=None)
+    p.add_argument("--out", default=None, help="fit: folder of the shielded models; cv: .json")
+    a = p.parse_args(argv)
+    try:
+        tables = load_tables(a.tables)
+        if a.command == "cv":
+            try:
+                thresholds = [float(t) for t in a.thresholds.split(",")]
+            except ValueError:
+                p.error(f"--thresholds {a.thresholds!r}: expected comma-separated numbers")
+            result = cross_validate(tables, a.models, thresholds, a.epochs)
+            print(json.dumps({"total": result["total"], "chosen": result["chosen"]}, indent=1))
+            if a.out:
+                write_json(Path(a.out), result)
+        else:
+            if a.threshold is None or a.out is None:
+                p.error("fit needs --threshold and --out")
+            for path in shield_models(tables, a.models, a.out, a.threshold, a.epochs, a.tables):
+                print(path)
+    except (OSError, ValueError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
