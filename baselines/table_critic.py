@@ -14,11 +14,18 @@ DQN's last unsafe picks sit in a pattern of 1% of the scenes).
     # the threshold: a critic fitted on all tables but one, each model played on that one
     python -m baselines.table_critic cv --tables t26.npz t27.npz \\
         --models models/dqn_oneshot_vs_gtp_capped/seeds/seed*.zip
+    # scenes the tables' critic is unsure of (no row below 0.005), solved into a table
+    python -m baselines.table_critic mine --tables t26.npz t27.npz --candidates 1000000 \
+        --stream 28 --models models/dqn_oneshot_vs_gtp_capped/seeds/seed0.zip --out t28.npz
     # a critic per model on all tables, attached: <out>/<model stem>_shielded.zip
     python -m baselines.table_critic fit --tables t26.npz t27.npz --threshold 0.01 \\
         --models models/dqn_oneshot_vs_gtp_capped/seeds/seed*.zip --out runs/crit
 
-Each critic's torch seed is its model's training seed (a ``seed<k>`` file name, else 0).
+``mine`` is active learning for the critic: its unsafe picks sit in the few scenes where no
+row is clearly safe (the other car's answer flips between going first and yielding), so
+it draws many candidate scenes (their first observations only, about 0.1 ms each), keeps
+those where the critic of the tables gives no row a probability below ``--below``, and
+solves only those. Each critic's torch seed is its model's training seed (a ``seed<k>`` file name, else 0).
 Tables must share one lattice, the models' own, and hold disjoint scenes.
 """
 
@@ -53,7 +60,7 @@ def load_tables(paths: Sequence[str | Path]) -> list[dict[str, np.ndarray]]:
             raise ValueError(f"{path} lacks {sorted(missing)}: rebuild it with lattice_oracle")
         if tables and str(table["lattice"]) != str(tables[0]["lattice"]):
             raise ValueError(f"{path} has another lattice than {paths[0]}")
-        for s in table["seeds"].tolist():
+        for s in set(table["seeds"].tolist()):  # a table may draw a scene twice
             if s in seen:
                 raise ValueError(f"scene {s} is in both {seen[s]} and {path}")
             seen[s] = path
@@ -135,9 +142,11 @@ def cross_validate(
     models: Sequence[str | Path],
     thresholds: Sequence[float] = THRESHOLDS,
     epochs: int | None = None,
+    train_also: Sequence[dict[str, np.ndarray]] = (),
 ) -> dict[str, Any]:
-    """Leave one table out: a critic per model fitted on the other tables, the model played
-    under it on the left-out table at every threshold.
+    """Leave one table out: a critic per model fitted on the other tables (and on
+    ``train_also``, never left out: e.g. a table of :func:`mine`), the model played under it
+    on the left-out table at every threshold.
 
     Returns:
         ``{"folds": [...], "total": {threshold: {"Q_mean", "unsafe", "collisions"}},
@@ -150,7 +159,7 @@ def cross_validate(
         raise ValueError(f"cross-validation needs at least 2 tables, got {len(tables)}")
     folds = []
     for i, held in enumerate(tables):
-        rest = [t for j, t in enumerate(tables) if j != i]
+        rest = [t for j, t in enumerate(tables) if j != i] + list(train_also)
         for path in models:
             check_model(path, held)
             critic = fit_on_tables(rest, model_seed(path), max(thresholds), epochs or EPOCHS)
@@ -218,33 +227,121 @@ def shield_models(
     return out
 
 
+MINE_BELOW = 0.005
+"""``mine`` keeps the candidate scenes where no row's unsafe probability is below this."""
+
+
+def unsure_scenes(
+    critic: SafetyCritic, lattice: Any, candidates: int, stream: int, below: float = MINE_BELOW
+) -> list[int]:
+    """Scene seeds, of ``candidates`` drawn from ``np.random.default_rng([stream, 0])``, in
+    which ``critic`` finds no row with an unsafe probability below ``below``."""
+    import gymnasium
+
+    import gtp_env  # noqa: F401  (registers the envs)
+    from baselines.lattice_oracle import DISCRETE_ONE_SHOT
+
+    if candidates < 1:
+        raise ValueError(f"candidates must be >= 1, got {candidates!r}")
+    if not 0.0 < below <= 1.0:
+        raise ValueError(f"below must be in (0, 1], got {below!r}")
+    seeds = np.random.default_rng([stream, 0]).integers(0, 2**31 - 1, candidates)
+    env = gymnasium.make(DISCRETE_ONE_SHOT, opponent="nominal", lattice=lattice)
+    kept: list[int] = []
+    for start in range(0, candidates, 10_000):  # the first observation needs no opponent
+        chunk = seeds[start : start + 10_000]
+        obs = np.stack([env.reset(seed=int(s))[0] for s in chunk])
+        unsure = ~(critic.unsafe_probability(obs) < below).any(axis=1)
+        kept.extend(int(s) for s in chunk[unsure])
+    env.close()
+    return list(dict.fromkeys(kept))
+
+
+def mine(
+    tables: Sequence[dict[str, np.ndarray]],
+    model: str | Path,
+    candidates: int,
+    stream: int,
+    below: float = MINE_BELOW,
+    processes: int = 2,
+    epochs: int | None = None,
+    progress: bool = True,
+) -> dict[str, np.ndarray]:
+    """The payoff table (against ``gtp``, no reference) of the scenes a critic fitted on
+    ``tables`` (with ``model``'s seed) is unsure of (:func:`unsure_scenes`), without the
+    scenes the tables hold."""
+    from baselines.lattice_oracle import payoff_table
+    from baselines.safety_critic import EPOCHS
+
+    check_model(model, tables[0])
+    critic = fit_on_tables(tables, model_seed(model), below, epochs or EPOCHS)
+    lattice = json.loads(str(tables[0]["lattice"]))
+    known = {int(s) for t in tables for s in t["seeds"].tolist()}
+    seeds = [s for s in unsure_scenes(critic, lattice, candidates, stream, below) if s not in known]
+    if not seeds:
+        raise ValueError(f"no scene of {candidates} candidates is unsure at {below}")
+    return payoff_table(seeds, lattice, "gtp", None, processes, progress=progress)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     from baselines.run_folder import write_json
 
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    p.add_argument("command", choices=("cv", "fit"))
+    p.add_argument("command", choices=("cv", "fit", "mine"))
     p.add_argument("--tables", nargs="+", required=True, help="payoff tables (.npz)")
     p.add_argument("--models", nargs="+", required=True, help="DQN model files (.zip)")
+    p.add_argument(
+        "--train-also", nargs="*", default=[], help="cv: tables always trained on, never scored"
+    )
     p.add_argument("--thresholds", default=",".join(map(str, THRESHOLDS)), help="cv: compared")
     p.add_argument("--threshold", type=float, default=None, help="fit: the critic's threshold")
     p.add_argument("--epochs", type=int, default=None)
-    p.add_argument("--out", default=None, help="fit: folder of the shielded models; cv: .json")
+    p.add_argument("--candidates", type=int, default=1_000_000, help="mine: scenes drawn")
+    p.add_argument("--stream", type=int, default=None, help="mine: seed of the candidates")
+    p.add_argument("--below", type=float, default=MINE_BELOW, help="mine: the unsure level")
+    p.add_argument("--processes", type=int, default=2, help="mine: solving processes")
+    p.add_argument("--no-progress", action="store_true")
+    p.add_argument(
+        "--out", default=None, help="fit: folder of the shielded models; cv: .json; mine: .npz"
+    )
     a = p.parse_args(argv)
     try:
-        tables = load_tables(a.tables)
+        tables = load_tables([*a.tables, *a.train_also])
+        tables, train_also = tables[: len(a.tables)], tables[len(a.tables) :]
+        if train_also and a.command != "cv":
+            tables = tables + train_also  # fit and mine train on every table
         if a.command == "cv":
             try:
                 thresholds = [float(t) for t in a.thresholds.split(",")]
             except ValueError:
                 p.error(f"--thresholds {a.thresholds!r}: expected comma-separated numbers")
-            result = cross_validate(tables, a.models, thresholds, a.epochs)
+            result = cross_validate(tables, a.models, thresholds, a.epochs, train_also)
             print(json.dumps({"total": result["total"], "chosen": result["chosen"]}, indent=1))
             if a.out:
                 write_json(Path(a.out), result)
+        elif a.command == "mine":
+            if a.stream is None or a.out is None or len(a.models) != 1:
+                p.error("mine needs --stream, --out and one model (its seed seeds the critic)")
+            from baselines.lattice_oracle import save_table
+
+            table = mine(
+                tables,
+                a.models[0],
+                a.candidates,
+                a.stream,
+                a.below,
+                a.processes,
+                a.epochs,
+                not a.no_progress,
+            )
+            save_table(table, a.out)
+            print(f"{len(table['seeds'])} unsure scenes of {a.candidates}: wrote {a.out}")
         else:
             if a.threshold is None or a.out is None:
                 p.error("fit needs --threshold and --out")
-            for path in shield_models(tables, a.models, a.out, a.threshold, a.epochs, a.tables):
+            for path in shield_models(
+                tables, a.models, a.out, a.threshold, a.epochs, [*a.tables, *a.train_also]
+            ):
                 print(path)
     except (OSError, ValueError) as e:
         print(f"error: {e}", file=sys.stderr)

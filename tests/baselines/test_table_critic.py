@@ -105,3 +105,44 @@ def test_fit_attaches_a_critic_that_the_agent_plays(tables, tmp_path, capsys):
     bad = ["fit", "--tables", *map(str, paths), "--models", str(tmp_path / "default.zip")]
     assert main([*bad, "--threshold", "0.3", "--out", str(tmp_path)]) == 2
     assert "trained on the lattice" in capsys.readouterr().err
+
+
+def test_unsure_scenes_are_those_where_no_row_is_clearly_safe():
+    from agents.safety import SafetyCritic
+    from baselines.table_critic import unsure_scenes
+
+    def flat(p: float) -> SafetyCritic:  # the same unsafe probability p for every row
+        logit = float(np.log(p / (1 - p)))
+        w = (np.zeros((16, 3), np.float32),)
+        return SafetyCritic(w, (np.full(3, logit, np.float32),), 0.5, {})
+
+    drawn = unsure_scenes(flat(0.5), LATTICE, 25, stream=3, below=0.4)
+    assert len(drawn) == 25 and drawn == unsure_scenes(flat(0.5), LATTICE, 25, 3, 0.4)
+    assert drawn != unsure_scenes(flat(0.5), LATTICE, 25, stream=4, below=0.4)
+    assert unsure_scenes(flat(0.5), LATTICE, 25, stream=3, below=0.6) == []
+    with pytest.raises(ValueError, match="candidates must be >= 1, got 0"):
+        unsure_scenes(flat(0.5), LATTICE, 0, stream=3)
+    with pytest.raises(ValueError, match=r"below must be in \(0, 1\], got 0"):
+        unsure_scenes(flat(0.5), LATTICE, 5, stream=3, below=0.0)
+
+
+def test_mine_solves_the_unsure_scenes_into_a_table(tables, tmp_path, monkeypatch):
+    import baselines.table_critic as tc
+
+    paths, model = tables
+    loaded = tc.load_tables(paths)
+    picked = [7, 3]  # 3 is in table a already: left out
+    monkeypatch.setattr(tc, "unsure_scenes", lambda *a, **k: picked)
+    calls = {}
+
+    def fake_table(seeds, lattice, opponent, reference, processes, progress):
+        calls.update(seeds=seeds, opponent=opponent, reference=reference, lattice=lattice)
+        return {"seeds": np.array(seeds)}
+
+    monkeypatch.setattr("baselines.lattice_oracle.payoff_table", fake_table)
+    out = tc.mine(loaded, model, candidates=10, stream=1, epochs=1, progress=False)
+    assert calls["seeds"] == [7] and calls["opponent"] == "gtp" and calls["reference"] is None
+    assert calls["lattice"] == LATTICE and out["seeds"].tolist() == [7]
+    monkeypatch.setattr(tc, "unsure_scenes", lambda *a, **k: [3])
+    with pytest.raises(ValueError, match="no scene of 10 candidates is unsure"):
+        tc.mine(loaded, model, candidates=10, stream=1, epochs=1, progress=False)
