@@ -150,8 +150,8 @@ def cross_validate(
 
     Returns:
         ``{"folds": [...], "total": {threshold: {"Q_mean", "unsafe", "collisions"}},
-        "chosen": the threshold with the lowest mean Q among those without an unsafe pick
-        (None if every threshold has one)}``.
+        "chosen": the threshold with the fewest unsafe picks, of those the one with the
+        lowest mean Q}``.
     """
     from baselines.safety_critic import EPOCHS
 
@@ -177,8 +177,7 @@ def cross_validate(
             "collisions": int(sum(r["collisions"] for r in rows)),
             "Q_mean_safe": _mean_of_numbers([r["Q_mean_safe"] for r in rows]),
         }
-    clean = [t for t in thresholds if total[str(t)]["unsafe"] == 0]
-    chosen = min(clean, key=lambda t: total[str(t)]["Q_mean"]) if clean else None
+    chosen = min(thresholds, key=lambda t: (total[str(t)]["unsafe"], total[str(t)]["Q_mean"]))
     return {"folds": folds, "total": total, "chosen": chosen}
 
 
@@ -266,17 +265,18 @@ def mine(
     processes: int = 2,
     epochs: int | None = None,
     progress: bool = True,
+    exclude: Sequence[int] = (),
 ) -> dict[str, np.ndarray]:
     """The payoff table (against ``gtp``, no reference) of the scenes a critic fitted on
     ``tables`` (with ``model``'s seed) is unsure of (:func:`unsure_scenes`), without the
-    scenes the tables hold."""
+    scenes the tables hold and those of ``exclude`` (e.g. a held-out table's)."""
     from baselines.lattice_oracle import payoff_table
     from baselines.safety_critic import EPOCHS
 
     check_model(model, tables[0])
     critic = fit_on_tables(tables, model_seed(model), below, epochs or EPOCHS)
     lattice = json.loads(str(tables[0]["lattice"]))
-    known = {int(s) for t in tables for s in t["seeds"].tolist()}
+    known = {int(s) for t in tables for s in t["seeds"].tolist()} | set(map(int, exclude))
     seeds = [s for s in unsure_scenes(critic, lattice, candidates, stream, below) if s not in known]
     if not seeds:
         raise ValueError(f"no scene of {candidates} candidates is unsure at {below}")
@@ -300,6 +300,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--stream", type=int, default=None, help="mine: seed of the candidates")
     p.add_argument("--below", type=float, default=MINE_BELOW, help="mine: the unsure level")
     p.add_argument("--processes", type=int, default=2, help="mine: solving processes")
+    p.add_argument(
+        "--exclude", nargs="*", default=[], help="mine: tables whose scenes are never drawn"
+    )
     p.add_argument("--no-progress", action="store_true")
     p.add_argument(
         "--out", default=None, help="fit: folder of the shielded models; cv: .json; mine: .npz"
@@ -324,6 +327,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                 p.error("mine needs --stream, --out and one model (its seed seeds the critic)")
             from baselines.lattice_oracle import save_table
 
+            held = [int(x) for path in a.exclude for x in np.load(path)["seeds"].tolist()]
             table = mine(
                 tables,
                 a.models[0],
@@ -333,6 +337,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                 a.processes,
                 a.epochs,
                 not a.no_progress,
+                held,
             )
             save_table(table, a.out)
             print(f"{len(table['seeds'])} unsure scenes of {a.candidates}: wrote {a.out}")

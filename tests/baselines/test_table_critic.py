@@ -69,10 +69,11 @@ def test_cross_validation_scores_each_left_out_table_as_the_rows_picked(tables):
     assert result["folds"][0]["1.0"]["Q_mean"] == pytest.approx(unshielded)
     total = result["total"]["0.5"]
     assert total["unsafe"] == sum(f["0.5"]["unsafe"] for f in result["folds"])
-    clean = [t for t in (0.5, 1.0) if result["total"][str(t)]["unsafe"] == 0]
-    assert result["chosen"] == (
-        min(clean, key=lambda t: result["total"][str(t)]["Q_mean"]) if clean else None
-    )
+    by = {
+        t: (result["total"][str(t)]["unsafe"], result["total"][str(t)]["Q_mean"])
+        for t in (0.5, 1.0)
+    }
+    assert result["chosen"] == min(by, key=by.get)  # the fewest unsafe picks, then mean Q
     with pytest.raises(ValueError, match="at least 2 tables"):
         cross_validate(loaded[:1], [model])
 
@@ -143,6 +144,11 @@ def test_mine_solves_the_unsure_scenes_into_a_table(tables, tmp_path, monkeypatc
     out = tc.mine(loaded, model, candidates=10, stream=1, epochs=1, progress=False)
     assert calls["seeds"] == [7] and calls["opponent"] == "gtp" and calls["reference"] is None
     assert calls["lattice"] == LATTICE and out["seeds"].tolist() == [7]
+    tc.mine(loaded, model, candidates=10, stream=1, epochs=1, progress=False, exclude=[9])
+    assert calls["seeds"] == [7]
+    picked.append(9)  # a held-out scene is never solved
+    tc.mine(loaded, model, candidates=10, stream=1, epochs=1, progress=False, exclude=[9])
+    assert calls["seeds"] == [7]
     monkeypatch.setattr(tc, "unsure_scenes", lambda *a, **k: [3])
     with pytest.raises(ValueError, match="no scene of 10 candidates is unsure"):
         tc.mine(loaded, model, candidates=10, stream=1, epochs=1, progress=False)
