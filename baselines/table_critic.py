@@ -1,32 +1,34 @@
-"""A safety critic fitted on saved payoff tables, and its threshold cross-validated there.
+"""A safety critic fitted on saved payoff tables, taught where it is unsure, cross-validated.
 
 :mod:`baselines.safety_critic` builds a critic's data by playing every lattice row of each
 scene of a DQN run (its pool and a few thousand more scenes). A payoff table of
 :mod:`baselines.lattice_oracle` (``--save``) holds the same data for any number of scenes:
 each row's Q and collision against the opponent's answer, and the scene's first
 observation. This module fits the critic (:func:`baselines.safety_critic.fit_critic`, the
-same MLP and training) on such tables and attaches it to discrete models, so a critic can
-learn from tens of thousands of scenes solved once for all seeds (issue 18: the shielded
-DQN's last unsafe picks sit in a pattern of 1% of the scenes).
+same MLP and training) on such tables and attaches it to discrete models (issue 18,
+``dqn_gtp_shielded``'s fourth stage, docs/rl.md).
 
 ::
 
-    # the threshold: a critic fitted on all tables but one, each model played on that one
-    python -m baselines.table_critic cv --tables t26.npz t27.npz \\
+    # scenes the critic of the tables is unsure of (no row below 0.005), solved into a table
+    python -m baselines.table_critic mine --tables t26.npz t27.npz --candidates 1000000 \\
+        --stream 28 --models models/dqn_oneshot_vs_gtp_capped/seeds/seed0.zip \\
+        --exclude heldout25.npz --out m28.npz
+    # the threshold: a critic fitted on all tables but one (and on every --train-also
+    # table), each model played under it on the one left out
+    python -m baselines.table_critic cv --tables t26.npz t27.npz --train-also m28.npz \\
         --models models/dqn_oneshot_vs_gtp_capped/seeds/seed*.zip
-    # scenes the tables' critic is unsure of (no row below 0.005), solved into a table
-    python -m baselines.table_critic mine --tables t26.npz t27.npz --candidates 1000000 \
-        --stream 28 --models models/dqn_oneshot_vs_gtp_capped/seeds/seed0.zip --out t28.npz
-    # a critic per model on all tables, attached: <out>/<model stem>_shielded.zip
-    python -m baselines.table_critic fit --tables t26.npz t27.npz --threshold 0.01 \\
-        --models models/dqn_oneshot_vs_gtp_capped/seeds/seed*.zip --out runs/crit
+    # a critic per model on every table, attached: <out>/<model stem>_shielded.zip
+    python -m baselines.table_critic fit --tables t26.npz t27.npz --train-also m28.npz \\
+        --threshold 0.005 --models models/dqn_oneshot_vs_gtp_capped/seeds/seed*.zip --out runs/crit
 
-``mine`` is active learning for the critic: its unsafe picks sit in the few scenes where no
-row is clearly safe (the other car's answer flips between going first and yielding), so
-it draws many candidate scenes (their first observations only, about 0.1 ms each), keeps
-those where the critic of the tables gives no row a probability below ``--below``, and
-solves only those. Each critic's torch seed is its model's training seed (a ``seed<k>`` file name, else 0).
-Tables must share one lattice, the models' own, and hold disjoint scenes.
+``mine`` is active learning for the critic. Its unsafe picks sit in the few scenes where
+it finds no row clearly safe (the other car's answer flips between going first and
+yielding), and more scenes drawn at random do not teach it those. So ``mine`` draws many
+candidate scenes (their first observations only, about 0.1 ms each), keeps those where
+the critic of the tables gives no row a probability below ``--below`` and solves only
+those. Each critic's torch seed is its model's training seed (a ``seed<k>`` file name,
+else 0). Tables must share one lattice, the models' own, and hold disjoint scenes.
 """
 
 from __future__ import annotations
@@ -231,11 +233,17 @@ MINE_BELOW = 0.005
 
 
 def unsure_scenes(
-    critic: SafetyCritic, lattice: Any, candidates: int, stream: int, below: float = MINE_BELOW
+    critic: SafetyCritic,
+    lattice: Any,
+    candidates: int,
+    stream: int,
+    below: float = MINE_BELOW,
+    progress: bool = False,
 ) -> list[int]:
     """Scene seeds, of ``candidates`` drawn from ``np.random.default_rng([stream, 0])``, in
     which ``critic`` finds no row with an unsafe probability below ``below``."""
     import gymnasium
+    from tqdm.auto import tqdm
 
     import gtp_env  # noqa: F401  (registers the envs)
     from baselines.lattice_oracle import DISCRETE_ONE_SHOT
@@ -247,7 +255,8 @@ def unsure_scenes(
     seeds = np.random.default_rng([stream, 0]).integers(0, 2**31 - 1, candidates)
     env = gymnasium.make(DISCRETE_ONE_SHOT, opponent="nominal", lattice=lattice)
     kept: list[int] = []
-    for start in range(0, candidates, 10_000):  # the first observation needs no opponent
+    starts = range(0, candidates, 10_000)  # the first observation needs no opponent
+    for start in tqdm(starts, desc="candidates", unit="x10k", disable=not progress):
         chunk = seeds[start : start + 10_000]
         obs = np.stack([env.reset(seed=int(s))[0] for s in chunk])
         unsure = ~(critic.unsafe_probability(obs) < below).any(axis=1)
@@ -277,7 +286,11 @@ def mine(
     critic = fit_on_tables(tables, model_seed(model), below, epochs or EPOCHS)
     lattice = json.loads(str(tables[0]["lattice"]))
     known = {int(s) for t in tables for s in t["seeds"].tolist()} | set(map(int, exclude))
-    seeds = [s for s in unsure_scenes(critic, lattice, candidates, stream, below) if s not in known]
+    seeds = [
+        s
+        for s in unsure_scenes(critic, lattice, candidates, stream, below, progress)
+        if s not in known
+    ]
     if not seeds:
         raise ValueError(f"no scene of {candidates} candidates is unsure at {below}")
     return payoff_table(seeds, lattice, "gtp", None, processes, progress=progress)
