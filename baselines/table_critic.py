@@ -73,8 +73,11 @@ def load_tables(paths: Sequence[str | Path]) -> list[dict[str, np.ndarray]]:
 def model_seed(path: str | Path) -> int:
     """The training seed in a model's file name (``seed<k>.zip``, ``..._seed<k>/model.zip``),
     else 0."""
-    m = re.search(r"seed(\d+)", str(path))
-    return int(m[1]) if m else 0
+    for name in (Path(path).stem, Path(path).parent.name):
+        m = re.search(r"seed(\d+)$", name)
+        if m:
+            return int(m[1])
+    return 0
 
 
 def q_values(model_path: str | Path, obs: np.ndarray) -> np.ndarray:

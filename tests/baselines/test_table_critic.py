@@ -152,3 +152,11 @@ def test_mine_solves_the_unsure_scenes_into_a_table(tables, tmp_path, monkeypatc
     monkeypatch.setattr(tc, "unsure_scenes", lambda *a, **k: [3])
     with pytest.raises(ValueError, match="no scene of 10 candidates is unsure"):
         tc.mine(loaded, model, candidates=10, stream=1, epochs=1, progress=False)
+
+
+def test_a_critics_seed_is_its_models_training_seed_from_the_file_name():
+    from baselines.table_critic import model_seed
+
+    assert model_seed("models/dqn_oneshot_vs_gtp_capped/seeds/seed2.zip") == 2
+    assert model_seed("runs/h18k/dqn_oneshot_discrete_vs_gtp_seed1/model.zip") == 1
+    assert model_seed("models/dqn_oneshot_vs_gtp_capped.zip") == 0
