@@ -80,25 +80,26 @@ def model_seed(path: str | Path) -> int:
     return 0
 
 
-def q_values(model_path: str | Path, obs: np.ndarray) -> np.ndarray:
-    """A discrete model's Q-values of every row for observations ``obs`` (N, d): (N, K)."""
-    import torch
-
+def load_dqn(model_path: str | Path, table: dict[str, np.ndarray]) -> Any:
+    """The DQN of ``model_path`` as an :class:`agents.sb3_agent.SB3Agent`; ValueError for
+    another algorithm or a model trained on another lattice than ``table``'s."""
     from agents.sb3_agent import SB3Agent
+    from baselines.table_play import check_lattice
 
     agent = SB3Agent(model_path)
     if agent.algo != "DQN":
         raise ValueError(f"{model_path} is a {agent.algo}; a safety critic shields a DQN")
+    check_lattice(str(model_path), agent, table)
+    return agent
+
+
+def q_values(agent: Any, obs: np.ndarray) -> np.ndarray:
+    """A DQN agent's (:func:`load_dqn`) Q-values of every row for observations ``obs``
+    (N, d): (N, K)."""
+    import torch
+
     with torch.no_grad():
         return agent.model.q_net(torch.as_tensor(np.asarray(obs, np.float32))).numpy()
-
-
-def check_model(model_path: str | Path, table: dict[str, np.ndarray]) -> None:
-    """Refuse a model trained on another lattice than the tables'."""
-    from agents.sb3_agent import SB3Agent
-    from baselines.table_play import check_lattice
-
-    check_lattice(str(model_path), SB3Agent(model_path), table)
 
 
 def _stack(tables: Sequence[dict[str, np.ndarray]]) -> tuple[np.ndarray, np.ndarray]:
@@ -125,14 +126,14 @@ def fit_on_tables(
 
 
 def scores(rows: np.ndarray, table: dict[str, np.ndarray]) -> dict[str, float]:
-    """Mean Q, unsafe picks and collisions of one row per scene."""
+    """:func:`baselines.table_play.row_scores` of one row per scene, with the mean Q of the
+    safe picks (NaN if none is)."""
+    from baselines.table_play import row_scores
+
     q = table["Q"][np.arange(len(rows)), rows]
     safe = q <= UNSAFE_Q
-    return {
-        "Q_mean": float(q.mean()),
-        "unsafe": int((q > UNSAFE_Q).sum()),
-        "collisions": int(table["collision"][np.arange(len(rows)), rows].sum()),
-        "Q_mean_safe": float(q[safe].mean()) if safe.any() else float("nan"),
+    return row_scores(rows, table) | {
+        "Q_mean_safe": float(q[safe].mean()) if safe.any() else float("nan")
     }
 
 
@@ -163,12 +164,12 @@ def cross_validate(
     if len(tables) < 2:
         raise ValueError(f"cross-validation needs at least 2 tables, got {len(tables)}")
     folds = []
+    agents = {str(path): load_dqn(path, tables[0]) for path in models}
     for i, held in enumerate(tables):
         rest = [t for j, t in enumerate(tables) if j != i] + list(train_also)
         for path in models:
-            check_model(path, held)
             critic = fit_on_tables(rest, model_seed(path), max(thresholds), epochs or EPOCHS)
-            q = q_values(path, held["obs"])
+            q = q_values(agents[str(path)], held["obs"])
             p = critic.unsafe_probability(held["obs"])
             unshielded = scores(q.argmax(axis=1), held)
             by_t = {str(t): scores(shielded_rows(q, p, t), held) for t in thresholds}
@@ -206,7 +207,7 @@ def shield_models(
     scene_seeds = np.concatenate([t["seeds"] for t in tables]).tolist()
     _, unsafe = _stack(tables)
     for path in models:
-        check_model(path, tables[0])
+        load_dqn(path, tables[0])  # a DQN of the tables' lattice
         t0 = time.perf_counter()
         critic = fit_on_tables(tables, model_seed(path), threshold, epochs or EPOCHS)
         fit_s = time.perf_counter() - t0
@@ -285,7 +286,7 @@ def mine(
     from baselines.lattice_oracle import payoff_table
     from baselines.safety_critic import EPOCHS
 
-    check_model(model, tables[0])
+    load_dqn(model, tables[0])  # a DQN of the tables' lattice
     critic = fit_on_tables(tables, model_seed(model), below, epochs or EPOCHS)
     lattice = json.loads(str(tables[0]["lattice"]))
     known = {int(s) for t in tables for s in t["seeds"].tolist()} | set(map(int, exclude))
@@ -343,7 +344,10 @@ def main(argv: Sequence[str] | None = None) -> int:
                 p.error("mine needs --stream, --out and one model (its seed seeds the critic)")
             from baselines.lattice_oracle import save_table
 
-            held = [int(x) for path in a.exclude for x in np.load(path)["seeds"].tolist()]
+            held = []
+            for path in a.exclude:
+                with np.load(path) as f:
+                    held.extend(int(x) for x in f["seeds"].tolist())
             table = mine(
                 tables,
                 a.models[0],

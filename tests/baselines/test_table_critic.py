@@ -52,7 +52,13 @@ def test_tables_with_a_shared_scene_or_another_lattice_are_refused(tables, tmp_p
 
 def test_cross_validation_scores_each_left_out_table_as_the_rows_picked(tables):
     from agents.safety import shielded_rows
-    from baselines.table_critic import cross_validate, fit_on_tables, load_tables, q_values
+    from baselines.table_critic import (
+        cross_validate,
+        fit_on_tables,
+        load_dqn,
+        load_tables,
+        q_values,
+    )
 
     paths, model = tables
     loaded = load_tables(paths)
@@ -60,7 +66,7 @@ def test_cross_validation_scores_each_left_out_table_as_the_rows_picked(tables):
     assert [f["table"] for f in result["folds"]] == [0, 1]
     # fold 0: a critic on table b (the model's seed 1), the model played on table a
     critic = fit_on_tables([loaded[1]], 1, 1.0, 2)
-    q = q_values(model, loaded[0]["obs"])
+    q = q_values(load_dqn(model, loaded[0]), loaded[0]["obs"])
     rows = shielded_rows(q, critic.unsafe_probability(loaded[0]["obs"]), 0.5)
     picked = loaded[0]["Q"][np.arange(2), rows]
     assert result["folds"][0]["0.5"]["Q_mean"] == pytest.approx(picked.mean())
