@@ -43,6 +43,7 @@ MODEL_ALIASES: dict[str, dict[str, str]] = {
     "dqn_gtp": {"ego": "dqn_{mode}_vs_gtp"},
     "dqn_gtp_capped": {"ego": "dqn_{mode}_vs_gtp_capped"},
     "dqn_gtp_shielded": {"ego": "dqn_{mode}_vs_gtp_shielded"},
+    "qnet_gtp": {"ego": "qnet_{mode}_vs_gtp_shielded"},
     "ppo_population": {"ego": "ppo_{mode}_population"},
     "dqn_population": {"ego": "dqn_{mode}_population_shielded"},
 }
@@ -55,7 +56,9 @@ left-turn route only. ``ppo_population`` was trained against the opponent mixtur
 ``dqn_gtp_capped`` likewise with the ``log_capped`` reward and a lattice with GTP-UDrive's
 end point (``configs/baselines/dqn_capped.yml``); ``dqn_gtp_shielded`` is that model with a
 learned safety critic (:mod:`agents.safety`, :mod:`baselines.safety_critic`);
-``dqn_population`` the same learner against the opponent mixture on a lattice with waits,
+``qnet_gtp`` is a DQN model of that lattice whose Q-network was fitted offline on every
+strategy's payoff against ``gtp`` in payoff tables (:mod:`baselines.table_qnet`), with the
+same critic (one-shot only); ``dqn_population`` the same learner against the opponent mixture on a lattice with waits,
 shielded by a critic of every member's unsafe strategies for both cars."""
 
 RLLIB_ALIASES: dict[str, str] = {

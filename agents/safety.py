@@ -7,9 +7,11 @@ The critic is a small MLP trained apart from the DQN (:mod:`baselines.safety_cri
 the env's outcome of every row from many scenes: ``p[k]``, the probability that row
 ``k`` is *unsafe* (a collision, or a payoff above :data:`UNSAFE_Q`). The shield plays
 
-    argmax_k q[k]  over the rows with  p[k] < threshold,
+    argmax_k q[k] - penalty * p[k]  over the rows with  p[k] < threshold,
 
-and, if no row passes, the row with the lowest ``p``. Near the switch the critic is
+and, if no row passes, the row with the lowest ``p``. ``penalty`` (0 by default: the
+policy's own order) makes the policy pay for the critic's doubt among the rows it lets
+through, so that a sharp value net does not pick a row on the edge of the refused ones. Near the switch the critic is
 unsure of the fast rows and the shield keeps to the rows safe on both sides.
 
 The critic is part of the model: :func:`baselines.safety_critic.attach` stores
@@ -39,12 +41,15 @@ class SafetyCritic:
         biases: the layers' bias vectors, ``(out,)`` each (ReLU between layers).
         threshold: rows with ``p >= threshold`` are refused.
         info: how it was trained (scenes, label, epochs, seed, ...), for the record.
+        penalty: among the rows let through, the policy plays ``argmax q - penalty * p``
+            (``q`` in the policy's value units); 0 plays ``argmax q``.
     """
 
     weights: tuple[np.ndarray, ...]
     biases: tuple[np.ndarray, ...]
     threshold: float
     info: Mapping[str, Any]
+    penalty: float = 0.0
 
     def __post_init__(self) -> None:
         if not self.weights or len(self.weights) != len(self.biases):
@@ -65,6 +70,7 @@ class SafetyCritic:
                 )
         if not 0.0 < self.threshold <= 1.0:
             raise ValueError(f"threshold must be in (0, 1], got {self.threshold!r}")
+        object.__setattr__(self, "penalty", check_penalty(self.penalty))  # frozen
 
     @property
     def n_inputs(self) -> int:
@@ -90,7 +96,8 @@ class SafetyCritic:
 
     def shield(self, q_values: np.ndarray, observations: np.ndarray) -> np.ndarray | int:
         """The shielded rows for the policy's Q-values (N, K) (or one row for (K,))."""
-        return shielded_rows(q_values, self.unsafe_probability(observations), self.threshold)
+        p = self.unsafe_probability(observations)
+        return shielded_rows(q_values, p, self.threshold, self.penalty)
 
     def spec(self) -> dict[str, Any]:
         """A picklable description (the model attribute ``safety_critic``)."""
@@ -98,12 +105,14 @@ class SafetyCritic:
             "weights": [np.asarray(w, np.float32) for w in self.weights],
             "biases": [np.asarray(b, np.float32) for b in self.biases],
             "threshold": float(self.threshold),
+            "penalty": float(self.penalty),
             "info": dict(self.info),
         }
 
     @classmethod
     def from_spec(cls, spec: Mapping[str, Any] | None) -> SafetyCritic | None:
-        """From :meth:`spec` (a model's ``safety_critic``); None gives None."""
+        """From :meth:`spec` (a model's ``safety_critic``; one saved before ``penalty``
+        existed has none: 0); None gives None."""
         if spec is None:
             return None
         missing = {"weights", "biases", "threshold"} - set(spec)
@@ -114,16 +123,32 @@ class SafetyCritic:
             biases=tuple(np.asarray(b, np.float32) for b in spec["biases"]),
             threshold=float(spec["threshold"]),
             info=dict(spec.get("info", {})),
+            penalty=spec.get("penalty", 0.0),
         )
 
 
-def shielded_rows(q_values: np.ndarray, p_unsafe: np.ndarray, threshold: float) -> np.ndarray | int:
-    """``argmax q`` over the rows with ``p < threshold``; where none passes, ``argmin p``.
+def check_penalty(penalty: Any) -> float:
+    """``penalty`` as a float >= 0, or a ValueError naming it."""
+    try:
+        value = float(penalty)
+    except (TypeError, ValueError):
+        raise ValueError(f"penalty must be a number >= 0, got {penalty!r}") from None
+    if not (np.isfinite(value) and value >= 0.0):
+        raise ValueError(f"penalty must be a number >= 0, got {penalty!r}")
+    return value
+
+
+def shielded_rows(
+    q_values: np.ndarray, p_unsafe: np.ndarray, threshold: float, penalty: float = 0.0
+) -> np.ndarray | int:
+    """``argmax q - penalty * p`` over the rows with ``p < threshold``; where none passes,
+    ``argmin p``.
 
     Args:
         q_values: the policy's value of each row, (N, K) or (K,).
         p_unsafe: the critic's probability that each row is unsafe, same shape.
         threshold: in (0, 1].
+        penalty: >= 0, in the units of ``q_values`` per unit of ``p``.
 
     Returns:
         the chosen row index per scene, (N,) int, or an int for (K,) inputs.
@@ -135,9 +160,10 @@ def shielded_rows(q_values: np.ndarray, p_unsafe: np.ndarray, threshold: float) 
     one = q.ndim == 1
     q, p = np.atleast_2d(q), np.atleast_2d(p)
     allowed = p < threshold
+    score = q - check_penalty(penalty) * p if penalty else q
     rows = np.where(
         allowed.any(axis=1),
-        np.where(allowed, q, -np.inf).argmax(axis=1),
+        np.where(allowed, score, -np.inf).argmax(axis=1),
         p.argmin(axis=1),
     )
     return int(rows[0]) if one else rows

@@ -194,10 +194,12 @@ def shield_models(
     threshold: float,
     epochs: int | None = None,
     table_paths: Sequence[str] = (),
+    penalty: float = 0.0,
 ) -> list[Path]:
     """A critic per model on all ``tables``, attached (:func:`baselines.safety_critic.attach`)
     as ``<out_dir>/<stem>_shielded.zip``, with ``<stem>_shielded_critic.json`` beside it (the
-    critic's scenes and figures)."""
+    critic's scenes and figures). ``penalty``: :attr:`agents.safety.SafetyCritic.penalty`."""
+    import dataclasses
     import time
 
     from baselines.run_folder import write_json
@@ -210,6 +212,7 @@ def shield_models(
         load_dqn(path, tables[0])  # a DQN of the tables' lattice
         t0 = time.perf_counter()
         critic = fit_on_tables(tables, model_seed(path), threshold, epochs or EPOCHS)
+        critic = dataclasses.replace(critic, penalty=penalty)
         fit_s = time.perf_counter() - t0
         stem = Path(path).stem if Path(path).stem != "model" else Path(path).parent.name
         target = attach(path, critic, Path(out_dir) / f"{stem}_shielded.zip")
@@ -222,6 +225,7 @@ def shield_models(
                 "scenes": len(scene_seeds),
                 "unsafe_share": float(unsafe.mean()),
                 "threshold": threshold,
+                "penalty": critic.penalty,
                 "epochs": epochs or EPOCHS,
                 "seed": model_seed(path),
                 "fit_s": round(fit_s, 1),
@@ -312,6 +316,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     )
     p.add_argument("--thresholds", default=",".join(map(str, THRESHOLDS)), help="cv: compared")
     p.add_argument("--threshold", type=float, default=None, help="fit: the critic's threshold")
+    p.add_argument(
+        "--penalty", type=float, default=0.0, help="fit: q - penalty * p among the rows let through"
+    )
     p.add_argument("--epochs", type=int, default=None)
     p.add_argument("--candidates", type=int, default=1_000_000, help="mine: scenes drawn")
     p.add_argument("--stream", type=int, default=None, help="mine: seed of the candidates")
@@ -365,7 +372,13 @@ def main(argv: Sequence[str] | None = None) -> int:
             if a.threshold is None or a.out is None:
                 p.error("fit needs --threshold and --out")
             for path in shield_models(
-                tables, a.models, a.out, a.threshold, a.epochs, [*a.tables, *a.train_also]
+                tables,
+                a.models,
+                a.out,
+                a.threshold,
+                a.epochs,
+                [*a.tables, *a.train_also],
+                a.penalty,
             ):
                 print(path)
     except (OSError, ValueError) as e:

@@ -20,6 +20,18 @@ def test_the_shield_plays_the_best_row_the_critic_allows():
         shielded_rows(q, p[0], 0.02)
 
 
+def test_a_penalty_makes_the_policy_pay_for_the_critics_doubt_among_the_rows_let_through():
+    q = np.array([[5.0, 4.8, 1.0], [5.0, 4.0, 1.0]])
+    p = np.array([[0.01, 0.0, 0.0], [0.01, 0.0, 0.0]])
+    np.testing.assert_array_equal(shielded_rows(q, p, 0.02), [0, 0])  # the policy's order
+    # 30 x 0.01 = 0.3: row 0 falls below row 1 in the first scene, not in the second
+    np.testing.assert_array_equal(shielded_rows(q, p, 0.02, penalty=30.0), [1, 0])
+    # where no row passes, the least unsafe, whatever the penalty
+    assert shielded_rows(q[0], p[0], 0.005, penalty=30.0) in (1, 2)
+    with pytest.raises(ValueError, match="penalty must be a number >= 0, got -1"):
+        shielded_rows(q, p, 0.02, penalty=-1.0)
+
+
 def test_the_label_is_a_dear_payoff_or_a_collision():
     q = np.array([[0.2, 1.5, 0.7]])
     np.testing.assert_array_equal(unsafe_rows(q), [[False, True, False]])
@@ -48,8 +60,19 @@ def test_the_critic_is_an_mlp_of_sigmoids_and_round_trips_through_its_spec():
     np.testing.assert_allclose(c.unsafe_probability(x[0]), expected[0], rtol=1e-5)
     again = SafetyCritic.from_spec(c.spec())
     np.testing.assert_array_equal(again.unsafe_probability(x), c.unsafe_probability(x))
-    assert again.threshold == 0.02 and again.info == {"scenes": 1}
+    assert again.threshold == 0.02 and again.info == {"scenes": 1} and again.penalty == 0.0
     assert SafetyCritic.from_spec(None) is None
+    import dataclasses
+
+    paid = SafetyCritic.from_spec(dataclasses.replace(c, penalty=30.0).spec())
+    assert paid.penalty == 30.0
+    x4 = np.random.default_rng(2).normal(size=(50, 4)).astype(np.float32)
+    q = np.random.default_rng(3).normal(size=(50, 3))
+    p = c.unsafe_probability(x4)
+    np.testing.assert_array_equal(paid.shield(q, x4), shielded_rows(q, p, 0.02, 30.0))
+    spec = c.spec()
+    del spec["penalty"]  # a critic saved before the penalty existed plays the policy's order
+    assert SafetyCritic.from_spec(spec).penalty == 0.0
 
 
 def test_bad_critics_are_named():
@@ -58,6 +81,8 @@ def test_bad_critics_are_named():
         SafetyCritic(c.weights, c.biases, 0.0, {})
     with pytest.raises(ValueError, match="layer 1 takes 3 inputs, layer 0 gives 8"):
         SafetyCritic((c.weights[0], c.weights[0][:3, :3]), (c.biases[0], c.biases[1]), 0.1, {})
+    with pytest.raises(ValueError, match="penalty must be a number >= 0, got 'much'"):
+        SafetyCritic(c.weights, c.biases, 0.1, {}, penalty="much")
     with pytest.raises(ValueError, match=r"needs \['biases'\]"):
         SafetyCritic.from_spec({"weights": [], "threshold": 0.1})
     with pytest.raises(ValueError, match="the critic takes 4 inputs, got 2"):

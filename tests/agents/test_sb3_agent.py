@@ -131,7 +131,7 @@ def _mean_payoff(path: Path, agent, opponent, role: str = "ego") -> float:
     from gtp_env.registry import make_agent
 
     mode = "receding" if "_receding_" in path.name else "one_shot"
-    action_type = "discrete" if path.name.startswith("dqn") else "continuous"
+    action_type = "discrete" if SB3Agent(path).discrete else "continuous"
     other = make_agent(opponent) if isinstance(opponent, str) else opponent
     duration = {} if path.stem in SHIPPED_ENV else {"time": {"episode_duration": 12.0}}
     lattice = players_lattice({role: SB3Agent(path)}) if action_type == "discrete" else None
@@ -152,8 +152,9 @@ def _mean_payoff(path: Path, agent, opponent, role: str = "ego") -> float:
 
 def _random_for(path: Path) -> RandomAgent:
     """A random player of the model's actions (a DQN's: its lattice's indices)."""
-    if path.name.startswith("dqn"):
-        return RandomAgent(n_actions=int(SB3Agent(path).action_space.n))
+    model = SB3Agent(path)
+    if model.discrete:
+        return RandomAgent(n_actions=int(model.action_space.n))
     return RandomAgent()
 
 
@@ -164,8 +165,9 @@ def test_models_are_shipped():
             for opp in ("nominal", "gtp"):
                 assert f"{algo}_{mode}_vs_{opp}" in names
     total = sum(p.stat().st_size for p in MODELS)
-    # the wheel carries them: 8 MB, of which a shielded DQN's critic (3 x 256 units) is ~0.8 MB
-    assert total < 8e6, f"shipped models weigh {total / 1e6:.1f} MB"
+    # the wheel carries them: 10 MB, of which a shielded model's critic (3 x 256 units) is
+    # ~0.8 MB and qnet_gtp's fitted Q-network (3 x 256, with its target copy) 1.2 MB
+    assert total < 10e6, f"shipped models weigh {total / 1e6:.1f} MB"
     for p in MODELS:
         meta = _meta(p)
         assert meta["num_timesteps"] > 0 and meta["learn_time_s"] > 0
@@ -192,6 +194,7 @@ AGAINST_RATIONAL = {
     "against nominal, which never yields, it collides as GTP-UDrive's one-shot play does",
     "dqn_oneshot_vs_gtp_capped": "the same, on a lattice with GTP-UDrive's end point",
     "dqn_oneshot_vs_gtp_shielded": "the same with a safety critic of gtp's answers alone",
+    "qnet_oneshot_vs_gtp_shielded": "the same critic on a Q-network fitted on gtp's answers",
 }
 """Shipped models made for the rational opponent they were trained with (``gtp``), and
 documented not to yield to ``nominal``: held to beating random against ``gtp`` instead."""
