@@ -5,16 +5,16 @@ first observation, one lattice row, one reward. DQN learns it from the one row i
 per episode. A payoff table of :mod:`baselines.lattice_oracle` (``--save``) holds the
 env's outcome of *every* row of each scene, so the same Q-network can be fitted by plain
 regression on all of them (full-information feedback; no TD update is needed, the
-episode has one step). Issue 18, ``dqn_gtp_shielded``'s fifth stage (docs/rl.md): on the
-same 53,262 scenes its safety critic learns from, a net fitted so picks safe rows whose mean
-Q is 1.06x GTP-UDrive's where the DQN trained by SB3 picks 1.08x.
+episode has one step). Issue 18, the one-shot learner's fifth stage (``qnet_gtp``,
+docs/rl.md): on the same 53,262 scenes its safety critic learns from, a net fitted so picks
+safe rows whose mean Q is 1.06x GTP-UDrive's where the DQN trained by SB3 picks 1.08x.
 
 ::
 
     python -m baselines.table_qnet --tables t26.npz t27.npz m28.npz \\
         --like models/dqn_oneshot_vs_gtp_capped/seeds/seed0.zip --seed 0 --out runs/q/seed0.zip
     python -m baselines.table_critic fit --tables t26.npz t27.npz m28.npz --threshold 0.005 \\
-        --penalty 30 --models runs/q/seed0.zip --out runs/q/shielded
+        --penalty 100 --models runs/q/seed0.zip --out runs/q/shielded
 
 - **Target**: each row's reward under the DQN's own ``log_capped`` transform,
   ``-log(1 + min(Q, 5) / 0.01)`` (:func:`gtp_env.envs.rewards.log_capped_payoff`), so the
@@ -46,8 +46,8 @@ import numpy as np
 from agents.safety import unsafe_rows
 
 HIDDEN = (256, 256, 256)
-"""Hidden layers of the fitted net (the DQN's 128 x 128 fitted the same way picked rows at
-1.08x GTP-UDrive's mean Q on the validation tables, this one at 1.05x)."""
+"""Hidden layers of the fitted net (the DQN's 128 x 128, fitted on the safe rows alone,
+picked rows at 1.08x GTP-UDrive's mean Q on the validation tables, this one at 1.05x)."""
 EPOCHS = 150
 """Passes over the tables (the validation picks still improved from 100 to 150)."""
 LEARNING_RATE = 1e-3
