@@ -58,8 +58,9 @@ end point (``configs/baselines/dqn_capped.yml``); ``dqn_gtp_shielded`` is that m
 learned safety critic (:mod:`agents.safety`, :mod:`baselines.safety_critic`);
 ``qnet_gtp`` is a DQN model of that lattice whose Q-network was fitted offline on every
 strategy's payoff against ``gtp`` in payoff tables (:mod:`baselines.table_qnet`), with the
-same critic (one-shot only); ``dqn_population`` the same learner against the opponent mixture on a lattice with waits,
-shielded by a critic of every member's unsafe strategies for both cars."""
+same critic (one-shot only); ``dqn_population`` the same learner as ``dqn_gtp_shielded``
+against the opponent mixture on a lattice with waits, shielded by a critic of every
+member's unsafe strategies for both cars."""
 
 RLLIB_ALIASES: dict[str, str] = {
     "rllib_independent": "rllib_{mode}_independent",

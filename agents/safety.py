@@ -9,10 +9,11 @@ the env's outcome of every row from many scenes: ``p[k]``, the probability that 
 
     argmax_k q[k] - penalty * p[k]  over the rows with  p[k] < threshold,
 
-and, if no row passes, the row with the lowest ``p``. ``penalty`` (0 by default: the
-policy's own order) makes the policy pay for the critic's doubt among the rows it lets
-through, so that a sharp value net does not pick a row on the edge of the refused ones. Near the switch the critic is
-unsure of the fast rows and the shield keeps to the rows safe on both sides.
+and, if no row passes, the row with the lowest ``p``. Near the switch the critic is
+unsure of the fast rows and the shield keeps to the rows safe on both sides. ``penalty``
+(0 by default: the policy's own order) makes the policy pay for the critic's doubt among
+the rows it lets through, so that a sharp value net (``qnet_gtp``,
+:mod:`baselines.table_qnet`) does not pick a row at the edge of the refused ones.
 
 The critic is part of the model: :func:`baselines.safety_critic.attach` stores
 :meth:`SafetyCritic.spec` in the saved DQN (its attribute ``safety_critic``), and

@@ -153,6 +153,11 @@ def fold_standardization(net: Any, mean: np.ndarray, spread: np.ndarray) -> Any:
     return folded
 
 
+def _refuse_shielded(model: Any, like: str | Path) -> None:
+    if getattr(model, "safety_critic", None) is not None:
+        raise ValueError(f"{like} carries a safety critic: give the DQN without it")
+
+
 def write_dqn(like: str | Path, net: Any, hidden: Sequence[int], out: str | Path) -> Path:
     """The DQN of ``like`` (its spaces, lattice and settings) with its Q-network (and
     target) replaced by ``net`` (an :func:`mlp` of raw observations), saved atomically."""
@@ -164,8 +169,7 @@ def write_dqn(like: str | Path, net: Any, hidden: Sequence[int], out: str | Path
     if out.suffix != ".zip":
         raise ValueError(f"the model's path must end in .zip, got {out}")
     model = DQN.load(like, device="cpu")
-    if getattr(model, "safety_critic", None) is not None:
-        raise ValueError(f"{like} carries a safety critic: give the DQN without it")
+    _refuse_shielded(model, like)
     n_in, n_out = model.observation_space.shape[0], model.action_space.n
     if net[0].in_features != n_in or net[-1].out_features != n_out:
         raise ValueError(
@@ -205,7 +209,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         except ValueError:
             p.error(f"--hidden {a.hidden!r}: expected comma-separated layer widths")
         tables = load_tables(a.tables)
-        load_dqn(a.like, tables[0])  # a DQN of the tables' lattice
+        _refuse_shielded(load_dqn(a.like, tables[0]).model, a.like)  # before the fit
         obs = np.concatenate([t["obs"] for t in tables])
         q = np.concatenate([t["Q"] for t in tables])
         collision = np.concatenate([t["collision"] for t in tables])
