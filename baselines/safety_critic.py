@@ -208,40 +208,74 @@ def fit_critic(
         raise ValueError(f"obs (N, d) and unsafe (N, K) expected, got {obs.shape}, {unsafe.shape}")
     if epochs < 1:
         raise ValueError(f"epochs must be >= 1, got {epochs!r}")
+    y = torch.from_numpy(unsafe.astype(np.float32))
+
+    def loss(out: Any, b: Any) -> Any:
+        return torch.nn.functional.binary_cross_entropy_with_logits(out, y[b])
+
+    sizes = [obs.shape[1], *hidden, unsafe.shape[1]]
+    net = train_mlp(obs, sizes, loss, epochs=epochs, seed=seed)
+    linear = [m for m in net if isinstance(m, torch.nn.Linear)]
+    return SafetyCritic(
+        weights=tuple(m.weight.detach().numpy().T.copy() for m in linear),
+        biases=tuple(m.bias.detach().numpy().copy() for m in linear),
+        threshold=threshold,
+        info={"hidden": list(hidden), "epochs": epochs, "seed": int(seed), **(info or {})},
+    )
+
+
+def mlp(sizes: Sequence[int]) -> Any:
+    """``Linear, ReLU, ..., Linear`` through layer widths ``sizes`` (inputs first): the
+    layout of SB3's ``QNetwork.q_net``."""
+    import torch
+
+    layers: list[Any] = []
+    for i in range(len(sizes) - 1):
+        layers.append(torch.nn.Linear(int(sizes[i]), int(sizes[i + 1])))
+        if i < len(sizes) - 2:
+            layers.append(torch.nn.ReLU())
+    return torch.nn.Sequential(*layers)
+
+
+def train_mlp(
+    x: np.ndarray,
+    sizes: Sequence[int],
+    batch_loss: Any,
+    *,
+    epochs: int,
+    lr: float = 1e-3,
+    seed: int = 0,
+    batch: int = 256,
+    progress: bool = False,
+) -> Any:
+    """An :func:`mlp` of ``sizes`` fitted on inputs ``x`` (N, d): Adam at ``lr``, annealed
+    to 0 over ``epochs`` (cosine), minibatches of ``batch`` rows drawn without replacement,
+    each scored by ``batch_loss(net(x[b]), b)`` (``b`` the rows' indices). Deterministic for
+    a given ``seed`` (one torch thread while it trains)."""
+    import torch
+    from tqdm.auto import tqdm
+
     threads = torch.get_num_threads()
     torch.set_num_threads(1)
     try:
         gen = torch.Generator().manual_seed(int(seed))
-        sizes = [obs.shape[1], *hidden, unsafe.shape[1]]
         torch.manual_seed(int(seed))
-        layers: list[torch.nn.Module] = []
-        for i in range(len(sizes) - 1):
-            layers.append(torch.nn.Linear(sizes[i], sizes[i + 1]))
-            if i < len(sizes) - 2:
-                layers.append(torch.nn.ReLU())
-        net = torch.nn.Sequential(*layers)
-        opt = torch.optim.Adam(net.parameters(), 1e-3)
+        net = mlp(sizes)
+        opt = torch.optim.Adam(net.parameters(), lr)
         sched = torch.optim.lr_scheduler.CosineAnnealingLR(opt, epochs)
-        x = torch.from_numpy(obs)
-        y = torch.from_numpy(unsafe.astype(np.float32))
-        for _ in range(epochs):
-            perm = torch.randperm(len(x), generator=gen)
-            for j in range(0, len(perm), 256):
-                b = perm[j : j + 256]
-                loss = torch.nn.functional.binary_cross_entropy_with_logits(net(x[b]), y[b])
+        xt = torch.from_numpy(np.asarray(x, np.float32))
+        for _ in tqdm(range(epochs), desc="epochs", disable=not progress):
+            perm = torch.randperm(len(xt), generator=gen)
+            for j in range(0, len(perm), batch):
+                b = perm[j : j + batch]
+                loss = batch_loss(net(xt[b]), b)
                 opt.zero_grad()
                 loss.backward()
                 opt.step()
             sched.step()
-        linear = [m for m in net if isinstance(m, torch.nn.Linear)]
-        return SafetyCritic(
-            weights=tuple(m.weight.detach().numpy().T.copy() for m in linear),
-            biases=tuple(m.bias.detach().numpy().copy() for m in linear),
-            threshold=threshold,
-            info={"hidden": list(hidden), "epochs": epochs, "seed": int(seed), **(info or {})},
-        )
     finally:
         torch.set_num_threads(threads)
+    return net
 
 
 def attach(model_path: str | Path, critic: SafetyCritic, out_path: str | Path) -> Path:

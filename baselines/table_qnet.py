@@ -79,10 +79,12 @@ def fit_qnet(
     seed: int = 0,
     progress: bool = False,
 ) -> tuple[Any, np.ndarray, np.ndarray]:
-    """A torch MLP ``standardized obs (N, d) -> reward of each row (N, K)``, fitted on the
-    safe rows, with the mean and spread (d,) it standardizes by."""
+    """A torch MLP ``standardized obs (N, d) -> reward of each row (N, K)``, fitted on every
+    row (an unsafe one at ``unsafe_weight``), with the mean and spread (d,) it
+    standardizes by (:func:`baselines.safety_critic.train_mlp`)."""
     import torch
-    from tqdm.auto import tqdm
+
+    from baselines.safety_critic import train_mlp
 
     obs = np.asarray(obs, np.float32)
     if obs.ndim != 2 or np.shape(q) != np.shape(collision) or len(q) != len(obs):
@@ -100,42 +102,23 @@ def fit_qnet(
     if not safe.any():
         raise ValueError("the tables have no safe row to fit")
     mean, spread = obs.mean(axis=0), obs.std(axis=0) + 1e-6
-    threads = torch.get_num_threads()
-    torch.set_num_threads(1)
-    try:
-        torch.manual_seed(int(seed))
-        gen = torch.Generator().manual_seed(int(seed))
-        net = mlp(obs.shape[1], target.shape[1], hidden)
-        opt = torch.optim.Adam(net.parameters(), lr)
-        sched = torch.optim.lr_scheduler.CosineAnnealingLR(opt, epochs)
-        x = torch.from_numpy((obs - mean) / spread)
-        y = torch.from_numpy(target)
-        w = torch.from_numpy(np.where(safe, 1.0, unsafe_weight).astype(np.float32))
-        for _ in tqdm(range(epochs), desc="epochs", disable=not progress):
-            perm = torch.randperm(len(x), generator=gen)
-            for j in range(0, len(perm), BATCH):
-                b = perm[j : j + BATCH]
-                loss = (((net(x[b]) - y[b]) ** 2) * w[b]).sum() / w[b].sum().clamp(min=1.0)
-                opt.zero_grad()
-                loss.backward()
-                opt.step()
-            sched.step()
-    finally:
-        torch.set_num_threads(threads)
+    y = torch.from_numpy(target)
+    w = torch.from_numpy(np.where(safe, 1.0, unsafe_weight).astype(np.float32))
+
+    def loss(out: Any, b: Any) -> Any:
+        return (((out - y[b]) ** 2) * w[b]).sum() / w[b].sum().clamp(min=1.0)
+
+    net = train_mlp(
+        (obs - mean) / spread,
+        [obs.shape[1], *hidden, target.shape[1]],
+        loss,
+        epochs=epochs,
+        lr=lr,
+        seed=seed,
+        batch=BATCH,
+        progress=progress,
+    )
     return net, mean, spread
-
-
-def mlp(n_in: int, n_out: int, hidden: Sequence[int]) -> Any:
-    """``Linear, ReLU, ..., Linear``: the layout of SB3's ``QNetwork.q_net``."""
-    import torch
-
-    sizes = [n_in, *map(int, hidden), n_out]
-    layers: list[Any] = []
-    for i in range(len(sizes) - 1):
-        layers.append(torch.nn.Linear(sizes[i], sizes[i + 1]))
-        if i < len(sizes) - 2:
-            layers.append(torch.nn.ReLU())
-    return torch.nn.Sequential(*layers)
 
 
 def fold_standardization(net: Any, mean: np.ndarray, spread: np.ndarray) -> Any:
@@ -160,7 +143,8 @@ def _refuse_shielded(model: Any, like: str | Path) -> None:
 
 def write_dqn(like: str | Path, net: Any, hidden: Sequence[int], out: str | Path) -> Path:
     """The DQN of ``like`` (its spaces, lattice and settings) with its Q-network (and
-    target) replaced by ``net`` (an :func:`mlp` of raw observations), saved atomically."""
+    target) replaced by ``net`` (a :func:`baselines.safety_critic.mlp` of raw
+    observations), saved atomically."""
     from stable_baselines3 import DQN
 
     from gtp_env.io import atomic_path

@@ -131,10 +131,11 @@ def _mean_payoff(path: Path, agent, opponent, role: str = "ego") -> float:
     from gtp_env.registry import make_agent
 
     mode = "receding" if "_receding_" in path.name else "one_shot"
-    action_type = "discrete" if SB3Agent(path).discrete else "continuous"
+    model = SB3Agent(path)
+    action_type = "discrete" if model.discrete else "continuous"
     other = make_agent(opponent) if isinstance(opponent, str) else opponent
     duration = {} if path.stem in SHIPPED_ENV else {"time": {"episode_duration": 12.0}}
-    lattice = players_lattice({role: SB3Agent(path)}) if action_type == "discrete" else None
+    lattice = players_lattice({role: model}) if model.discrete else None
     env = gtp_env.parallel_env(
         mode=mode, action_type={role: action_type}, lattice=lattice, **duration
     )
