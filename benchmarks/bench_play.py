@@ -115,20 +115,31 @@ def play(
     return records
 
 
+def solved(eq) -> tuple[str, ...]:
+    """The players a solve answered: both, or the one a solve of a game come apart answered
+    alone (``info["alone"]``, :mod:`agents.gtp.decoupling`)."""
+    alone = eq.info.get("alone")
+    return ("ego", "opponent") if alone is None else (alone,)
+
+
 def certify(records: list[dict], budget: int) -> None:
-    """Certified J of each game's answer, in ``record["certified_J"]`` (the opponent agent's
-    solve of a game is the ego agent's, checked)."""
+    """Certified J of each game's answer, in ``record["certified_J"]``: the certificate's
+    gaps of the players the ego agent's solve answered. Where both agents answered a
+    player, their strategies must be the same (checked)."""
     games = [r for r in records if r["agent"] == "ego"]
     twins = {(r["seed"], r["time"]): r for r in records if r["agent"] == "opponent"}
     for r in tqdm(games, desc="certificates"):
         eq = r["eq"]
         twin = twins.get((r["seed"], r["time"]))
-        if twin is not None and not (
-            np.array_equal(twin["eq"].ego, eq.ego)
-            and np.array_equal(twin["eq"].opponent, eq.opponent)
-        ):
-            raise AssertionError(f"the two agents disagree on the game of {r['seed'], r['time']}")
-        r["certified_J"] = equilibrium_gap(r["scene"], eq.ego, eq.opponent, budget=budget).J
+        shared = () if twin is None else set(solved(eq)) & set(solved(twin["eq"]))
+        for agent in shared:
+            if not np.array_equal(twin["eq"].strategy(agent), eq.strategy(agent)):
+                raise AssertionError(
+                    f"the two agents disagree on the {agent}'s answer of the game of "
+                    f"{r['seed'], r['time']}"
+                )
+        cert = equilibrium_gap(r["scene"], eq.ego, eq.opponent, budget=budget)
+        r["certified_J"] = float(sum(cert.gaps[a] for a in solved(eq)))
 
 
 def random_ego_loop(env, seconds: float, seed: int, after_step=None) -> dict:

@@ -67,7 +67,7 @@ class GTPAgent:
             and scene.time > self._last_time
         ):
             warm = self.last_equilibrium
-        eq = solve(scene, self.config, warm_start=warm)
+        eq = solve(scene, self.config, warm_start=warm, player=agent)
         self.last_equilibrium, self._last_time = eq, scene.time
         low, high = agent_bounds(scene.config, agent)
         action = strategy_to_action(eq.strategy(agent), low, high)

@@ -106,6 +106,13 @@ class SolverConfig:
     warm re-solves in play took 0.69x the default's CPU time and certified J <= 1e-3 on
     89% of them against 98.5% (held-out seeds; docs/solver.md). Cold solves and the full
     refinement after a stale check keep ``search_min_step``."""
+    apart: bool = True
+    """Whether a warm re-solve uses a game come apart: a player whose payoff provably no
+    longer depends on the other's strategy (it is through the conflict zone and out of
+    reach, :mod:`agents.gtp.decoupling`) answers on its own first, is not checked again
+    when the other moves, and, when it is the player who will play the answer
+    (``solve(player=...)``, as :class:`~agents.gtp.agent.GTPAgent` asks), is the only one
+    solved. False: both players, always (:func:`~agents.gtp.fast.refine_warm`)."""
     # reference mode (the paper's nested PSO, agents.gtp.reference; the paper gives no
     # settings: these are [choice: reference-pso-settings], see docs/solver.md)
     swarm: int = 12
@@ -167,6 +174,8 @@ class SolverConfig:
         if not (_is_real(self.warm_shrink) and 1 < self.warm_shrink < math.inf):
             raise ValueError(f"warm_shrink must be a finite number > 1, got {self.warm_shrink!r}")
         check_int("seed_rounds", self.seed_rounds, 0)
+        if not isinstance(self.apart, bool | np.bool_):
+            raise ValueError(f"apart must be True or False, got {self.apart!r}")
         if not self.no_wait_share <= 1:
             raise ValueError(f"no_wait_share must be in [0, 1], got {self.no_wait_share!r}")
         for name in ("patience", "inner_patience"):

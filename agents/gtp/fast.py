@@ -27,6 +27,15 @@ re-solve in full). On the later re-solves a large gain is searched like any othe
 it was the safety indicator (eq. 9) switching off, the interaction gone after a slow-down
 of a centimetre per second (a gain of about 0.1), which the local search takes.
 
+Once a player is through the conflict zone and out of the other's reach, its payoff no
+longer depends on the other's strategy (:mod:`agents.gtp.decoupling`, exact by
+construction): the game has come apart. A warm re-solve then answers that player first, on
+its own (:func:`respond_alone`: its answer is a best response to every strategy of the
+other), and the other player best-responds to it; neither is checked again when the other
+moves. A solve asked by the player who is apart (``player``) stops after its own answer:
+the other's part cannot change it. Both agents of a game compute that player's answer the
+same way, from the same inputs, so they still agree on it to the last bit.
+
 The warm checks run the ego first (:data:`WARM_ORDER`): in the default scenario the
 left-turning ego, whose waypoints are free, gains at the shifted equilibrium about half
 the time and the straight-driving opponent about one time in seven (in-play seeds 0-9),
@@ -193,11 +202,97 @@ def refine_warm(
     return strat["ego"], strat["opponent"], gaps, rounds, moved
 
 
+def respond_alone(
+    game: Game,
+    cfg: SolverConfig,
+    agent: str,
+    x0: np.ndarray,
+    other: Trajectory,
+    pool: np.ndarray,
+    stale_in_full: bool,
+) -> tuple[np.ndarray, float, bool]:
+    """``agent``'s best response to the other's one trajectory, from ``x0`` (6,): checked
+    first (:func:`~agents.gtp.search.best_deviation`), searched only when it gains.
+
+    A gain above ``warm_stale`` on the first re-solve after a cold solve (``stale_in_full``),
+    or a warm search that runs out of ``warm_iters``, sends the player to a full search
+    (its pool and ``search_starts`` starts, as in :func:`refine`), which is checked again.
+    At most ``max_rounds`` checks.
+
+    Returns:
+        ``(strategy, gap, moved)``: the answer, its gap (0 after a converged warm search,
+        inf when ``max_rounds`` ran out first) and whether it left ``x0``.
+    """
+    warm_min_step = cfg.search_min_step if cfg.warm_min_step is None else cfg.warm_min_step
+    x, moved, full = x0, False, False
+    for _ in range(cfg.max_rounds):
+        best, q, q0, step = best_deviation(
+            game, agent, x, other, step=cfg.later_step, tol=cfg.tol, pool=pool
+        )
+        gap = max(q0 - q, 0.0)
+        if gap <= cfg.tol:
+            return x, gap, moved
+        moved = True
+        full = full or (stale_in_full and gap > cfg.warm_stale)
+        if full:
+            x, _, _ = local_best_response(
+                game, agent, x, other, iters=cfg.search_iters, step=cfg.warm_step,
+                min_step=cfg.search_min_step, race_step=cfg.race_step, pool=(pool, None),
+                n_starts=cfg.search_starts,
+            )  # fmt: skip
+            continue
+        search: dict[str, bool] = {}
+        x, _, _ = local_best_response(
+            game, agent, best, other, iters=cfg.warm_iters,
+            step=cfg.warm_step if step is None else step, min_step=warm_min_step, n_starts=1,
+            explore=False, cheap_first=True, shrink=cfg.warm_shrink, report=search,
+        )  # fmt: skip
+        if search["converged"]:
+            return x, 0.0, True
+        full = True  # cut short: the next gain is searched in full
+        if game.out_of_time():
+            break
+    return x, np.inf, moved
+
+
+def refine_apart(
+    game: Game,
+    cfg: SolverConfig,
+    se: np.ndarray,
+    so: np.ndarray,
+    pools: dict[str, np.ndarray],
+    stale_in_full: bool,
+    apart: tuple[str, ...],
+    only: str | None,
+) -> tuple[np.ndarray, np.ndarray, dict[str, float], bool]:
+    """A warm re-solve of a game come apart: each player of ``apart`` (whose payoff no
+    strategy of the other changes) answers on its own first (:func:`respond_alone`), then
+    the other player best-responds to the answers. ``only`` (a player of ``apart``): that
+    player alone; the other keeps its shifted strategy and a NaN gap.
+
+    Returns:
+        ``(ego, opponent, gaps, moved)``.
+    """
+    strat = {"ego": se, "opponent": so}
+    gaps = {a: np.nan for a in AGENTS}
+    order = (only,) if only is not None else (*apart, *(a for a in WARM_ORDER if a not in apart))
+    moved = False
+    for agent in order:
+        other = game.rollout(OTHER[agent], strat[OTHER[agent]])
+        strat[agent], gaps[agent], m = respond_alone(
+            game, cfg, agent, strat[agent], other, pools[agent], stale_in_full
+        )
+        moved = moved or m
+    return strat["ego"], strat["opponent"], gaps, moved
+
+
 def solve_fast(
     game: Game,
     cfg: SolverConfig,
     warm: tuple[np.ndarray, np.ndarray] | None,
     stale_in_full: bool = True,
+    apart: tuple[str, ...] = (),
+    player: str | None = None,
 ) -> dict[str, Any]:
     """Pool game, then refinement of the ranked candidates until one converges.
 
@@ -213,12 +308,35 @@ def solve_fast(
         stale_in_full: whether a warm check's gain above ``warm_stale`` sends the shifted
             pair to a full refinement (the first re-solve after a cold solve) rather than
             to that player's local search.
+        apart: the players whose payoff no longer depends on the other's strategy
+            (:func:`agents.gtp.decoupling.independent_of_other`). Warm-started, the solve
+            is then :func:`refine_apart`'s, whatever its gaps (the answer of a player
+            apart must not depend on the other's shifted strategy, which a fallback to
+            the refinements below would make it do).
+        player: who will play the answer. A player of ``apart`` is solved alone: the
+            other's gap is NaN, and J is the player's own gap.
 
     Returns:
         ``{"ego", "opponent", "gaps", "J", "iterations", "info"}``.
     """
     info: dict[str, Any] = {}
     strategies = {agent: pool_strategies(game, agent, cfg) for agent in AGENTS}
+    if warm is not None and apart:
+        only = player if player in apart else None
+        se, so, gaps, moved = refine_apart(
+            game, cfg, warm[0], warm[1], strategies, stale_in_full, apart, only
+        )
+        info = {"warm": True, "held": not moved, "apart": list(apart)}
+        if only is not None:
+            info["alone"] = only
+        return {
+            "ego": se,
+            "opponent": so,
+            "gaps": gaps,
+            "J": float(np.nansum(list(gaps.values()))),
+            "iterations": 1,
+            "info": info,
+        }
     if warm is not None:
         se, so, gaps, rounds, moved = refine_warm(
             game, cfg, warm[0], warm[1], strategies, stale_in_full

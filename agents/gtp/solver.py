@@ -48,6 +48,7 @@ from typing import Any
 import numpy as np
 
 from agents.gtp.config import SolverConfig
+from agents.gtp.decoupling import independent_of_other
 from agents.gtp.fast import shift_plans, solve_fast
 from agents.gtp.game import Game
 from agents.gtp.pool import check_lattice, solve_lattice
@@ -69,13 +70,15 @@ class Equilibrium:
     opponent: np.ndarray
     """Opponent strategy, same layout."""
     J: float
-    """Nikaido-Isoda gap of eq. 5 as estimated by the solver's own best-response search."""
+    """Nikaido-Isoda gap of eq. 5 as estimated by the solver's own best-response search
+    (a solve of one player alone, ``info["alone"]``: that player's gap)."""
     Q: dict[str, float]
     """Payoff Q^p (eq. 15) of each player."""
     terms: dict[str, dict[str, float]]
     """Every payoff term of each player (see :mod:`gtp_env.model.payoff`)."""
     gaps: dict[str, float]
-    """Each player's improvement found by its last best-response search [-]."""
+    """Each player's improvement found by its last best-response search [-] (NaN for the
+    player a solve of the other alone did not search)."""
     iterations: int
     """Refinement rounds (fast) or outer PSO iterations (reference)."""
     evaluations: int
@@ -109,6 +112,7 @@ def solve(
     config: SolverConfig | None = None,
     warm_start: Equilibrium | None = None,
     lattice: dict[str, np.ndarray] | None = None,
+    player: str | None = None,
     **overrides: Any,
 ) -> Equilibrium:
     """Find a generalized Nash equilibrium of the game played from ``scene``.
@@ -120,6 +124,12 @@ def solve(
         lattice: ``{"ego": (K, 6), "opponent": (L, 6)}`` strategies: solve the finite
             game on them only (the pool game, exact, no refinement); ``J`` is then the
             lattice gap.
+        player: the player who will play the answer ("ego" or "opponent"), or None.
+            With ``apart`` (the default) in a warm fast solve, when that player's payoff
+            provably no longer depends on the other's strategy
+            (:func:`agents.gtp.decoupling.independent_of_other`, ``info["apart"]``), only
+            that player is solved: ``info["alone"]`` names it, the other keeps its
+            shifted strategy with a NaN gap, and ``J`` is the player's own gap.
         **overrides: fields of :class:`SolverConfig` to change, e.g. ``budget_ms=30``.
 
     Returns:
@@ -146,6 +156,8 @@ def solve(
         cfg = config
     if lattice is not None:
         lattice = check_lattice(lattice)
+    if player is not None and player not in AGENTS:
+        raise ValueError(f"player must be one of {AGENTS} or None, got {player!r}")
     # -- the solve: the lattice game, the paper's nested PSO, or fast mode --------
     t0 = time.perf_counter()
     deadline = None if cfg.budget_ms is None else t0 + cfg.budget_ms / 1e3
@@ -160,7 +172,10 @@ def solve(
             warm = shift_plans(warm_start.scene, scene, warm_start.ego, warm_start.opponent)
         # a stale check refines in full only on the first re-solve after a cold solve
         after_cold = warm_start is not None and not warm_start.info.get("warm")
-        raw = solve_fast(game, cfg, warm, stale_in_full=after_cold)
+        apart: tuple[str, ...] = ()
+        if warm is not None and cfg.apart:
+            apart = tuple(a for a in AGENTS if independent_of_other(scene, a, game))
+        raw = solve_fast(game, cfg, warm, after_cold, apart, player)
     # -- the answer: both payoffs (eq. 15) and their terms at the pair -------------
     se, so = raw["ego"], raw["opponent"]
     pay = payoff_matrix(game.rollout("ego", se), game.rollout("opponent", so), scene.config)
