@@ -9,7 +9,10 @@ the env's outcome of every row from many scenes: ``p[k]``, the probability that 
 
     argmax_k q[k] - penalty * p[k]  over the rows with  p[k] < threshold,
 
-and, if no row passes, the row with the lowest ``p``. Near the switch the critic is
+and, if no row passes, its ``fallback`` (:mod:`agents.fallback`): the row with the
+lowest ``p`` (``"min_p"``, the default and the rule of every model saved before the
+field), or a model-based rule that reads the scene (``"pool_equilibrium"``), which the
+player applies (:class:`agents.sb3_agent.SB3Agent`). Near the switch the critic is
 unsure of the fast rows and the shield keeps to the rows safe on both sides. ``penalty``
 (0 by default: the policy's own order) makes the policy pay for the critic's doubt among
 the rows it lets through, so that a sharp value net (``qnet_gtp``,
@@ -44,6 +47,8 @@ class SafetyCritic:
         info: how it was trained (scenes, label, epochs, seed, ...), for the record.
         penalty: among the rows let through, the policy plays ``argmax q - penalty * p``
             (``q`` in the policy's value units); 0 plays ``argmax q``.
+        fallback: what is played where every row is refused, one of
+            :data:`agents.fallback.FALLBACKS` (``"min_p"``: the row of lowest ``p``).
     """
 
     weights: tuple[np.ndarray, ...]
@@ -51,6 +56,7 @@ class SafetyCritic:
     threshold: float
     info: Mapping[str, Any]
     penalty: float = 0.0
+    fallback: str = "min_p"
 
     def __post_init__(self) -> None:
         if not self.weights or len(self.weights) != len(self.biases):
@@ -72,6 +78,9 @@ class SafetyCritic:
         if not 0.0 < self.threshold <= 1.0:
             raise ValueError(f"threshold must be in (0, 1], got {self.threshold!r}")
         object.__setattr__(self, "penalty", check_penalty(self.penalty))  # frozen
+        from agents.fallback import check_fallback
+
+        check_fallback(self.fallback)
 
     @property
     def n_inputs(self) -> int:
@@ -96,9 +105,17 @@ class SafetyCritic:
         return p[0] if one else p
 
     def shield(self, q_values: np.ndarray, observations: np.ndarray) -> np.ndarray | int:
-        """The shielded rows for the policy's Q-values (N, K) (or one row for (K,))."""
+        """The shielded rows for the policy's Q-values (N, K) (or one row for (K,)), with
+        the row of lowest ``p`` where every row is refused (a scene-based ``fallback`` is
+        the player's to apply there: :meth:`refuses_all`)."""
         p = self.unsafe_probability(observations)
         return shielded_rows(q_values, p, self.threshold, self.penalty)
+
+    def refuses_all(self, p_unsafe: np.ndarray) -> np.ndarray | bool:
+        """Whether every row is refused (``p >= threshold``), per scene of ``p`` (N, K), or a
+        bool for one scene (K,)."""
+        refused = (np.asarray(p_unsafe) >= self.threshold).all(axis=-1)
+        return bool(refused) if refused.ndim == 0 else refused
 
     def spec(self) -> dict[str, Any]:
         """A picklable description (the model attribute ``safety_critic``)."""
@@ -107,13 +124,14 @@ class SafetyCritic:
             "biases": [np.asarray(b, np.float32) for b in self.biases],
             "threshold": float(self.threshold),
             "penalty": float(self.penalty),
+            "fallback": self.fallback,
             "info": dict(self.info),
         }
 
     @classmethod
     def from_spec(cls, spec: Mapping[str, Any] | None) -> SafetyCritic | None:
         """From :meth:`spec` (a model's ``safety_critic``; one saved before ``penalty``
-        existed has none: 0); None gives None."""
+        existed has none: 0, before ``fallback``: ``"min_p"``); None gives None."""
         if spec is None:
             return None
         missing = {"weights", "biases", "threshold"} - set(spec)
@@ -125,6 +143,7 @@ class SafetyCritic:
             threshold=float(spec["threshold"]),
             info=dict(spec.get("info", {})),
             penalty=spec.get("penalty", 0.0),
+            fallback=spec.get("fallback", "min_p"),
         )
 
 

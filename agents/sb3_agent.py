@@ -19,7 +19,9 @@ model trained on another lattice than the default (the config's ``env_kwargs: {l
 ...}``; the model's ``lattice``) says so in :attr:`SB3Agent.lattice_spec`, which the
 evaluation code passes to the environment (:func:`gtp_env.envs.lattice.players_lattice`).
 A DQN with a safety critic (:mod:`agents.safety`; the model's ``safety_critic``) plays
-the best row by its Q-values among the rows the critic does not refuse.
+the best row by its Q-values among the rows the critic does not refuse, and the critic's
+fallback (:mod:`agents.fallback`) where it refuses every row; a model-based fallback
+reads ``info["scene"]`` there.
 """
 
 from __future__ import annotations
@@ -88,11 +90,15 @@ class SB3Agent:
         algo: ``"PPO"``, ``"SAC"``, ``"DQN"``, ... (None: read from the file).
         deterministic: act with the policy's mode (True, the default) or sample.
         device: torch device of the policy.
+        fallback: for a model with a safety critic, play this fallback
+            (:data:`agents.fallback.FALLBACKS`) instead of the one saved with the critic
+            (None: the saved one, ``"min_p"`` for models saved before the field).
 
     Raises:
         FileNotFoundError: ``path`` does not exist.
         ValueError: not a stable-baselines3 model, ``algo`` unknown or not the one that
-            saved it, ``deterministic`` not a bool.
+            saved it, ``deterministic`` not a bool, an unknown ``fallback`` or one given
+            for a model without a safety critic.
     """
 
     def __init__(
@@ -101,6 +107,7 @@ class SB3Agent:
         algo: str | None = None,
         deterministic: bool = True,
         device: str = "cpu",
+        fallback: str | None = None,
     ) -> None:
         import stable_baselines3
         from stable_baselines3.common.base_class import BaseAlgorithm
@@ -148,6 +155,12 @@ class SB3Agent:
                 f"{self.path}: a safety critic of {self.safety.n_rows} rows shields a DQN of "
                 f"as many actions, not a {self.algo} with action space {self.action_space}"
             )
+        if fallback is not None:
+            if self.safety is None:
+                raise ValueError(f"{self.path}: fallback={fallback!r} needs a safety critic")
+            import dataclasses
+
+            self.safety = dataclasses.replace(self.safety, fallback=fallback)  # checks it
 
     @property
     def action_type(self) -> str:
@@ -171,7 +184,7 @@ class SB3Agent:
                 )
             obs = np.concatenate([obs, np.asarray(ROLE_INDICATOR[role], np.float32)])
         if self.safety is not None:  # greedy under the shield, sampled or not
-            return self._shielded(obs)
+            return self._shielded(obs, info)
         action, _ = self.model.predict(obs, deterministic=self.deterministic)
         if self.discrete:
             return int(np.asarray(action).reshape(()))
@@ -183,13 +196,40 @@ class SB3Agent:
             return apply_band(np.asarray(action).reshape(-1), self.no_wait_band)
         return np.asarray(action, dtype=np.float32).reshape(-1)
 
-    def _shielded(self, obs: np.ndarray) -> int:
-        """The best row by the DQN's Q-values that the safety critic does not refuse."""
+    @property
+    def needs_scene(self) -> bool:
+        """Whether :meth:`act` may read ``info["scene"]`` (a scene-based fallback)."""
+        from agents.fallback import SCENE_FALLBACKS
+
+        return self.safety is not None and self.safety.fallback in SCENE_FALLBACKS
+
+    def _shielded(self, obs: np.ndarray, info: dict[str, Any] | None) -> int:
+        """The best row by the DQN's Q-values that the safety critic does not refuse, and
+        its fallback where it refuses every row."""
         import torch
+
+        from agents.fallback import MIN_P, fallback_row
+        from agents.safety import shielded_rows
 
         with torch.no_grad():
             q = self.model.q_net(torch.as_tensor(obs[None], dtype=torch.float32)).numpy()[0]
-        return int(self.safety.shield(q, obs))
+        p = self.safety.unsafe_probability(obs)
+        if self.safety.fallback == MIN_P or not self.safety.refuses_all(p):
+            return int(shielded_rows(q, p, self.safety.threshold, self.safety.penalty))
+        scene = (info or {}).get("scene")
+        if scene is None:
+            raise ValueError(
+                f"{self.path}: the {self.safety.fallback!r} fallback needs info['scene'] "
+                "(the env's scene of this observation)"
+            )
+        return fallback_row(self.safety.fallback, p, scene, self._lattice(scene))
+
+    def _lattice(self, scene: Any) -> np.ndarray:
+        """The model's lattice rows (K, 6) in ``scene``'s scenario, strategy units (built
+        when a fallback needs them: a few scenes in 10,000)."""
+        from gtp_env.envs.lattice import build_lattice
+
+        return build_lattice(scene.config, "ego", self.lattice_spec)
 
     def __repr__(self) -> str:
         return f"SB3Agent({str(self.path)!r}, algo={self.algo!r})"

@@ -394,6 +394,26 @@ def shield_series(manifest_path: str | Path, out_dir: str | Path, **kwargs: Any)
     return path
 
 
+def set_fallback(model_path: str | Path, fallback: str, out_path: str | Path) -> Path:
+    """Write the shielded DQN of ``model_path`` with its critic's ``fallback`` set to
+    ``fallback`` (:data:`agents.fallback.FALLBACKS`) to ``out_path`` (atomically); the
+    critic's weights, threshold and penalty are kept.
+
+    Raises:
+        ValueError: the model has no safety critic, or an unknown fallback.
+    """
+    import dataclasses
+
+    from stable_baselines3 import DQN
+
+    critic = SafetyCritic.from_spec(
+        getattr(DQN.load(model_path, device="cpu"), "safety_critic", None)
+    )
+    if critic is None:
+        raise ValueError(f"{model_path} has no safety critic")
+    return attach(model_path, dataclasses.replace(critic, fallback=fallback), out_path)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument(

@@ -18,6 +18,9 @@ same MLP and training) on such tables and attaches it to discrete models (issue 
     # table), each model played under it on the one left out
     python -m baselines.table_critic cv --tables t26.npz t27.npz --train-also m28.npz \\
         --models models/dqn_oneshot_vs_gtp_capped/seeds/seed*.zip
+    # ... and the shield's penalty with it (a fitted Q-network's q - penalty p)
+    python -m baselines.table_critic cv --tables t26.npz t27.npz --thresholds 0.005 \\
+        --penalties 0,30,100,300 --models runs/q6/seed*.zip
     # a critic per model on every table, attached: <out>/<model stem>_shielded.zip
     python -m baselines.table_critic fit --tables t26.npz t27.npz --train-also m28.npz \\
         --threshold 0.005 --models models/dqn_oneshot_vs_gtp_capped/seeds/seed*.zip --out runs/crit
@@ -43,7 +46,7 @@ from typing import Any
 
 import numpy as np
 
-from agents.safety import UNSAFE_Q, SafetyCritic, shielded_rows, unsafe_rows
+from agents.safety import UNSAFE_Q, SafetyCritic, check_penalty, shielded_rows, unsafe_rows
 
 THRESHOLDS = (0.001, 0.002, 0.005, 0.01, 0.02, 0.05)
 """The thresholds :func:`cross_validate` compares by default."""
@@ -143,26 +146,38 @@ def _mean_of_numbers(values: Sequence[float]) -> float:
     return float(np.mean(kept)) if kept else float("nan")
 
 
+def cv_key(threshold: float, penalty: float = 0.0) -> str:
+    """The key of a threshold [-] and penalty [value units] in :func:`cross_validate`'s
+    scores: ``"0.005"``, or ``"0.005@100"`` with a penalty."""
+    return str(threshold) if penalty == 0 else f"{threshold}@{penalty:g}"
+
+
 def cross_validate(
     tables: Sequence[dict[str, np.ndarray]],
     models: Sequence[str | Path],
     thresholds: Sequence[float] = THRESHOLDS,
     epochs: int | None = None,
     train_also: Sequence[dict[str, np.ndarray]] = (),
+    penalties: Sequence[float] = (0.0,),
 ) -> dict[str, Any]:
     """Leave one table out: a critic per model fitted on the other tables (and on
     ``train_also``, never left out: e.g. a table of :func:`mine`), the model played under it
-    on the left-out table at every threshold.
+    on the left-out table at every threshold and shield penalty
+    (:attr:`agents.safety.SafetyCritic.penalty`: ``argmax q - penalty p`` among the rows let
+    through; ``q`` the model's Q-values).
 
     Returns:
-        ``{"folds": [...], "total": {threshold: {"Q_mean", "unsafe", "collisions"}},
-        "chosen": the threshold with the fewest unsafe picks, of those the one with the
-        lowest mean Q}``.
+        ``{"folds": [...], "total": {key: {"Q_mean", "unsafe", "collisions",
+        "Q_mean_safe"}}, "chosen": threshold, "chosen_penalty": penalty}``, keyed by
+        :func:`cv_key`; the chosen pair has the fewest unsafe picks, and of those the
+        lowest mean Q.
     """
     from baselines.safety_critic import EPOCHS
 
     if len(tables) < 2:
         raise ValueError(f"cross-validation needs at least 2 tables, got {len(tables)}")
+    penalties = [check_penalty(x) for x in penalties] or [0.0]
+    pairs = [(t, x) for x in penalties for t in thresholds]
     folds = []
     agents = {str(path): load_dqn(path, tables[0]) for path in models}
     for i, held in enumerate(tables):
@@ -172,19 +187,19 @@ def cross_validate(
             q = q_values(agents[str(path)], held["obs"])
             p = critic.unsafe_probability(held["obs"])
             unshielded = scores(q.argmax(axis=1), held)
-            by_t = {str(t): scores(shielded_rows(q, p, t), held) for t in thresholds}
-            folds.append({"table": i, "model": str(path), "unshielded": unshielded, **by_t})
+            by_key = {cv_key(t, x): scores(shielded_rows(q, p, t, x), held) for t, x in pairs}
+            folds.append({"table": i, "model": str(path), "unshielded": unshielded, **by_key})
     total = {}
-    for t in thresholds:
-        rows = [f[str(t)] for f in folds]
-        total[str(t)] = {
+    for t, x in pairs:
+        rows = [f[cv_key(t, x)] for f in folds]
+        total[cv_key(t, x)] = {
             "Q_mean": float(np.mean([r["Q_mean"] for r in rows])),
             "unsafe": int(sum(r["unsafe"] for r in rows)),
             "collisions": int(sum(r["collisions"] for r in rows)),
             "Q_mean_safe": _mean_of_numbers([r["Q_mean_safe"] for r in rows]),
         }
-    chosen = min(thresholds, key=lambda t: (total[str(t)]["unsafe"], total[str(t)]["Q_mean"]))
-    return {"folds": folds, "total": total, "chosen": chosen}
+    chosen = min(pairs, key=lambda tx: (total[cv_key(*tx)]["unsafe"], total[cv_key(*tx)]["Q_mean"]))
+    return {"folds": folds, "total": total, "chosen": chosen[0], "chosen_penalty": chosen[1]}
 
 
 def shield_models(
@@ -315,6 +330,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         "--train-also", nargs="*", default=[], help="cv: tables always trained on, never scored"
     )
     p.add_argument("--thresholds", default=",".join(map(str, THRESHOLDS)), help="cv: compared")
+    p.add_argument(
+        "--penalties", default="0", help="cv: shield penalties compared (comma-separated)"
+    )
     p.add_argument("--threshold", type=float, default=None, help="fit: the critic's threshold")
     p.add_argument(
         "--penalty", type=float, default=0.0, help="fit: q - penalty * p among the rows let through"
@@ -340,10 +358,17 @@ def main(argv: Sequence[str] | None = None) -> int:
         if a.command == "cv":
             try:
                 thresholds = [float(t) for t in a.thresholds.split(",")]
+                penalties = [float(x) for x in a.penalties.split(",")]
             except ValueError:
-                p.error(f"--thresholds {a.thresholds!r}: expected comma-separated numbers")
-            result = cross_validate(tables, a.models, thresholds, a.epochs, train_also)
-            print(json.dumps({"total": result["total"], "chosen": result["chosen"]}, indent=1))
+                p.error(
+                    f"--thresholds {a.thresholds!r} / --penalties {a.penalties!r}: expected "
+                    "comma-separated numbers"
+                )
+            result = cross_validate(
+                tables, a.models, thresholds, a.epochs, train_also, penalties=penalties
+            )
+            chosen = {k: result[k] for k in ("chosen", "chosen_penalty")}
+            print(json.dumps({"total": result["total"], **chosen}, indent=1))
             if a.out:
                 write_json(Path(a.out), result)
         elif a.command == "mine":

@@ -12,6 +12,11 @@ DQN was judged on 20,000 held-out scenes (a tournament would solve each scene ag
     python -m baselines.table_play runs/h18m/heldout22_table.npz \\
         dqn_gtp dqn_gtp_capped shielded=runs/h18m/x_seed1/model.zip --out runs/h18m/play.json
 
+A policy whose safety critic falls back on a model-based rule where it refuses every row
+(:mod:`agents.fallback`; ``--fallback`` sets it for every shielded model) reads the scene:
+each scene is rebuilt from its seed by resetting the table's env (its first observation
+checked against the table's), and played one observation at a time as before.
+
 Per policy: mean and median Q, the share of collisions and of unsafe rows (a payoff above
 :data:`agents.safety.UNSAFE_Q`), the regret to each scene's best row, and the table's
 reference ego (GTP-UDrive by default) on the same scenes, with the ratio of mean Qs.
@@ -22,7 +27,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterator, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -31,13 +36,45 @@ import numpy as np
 from agents.safety import UNSAFE_Q
 
 
+def table_scenes(table: Mapping[str, np.ndarray]) -> Iterator[Any]:
+    """Each scene of ``table`` (:class:`gtp_env.model.scene.Scene`), rebuilt from its seed by
+    resetting the one-shot discrete env of the table's lattice (what
+    :mod:`baselines.lattice_oracle` played).
+
+    Raises:
+        ValueError: the env's first observation of a seed is not the table's (another
+            scenario or env version than the table's).
+    """
+    import gymnasium
+
+    import gtp_env  # noqa: F401  (registers the ids)
+    from baselines.lattice_oracle import DISCRETE_ONE_SHOT
+
+    lattice = json.loads(str(table["lattice"])) if "lattice" in table else None
+    env = gymnasium.make(DISCRETE_ONE_SHOT, opponent="nominal", lattice=lattice).unwrapped
+    for seed, obs in zip(table["seeds"], table["obs"], strict=True):
+        o, info = env.reset(seed=int(seed))
+        if not np.array_equal(o, obs):
+            raise ValueError(
+                f"the env's first observation of seed {int(seed)} is not the table's: "
+                "the scene cannot be rebuilt (another scenario or env version)"
+            )
+        yield info["scene"]
+
+
 def table_rows(agent: Any, table: Mapping[str, np.ndarray]) -> np.ndarray:
-    """The row ``agent`` picks from each scene's first observation, (N,) int."""
+    """The row ``agent`` picks from each scene's first observation, (N,) int; an agent that
+    reads the scene (its ``needs_scene``) gets it in ``info["scene"]``, rebuilt by
+    :func:`table_scenes`."""
     n_rows = table["Q"].shape[1]
     rows = np.empty(len(table["obs"]), int)
+    scenes = table_scenes(table) if getattr(agent, "needs_scene", False) else None
     for i, obs in enumerate(table["obs"]):
         agent.reset(seed=int(table["seeds"][i]))
-        row = agent.act(obs, {"agent": "ego"})
+        info: dict[str, Any] = {"agent": "ego"}
+        if scenes is not None:
+            info["scene"] = next(scenes)
+        row = agent.act(obs, info)
         if not isinstance(row, int | np.integer) or not 0 <= row < n_rows:
             raise ValueError(
                 f"{agent!r} played {row!r}: expected a row index of the table's {n_rows}"
@@ -118,7 +155,7 @@ def plot_tails(
     plt.close(fig)
 
 
-def _load_agent(text: str) -> tuple[str, Any]:
+def _load_agent(text: str, fallback: str | None = None) -> tuple[str, Any]:
     from agents.resolve import resolve_agent
     from agents.sb3_agent import SB3Agent
 
@@ -128,6 +165,8 @@ def _load_agent(text: str) -> tuple[str, Any]:
             f"{text!r}: table_play plays stable-baselines3 model files, not {spec['kind']}"
         )
     agent = SB3Agent(spec["path"])
+    if fallback is not None and agent.safety is not None:
+        agent = SB3Agent(spec["path"], fallback=fallback)
     if not agent.discrete:
         raise ValueError(f"{text!r} is a continuous policy; a payoff table holds lattice rows")
     return spec["label"], agent
@@ -141,8 +180,18 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("egos", nargs="+", help="discrete models: alias, path.zip or label=path.zip")
     p.add_argument("--out", default=None, help="write the scores here (.json)")
     p.add_argument("--plot", default=None, help="draw the payoffs' tails here (.png)")
+    p.add_argument(
+        "--fallback",
+        default=None,
+        help="play every model with a safety critic with this fallback (agents.fallback: "
+        "min_p, pool_equilibrium; default: each model's own)",
+    )
     a = p.parse_args(argv)
     try:
+        if a.fallback is not None:
+            from agents.fallback import check_fallback
+
+            check_fallback(a.fallback)
         with np.load(a.table) as f:
             table = {k: f[k] for k in f.files}
         missing = {"obs", "Q", "collision", "seeds", "reference_Q"} - set(table)
@@ -151,7 +200,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         scores: dict[str, Any] = {"table": a.table}
         payoffs: dict[str, np.ndarray] = {}
         for text in a.egos:
-            label, agent = _load_agent(text)
+            label, agent = _load_agent(text, a.fallback)
             check_lattice(label, agent, table)
             rows = table_rows(agent, table)
             scores[label] = row_scores(rows, table)

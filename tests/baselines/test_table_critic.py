@@ -84,6 +84,42 @@ def test_cross_validation_scores_each_left_out_table_as_the_rows_picked(tables):
         cross_validate(loaded[:1], [model])
 
 
+def test_cross_validation_compares_shield_penalties_too(tables, tmp_path, capsys):
+    """With penalties, each (threshold, penalty) pair is scored as the rows its shield
+    picks; penalty 0 keeps the threshold's plain key; the command line takes the list and
+    names a bad one."""
+    from agents.safety import shielded_rows
+    from baselines.table_critic import (
+        cross_validate,
+        cv_key,
+        fit_on_tables,
+        load_dqn,
+        load_tables,
+        main,
+        q_values,
+    )
+
+    paths, model = tables
+    loaded = load_tables(paths)
+    result = cross_validate(loaded, [model], (0.5,), epochs=2, penalties=(0.0, 1e6))
+    assert set(result["total"]) == {"0.5", "0.5@1e+06"} == {cv_key(0.5), cv_key(0.5, 1e6)}
+    critic = fit_on_tables([loaded[1]], 1, 0.5, 2)
+    q = q_values(load_dqn(model, loaded[0]), loaded[0]["obs"])
+    p = critic.unsafe_probability(loaded[0]["obs"])
+    rows = shielded_rows(q, p, 0.5, 1e6)  # a huge penalty: the safest row let through
+    picked = loaded[0]["Q"][np.arange(2), rows].mean()
+    assert result["folds"][0]["0.5@1e+06"]["Q_mean"] == pytest.approx(picked)
+    assert result["chosen"] == 0.5 and result["chosen_penalty"] in (0.0, 1e6)
+    with pytest.raises(ValueError, match="penalty must be"):
+        cross_validate(loaded, [model], (0.5,), epochs=2, penalties=(-1.0,))
+    args = ["cv", "--tables", *map(str, paths), "--models", str(model), "--epochs", "2"]
+    assert main([*args, "--thresholds", "0.5", "--penalties", "0,10"]) == 0
+    assert '"chosen_penalty"' in capsys.readouterr().out
+    with pytest.raises(SystemExit):
+        main([*args, "--penalties", "0,lots"])
+    assert "--penalties '0,lots'" in capsys.readouterr().err
+
+
 def test_fit_attaches_a_critic_that_the_agent_plays(tables, tmp_path, capsys):
     from agents.sb3_agent import SB3Agent
     from baselines.table_critic import main
