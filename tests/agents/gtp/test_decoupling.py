@@ -34,16 +34,17 @@ def _depends(scene: Scene, agent: str, n: int = 48, seed: int = 0) -> bool:
     """Whether ``agent``'s Q differs between random strategies of the other (n x n, a third
     without a wait), exactly."""
     rng = np.random.default_rng(seed)
+    cfg = scene.config
     strategies = {}
     for a in ("ego", "opponent"):
-        low, high = agent_bounds(CFG, a)
+        low, high = agent_bounds(cfg, a)
         s = rng.uniform(low, high, (n, 6))
         s[::3, TAU] = 0.0
         strategies[a] = s
     pay = payoff_matrix(
         rollout_agent(scene, "ego", strategies["ego"]),
         rollout_agent(scene, "opponent", strategies["opponent"]),
-        CFG,
+        cfg,
     )
     if agent == "opponent":
         return bool(np.any(pay.opponent.Q != pay.opponent.Q[:1, :]))
@@ -166,3 +167,50 @@ def test_both_agents_agree_on_the_answer_of_the_player_apart():
     np.testing.assert_array_equal(again.opponent, alone.opponent)  # deterministic
     off = solve(scene, cfg, warm_start=warm, player="opponent", apart=False)
     assert "apart" not in off.info and np.isfinite(off.gaps["ego"])
+
+
+def _advance(scene: Scene, strategies: dict[str, np.ndarray], k: int) -> Scene:
+    """The scene after both play their strategies for ``k`` steps (committed once in the
+    curve, as the env executes)."""
+    states = {}
+    for agent, s in strategies.items():
+        tr = rollout_agent(scene, agent, s[None], n_steps=k)
+        wp = tuple(float(v) for v in s[WAYPOINTS]) if tr.s[0, -1] >= 0 else None
+        wp = scene.vehicle(agent).waypoints or wp
+        states[agent] = VehicleState(s=float(tr.s[0, -1]), v=float(tr.v[0, -1]), waypoints=wp)
+    return Scene(config=scene.config, time=scene.time + k * scene.config.time.dt, **states)
+
+
+@pytest.mark.parametrize(
+    "overrides",
+    [
+        {"ego": {"route": "straight"}, "opponent": {"route": "left"}},
+        {"ego": {"route": "right"}, "opponent": {"approach": "east"}},
+    ],
+    ids=["straight-vs-left", "right-vs-east"],
+)
+def test_other_routes_and_approaches_are_never_called_apart_wrongly(overrides):
+    """On other routes and approaches (one car fast, the other waiting at its line, 300
+    states after 1-11.5 s), every state called apart is apart by the exact probe."""
+    from gtp_env.model.scene import initial_scene
+
+    cfg = load_scenario("default", **overrides)
+    rng = np.random.default_rng(0)
+    apart = 0
+    for _ in range(300):
+        scene = initial_scene(cfg, int(rng.integers(1 << 30)))
+        fast = "ego" if rng.random() < 0.5 else "opponent"
+        strategies = {}
+        for agent in ("ego", "opponent"):
+            low, high = agent_bounds(cfg, agent)
+            s = rng.uniform(low, high)
+            s[TAU] = 0.0 if agent == fast else rng.uniform(3.0, high[TAU])
+            if agent == fast:
+                s[4] = high[4] * rng.uniform(0.7, 1.0)  # v_c
+            strategies[agent] = s
+        state = _advance(scene, strategies, int(rng.integers(20, 230)))
+        for agent in ("ego", "opponent"):
+            if independent_of_other(state, agent):
+                apart += 1
+                assert not _depends(state, agent, n=20, seed=apart), (agent, state)
+    assert apart  # the sweep reaches states apart
