@@ -11,7 +11,8 @@ yardstick (one batched 256 x 256 payoff, ``benchmarks/convergence.py``):
   with its count, median and total CPU time;
 - the warm solves by the state of the crossing: neither car through the conflict zone
   yet, the opponent through, the ego through (from the executed trajectories,
-  :func:`gtp_env.model.payoff.in_conflict_zone`);
+  :func:`gtp_env.model.payoff.in_conflict_zone`), and those the opponent solved alone,
+  its game come apart (``warm_alone``, :mod:`agents.gtp.decoupling`);
 - with ``--coupling N``: in each state after a car is through, whether either player's
   payoff still depends on the other's strategy, on N x N random strategies of both (one
   in three with no wait), exactly (the same float for every strategy of the other).
@@ -101,7 +102,15 @@ def run(seconds: float, seed: int, coupling: int) -> dict:
         out = act(observation, info)
         ms = (time.thread_time() - t0) * 1e3
         eq_info = opponent.last_equilibrium.info
-        solves.append({"ms": ms, "warm": warm, "held": bool(eq_info.get("held")), "state": state})
+        solves.append(
+            {
+                "ms": ms,
+                "warm": warm,
+                "held": bool(eq_info.get("held")),
+                "alone": bool(eq_info.get("alone")),
+                "state": state,
+            }
+        )
         return out
 
     checks = {s: {"states": 0, "ego": 0, "opponent": 0} for s in STATES[1:]}
@@ -146,6 +155,7 @@ def summary(res: dict) -> dict:
         "warm_held": group([r for r in warm if r["held"]]),
         "warm_moved": group([r for r in warm if not r["held"]]),
         "warm_by_state": {s: group([r for r in warm if r["state"] == s]) for s in STATES},
+        "warm_alone": group([r for r in warm if r.get("alone")]),
         "solve_share": float(sum(r["ms"] for r in solves) / 1e3 / res["cpu_s"]),
         "steps_per_cpu_s": res["steps"] / res["cpu_s"],
     }
@@ -174,7 +184,7 @@ def main(argv: list[str] | None = None) -> int:
         f"steps per CPU s ({s['steps_per_cpu_s'] * yard / 1e3:.1f} per yardstick); the "
         f"opponent's solves {s['solve_share']:.1%} of the CPU time"
     )
-    for kind in ("cold", "warm", "warm_held", "warm_moved"):
+    for kind in ("cold", "warm", "warm_held", "warm_moved", "warm_alone"):
         g = s[kind]
         if g["n"]:
             print(
