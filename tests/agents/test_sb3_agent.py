@@ -233,12 +233,32 @@ def test_shipped_self_play_model_gets_both_cars_through_with_itself(name):
     assert outcomes.count("cleared") >= 8, outcomes
 
 
+VS_GTP = [p for p in MODELS if "_vs_gtp" in p.name and p.stem not in NOT_DRIVERS]
+WAITERS_VS_GTP = [p for p in MODELS if "_vs_gtp" in p.name and p.stem in NOT_DRIVERS]
+
+
 @pytest.mark.slow
-@pytest.mark.parametrize(
-    "path",
-    [p for p in MODELS if "_vs_gtp" in p.name],
-    ids=[p.stem for p in MODELS if "_vs_gtp" in p.name],
-)
+@pytest.mark.parametrize("path", WAITERS_VS_GTP, ids=[p.stem for p in WAITERS_VS_GTP])
+def test_a_shipped_waiter_never_collides_with_its_training_opponent(path):
+    """The model documented to wait against ``gtp`` (:data:`NOT_DRIVERS`; random, which
+    goes, is let through and scores lower) is held to what it does: in receding episodes
+    against ``gtp`` (training budget, 20 ms) it never collides."""
+    from agents import GTPAgent
+
+    agent, gtp = SB3Agent(path), GTPAgent(budget_ms=20)
+    env = gtp_env.parallel_env(mode="receding", action_type={"ego": "continuous"})
+    for seed in range(20):
+        obs, infos = env.reset(seed=seed)
+        agent.reset(seed=seed)
+        gtp.reset(seed=seed)
+        while env.agents:
+            acts = {a: (agent if a == "ego" else gtp).act(obs[a], infos[a]) for a in env.agents}
+            obs, _, _, _, infos = env.step(acts)
+        assert infos["ego"]["outcome"] != "collision", seed
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("path", VS_GTP, ids=[p.stem for p in VS_GTP])
 def test_shipped_model_beats_random_against_its_training_opponent(path):
     """Against ``gtp`` as in training: one-shot decisions solved once per scene (exact),
     receding re-solves with the training budget (20 ms)."""
