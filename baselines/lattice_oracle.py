@@ -47,6 +47,15 @@ class _Unsolved:
         raise KeyError(f"no known opponent answer for the scene of {info['scene']!r}")
 
 
+def opponent_agent(text: str) -> Any:
+    """The opponent of a table: a registered name, a shipped model's alias (``ppo``,
+    ``sac``: their one-shot opponent-role models) or a model file, as the tournament
+    resolves them (:func:`agents.resolve.resolve_agent`)."""
+    from agents.resolve import build_agent, resolve_agent
+
+    return build_agent(resolve_agent(text, "opponent", "one_shot"))
+
+
 def _table_worker(
     job: tuple[list[int], Any, str | None, str | None, dict[str, Any] | None],
 ) -> tuple[np.ndarray, ...]:
@@ -65,7 +74,7 @@ def _table_worker(
     from gtp_env.registry import make_agent
 
     # one answer per scene, replayed for every row
-    opp = CachedAgent(_Unsolved() if opponent is None else make_agent(opponent), known)
+    opp = CachedAgent(_Unsolved() if opponent is None else opponent_agent(opponent), known)
     env = gymnasium.make(DISCRETE_ONE_SHOT, opponent=opp, lattice=lattice).unwrapped
     par = gtp_env.parallel_env(mode="one_shot")  # the reference plays continuous strategies
     ref = None if reference is None else make_agent(reference)
@@ -123,8 +132,9 @@ def payoff_table(
     Args:
         seeds: scene seeds.
         lattice: the env's ``lattice=`` specification (:mod:`gtp_env.envs.lattice`).
-        opponent: a registered deterministic agent (its one-shot answer is cached per
-            scene), or None to play ``known`` answers only.
+        opponent: a deterministic agent (its one-shot answer is cached per scene): a
+            registered name, a shipped model's alias or a model file
+            (:func:`opponent_agent`), or None to play ``known`` answers only.
         reference: a registered agent played as the ego on the same scenes, or None
             (``reference_Q`` is then NaN).
         processes: worker processes (``spawn``), one torch thread each.

@@ -139,3 +139,23 @@ def test_table_play_scores_a_model_by_the_rows_it_picks(table, tmp_path, capsys)
     DQN("MlpPolicy", env, seed=0).save(tmp_path / "default.zip")
     assert play_main([str(path), f"d={tmp_path / 'default.zip'}"]) == 2
     assert "d was trained on the lattice None, the table has" in capsys.readouterr().err
+
+
+def test_a_shipped_model_can_be_the_tables_opponent():
+    """``--opponent ppo`` plays the shipped one-shot self-play model in the opponent's role
+    (as the tournament resolves it): each row's Q is the env's against that model."""
+    from baselines.lattice_oracle import opponent_agent
+
+    t = payoff_table([3, 11], LATTICE, opponent="ppo", reference=None, processes=1)
+    env = gymnasium.make(
+        "gtp_env/UnprotectedLeftTurnOneShotDiscrete-v0",
+        opponent=opponent_agent("ppo"),
+        lattice=LATTICE,
+    )
+    for i, seed in enumerate([3, 11]):
+        for k in range(3):
+            env.reset(seed=seed)
+            _, _, _, _, info = env.step(k)
+            assert info["payoff_terms"]["Q"] == t["Q"][i, k]
+    with pytest.raises(ValueError, match="unknown agent"):
+        opponent_agent("nobody")
