@@ -46,6 +46,7 @@ MODEL_ALIASES: dict[str, dict[str, str]] = {
     "qnet_gtp": {"ego": "qnet_{mode}_vs_gtp_shielded"},
     "ppo_population": {"ego": "ppo_{mode}_population"},
     "dqn_population": {"ego": "dqn_{mode}_population_shielded"},
+    "qnet_population": {"ego": "qnet_{mode}_population"},
 }
 """Shipped-model names: role -> file stem in :func:`models_dir` (``{mode}``: ``oneshot`` or
 ``receding``). As ego, ``ppo`` and ``sac`` were trained against ``nominal``; as opponent
@@ -60,7 +61,9 @@ learned safety critic (:mod:`agents.safety`, :mod:`baselines.safety_critic`);
 strategy's payoff against ``gtp`` in payoff tables (:mod:`baselines.table_qnet`), with the
 same critic (one-shot only); ``dqn_population`` the same learner as ``dqn_gtp_shielded``
 against the opponent mixture on a lattice with waits, shielded by a critic of every
-member's unsafe strategies for both cars."""
+member's unsafe strategies for both cars; ``qnet_population`` a Q-network of that lattice
+fitted on the worst member's payoff of every strategy (:mod:`baselines.table_worst`), no
+critic (one-shot only)."""
 
 RLLIB_ALIASES: dict[str, str] = {
     "rllib_independent": "rllib_{mode}_independent",
