@@ -75,8 +75,8 @@ def worst_table(
 
 
 def member_name(path: str | Path) -> str:
-    """A table's member from its file name's last part after ``_`` (``t41_gtp.npz``: ``gtp``;
-    ``t41_gap_acceptance.npz``: the part after the first ``_``)."""
+    """A table's member from its file name: the part after the first ``_``
+    (``t41_gtp.npz``: ``gtp``; ``t41_gap_acceptance.npz``: ``gap_acceptance``)."""
     stem = Path(path).stem
     return stem.split("_", 1)[1] if "_" in stem else stem
 

@@ -10,7 +10,7 @@ every strategy of both players from the geometry alone:
 - its speeds are >= 0, so it never comes back: the window of eq. 9 is empty,
   ``min_gtc`` is ``NO_INTERACTION_GTC`` whatever the other does;
 - its ellipse (semi-axes ``D = L/2 + TTC v`` ahead, ``L/2 + d_safe`` behind,
-  ``W/2 + d_safe`` across) stays in the half-strip :func:`zone_region` that starts
+  ``W/2 + d_safe`` across) stays in the half-strip :class:`ZoneRegion` that starts
   ``L/2 + d_safe`` behind its centre and runs ahead along its exit;
 - every box vertex the other car can have in the horizon lies in the union of
   :func:`reach`'s pieces: its straight parts (the approach ``L1``, the straight
@@ -36,7 +36,7 @@ import numpy as np
 from agents.gtp.game import OTHER, path_store
 from gtp_env.config import ScenarioConfig
 from gtp_env.geometry import box_corners, rear_semi_axis
-from gtp_env.geometry.frames import APPROACH_ANGLE, intersection_centre
+from gtp_env.geometry.frames import APPROACH_ANGLE, turn_about_centre
 from gtp_env.model.paths import _HEADINGS, MAX_LENGTH_RATIO
 from gtp_env.model.scene import Scene, rollout_agent
 
@@ -46,26 +46,26 @@ MARGIN = 1.0e-6
 """Smallest gap counted as apart [m] (the rollouts' positions are integrated numerically)."""
 
 
-def independent_of_other(scene: Scene, agent: str, game=None) -> bool:
+def independent_of_other(scene: Scene, agent: str) -> bool:
     """Whether ``agent``'s payoff Q (eq. 15) is the same for every strategy of the other
     player, from every strategy of its own (module docstring): ``agent`` is through the
     conflict zone on its exit and no vertex the other can reach enters its safety zone's
-    half-strip. ``game`` (an :class:`agents.gtp.game.Game` of ``scene``): its path store
-    is used, else the process's."""
+    half-strip."""
     if agent not in OTHER:
         raise ValueError(f"agent must be 'ego' or 'opponent', got {agent!r}")
     cfg = scene.config
-    pose = through_pose(scene, agent, game)
+    pose = through_pose(scene, agent)
     if pose is None:
         return False
     other = OTHER[agent]
     # work in the other's canonical frame: its road pieces are given there
-    x, y, th = _turn(*pose, -APPROACH_ANGLE[cfg.player(other).approach], cfg)
+    lw, R = cfg.road.lane_width, cfg.road.R
+    x, y, th = turn_about_centre(*pose, -APPROACH_ANGLE[cfg.player(other).approach], lw, R)
     veh = cfg.player(agent).vehicle
-    region = zone_region(
+    region = ZoneRegion(
         x, y, th, rear_semi_axis(veh.length, cfg.safety.d_safe), 0.5 * veh.width + cfg.safety.d_safe
     )
-    polygons, curves = reach(scene, other, game)
+    polygons, curves = reach(scene, other)
     for poly in polygons:
         if separation(poly, region) <= MARGIN:
             return False
@@ -78,7 +78,7 @@ def independent_of_other(scene: Scene, agent: str, game=None) -> bool:
     return True
 
 
-def through_pose(scene: Scene, agent: str, game=None) -> tuple[float, float, float] | None:
+def through_pose(scene: Scene, agent: str) -> tuple[float, float, float] | None:
     """``agent``'s world pose (x, y [m], heading [rad]) when it is on the straight exit of
     its committed path with its whole box past the conflict zone along its heading (so it
     stays out of it at any speed >= 0); else None."""
@@ -86,36 +86,36 @@ def through_pose(scene: Scene, agent: str, game=None) -> tuple[float, float, flo
     st = scene.vehicle(agent)
     if st.waypoints is None:
         return None
-    p3, th3, curve_end, _ = committed_exit(cfg, agent, st.waypoints, game)
+    p3, th3, curve_end, _ = committed_exit(cfg, agent, st.waypoints)
     if st.s < curve_end:
         return None
     u = st.s - curve_end
     xc, yc = p3[0] + u * math.cos(th3), p3[1] + u * math.sin(th3)
-    x, y, th = _turn(xc, yc, th3, APPROACH_ANGLE[cfg.player(agent).approach], cfg)
+    lw, R = cfg.road.lane_width, cfg.road.R
+    x, y, th = turn_about_centre(xc, yc, th3, APPROACH_ANGLE[cfg.player(agent).approach], lw, R)
     veh = cfg.player(agent).vehicle
     hx, hy = math.cos(th), math.sin(th)
     # the box's rear edge, projected on its heading, against the conflict zone's far side
     rear = x * hx + y * hy - 0.5 * veh.length
-    lw, R = cfg.road.lane_width, cfg.road.R
     far_side = max(cx * hx + cy * hy for cx in (-lw, lw) for cy in (R, R + 2.0 * lw))
     if rear <= far_side + MARGIN:
         return None
     return float(x), float(y), float(th)
 
 
-def committed_exit(cfg: ScenarioConfig, agent: str, waypoints, game=None):
+def committed_exit(cfg: ScenarioConfig, agent: str, waypoints):
     """``(p3, theta3, curve_end, feasible)`` of ``agent``'s path through ``waypoints``
     (canonical frame [m, rad], ``curve_end`` the arc length at ``p3`` [m]): where its
     straight exit starts; an infeasible path's is its straight fallback's (heading north
-    from p1, :mod:`gtp_env.model.paths`). Kept per configuration and waypoints."""
+    from p1, :mod:`gtp_env.model.paths`), from the process's path store of the road (the
+    solver's). Kept per configuration and waypoints."""
     cache = cfg.__dict__.setdefault("_committed_exits", {})  # not a field (as agent_bounds)
     key = (agent, tuple(waypoints))
     hit = cache.get(key)
     if hit is not None:
         return hit
     road, route = cfg.road, cfg.player(agent).route
-    store = game._stores[agent] if game is not None else None
-    store = store or path_store(route, road.lane_width, road.R)
+    store = path_store(route, road.lane_width, road.R)
     _, feasible, _, curve_end, _ = store.packed(np.array([waypoints], dtype=np.float64))
     curve_end, feasible = float(curve_end[0]), bool(feasible[0])
     if feasible:
@@ -128,7 +128,7 @@ def committed_exit(cfg: ScenarioConfig, agent: str, waypoints, game=None):
     return hit
 
 
-def reach(scene: Scene, agent: str, game=None) -> tuple[list[np.ndarray], list[tuple]]:
+def reach(scene: Scene, agent: str) -> tuple[list[np.ndarray], list[tuple]]:
     """Where ``agent``'s box can be over the horizon, for every strategy, in its canonical
     frame: ``(polygons, curves)``, convex polygons (K, 2) [m] that hold its box on its
     straight parts, and ``(start (2,), P3 (K, 2), length)`` of each curve whose centre
@@ -147,7 +147,7 @@ def reach(scene: Scene, agent: str, game=None) -> tuple[list[np.ndarray], list[t
     if st.waypoints is None:  # free waypoints: any path of the box, or the straight fallback
         exit_hull, curve = _free_pieces(cfg, agent)
         return [lane_rect(R + FAR), exit_hull], [curve]
-    p3, th3, curve_end, feasible = committed_exit(cfg, agent, st.waypoints, game)
+    p3, th3, curve_end, feasible = committed_exit(cfg, agent, st.waypoints)
     if not feasible:
         return [lane_rect(R + FAR)], []
     polygons, curves = [], []
@@ -219,7 +219,7 @@ def longest_polyline(cfg: ScenarioConfig, agent: str) -> float:
     return float((a + b).max())
 
 
-class zone_region:  # noqa: N801 (a shape, read like a function)
+class ZoneRegion:
     """The half-strip that holds a safety ellipse from its centre ``(x, y)`` [m] on,
     as its centre moves ahead along ``th`` [rad]: ``rear`` [m] behind the first centre,
     ``FAR`` ahead, ``half_width`` [m] to each side."""
@@ -244,7 +244,7 @@ class zone_region:  # noqa: N801 (a shape, read like a function)
         return math.hypot(du, dv)
 
 
-def separation(poly: np.ndarray, region: zone_region) -> float:
+def separation(poly: np.ndarray, region: ZoneRegion) -> float:
     """A lower bound of the distance [m] between the convex polygon ``poly`` (K, 2),
     vertices in order, and ``region`` (0 when they overlap): the largest gap between
     their projections on an edge normal of either (separating axes)."""
@@ -282,11 +282,3 @@ def hull(points: np.ndarray) -> np.ndarray:
 def _corners(x_low: float, x_high: float, y_low: float, y_high: float) -> np.ndarray:
     """The corners (4, 2) of an axis-aligned box, counter-clockwise [m]."""
     return np.array([[x_low, y_low], [x_high, y_low], [x_high, y_high], [x_low, y_high]])
-
-
-def _turn(x: float, y: float, th: float, phi: float, cfg: ScenarioConfig):
-    """A pose turned by ``phi`` [rad] about the intersection's centre."""
-    cx, cy = intersection_centre(cfg.road.lane_width, cfg.road.R)
-    c, s = math.cos(phi), math.sin(phi)
-    dx, dy = x - cx, y - cy
-    return cx + c * dx - s * dy, cy + s * dx + c * dy, th + phi

@@ -124,6 +124,29 @@ def refine(
     return strat["ego"], strat["opponent"], gaps, rounds
 
 
+def warm_search(
+    game: Game,
+    cfg: SolverConfig,
+    agent: str,
+    start: np.ndarray,
+    other: Trajectory,
+    step: float | None,
+) -> tuple[np.ndarray, bool]:
+    """A warm re-solve's local search of ``agent`` from a check's best row ``start`` (6,),
+    at the step factor of the move that found it (None: ``warm_step``): one start, the cheap
+    moves polled first, the step divided by ``warm_shrink`` on failure, down to
+    ``warm_min_step``. Returns the answer and whether the search converged (no move at its
+    smallest step gains) rather than ran out of ``warm_iters``."""
+    warm_min_step = cfg.search_min_step if cfg.warm_min_step is None else cfg.warm_min_step
+    search: dict[str, bool] = {}
+    x, _, _ = local_best_response(
+        game, agent, start, other, iters=cfg.warm_iters,
+        step=cfg.warm_step if step is None else step, min_step=warm_min_step, n_starts=1,
+        explore=False, cheap_first=True, shrink=cfg.warm_shrink, report=search,
+    )  # fmt: skip
+    return x, search["converged"]
+
+
 def refine_warm(
     game: Game,
     cfg: SolverConfig,
@@ -154,7 +177,6 @@ def refine_warm(
     strat = {"ego": se, "opponent": so}
     gaps = {"ego": np.inf, "opponent": np.inf}
     verified = {"ego": False, "opponent": False}  # against the other's current strategy
-    warm_min_step = cfg.search_min_step if cfg.warm_min_step is None else cfg.warm_min_step
     moved = False
     rounds = 0
     for rounds in range(1, cfg.max_rounds + 1):  # noqa: B007 (read after the loop)
@@ -171,26 +193,12 @@ def refine_warm(
                 return strat["ego"], strat["opponent"], {a: np.inf for a in AGENTS}, rounds, True
             verified[agent] = True
             if gaps[agent] > cfg.tol:
-                search: dict[str, bool] = {}
-                strat[agent], _, _ = local_best_response(
-                    game,
-                    agent,
-                    best,
-                    other,
-                    iters=cfg.warm_iters,
-                    step=cfg.warm_step if step is None else step,
-                    min_step=warm_min_step,
-                    n_starts=1,
-                    explore=False,
-                    cheap_first=True,
-                    shrink=cfg.warm_shrink,
-                    report=search,
-                )
+                strat[agent], converged = warm_search(game, cfg, agent, best, other, step)
                 # a search that ends because no move at its smallest step gains has its
                 # point verified; one that ran out of iterations is checked again in the
                 # next round. The other player's answer is not verified any more.
-                verified[agent] = search["converged"]
-                gaps[agent] = 0.0 if search["converged"] else np.inf
+                verified[agent] = converged
+                gaps[agent] = 0.0 if converged else np.inf
                 verified[OTHER[agent]] = False
                 moved = True
             if game.out_of_time():
@@ -223,7 +231,6 @@ def respond_alone(
         ``(strategy, gap, moved)``: the answer, its gap (0 after a converged warm search,
         inf when ``max_rounds`` ran out first) and whether it left ``x0``.
     """
-    warm_min_step = cfg.search_min_step if cfg.warm_min_step is None else cfg.warm_min_step
     x, moved, full = x0, False, False
     for _ in range(cfg.max_rounds):
         best, q, q0, step = best_deviation(
@@ -241,13 +248,8 @@ def respond_alone(
                 n_starts=cfg.search_starts,
             )  # fmt: skip
             continue
-        search: dict[str, bool] = {}
-        x, _, _ = local_best_response(
-            game, agent, best, other, iters=cfg.warm_iters,
-            step=cfg.warm_step if step is None else step, min_step=warm_min_step, n_starts=1,
-            explore=False, cheap_first=True, shrink=cfg.warm_shrink, report=search,
-        )  # fmt: skip
-        if search["converged"]:
+        x, converged = warm_search(game, cfg, agent, best, other, step)
+        if converged:
             return x, 0.0, True
         full = True  # cut short: the next gain is searched in full
         if game.out_of_time():

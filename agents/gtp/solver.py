@@ -174,7 +174,7 @@ def solve(
         after_cold = warm_start is not None and not warm_start.info.get("warm")
         apart: tuple[str, ...] = ()
         if warm is not None and cfg.apart:
-            apart = tuple(a for a in AGENTS if independent_of_other(scene, a, game))
+            apart = tuple(a for a in AGENTS if independent_of_other(scene, a))
         raw = solve_fast(game, cfg, warm, after_cold, apart, player)
     # -- the answer: both payoffs (eq. 15) and their terms at the pair -------------
     se, so = raw["ego"], raw["opponent"]

@@ -21,8 +21,9 @@ def intersection_centre(lane_width: float, R: float) -> tuple[float, float]:
     return 0.0, R + lane_width
 
 
-def _turn(x, y, theta, phi: float, lane_width: float, R: float):
-    """Pose turned by ``phi`` [rad] about the intersection centre."""
+def turn_about_centre(x, y, theta, phi: float, lane_width: float, R: float):
+    """Pose (x [m], y [m], theta [rad]) turned by ``phi`` [rad] about the intersection
+    centre, for arrays of any shape or scalars."""
     if phi == 0.0:
         return x, y, theta
     cx, cy = intersection_centre(lane_width, R)
@@ -35,4 +36,4 @@ def to_world(
     x: np.ndarray, y: np.ndarray, theta: np.ndarray, approach: str, lane_width: float, R: float
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Canonical pose (x [m], y [m], theta [rad]) -> world pose, for arrays of any shape."""
-    return _turn(x, y, theta, APPROACH_ANGLE[approach], lane_width, R)
+    return turn_about_centre(x, y, theta, APPROACH_ANGLE[approach], lane_width, R)

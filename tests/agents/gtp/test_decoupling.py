@@ -9,7 +9,7 @@ import pytest
 
 import gtp_env  # noqa: F401 (registers the envs)
 from agents import GTPAgent, equilibrium_gap, solve
-from agents.gtp.decoupling import independent_of_other, longest_polyline, reach, zone_region
+from agents.gtp.decoupling import ZoneRegion, independent_of_other, longest_polyline, reach
 from gtp_env.config import load_scenario
 from gtp_env.model.payoff import payoff_matrix
 from gtp_env.model.scene import Scene, VehicleState, rollout_agent
@@ -112,7 +112,7 @@ def test_the_reach_of_free_waypoints_bounds_every_sampled_curve():
 
 
 def test_the_half_strip_distance():
-    region = zone_region(0.0, 0.0, 0.0, rear=2.0, half_width=1.0)  # heading +x
+    region = ZoneRegion(0.0, 0.0, 0.0, rear=2.0, half_width=1.0)  # heading +x
     assert region.point_distance(np.array([5.0, 0.5])) == 0.0
     assert region.point_distance(np.array([-5.0, 0.0])) == pytest.approx(3.0)
     assert region.point_distance(np.array([-5.0, 5.0])) == pytest.approx(5.0)
