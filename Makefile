@@ -25,10 +25,15 @@ install: $(STAMP)
 demo: install
 	$(BIN)/gtp-udrive demo
 
+# The default suite on every core (pytest-xdist; the tests share no files or state; each
+# file on one worker, so a module fixture such as the wheel is built once), about
+# 5 min on 2 cores; TEST_WORKERS=0 runs it in this process.
+TEST_WORKERS ?= auto
+
 test: install
 	$(BIN)/python -m ruff check .
 	$(BIN)/python -m ruff format --check .
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q -n $(TEST_WORKERS) --dist loadfile
 
 test-all: install
 	$(BIN)/python -m pytest -q -m ""
