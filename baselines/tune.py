@@ -15,8 +15,10 @@ trial's values merged over the shipped entry of ``configs/baselines/<algo>.yml``
 
 - Sampler: TPE (``optuna.samplers.TPESampler``, seeded by ``--sampler-seed``),
   the first ``--startup`` trials random; no pruner (a trial is one short run).
-- Search space: :func:`suggest` (PPO: learning rate, rollout length, minibatch,
-  epochs, clip range, the width of the MLP, a shift of the initial log std).
+- Search space: :data:`SEARCH_SPACES` (PPO: learning rate, rollout length, minibatch,
+  epochs, clip range, the width of the MLP, a shift of the initial log std; SAC: learning
+  rate, minibatch, ``tau``, gradient steps, warm-up steps, width; DQN: learning rate,
+  minibatch, training frequency, target update interval, exploration schedule, width).
 - Objective (maximised): the mean ``-Q`` of the run's last three evaluations on its
   evaluation scenes (seeds from :data:`baselines.train.EVAL_SEED0`, **the tuning
   scenes**); every trial trains with seed ``--train-seed`` (the scene pool of
@@ -50,19 +52,9 @@ TUNING_DIR = Path(__file__).resolve().parents[1] / "configs" / "baselines" / "tu
 """Where the studies' records go in the repository (``configs/baselines/tuning/``)."""
 
 
-def suggest(trial: Any, algo: str, base: dict[str, Any]) -> dict[str, Any]:
-    """The trial's hyper-parameters (config keys), sampled from the search space.
-
-    Args:
-        trial: an ``optuna.Trial``.
-        algo: ``"ppo"`` (the only algorithm with a search space so far).
-        base: the shipped entry (its ``log_std_init_per_dim`` is shifted, not replaced).
-
-    Raises:
-        ValueError: an algorithm without a search space.
-    """
-    if algo != "ppo":
-        raise ValueError(f"no search space for algo {algo!r}; expected 'ppo'")
+def _ppo_space(trial: Any, base: dict[str, Any]) -> dict[str, Any]:
+    """PPO: learning rate, rollout length, minibatch, epochs, clip range, MLP width and a
+    shift of the initial log std."""
     n_steps = trial.suggest_categorical("n_steps", [32, 64, 128, 256])
     n_envs = int(base.get("n_envs", 2))
     batch = trial.suggest_categorical("batch_size", [32, 64, 128, 256])
@@ -81,6 +73,65 @@ def suggest(trial: Any, algo: str, base: dict[str, Any]) -> dict[str, Any]:
     if base.get("log_std_init_per_dim") is not None:
         out["log_std_init_per_dim"] = [round(v + shift, 4) for v in base["log_std_init_per_dim"]]
     return out
+
+
+def _sac_space(trial: Any, base: dict[str, Any]) -> dict[str, Any]:
+    """SAC: learning rate, minibatch, target smoothing ``tau``, gradient steps per env
+    step, warm-up steps and MLP width (the entropy coefficient stays ``auto``)."""
+    return {
+        "learning_rate": trial.suggest_float("learning_rate", 1e-4, 3e-3, log=True),
+        "batch_size": trial.suggest_categorical("batch_size", [64, 128, 256, 512]),
+        "tau": trial.suggest_categorical("tau", [0.005, 0.01, 0.02, 0.05]),
+        "gradient_steps": trial.suggest_categorical("gradient_steps", [1, 2]),
+        "learning_starts": trial.suggest_categorical("learning_starts", [500, 2000, 5000]),
+        "policy_kwargs": {
+            "net_arch": [trial.suggest_categorical("width", [64, 128, 256])] * 2,
+        },
+    }
+
+
+def _dqn_space(trial: Any, base: dict[str, Any]) -> dict[str, Any]:
+    """DQN: learning rate, minibatch, training frequency, target update interval, the
+    exploration schedule and MLP width."""
+    return {
+        "learning_rate": trial.suggest_float("learning_rate", 1e-4, 3e-3, log=True),
+        "batch_size": trial.suggest_categorical("batch_size", [32, 64, 128, 256]),
+        "train_freq": trial.suggest_categorical("train_freq", [1, 4, 8]),
+        "target_update_interval": trial.suggest_categorical(
+            "target_update_interval", [250, 500, 1000, 5000]
+        ),
+        "exploration_fraction": trial.suggest_categorical("exploration_fraction", [0.1, 0.3, 0.5]),
+        "exploration_final_eps": trial.suggest_categorical(
+            "exploration_final_eps", [0.01, 0.05, 0.1]
+        ),
+        "policy_kwargs": {
+            "net_arch": [trial.suggest_categorical("width", [64, 128, 256])] * 2,
+        },
+    }
+
+
+SEARCH_SPACES = {"ppo": _ppo_space, "sac": _sac_space, "dqn": _dqn_space}
+"""Each algorithm's search space: ``(trial, shipped entry) -> config keys``."""
+
+
+def suggest(trial: Any, algo: str, base: dict[str, Any]) -> dict[str, Any]:
+    """The trial's hyper-parameters (config keys), sampled from ``algo``'s search space
+    (:data:`SEARCH_SPACES`).
+
+    Args:
+        trial: an ``optuna.Trial``.
+        algo: ``"ppo"``, ``"sac"`` or ``"dqn"``.
+        base: the shipped entry (PPO's ``log_std_init_per_dim`` is shifted, not replaced).
+
+    Raises:
+        ValueError: an algorithm without a search space.
+    """
+    space = SEARCH_SPACES.get(algo)
+    if space is None:
+        raise ValueError(
+            f"no search space for algo {algo!r}; expected one of {sorted(SEARCH_SPACES)}"
+        )
+    return space(trial, base)
 
 
 def objective_value(run_dir: Path, last: int = 3) -> float:
