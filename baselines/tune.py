@@ -19,6 +19,8 @@ trial's values merged over the shipped entry of ``configs/baselines/<algo>.yml``
   epochs, clip range, the width of the MLP, a shift of the initial log std; SAC: learning
   rate, minibatch, ``tau``, gradient steps, warm-up steps, width; DQN: learning rate,
   minibatch, training frequency, target update interval, exploration schedule, width).
+- First trial: the shipped entry's own values (:func:`shipped_params`), so the records
+  say what the shipped settings score under the same budget (``shipped``).
 - Objective (maximised): the mean ``-Q`` of the run's last three evaluations on its
   evaluation scenes (seeds from :data:`baselines.train.EVAL_SEED0`, **the tuning
   scenes**); every trial trains with seed ``--train-seed`` (the scene pool of
@@ -102,7 +104,7 @@ def _dqn_space(trial: Any, base: dict[str, Any]) -> dict[str, Any]:
         ),
         "exploration_fraction": trial.suggest_categorical("exploration_fraction", [0.1, 0.3, 0.5]),
         "exploration_final_eps": trial.suggest_categorical(
-            "exploration_final_eps", [0.01, 0.05, 0.1]
+            "exploration_final_eps", [0.01, 0.02, 0.05, 0.1]
         ),
         "policy_kwargs": {
             "net_arch": [trial.suggest_categorical("width", [64, 128, 256])] * 2,
@@ -112,6 +114,54 @@ def _dqn_space(trial: Any, base: dict[str, Any]) -> dict[str, Any]:
 
 SEARCH_SPACES = {"ppo": _ppo_space, "sac": _sac_space, "dqn": _dqn_space}
 """Each algorithm's search space: ``(trial, shipped entry) -> config keys``."""
+
+
+def shipped_params(algo: str, base: dict[str, Any]) -> dict[str, Any] | None:
+    """The shipped entry ``base`` as the search space's parameters (Optuna's names), so a
+    study's first trial scores the shipped values under the trials' own budget; None when
+    the entry leaves one of them to the library's default or sets one outside the space."""
+    width = (base.get("policy_kwargs") or {}).get("net_arch", [64])[0]
+    keys = {
+        "ppo": ("n_steps", "batch_size", "learning_rate", "n_epochs", "clip_range"),
+        "sac": ("learning_rate", "batch_size", "tau", "gradient_steps", "learning_starts"),
+        "dqn": (
+            "learning_rate", "batch_size", "train_freq", "target_update_interval",
+            "exploration_fraction", "exploration_final_eps",
+        ),
+    }[algo]  # fmt: skip
+    if any(k not in base for k in keys):
+        return None
+    out = {k: base[k] for k in keys}
+    out["width"] = width
+    if algo == "ppo":
+        out["log_std_shift"] = 0.0
+    space = _SpaceProbe()
+    SEARCH_SPACES[algo](space, base)
+    return out if all(space.holds(k, v) for k, v in out.items()) else None
+
+
+class _SpaceProbe:
+    """A stand-in for an ``optuna.Trial`` that records a search space's parameters (each
+    categorical's choices, each float's range) as the space function asks for them."""
+
+    def __init__(self) -> None:
+        self.choices: dict[str, list] = {}
+        self.ranges: dict[str, tuple[float, float]] = {}
+
+    def suggest_categorical(self, name: str, choices: list) -> Any:
+        self.choices[name] = list(choices)
+        return choices[0]
+
+    def suggest_float(self, name: str, low: float, high: float, log: bool = False) -> float:
+        self.ranges[name] = (low, high)
+        return low
+
+    def holds(self, name: str, value: Any) -> bool:
+        """Whether ``value`` is one the space can give ``name``."""
+        if name in self.choices:
+            return value in self.choices[name]
+        low, high = self.ranges[name]
+        return low <= value <= high
 
 
 def suggest(trial: Any, algo: str, base: dict[str, Any]) -> dict[str, Any]:
@@ -186,6 +236,10 @@ def run_study(
         direction="maximize",
         sampler=optuna.samplers.TPESampler(seed=sampler_seed, n_startup_trials=startup),
     )
+
+    shipped = shipped_params(algo, base)
+    if not study.trials and shipped is not None:  # a new study: first the shipped values
+        study.enqueue_trial(shipped)
 
     def objective(trial: Any) -> float:
         values = suggest(trial, algo, base)
@@ -274,6 +328,7 @@ def write_records(
         "best_trial": best.number,
         "best_value": round(float(best.value), 5),
         "best_params": best.params,
+        "shipped": _shipped_record(study, algo, base),
         "chosen": chosen_entry(study, algo, base),
     }
     yml = records / f"{name}.yml"
@@ -283,6 +338,20 @@ def write_records(
     with atomic_path(csv) as tmp:
         df.to_csv(tmp, index=False)
     return yml, csv
+
+
+def _shipped_record(study: Any, algo: str, base: dict[str, Any]) -> dict[str, Any] | None:
+    """The first trial whose parameters are the shipped entry's, and its objective (None:
+    no such trial, e.g. a study begun before the shipped values were enqueued)."""
+    import optuna
+
+    params = shipped_params(algo, base)
+    if params is None:
+        return None
+    for t in study.trials:
+        if t.state == optuna.trial.TrialState.COMPLETE and t.params == params:
+            return {"trial": t.number, "value": round(float(t.value), 5)}
+    return None
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -51,25 +51,50 @@ def test_study_trains_each_trial_resumes_and_records(tmp_path: Path):
     assert {"value", "params_learning_rate", "user_attrs_run_dir"} <= set(rows[0])
 
 
+SHIPPED = {  # every tuned key set, as a shipped entry does, on values of the search space
+    "sac": {"learning_rate": 1e-3, "batch_size": 64, "tau": 0.01, "gradient_steps": 1,
+            "learning_starts": 500},
+    "dqn": {"learning_rate": 1e-3, "batch_size": 32, "train_freq": 4,
+            "target_update_interval": 250, "exploration_fraction": 0.3,
+            "exploration_final_eps": 0.05},
+}  # fmt: skip
+
+
 @pytest.mark.parametrize("algo, env", [("sac", "oneshot"), ("dqn", "oneshot_discrete")])
-def test_sac_and_dqn_studies_train_with_the_values_they_record(tmp_path: Path, algo, env):
-    tiny = {"default": {**SMOKE["default"], **ALGO_TINY[algo], "eval_freq": 64}}
+def test_sac_and_dqn_studies_score_the_shipped_values_first_and_record_what_they_ran(
+    tmp_path: Path, algo, env
+):
+    entry = {**SMOKE["default"], **ALGO_TINY[algo], **SHIPPED[algo], "eval_freq": 64}
+    entry["policy_kwargs"] = {"net_arch": [64, 64]}
     cfg = tmp_path / "tiny.yml"
-    cfg.write_text(yaml.safe_dump(tiny))
+    cfg.write_text(yaml.safe_dump({"default": entry}))
     study = run_study(
-        algo, env, "nominal", 1, 192, tmp_path / "study", config=cfg,
+        algo, env, "nominal", 2, 192, tmp_path / "study", config=cfg,
         records_dir=tmp_path / "records", startup=1,
     )  # fmt: skip
-    (trial,) = study.trials
+    first, second = study.trials
     doc = yaml.safe_load((tmp_path / "records" / f"{algo}_{env}_vs_nominal.yml").read_text())
-    chosen = doc["chosen"]
-    assert "learning_rate" in chosen and chosen["policy_kwargs"]["net_arch"][0] in (64, 128, 256)
-    # the trial's run trained with exactly the values the record gives as chosen
-    (entry,) = yaml.safe_load(
-        (Path(trial.user_attrs["run_dir"]) / "config.yml").read_text()
-    ).values()
-    for key, value in chosen.items():
-        assert entry[key] == value, key
+    # the first trial is the shipped entry, so the record says what the shipped values score
+    assert first.params == {**SHIPPED[algo], "width": 64}
+    assert doc["shipped"] == {"trial": 0, "value": pytest.approx(first.value, abs=1e-5)}
+    # each trial's run trained with exactly the values the search gave it
+    for trial in (first, second):
+        run = Path(trial.user_attrs["run_dir"])
+        (ran,) = yaml.safe_load((run / "config.yml").read_text()).values()
+        for key in SHIPPED[algo]:
+            assert ran[key] == trial.params[key], key
+        assert ran["policy_kwargs"]["net_arch"] == [trial.params["width"]] * 2
+    assert set(doc["chosen"]) == {*SHIPPED[algo], "policy_kwargs"}
+
+
+def test_shipped_values_outside_the_space_are_not_enqueued():
+    from baselines.tune import shipped_params
+
+    entry = {**SHIPPED["sac"], "policy_kwargs": {"net_arch": [64, 64]}}
+    assert shipped_params("sac", entry) == {**SHIPPED["sac"], "width": 64}
+    assert shipped_params("sac", {**entry, "tau": 0.3}) is None  # not a choice
+    assert shipped_params("sac", {**entry, "learning_rate": 0.1}) is None  # out of range
+    assert shipped_params("sac", {k: v for k, v in entry.items() if k != "tau"}) is None
 
 
 def test_bad_arguments_are_named(tmp_path: Path):
