@@ -1,0 +1,26 @@
+#!/usr/bin/env bash
+# Issue 18 item 2: the Optuna studies of the one-shot configurations against gtp, one per
+# algorithm (python -m baselines.tune: each trial a real training run, the first one the
+# shipped entry's own values; records in configs/baselines/tuning/). A study resumes from
+# its <out>/study.db with the same command.
+#
+#   bash models/tune_all.sh               # from the repository root
+#
+# CORE pins every process (default: core 0); ONLY=ppo,sac,dqn runs those studies alone.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+PY=${PY:-.venv/bin/python}
+OUT=${OUT:-runs}
+CORE=${CORE:-0}
+study() {  # study <algo> <tune args...>
+  local algo=$1; shift
+  [[ -n "${ONLY:-}" && ",$ONLY," != *",$algo,"* ]] && return 0
+  echo "[$(date -u +%T)] $algo: $*"
+  taskset -c "$CORE" nice -n 5 "$PY" -m baselines.tune --algo "$algo" "$@"
+}
+
+# 2026-12-18 (the PPO study began before the shipped values were enqueued as a first trial)
+study ppo --env oneshot --opponent gtp --trials 12 --timesteps 30000 --out "$OUT/h18/tune"
+# 2026-12-25
+study sac --env oneshot --opponent gtp --trials 12 --timesteps 30000 --out "$OUT/tune_sac"
+study dqn --env oneshot_discrete --opponent gtp --trials 16 --timesteps 50000 --out "$OUT/tune_dqn"
