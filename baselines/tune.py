@@ -120,24 +120,22 @@ def shipped_params(algo: str, base: dict[str, Any]) -> dict[str, Any] | None:
     """The shipped entry ``base`` as the search space's parameters (Optuna's names), so a
     study's first trial scores the shipped values under the trials' own budget; None when
     the entry leaves one of them to the library's default or sets one outside the space."""
-    width = (base.get("policy_kwargs") or {}).get("net_arch", [64])[0]
-    keys = {
-        "ppo": ("n_steps", "batch_size", "learning_rate", "n_epochs", "clip_range"),
-        "sac": ("learning_rate", "batch_size", "tau", "gradient_steps", "learning_starts"),
-        "dqn": (
-            "learning_rate", "batch_size", "train_freq", "target_update_interval",
-            "exploration_fraction", "exploration_final_eps",
-        ),
-    }[algo]  # fmt: skip
-    if any(k not in base for k in keys):
-        return None
-    out = {k: base[k] for k in keys}
-    out["width"] = width
-    if algo == "ppo":
-        out["log_std_shift"] = 0.0
     space = _SpaceProbe()
     SEARCH_SPACES[algo](space, base)
-    return out if all(space.holds(k, v) for k, v in out.items()) else None
+    out = {}
+    for name in space.names():
+        if name == "width":
+            value = (base.get("policy_kwargs") or {}).get("net_arch", [64])[0]
+        elif name == "log_std_shift":  # PPO's shift of the shipped log std: none
+            value = 0.0
+        elif name in base:
+            value = base[name]
+        else:
+            return None
+        if not space.holds(name, value):
+            return None
+        out[name] = value
+    return out
 
 
 class _SpaceProbe:
@@ -155,6 +153,10 @@ class _SpaceProbe:
     def suggest_float(self, name: str, low: float, high: float, log: bool = False) -> float:
         self.ranges[name] = (low, high)
         return low
+
+    def names(self) -> list[str]:
+        """The parameters: the categoricals, then the floats."""
+        return [*self.choices, *self.ranges]
 
     def holds(self, name: str, value: Any) -> bool:
         """Whether ``value`` is one the space can give ``name``."""
