@@ -121,7 +121,7 @@ def shipped_params(algo: str, base: dict[str, Any]) -> dict[str, Any] | None:
     study's first trial scores the shipped values under the trials' own budget; None when
     the entry leaves one of them to the library's default or sets one outside the space."""
     space = _SpaceProbe()
-    SEARCH_SPACES[algo](space, base)
+    search_space(algo)(space, base)
     out = {}
     for name in space.names():
         if name == "width":
@@ -178,12 +178,21 @@ def suggest(trial: Any, algo: str, base: dict[str, Any]) -> dict[str, Any]:
     Raises:
         ValueError: an algorithm without a search space.
     """
+    return search_space(algo)(trial, base)
+
+
+def search_space(algo: str) -> Any:
+    """``algo``'s search space function (:data:`SEARCH_SPACES`).
+
+    Raises:
+        ValueError: an algorithm without a search space.
+    """
     space = SEARCH_SPACES.get(algo)
     if space is None:
         raise ValueError(
             f"no search space for algo {algo!r}; expected one of {sorted(SEARCH_SPACES)}"
         )
-    return space(trial, base)
+    return space
 
 
 def objective_value(run_dir: Path, last: int = 3) -> float:

@@ -14,7 +14,7 @@ pytest.importorskip("optuna")
 from test_train_smoke import ALGO_TINY  # noqa: E402 (the smoke tests' tiny settings)
 from test_train_smoke import TINY as SMOKE  # noqa: E402
 
-from baselines.tune import run_study, suggest  # noqa: E402
+from baselines.tune import run_study, shipped_params, suggest  # noqa: E402
 
 TINY = {
     "default": {
@@ -88,8 +88,6 @@ def test_sac_and_dqn_studies_score_the_shipped_values_first_and_record_what_they
 
 
 def test_shipped_values_outside_the_space_are_not_enqueued():
-    from baselines.tune import shipped_params
-
     entry = {**SHIPPED["sac"], "policy_kwargs": {"net_arch": [64, 64]}}
     assert shipped_params("sac", entry) == {**SHIPPED["sac"], "width": 64}
     assert shipped_params("sac", {**entry, "tau": 0.3}) is None  # not a choice
@@ -102,5 +100,7 @@ def test_bad_arguments_are_named(tmp_path: Path):
 
     with pytest.raises(ValueError, match="no search space for algo 'a2c'"):
         suggest(optuna.trial.FixedTrial({}), "a2c", {})
+    with pytest.raises(ValueError, match="no search space for algo 'a2c'"):
+        shipped_params("a2c", {})
     with pytest.raises(ValueError, match="--trials and --timesteps"):
         run_study("ppo", "oneshot", "nominal", 0, 100, tmp_path)
