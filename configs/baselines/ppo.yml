@@ -46,11 +46,22 @@ gtp_env/UnprotectedLeftTurnOneShot-v0:
       n_eval_episodes: 50
     gtp:
       scene_pool: 1000      # GTP decisions pre-solved once on these scenes (exact in one-shot)
-      # issue 18: 1M steps x 3 seeds (about 490 steps/s on one core of the 2-core AMD
-      # EPYC, 2026-12-24: 34 min a seed), a curve point every 10k steps on 50 scenes
+      # issue 18: 1M steps x 3 seeds (880-1,140 steps/s on one core of the 2-core AMD
+      # EPYC, 2026-12-25: 15-19 min a seed), a curve point every 10k steps on 50 scenes
       n_timesteps: 1000000
       eval_freq: 10000
       n_eval_episodes: 50
+      # issue 18 item 2: the values of its Optuna study (configs/baselines/tuning/
+      # ppo_oneshot_vs_gtp.yml, best of 12 trials x 30k steps on the tuning scenes),
+      # shipped 2026-12-25 after 3 seeds x 1M beat the earlier values' 3 seeds on held-out
+      # scenes (base seeds 18, 46 and 47: models/README.md)
+      learning_rate: 9.943866680706798e-4
+      n_steps: 128
+      batch_size: 64
+      n_epochs: 5
+      clip_range: 0.3
+      policy_kwargs: {net_arch: [128, 128]}
+      log_std_init_per_dim: [-3.3507, -3.3507, -2.3507, -2.3507, -1.3507, -1.3507]
     self:
       # issue 18: 1M slot steps (2 per simulated crossing) x 3 seeds, about 1,150 slot
       # steps/s on one core (2026-12-23 probe): about 15 min a seed

@@ -4,12 +4,12 @@ opponent: gtp
 timesteps: 1000000
 seed: 1
 out_dir: runs/h18p
-config: null
+config: configs/baselines/ppo_tuned.yml
 resume: null
 n_envs: 2
 vec_env: pipelined
 progress: false
 reproduce: gtp-udrive train --algo ppo --env gtp_env/UnprotectedLeftTurnOneShot-v0
-  --opponent gtp --timesteps 1000000 --seed 1 --out runs/h18p --n-envs 2 --vec-env
-  pipelined
-cwd: /work/run18
+  --opponent gtp --timesteps 1000000 --seed 1 --out runs/h18p --n-envs 2 --config
+  configs/baselines/ppo_tuned.yml --vec-env pipelined
+cwd: /work/main

@@ -1,0 +1,40 @@
+study: ppo_receding_vs_nominal
+library: optuna 5.1.0
+sampler: TPESampler
+direction: maximize
+objective: mean -Q of the last 3 evaluations (the run's evaluation scenes, seeds 1000000007-,
+  the tuning scenes)
+trials_complete: 5
+timesteps_per_trial: 100000
+train_seed: 0
+base_config: configs/baselines/ppo.yml
+best_trial: 3
+best_value: -0.37288
+best_params:
+  n_steps: 128
+  batch_size: 64
+  learning_rate: 0.0002923653641656045
+  n_epochs: 20
+  clip_range: 0.2
+  width: 64
+  log_std_shift: -0.5111488159967945
+shipped:
+  trial: 0
+  value: -0.40153
+chosen:
+  learning_rate: 0.0002923653641656045
+  n_steps: 128
+  batch_size: 64
+  n_epochs: 20
+  clip_range: 0.2
+  policy_kwargs:
+    net_arch:
+    - 64
+    - 64
+  log_std_init_per_dim:
+  - -3.5111
+  - -3.5111
+  - -2.5111
+  - -2.5111
+  - -1.5111
+  - -1.5111
