@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Issue 18 item 2: the Optuna studies of the one-shot configurations against gtp, one per
-# algorithm (python -m baselines.tune: each trial a real training run, the first one the
+# algorithm, and of the receding ones against nominal (python -m baselines.tune: each trial a real training run, the first one the
 # shipped entry's own values; records in configs/baselines/tuning/). A study resumes from
 # its <out>/study.db with the same command.
 #
@@ -24,3 +24,6 @@ study ppo --env oneshot --opponent gtp --trials 12 --timesteps 30000 --out "$OUT
 # 2026-12-25
 study sac --env oneshot --opponent gtp --trials 12 --timesteps 30000 --out "$OUT/tune_sac"
 study dqn --env oneshot_discrete --opponent gtp --trials 16 --timesteps 50000 --out "$OUT/tune_dqn"
+# 2026-12-25, fifth session: the receding configurations against nominal
+study ppo --env receding --opponent nominal --trials 20 --timesteps 100000 --out "$OUT/tune_ppo_rec"
+study sac --env receding --opponent nominal --trials 10 --timesteps 50000 --out "$OUT/tune_sac_rec"
