@@ -32,7 +32,8 @@ series() {  # series <ship name> <series name> <opponent of the held-out games> 
   cp "$OUT/heldout_$name/heldout.json" "models/$name/heldout.json"
 }
 
-series ppo_oneshot_vs_gtp ppo_oneshot_vs_gtp gtp gtp --algo ppo --env oneshot --opponent gtp
+# its values (the Optuna study's, ppo.yml) were chosen on base seeds 18, 46 and 47: held out on 48
+HELDOUT_BASE=48 series ppo_oneshot_vs_gtp ppo_oneshot_vs_gtp gtp gtp --algo ppo --env oneshot --opponent gtp
 series ppo_oneshot_vs_nominal ppo_oneshot_vs_nominal nominal gtp,nominal \
   --algo ppo --env oneshot --opponent nominal
 series dqn_oneshot_vs_nominal dqn_oneshot_discrete_vs_nominal nominal gtp,nominal \

@@ -1,8 +1,10 @@
 #!/usr/bin/env bash
 # Issue 18 item 2: the Optuna studies of the one-shot configurations against gtp, one per
-# algorithm, and of the receding ones against nominal (python -m baselines.tune: each trial a real training run, the first one the
-# shipped entry's own values; records in configs/baselines/tuning/). A study resumes from
-# its <out>/study.db with the same command.
+# algorithm, and of the receding ones against nominal (python -m baselines.tune: each trial
+# a real training run, the first one the shipped entry's own values; records in
+# configs/baselines/tuning/). A study resumes from its <out>/study.db with the same command.
+# The PPO one-shot study's values are now ppo.yml's entry (shipped 2026-12-25): a new study
+# of it starts from them.
 #
 #   bash models/tune_all.sh               # from the repository root
 #
