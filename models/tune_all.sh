@@ -29,3 +29,6 @@ study dqn --env oneshot_discrete --opponent gtp --trials 16 --timesteps 50000 --
 # 2026-12-25, fifth session: the receding configurations against nominal
 study ppo --env receding --opponent nominal --trials 20 --timesteps 100000 --out "$OUT/tune_ppo_rec"
 study sac --env receding --opponent nominal --trials 10 --timesteps 50000 --out "$OUT/tune_sac_rec"
+# 2026-12-25, fifth session: the one-shot configurations against nominal
+study ppo --env oneshot --opponent nominal --trials 16 --timesteps 30000 --out "$OUT/tune_ppo_nom"
+study dqn --env oneshot_discrete --opponent nominal --trials 12 --timesteps 50000 --out "$OUT/tune_dqn_nom"
