@@ -1,3 +1,6 @@
+# configs/baselines/ppo_tuned.yml was removed on 2026-12-25 when its values became ppo.yml's
+# entry for this opponent: the same command without --config trains with these values
+# (tests/baselines/test_shipped_configs.py holds ppo.yml to config.yml here).
 algo: ppo
 env_id: gtp_env/UnprotectedLeftTurnOneShot-v0
 opponent: gtp
