@@ -64,7 +64,8 @@ def load_hyperparams(
     ``default`` (so each entry lists only what differs). An entry may hold
     ``opponents: {<name>: {...}}``, merged last for that opponent (e.g. fewer
     timesteps against the slow ``gtp``); an env entry's ``opponents`` replaces
-    the default's.
+    the default's. A file may start from another with ``extends:`` (:func:`read_config`)
+    and hold only the values it changes.
 
     Args:
         algo: ``"ppo"``, ``"sac"`` or ``"dqn"``.
@@ -80,8 +81,70 @@ def load_hyperparams(
     """
     if config is None:
         config = CONFIG_DIR / f"{algo}.yml"
+    data, where = read_config(config)
+    if "default" not in data and env_id not in data:
+        raise ValueError(f"{where}: no entry for {env_id!r} and no 'default' entry")
+    merged: dict[str, Any] = {}
+    for key in ("default", env_id):
+        entry = data.get(key) or {}
+        if not isinstance(entry, Mapping):
+            raise ValueError(f"{where}: {key} must be a mapping, got {type(entry).__name__}")
+        merged.update(copy.deepcopy(dict(entry)))
+    overrides = merged.pop("opponents", None) or {}
+    if not isinstance(overrides, Mapping):
+        raise ValueError(f"{where}: opponents must be a mapping of opponent names")
+    merged.update(copy.deepcopy(dict(overrides.get(opponent_key(opponent), None) or {})))
+    return merged
+
+
+EXTENDS_KEY = "extends"
+"""Top-level key of a hyper-parameter file naming the file it overrides (:func:`read_config`)."""
+
+
+def read_config(config: str | os.PathLike | Mapping) -> tuple[dict[str, Any], str]:
+    """A hyper-parameter file's entries, with the file it ``extends:`` layered under them.
+
+    **[choice: hyperparams-extends]** ``extends: dqn.yml`` names the base file: a path
+    relative to the file's folder, else (a bare name) one of the shipped files of
+    :data:`CONFIG_DIR`; an already-loaded mapping's is read relative to the working
+    folder, then :data:`CONFIG_DIR`. Each entry of the file (``default`` or an env id) is
+    merged over the base's entry key by key, and each opponent under its ``opponents:``
+    over the base's entry for that opponent; a value itself (e.g. ``policy_kwargs``,
+    ``env_kwargs``) is replaced whole. Bases may extend further bases.
+
+    Returns:
+        (the merged top-level mapping, the name error messages give it).
+
+    Raises:
+        ValueError: an unreadable or malformed file, a missing base, or a cycle of bases.
+    """
+    chain: list[str] = []
+    seen: set[str] = set()
+    layers: list[tuple[dict[str, Any], str]] = []
+    here: str | os.PathLike | Mapping | None = config
+    folder = Path.cwd()
+    while here is not None:
+        data, where = _read_one(here)
+        if not isinstance(here, Mapping):
+            folder = Path(here).parent
+            identity = str(Path(here).resolve())
+            if identity in seen:
+                raise ValueError(f"{where}: {EXTENDS_KEY} cycle ({' -> '.join([*chain, where])})")
+            seen.add(identity)
+        chain.append(where)
+        base = data.pop(EXTENDS_KEY, None)
+        layers.append((data, where))
+        here = None if base is None else _base_path(base, folder, where)
+    merged, _ = layers.pop()
+    for data, where in reversed(layers):
+        merged = _layer(merged, data, where)
+    return merged, chain[0]
+
+
+def _read_one(config: str | os.PathLike | Mapping) -> tuple[dict[str, Any], str]:
+    """One file's (or mapping's) top-level mapping, unmerged."""
     if isinstance(config, Mapping):
-        data = copy.deepcopy(dict(config))
+        data: Any = copy.deepcopy(dict(config))
         where = "<mapping>"
     else:
         where = str(config)
@@ -96,19 +159,44 @@ def load_hyperparams(
         raise ValueError(
             f"{where}: must map env ids to hyper-parameters, got {type(data).__name__}"
         )
-    if "default" not in data and env_id not in data:
-        raise ValueError(f"{where}: no entry for {env_id!r} and no 'default' entry")
-    merged: dict[str, Any] = {}
-    for key in ("default", env_id):
-        entry = data.get(key) or {}
-        if not isinstance(entry, Mapping):
-            raise ValueError(f"{where}: {key} must be a mapping, got {type(entry).__name__}")
-        merged.update(copy.deepcopy(dict(entry)))
-    overrides = merged.pop("opponents", None) or {}
-    if not isinstance(overrides, Mapping):
-        raise ValueError(f"{where}: opponents must be a mapping of opponent names")
-    merged.update(copy.deepcopy(dict(overrides.get(opponent_key(opponent), None) or {})))
-    return merged
+    return dict(data), where
+
+
+def _base_path(base: Any, folder: Path, where: str) -> Path:
+    """The file ``extends: base`` names, from the extending file's ``folder``."""
+    if not isinstance(base, str) or not base:
+        raise ValueError(f"{where}: {EXTENDS_KEY} must name a YAML file, got {base!r}")
+    tried = [folder / base]
+    if Path(base).name == base:
+        tried.append(CONFIG_DIR / base)
+    for path in tried:
+        if path.is_file():
+            return path
+    raise ValueError(
+        f"{where}: {EXTENDS_KEY} {base!r} not found (looked for {', '.join(map(str, tried))})"
+    )
+
+
+def _layer(base: dict[str, Any], over: Mapping[str, Any], where: str) -> dict[str, Any]:
+    """``over``'s entries merged over ``base``'s: entry by entry, opponent by opponent."""
+    out = copy.deepcopy(base)
+    for key, entry in over.items():
+        below = out.get(key)
+        if not isinstance(entry, Mapping) or not isinstance(below, Mapping):
+            out[key] = copy.deepcopy(entry)
+            continue
+        merged = {**below, **copy.deepcopy(dict(entry))}
+        opponents, opponents_below = entry.get("opponents"), below.get("opponents")
+        if isinstance(opponents, Mapping) and isinstance(opponents_below, Mapping):
+            merged["opponents"] = {**opponents_below}
+            for name, values in opponents.items():
+                under = opponents_below.get(name)
+                if isinstance(values, Mapping) and isinstance(under, Mapping):
+                    merged["opponents"][name] = {**under, **copy.deepcopy(dict(values))}
+                else:
+                    merged["opponents"][name] = copy.deepcopy(values)
+        out[key] = merged
+    return out
 
 
 SCHEDULE_KEYS = ("learning_rate", "clip_range", "clip_range_vf")

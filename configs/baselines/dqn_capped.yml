@@ -2,30 +2,8 @@
 # point (issue 18, 2026-12-24; the model dqn_oneshot_vs_gtp_capped, alias dqn_gtp_capped).
 # A file of its own because dqn.yml's one-shot gtp entry is the shipped dqn_gtp's; train with
 #   gtp-udrive train --algo dqn --env oneshot_discrete --opponent gtp --config configs/baselines/dqn_capped.yml
-# The default entry is dqn.yml's.
-default:
-  policy: MlpPolicy
-  policy_kwargs: {net_arch: [64, 64]}
-  n_timesteps: 30000
-  n_envs: 2
-  # in-process, without the per-env wrapper stack: the same transitions as dummy, faster
-  # (benchmarks/bench_rl.py); SubprocVecEnv is slower here (a pipe round trip per step)
-  vec_env: flat
-  torch_threads: 1
-  reward_transform: log1p
-  eval_freq: 2000
-  n_eval_episodes: 20
-  save_freq: 10000
-  learning_rate: 1.0e-3
-  buffer_size: 50000
-  learning_starts: 500
-  batch_size: 64
-  train_freq: 4
-  gradient_steps: 1
-  target_update_interval: 500
-  exploration_fraction: 0.3
-  exploration_final_eps: 0.05
-  gamma: 0.99
+# Everything it does not set is dqn.yml's (extends: layered, baselines.hyperparams.read_config).
+extends: dqn.yml
 
 gtp_env/UnprotectedLeftTurnOneShotDiscrete-v0:
   opponents:
@@ -51,19 +29,10 @@ gtp_env/UnprotectedLeftTurnOneShotDiscrete-v0:
             v_c: [4.0, 4.5, 5.0, 5.5, 6.0, 6.5, 7.0, 7.5, 8.0, 8.5, 9.0, 9.5, 10.0, 10.5, 11.0,
                   11.5, 12.0, 12.5, 13.0]
             tau: [0]
+      # the learner is dqn.yml's gtp entry's (net, rate, buffer, budget); the reward and the
+      # scene pool differ
       reward_transform: log_capped
       scene_pool: 4000
-      n_timesteps: 500000
-      eval_freq: 10000
-      n_eval_episodes: 50
-      save_freq: 50000
-      policy_kwargs: {net_arch: [128, 128]}
-      learning_rate: 5.0e-4
-      buffer_size: 100000
-      batch_size: 128
-      target_update_interval: 1000
-      exploration_fraction: 0.1
-      exploration_final_eps: 0.02
 
     mixture:
       # issue 18 item 5, a population policy that goes (2026-12-24): the gtp entry's reward
