@@ -109,7 +109,14 @@ def test_the_band_file_is_sac_with_the_band(env_id, opponent):
 
 
 @pytest.mark.parametrize(
-    "name", ["dqn_capped.yml", "dqn_tuned.yml", "ppo_receding_tuned.yml", "sac_band.yml"]
+    "name",
+    [
+        "dqn_capped.yml",
+        "dqn_tuned.yml",
+        "dqn_nominal_tuned.yml",
+        "ppo_receding_tuned.yml",
+        "sac_band.yml",
+    ],
 )
 def test_the_variant_files_do_not_repeat_their_base(name):
     """A shipped variant file has no ``default:`` section of its own beyond what it changes."""
