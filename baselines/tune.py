@@ -196,8 +196,18 @@ def search_space(algo: str) -> Any:
 
 
 def objective_value(run_dir: Path, last: int = 3) -> float:
-    """Mean ``-Q`` of a run's last ``last`` evaluations (``evaluations.npz``)."""
-    ev = np.load(Path(run_dir) / "evaluations.npz")
+    """Mean ``-Q`` of a run's last ``last`` evaluations (``evaluations.npz``).
+
+    Raises:
+        ValueError: the run made no evaluation (fewer steps than its ``eval_freq``).
+    """
+    path = Path(run_dir) / "evaluations.npz"
+    if not path.is_file():
+        raise ValueError(
+            f"{run_dir}: no evaluations.npz; a trial's --timesteps must be at least the"
+            f" config's eval_freq (see {Path(run_dir) / 'config.yml'})"
+        )
+    ev = np.load(path)
     return float(ev["results"].mean(axis=1)[-last:].mean())
 
 
@@ -239,6 +249,12 @@ def run_study(
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     base = load_hyperparams(algo, _env_id(env_id), opponent, config)
+    eval_freq = base.get("eval_freq")
+    if isinstance(eval_freq, int | float) and timesteps < eval_freq:
+        raise ValueError(
+            f"--timesteps {timesteps}: a trial must run at least the config's eval_freq"
+            f" ({eval_freq} steps) to be scored by its evaluations"
+        )
     name = series_name(algo, env_id, opponent)
     study = optuna.create_study(
         study_name=name,

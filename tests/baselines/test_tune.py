@@ -104,3 +104,7 @@ def test_bad_arguments_are_named(tmp_path: Path):
         shipped_params("a2c", {})
     with pytest.raises(ValueError, match="--trials and --timesteps"):
         run_study("ppo", "oneshot", "nominal", 0, 100, tmp_path)
+    # a trial shorter than the config's eval_freq would have no evaluation to score it
+    with pytest.raises(ValueError, match=r"--timesteps 2000: .* eval_freq \(10000 steps\)"):
+        run_study("ppo", "oneshot", "self", 1, 2000, tmp_path / "short")
+    assert not (tmp_path / "short" / "study.db").exists()
