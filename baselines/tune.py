@@ -54,6 +54,18 @@ TUNING_DIR = Path(__file__).resolve().parents[1] / "configs" / "baselines" / "tu
 """Where the studies' records go in the repository (``configs/baselines/tuning/``)."""
 
 
+def _learning_rate(trial: Any, base: dict[str, Any]) -> float | str:
+    """The learning rate, in the shipped entry's form: a constant, or (when the entry
+    decays it, ``lin_<value>``, :func:`baselines.hyperparams.with_schedules`) the start of
+    the same linear decay."""
+    rate = trial.suggest_float("learning_rate", 1e-4, 3e-3, log=True)
+    return f"lin_{rate!r}" if _is_schedule(base.get("learning_rate")) else rate
+
+
+def _is_schedule(value: Any) -> bool:
+    return isinstance(value, str) and value.startswith("lin_")
+
+
 def _ppo_space(trial: Any, base: dict[str, Any]) -> dict[str, Any]:
     """PPO: learning rate, rollout length, minibatch, epochs, clip range, MLP width and a
     shift of the initial log std."""
@@ -61,7 +73,7 @@ def _ppo_space(trial: Any, base: dict[str, Any]) -> dict[str, Any]:
     n_envs = int(base.get("n_envs", 2))
     batch = trial.suggest_categorical("batch_size", [32, 64, 128, 256])
     out = {
-        "learning_rate": trial.suggest_float("learning_rate", 1e-4, 3e-3, log=True),
+        "learning_rate": _learning_rate(trial, base),
         "n_steps": n_steps,
         # a minibatch no larger than a rollout (SB3 truncates otherwise)
         "batch_size": min(batch, n_steps * n_envs),
@@ -81,7 +93,7 @@ def _sac_space(trial: Any, base: dict[str, Any]) -> dict[str, Any]:
     """SAC: learning rate, minibatch, target smoothing ``tau``, gradient steps per env
     step, warm-up steps and MLP width (the entropy coefficient stays ``auto``)."""
     return {
-        "learning_rate": trial.suggest_float("learning_rate", 1e-4, 3e-3, log=True),
+        "learning_rate": _learning_rate(trial, base),
         "batch_size": trial.suggest_categorical("batch_size", [64, 128, 256, 512]),
         "tau": trial.suggest_categorical("tau", [0.005, 0.01, 0.02, 0.05]),
         "gradient_steps": trial.suggest_categorical("gradient_steps", [1, 2]),
@@ -96,7 +108,7 @@ def _dqn_space(trial: Any, base: dict[str, Any]) -> dict[str, Any]:
     """DQN: learning rate, minibatch, training frequency, target update interval, the
     exploration schedule and MLP width."""
     return {
-        "learning_rate": trial.suggest_float("learning_rate", 1e-4, 3e-3, log=True),
+        "learning_rate": _learning_rate(trial, base),
         "batch_size": trial.suggest_categorical("batch_size", [32, 64, 128, 256]),
         "train_freq": trial.suggest_categorical("train_freq", [1, 4, 8]),
         "target_update_interval": trial.suggest_categorical(
@@ -128,6 +140,11 @@ def shipped_params(algo: str, base: dict[str, Any]) -> dict[str, Any] | None:
             value = (base.get("policy_kwargs") or {}).get("net_arch", [64])[0]
         elif name == "log_std_shift":  # PPO's shift of the shipped log std: none
             value = 0.0
+        elif name == "learning_rate" and _is_schedule(base.get(name)):
+            try:  # a decayed rate: its start (the trial's form, _learning_rate)
+                value = float(base[name][len("lin_") :])
+            except ValueError:
+                return None
         elif name in base:
             value = base[name]
         else:
@@ -163,7 +180,7 @@ class _SpaceProbe:
         if name in self.choices:
             return value in self.choices[name]
         low, high = self.ranges[name]
-        return low <= value <= high
+        return isinstance(value, int | float) and low <= value <= high
 
 
 def suggest(trial: Any, algo: str, base: dict[str, Any]) -> dict[str, Any]:

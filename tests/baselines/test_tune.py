@@ -108,3 +108,25 @@ def test_bad_arguments_are_named(tmp_path: Path):
     with pytest.raises(ValueError, match=r"--timesteps 2000: .* eval_freq \(10000 steps\)"):
         run_study("ppo", "oneshot", "self", 1, 2000, tmp_path / "short")
     assert not (tmp_path / "short" / "study.db").exists()
+
+
+def test_a_decayed_learning_rate_is_tuned_as_its_start():
+    """The shipped receding self-play entry decays its rate (``lin_5.0e-4``): its first
+    trial scores that entry, and every trial keeps the decay, from the sampled start."""
+    import optuna
+
+    base = {"learning_rate": "lin_5.0e-4", "n_steps": 64, "batch_size": 64, "n_epochs": 10,
+            "clip_range": 0.2, "policy_kwargs": {"net_arch": [64, 64]}}  # fmt: skip
+    params = shipped_params("ppo", base)
+    assert params["learning_rate"] == 5.0e-4
+    values = suggest(optuna.trial.FixedTrial(params), "ppo", base)
+    assert values["learning_rate"] == "lin_0.0005"
+    from baselines.hyperparams import with_schedules
+
+    schedule = with_schedules(values)["learning_rate"]
+    assert schedule(1.0) == pytest.approx(5.0e-4) and schedule(0.0) == 0.0
+    # a constant rate stays a constant; a rate that is neither is not enqueued
+    assert suggest(optuna.trial.FixedTrial(params), "ppo", {**base, "learning_rate": 1e-3})[
+        "learning_rate"
+    ] == pytest.approx(5.0e-4)
+    assert shipped_params("ppo", {**base, "learning_rate": "cosine"}) is None
