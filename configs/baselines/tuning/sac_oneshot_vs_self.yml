@@ -4,16 +4,16 @@ sampler: TPESampler
 direction: maximize
 objective: mean -Q of the last 3 evaluations (the run's evaluation scenes, seeds 1000000007-,
   the tuning scenes)
-trials_complete: 3
+trials_complete: 10
 timesteps_per_trial: 30000
 train_seed: 0
 base_config: configs/baselines/sac.yml
-best_trial: 2
-best_value: -0.30045
+best_trial: 5
+best_value: -0.30044
 best_params:
-  learning_rate: 0.001697776316333662
+  learning_rate: 0.0012716333051697756
   batch_size: 256
-  tau: 0.01
+  tau: 0.02
   gradient_steps: 2
   learning_starts: 500
   width: 64
@@ -21,9 +21,9 @@ shipped:
   trial: 0
   value: -0.31261
 chosen:
-  learning_rate: 0.001697776316333662
+  learning_rate: 0.0012716333051697756
   batch_size: 256
-  tau: 0.01
+  tau: 0.02
   gradient_steps: 2
   learning_starts: 500
   policy_kwargs:
