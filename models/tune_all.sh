@@ -34,7 +34,9 @@ study ppo --env oneshot --opponent nominal --trials 16 --timesteps 30000 --out "
 study dqn --env oneshot_discrete --opponent nominal --trials 12 --timesteps 50000 --out "$OUT/tune_dqn_nom"
 # 2026-12-25, sixth session: the self-play configurations, SAC one-shot against nominal and
 # the PPO population policy (each trial's budget holds at least three evaluations)
-study ppo --env oneshot --opponent self --trials 12 --timesteps 30000 --out "$OUT/tune_ppo_self"
+# (a first study of 12 x 30k steps, in the git history of its records, ended before the
+# shipped curve leaves its first plateau at 40-50k steps)
+study ppo --env oneshot --opponent self --trials 12 --timesteps 100000 --out "$OUT/tune_ppo_self100"
 study ppo --env receding --opponent self --trials 10 --timesteps 150000 --out "$OUT/tune_ppo_rec_self"
 study sac --env oneshot --opponent nominal --trials 10 --timesteps 30000 --out "$OUT/tune_sac_nom"
 study sac --env oneshot --opponent self --trials 10 --timesteps 30000 --out "$OUT/tune_sac_self"
