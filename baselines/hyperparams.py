@@ -120,7 +120,7 @@ def read_config(config: str | os.PathLike | Mapping) -> tuple[dict[str, Any], st
     """
     chain: list[str] = []
     seen: set[str] = set()
-    layers: list[tuple[dict[str, Any], str]] = []
+    layers: list[dict[str, Any]] = []
     here: str | os.PathLike | Mapping | None = config
     folder = Path.cwd()
     while here is not None:
@@ -133,11 +133,11 @@ def read_config(config: str | os.PathLike | Mapping) -> tuple[dict[str, Any], st
             seen.add(identity)
         chain.append(where)
         base = data.pop(EXTENDS_KEY, None)
-        layers.append((data, where))
+        layers.append(data)
         here = None if base is None else _base_path(base, folder, where)
-    merged, _ = layers.pop()
-    for data, where in reversed(layers):
-        merged = _layer(merged, data, where)
+    merged = layers.pop()
+    for data in reversed(layers):  # from the deepest base up to the file itself
+        merged = _layer(merged, data)
     return merged, chain[0]
 
 
@@ -177,7 +177,7 @@ def _base_path(base: Any, folder: Path, where: str) -> Path:
     )
 
 
-def _layer(base: dict[str, Any], over: Mapping[str, Any], where: str) -> dict[str, Any]:
+def _layer(base: dict[str, Any], over: Mapping[str, Any]) -> dict[str, Any]:
     """``over``'s entries merged over ``base``'s: entry by entry, opponent by opponent."""
     out = copy.deepcopy(base)
     for key, entry in over.items():
