@@ -38,6 +38,6 @@ study dqn --env oneshot_discrete --opponent nominal --trials 12 --timesteps 5000
 # shipped curve leaves its first plateau at 40-50k steps)
 study ppo --env oneshot --opponent self --trials 12 --timesteps 100000 --out "$OUT/tune_ppo_self100"
 study ppo --env receding --opponent self --trials 10 --timesteps 150000 --out "$OUT/tune_ppo_rec_self"
-study sac --env oneshot --opponent nominal --trials 10 --timesteps 30000 --out "$OUT/tune_sac_nom"
+study sac --env oneshot --opponent nominal --trials 6 --timesteps 30000 --out "$OUT/tune_sac_nom"
 study sac --env oneshot --opponent self --trials 10 --timesteps 30000 --out "$OUT/tune_sac_self"
 study ppo --env oneshot --opponent mixture --trials 12 --timesteps 30000 --out "$OUT/tune_ppo_mix"
