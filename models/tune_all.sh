@@ -37,7 +37,9 @@ study dqn --env oneshot_discrete --opponent nominal --trials 12 --timesteps 5000
 # (a first study of 12 x 30k steps, in the git history of its records, ended before the
 # shipped curve leaves its first plateau at 40-50k steps)
 study ppo --env oneshot --opponent self --trials 12 --timesteps 100000 --out "$OUT/tune_ppo_self100"
-study ppo --env receding --opponent self --trials 10 --timesteps 150000 --out "$OUT/tune_ppo_rec_self"
+# (a first study of 10 x 150k steps, in the git history of its records: at 150k the shipped
+# series still has penalized crossings, which it leaves by 300k)
+study ppo --env receding --opponent self --trials 8 --timesteps 400000 --out "$OUT/tune_ppo_rec_self400"
 study sac --env oneshot --opponent nominal --trials 6 --timesteps 30000 --out "$OUT/tune_sac_nom"
 study sac --env oneshot --opponent self --trials 10 --timesteps 30000 --out "$OUT/tune_sac_self"
 study ppo --env oneshot --opponent mixture --trials 12 --timesteps 30000 --out "$OUT/tune_ppo_mix"

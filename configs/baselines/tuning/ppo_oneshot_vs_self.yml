@@ -4,37 +4,37 @@ sampler: TPESampler
 direction: maximize
 objective: mean -Q of the last 3 evaluations (the run's evaluation scenes, seeds 1000000007-,
   the tuning scenes)
-trials_complete: 3
+trials_complete: 12
 timesteps_per_trial: 100000
 train_seed: 0
 base_config: configs/baselines/ppo.yml
-best_trial: 0
-best_value: -0.25135
+best_trial: 7
+best_value: -0.25052
 best_params:
   n_steps: 64
   batch_size: 64
-  learning_rate: 0.0005
+  learning_rate: 0.0007142262922575788
   n_epochs: 10
-  clip_range: 0.2
-  width: 64
-  log_std_shift: 0.0
+  clip_range: 0.3
+  width: 128
+  log_std_shift: 0.0708721184026351
 shipped:
   trial: 0
   value: -0.25135
 chosen:
-  learning_rate: 0.0005
+  learning_rate: 0.0007142262922575788
   n_steps: 64
   batch_size: 64
   n_epochs: 10
-  clip_range: 0.2
+  clip_range: 0.3
   policy_kwargs:
     net_arch:
-    - 64
-    - 64
+    - 128
+    - 128
   log_std_init_per_dim:
-  - -3.0
-  - -3.0
-  - -2.0
-  - -2.0
-  - -1.0
-  - -1.0
+  - -2.9291
+  - -2.9291
+  - -1.9291
+  - -1.9291
+  - -0.9291
+  - -0.9291
