@@ -43,3 +43,6 @@ study ppo --env receding --opponent self --trials 8 --timesteps 400000 --out "$O
 study sac --env oneshot --opponent nominal --trials 6 --timesteps 30000 --out "$OUT/tune_sac_nom"
 study sac --env oneshot --opponent self --trials 10 --timesteps 30000 --out "$OUT/tune_sac_self"
 study ppo --env oneshot --opponent mixture --trials 12 --timesteps 30000 --out "$OUT/tune_ppo_mix"
+# 2026-12-25, sixth session: PPO receding against gtp (3-9 min a trial on one core, the gtp
+# opponent at its 20 ms budget)
+study ppo --env receding --opponent gtp --trials 8 --timesteps 30000 --out "$OUT/tune_ppo_rec_gtp"
