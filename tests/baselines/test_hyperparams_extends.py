@@ -115,6 +115,7 @@ def test_the_band_file_is_sac_with_the_band(env_id, opponent):
         "dqn_tuned.yml",
         "dqn_nominal_tuned.yml",
         "ppo_receding_tuned.yml",
+        "ppo_receding_selfplay_tuned.yml",
         "sac_band.yml",
     ],
 )
