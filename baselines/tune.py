@@ -216,13 +216,13 @@ def objective_value(run_dir: Path, last: int = 3) -> float:
     """Mean ``-Q`` of a run's last ``last`` evaluations (``evaluations.npz``).
 
     Raises:
-        ValueError: the run made no evaluation (fewer steps than its ``eval_freq``).
+        ValueError: the run ended before its first evaluation (:func:`run_study` refuses
+            trials shorter than ``eval_freq``, so here it was cut short).
     """
     path = Path(run_dir) / "evaluations.npz"
     if not path.is_file():
         raise ValueError(
-            f"{run_dir}: no evaluations.npz; a trial's --timesteps must be at least the"
-            f" config's eval_freq (see {Path(run_dir) / 'config.yml'})"
+            f"{run_dir}: no evaluations.npz, the run ended before its first evaluation"
         )
     ev = np.load(path)
     return float(ev["results"].mean(axis=1)[-last:].mean())
@@ -263,8 +263,6 @@ def run_study(
 
     if trials < 1 or timesteps < 1:
         raise ValueError(f"--trials and --timesteps must be >= 1, got {trials} and {timesteps}")
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
     base = load_hyperparams(algo, _env_id(env_id), opponent, config)
     eval_freq = base.get("eval_freq")
     if isinstance(eval_freq, int | float) and timesteps < eval_freq:
@@ -272,6 +270,8 @@ def run_study(
             f"--timesteps {timesteps}: a trial must run at least the config's eval_freq"
             f" ({eval_freq} steps) to be scored by its evaluations"
         )
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)  # after the checks: a refused study leaves nothing
     name = series_name(algo, env_id, opponent)
     study = optuna.create_study(
         study_name=name,

@@ -108,6 +108,7 @@ def test_bad_arguments_are_named(tmp_path: Path):
     with pytest.raises(ValueError, match=r"--timesteps 2000: .* eval_freq \(10000 steps\)"):
         run_study("ppo", "oneshot", "self", 1, 2000, tmp_path / "short")
     assert not (tmp_path / "short" / "study.db").exists()
+    assert not (tmp_path / "short").exists()  # refused before anything is written
 
 
 def test_a_decayed_learning_rate_is_tuned_as_its_start():
